@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# Installs every Debian bookworm package the project builds, tests and benchmarks with.
+# Idempotent: packages already present are skipped, so repeated runs cost a few seconds.
+#
+#   scripts/install-deps.sh            build + test dependencies
+#   scripts/install-deps.sh --bench    also the benchmark-only ones (CGAL ground truth, plotting)
+#   scripts/install-deps.sh --runtime  only the shared libraries the binaries need at run time
+set -euo pipefail
+
+build_packages=(
+  build-essential cmake ninja-build pkg-config python3
+  libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler grpc-proto
+  libabsl-dev libopenmesh-dev libtbb-dev libxxhash-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+)
+bench_packages=(libcgal-dev libgmp-dev libmpfr-dev gnuplot-nox)
+runtime_packages=(libgrpc++1.51 libprotobuf32 libabsl20220623 libopenmesh1 libtbb12 libxxhash0)
+
+packages=("${build_packages[@]}")
+case "${1:-}" in
+  --bench) packages+=("${bench_packages[@]}") ;;
+  --runtime) packages=("${runtime_packages[@]}") ;;
+  "") ;;
+  *) echo "usage: $0 [--bench|--runtime]" >&2; exit 2 ;;
+esac
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#packages[@]} packages present"
+  exit 0
+fi
+SUDO=""
+[ "$(id -u)" -eq 0 ] || SUDO="sudo"
+echo "install-deps: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
