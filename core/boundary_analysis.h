@@ -1,0 +1,44 @@
+// Boundary analysis: the open boundaries (holes) of a mesh and the global facts users ask for.
+#pragma once
+
+#include <cstddef>
+#include <vector>
+
+#include "core/triangle_mesh.h"
+
+namespace geodesic {
+
+struct BoundaryLoop {
+  // The loop's vertices in order; consecutive vertices (and the last with the first) share a
+  // boundary edge. A vertex appears once.
+  std::vector<VertexId> vertices;
+  double perimeter = 0;  // sum of the loop's edge lengths, in mesh units
+};
+
+struct BoundingBox {
+  Vec3 min, max;
+  double diagonal() const { return Distance(min, max); }
+};
+
+struct MeshAnalysis {
+  std::size_t num_vertices = 0;
+  std::size_t num_faces = 0;
+  std::size_t num_edges = 0;
+  std::size_t num_isolated_vertices = 0;  // referenced by no face
+  std::size_t num_components = 0;  // connected components of faces (isolated vertices excluded)
+  // Euler characteristic V - E + F over referenced vertices.
+  long long euler_characteristic = 0;
+  // Genus from chi = 2 * components - 2 * genus - loops; meaningful for orientable meshes.
+  long long genus = 0;
+  bool watertight = false;                   // no boundary edges
+  std::vector<BoundaryLoop> boundary_loops;  // longest perimeter first
+  BoundingBox bounding_box;
+  double mean_edge_length = 0;
+  double total_area = 0;
+  // Per vertex: index of its boundary loop in boundary_loops, or -1 when not on a boundary.
+  std::vector<int> boundary_loop_of_vertex;
+};
+
+MeshAnalysis AnalyzeMesh(const TriangleMesh& mesh);
+
+}  // namespace geodesic
