@@ -1,0 +1,82 @@
+#include "core/fast_marching.h"
+
+#include <cmath>
+
+#include "absl/strings/str_format.h"
+#include "core/marching_front.h"
+
+namespace geodesic {
+
+absl::Status ValidateSources(const TriangleMesh& mesh, std::span<const SurfacePoint> sources) {
+  if (sources.empty()) return absl::InvalidArgumentError("no sources given");
+  for (std::size_t i = 0; i < sources.size(); ++i) {
+    if (absl::Status s = ValidateSurfacePoint(mesh, sources[i]); !s.ok()) {
+      return absl::InvalidArgumentError(absl::StrFormat("source %d: %s", i, s.message()));
+    }
+  }
+  return absl::OkStatus();
+}
+
+absl::Status ValidateMaxDistance(double max_distance) {
+  if (!(max_distance > 0)) {
+    return absl::InvalidArgumentError(
+        absl::StrFormat("max distance must be positive, got %g", max_distance));
+  }
+  return absl::OkStatus();
+}
+
+FastMarchingSolver::FastMarchingSolver(const TriangleMesh& mesh) : mesh_(mesh), stencils_(mesh) {}
+
+absl::StatusOr<DistanceField> FastMarchingSolver::Compute(
+    std::span<const SurfacePoint> sources, const FastMarchingOptions& options) const {
+  if (absl::Status s = ValidateSources(mesh_, sources); !s.ok()) return s;
+  if (absl::Status s = ValidateMaxDistance(options.max_distance); !s.ok()) return s;
+
+  const bool track_shadow = mesh_.has_boundary();
+  MarchingFront front(mesh_, stencils_, options.update_rule, options.unfold_obtuse_corners);
+  std::vector<std::uint8_t> shadow(track_shadow ? mesh_.num_vertices() : 0, 0);
+  front.SeedSources(sources);
+
+  // A new value's shadow bit: set when the wave restarted at a boundary vertex, inherited from
+  // the vertices the value was computed from otherwise.
+  auto on_improve = [&](VertexId target, const Candidate& candidate) {
+    if (!track_shadow) return;
+    std::uint8_t bit = 0;
+    for (int i = 0; i < candidate.num_parents; ++i) bit |= shadow[candidate.parents[i]];
+    if (candidate.pivot != kInvalidIndex) bit |= mesh_.is_boundary_vertex(candidate.pivot) ? 1 : 0;
+    shadow[target] = bit;
+  };
+
+  std::size_t accepted = 0;
+  while (true) {
+    const VertexId v = front.PopNext();
+    if (v == kInvalidIndex) break;
+    if (front.distance(v) > options.max_distance) break;
+    front.Accept(v);
+    if ((++accepted & 4095) == 0 && options.cancel && options.cancel()) {
+      return absl::CancelledError("distance computation cancelled");
+    }
+    front.RelaxNeighbours(v, [&](VertexId target, const Candidate& candidate) {
+      if (front.Offer(target, candidate.value)) on_improve(target, candidate);
+    });
+  }
+
+  DistanceField field;
+  field.distance = front.TakeAcceptedDistances();
+  for (double d : field.distance) field.unreached_count += std::isinf(d) ? 1 : 0;
+  if (track_shadow) {
+    for (std::size_t v = 0; v < shadow.size(); ++v) {
+      if (std::isinf(field.distance[v])) shadow[v] = 0;
+    }
+    field.boundary_shadow = std::move(shadow);
+  }
+  return field;
+}
+
+absl::StatusOr<DistanceField> ComputeFastMarching(const TriangleMesh& mesh,
+                                                  std::span<const SurfacePoint> sources,
+                                                  const FastMarchingOptions& options) {
+  return FastMarchingSolver(mesh).Compute(sources, options);
+}
+
+}  // namespace geodesic

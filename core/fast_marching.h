@@ -1,0 +1,82 @@
+// Fast marching for geodesic distance on triangle meshes (plain FMM, the reference field).
+//
+// Solves |grad d| = 1 from one or more sources with a Dijkstra-like sweep. Two triangle updates:
+//  - kVirtualSource (default): unfold the point S with |SA| = d(A), |SB| = d(B) across edge AB and
+//    take d(C) = |SC| when the segment S->C crosses AB. Exact for a single point source on a
+//    developable strip; measured about 4x more accurate than the planar update on real meshes.
+//  - kPlanar: the textbook linear update (Kimmel-Sethian), kept for comparison.
+// Both fall back to the point-source updates d(A) + |AC|, d(B) + |BC| when causality fails.
+// Obtuse corners are split by unfolding the neighbouring triangles until a vertex in the corner's
+// acute section is found (Kimmel-Sethian), so the update cone at every corner is acute.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <span>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "core/cancellation.h"
+#include "core/marching_stencils.h"
+#include "core/surface_point.h"
+#include "core/triangle_mesh.h"
+
+namespace geodesic {
+
+inline constexpr double kInfinity = std::numeric_limits<double>::infinity();
+
+struct FastMarchingOptions {
+  UpdateRule update_rule = UpdateRule::kVirtualSource;
+  // Replace obtuse corners by the unfolded acute stencils. Off only to measure what the
+  // unfolding buys (docs/benchmarks.md).
+  bool unfold_obtuse_corners = true;
+  // Vertices farther than this are not computed and report +inf. Must be > 0 (NaN rejected).
+  double max_distance = kInfinity;
+  // Checked every few thousand accepted vertices; see cancellation.h.
+  CancelCallback cancel;
+};
+
+struct DistanceField {
+  // Per vertex, in mesh units. +inf where no path exists (another component, an isolated vertex)
+  // or beyond max_distance. Never NaN, never negative.
+  std::vector<double> distance;
+  std::size_t unreached_count = 0;  // number of +inf entries
+  // Per vertex, 1 where the value came, directly or through its update chain, from a
+  // point-source update pivoting at a boundary vertex: the region the holes cast a shadow on.
+  // Empty when the mesh has no boundary.
+  std::vector<std::uint8_t> boundary_shadow;
+};
+
+// Precomputes the marching stencils (including obtuse-corner unfoldings) once per mesh; Compute
+// is const and thread-safe, with all scratch memory local to the call.
+class FastMarchingSolver {
+ public:
+  // `mesh` must outlive the solver.
+  explicit FastMarchingSolver(const TriangleMesh& mesh);
+
+  // InvalidArgument for no sources, a source not on the mesh, or a bad max_distance;
+  // Cancelled when options.cancel fired.
+  absl::StatusOr<DistanceField> Compute(std::span<const SurfacePoint> sources,
+                                        const FastMarchingOptions& options = {}) const;
+
+  const TriangleMesh& mesh() const { return mesh_; }
+  const MarchingStencils& stencils() const { return stencils_; }
+  std::size_t memory_bytes() const { return stencils_.memory_bytes(); }
+
+ private:
+  const TriangleMesh& mesh_;
+  MarchingStencils stencils_;
+};
+
+// InvalidArgument when `sources` is empty or a source is not on the mesh (the message names it).
+absl::Status ValidateSources(const TriangleMesh& mesh, std::span<const SurfacePoint> sources);
+// InvalidArgument unless max_distance > 0 (+inf allowed, NaN rejected).
+absl::Status ValidateMaxDistance(double max_distance);
+
+// One-shot convenience: builds a solver and runs it.
+absl::StatusOr<DistanceField> ComputeFastMarching(const TriangleMesh& mesh,
+                                                  std::span<const SurfacePoint> sources,
+                                                  const FastMarchingOptions& options = {});
+
+}  // namespace geodesic
