@@ -1,0 +1,21 @@
+# The geodesic engine: meshes, boundary analysis and solvers. No transport dependency.
+add_library(geodesic_core
+  boundary_analysis.cpp
+  error_metrics.cpp
+  fast_marching.cpp
+  field_io.cpp
+  hole_model.cpp
+  hole_punching.cpp
+  marching_stencils.cpp
+  mesh_io.cpp
+  open_boundary_fmm.cpp
+  prepared_mesh.cpp
+  surface_point.cpp
+  triangle_mesh.cpp
+)
+add_library(geodesic::core ALIAS geodesic_core)
+target_include_directories(geodesic_core PUBLIC ${PROJECT_SOURCE_DIR})
+target_compile_options(geodesic_core PRIVATE -Wall -Wextra -Wpedantic)
+target_link_libraries(geodesic_core
+  PUBLIC absl::status absl::statusor absl::strings absl::str_format
+  PRIVATE OpenMeshCore)

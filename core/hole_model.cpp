@@ -1,0 +1,168 @@
+#include "core/hole_model.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+namespace geodesic {
+
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+// Loops whose turning angles sum to less than this (or more than 4 pi minus it) do not bound a
+// disk-like hole: the two rims of a cut through a tube turn by about 0 each.
+constexpr double kMinTotalTurning = 0.5 * kPi;
+// Below this |total curvature| the intrinsic patch is flat.
+constexpr double kFlatCurvature = 1e-6;
+
+// Interior angle of face f at corner k, from its edge lengths.
+double CornerAngle(const TriangleMesh& mesh, FaceId f, int k) {
+  const double a = mesh.edge_length(3 * f + k);            // corner k -> k + 1
+  const double b = mesh.edge_length(3 * f + (k + 2) % 3);  // corner k + 2 -> k
+  const double c = mesh.edge_length(3 * f + (k + 1) % 3);  // opposite
+  return std::acos(std::clamp((a * a + b * b - c * c) / (2 * a * b), -1.0, 1.0));
+}
+
+// Area-weighted normal of the faces around v.
+Vec3 VertexNormal(const TriangleMesh& mesh, VertexId v) {
+  Vec3 sum;
+  for (HalfedgeId corner : mesh.vertex_corners(v)) {
+    const Triangle& t = mesh.triangle(TriangleMesh::face_of(corner));
+    sum = sum + Cross(mesh.position(t[1]) - mesh.position(t[0]),
+                      mesh.position(t[2]) - mesh.position(t[0]));
+  }
+  const double length = Norm(sum);
+  return length > 0 ? (1 / length) * sum : Vec3{};
+}
+
+}  // namespace
+
+HoleModel::HoleModel(const TriangleMesh& mesh, const BoundaryLoop& loop)
+    : vertices_(loop.vertices) {
+  const std::size_t n = vertices_.size();
+  if (n < 3) return;
+  std::vector<double> turning(n), length(n);
+  double total_turning = 0;
+  positions_.reserve(n);
+  normals_.reserve(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const VertexId v = vertices_[i];
+    double angle_sum = 0;
+    for (HalfedgeId corner : mesh.vertex_corners(v)) {
+      angle_sum += CornerAngle(mesh, TriangleMesh::face_of(corner), static_cast<int>(corner % 3));
+    }
+    // The hole's interior angle at v is 2 pi - angle_sum, so the rim turns by angle_sum - pi.
+    turning[i] = angle_sum - kPi;
+    total_turning += turning[i];
+    length[i] = Distance(mesh.position(v), mesh.position(vertices_[(i + 1) % n]));
+    positions_.push_back(mesh.position(v));
+    normals_.push_back(VertexNormal(mesh, v));
+  }
+  total_curvature_ = 2 * kPi - total_turning;
+  if (total_turning < kMinTotalTurning || total_turning > 4 * kPi - kMinTotalTurning) return;
+
+  // Lay the loop out in the plane with the turning scaled to close the direction, then close
+  // the position gap by spreading it along the arc length.
+  const double scale = 2 * kPi / total_turning;
+  layout_x_.resize(n);
+  layout_y_.resize(n);
+  double x = 0, y = 0, heading = 0, perimeter = 0;
+  std::vector<double> arc(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    layout_x_[i] = x;
+    layout_y_[i] = y;
+    arc[i] = perimeter;
+    x += length[i] * std::cos(heading);
+    y += length[i] * std::sin(heading);
+    perimeter += length[i];
+    heading += scale * turning[(i + 1) % n];
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    layout_x_[i] -= x * arc[i] / perimeter;
+    layout_y_[i] -= y * arc[i] / perimeter;
+  }
+
+  // Cap of constant curvature with the loop's perimeter and total curvature K:
+  // sphere: K = 2 pi (1 - cos a), perimeter = 2 pi R sin a; hyperbolic: cosh b = 1 - K / 2 pi.
+  const double K = total_curvature_;
+  if (K > kFlatCurvature) {
+    const double cos_a = std::max(-1.0, 1 - K / (2 * kPi));
+    cap_radius_ = perimeter / (2 * kPi * std::sqrt(std::max(1e-12, 1 - cos_a * cos_a)));
+  } else if (K < -kFlatCurvature) {
+    const double cosh_b = 1 - K / (2 * kPi);
+    cap_radius_ = perimeter / (2 * kPi * std::sqrt(cosh_b * cosh_b - 1));
+  }
+  usable_ = true;
+}
+
+double HoleModel::PatchDistance(std::size_t i, std::size_t j, PatchModel model) const {
+  if (!usable_) return std::numeric_limits<double>::infinity();
+  switch (model) {
+    case PatchModel::kNone:
+      break;
+    case PatchModel::kIntrinsicCap:
+      return IntrinsicCapDistance(i, j);
+    case PatchModel::kNormalArc:
+      return NormalArcDistance(i, j);
+    case PatchModel::kTangentHinge:
+      return TangentHingeDistance(i, j);
+    case PatchModel::kConservative:
+      return std::max(IntrinsicCapDistance(i, j), TangentHingeDistance(i, j));
+  }
+  return std::numeric_limits<double>::infinity();
+}
+
+double HoleModel::IntrinsicCapDistance(std::size_t i, std::size_t j) const {
+  const double chord = std::hypot(layout_x_[i] - layout_x_[j], layout_y_[i] - layout_y_[j]);
+  if (cap_radius_ == 0) return chord;
+  // On a cap of curvature +-1/R whose boundary circle has the layout's perimeter, the distance
+  // between boundary points relates to their chord in the flat layout by
+  // sin(d / 2R) = chord / 2R (sphere) or sinh(d / 2R) = chord / 2R (hyperbolic plane).
+  const double ratio = chord / (2 * cap_radius_);
+  if (total_curvature_ > 0) return 2 * cap_radius_ * std::asin(std::min(1.0, ratio));
+  return 2 * cap_radius_ * std::asinh(ratio);
+}
+
+double HoleModel::NormalArcDistance(std::size_t i, std::size_t j) const {
+  const Vec3 d = positions_[j] - positions_[i];
+  const double chord = Norm(d);
+  if (!(chord > 0)) return 0;
+  const Vec3 u = (1 / chord) * d;
+  // A circular arc leaves its chord at angle beta at both ends and has length
+  // chord * beta / sin(beta). The angle between the chord and each end's tangent plane estimates
+  // beta; the absolute values make it independent of the normals' orientation.
+  const double beta_i = std::asin(std::min(1.0, std::abs(Dot(normals_[i], u))));
+  const double beta_j = std::asin(std::min(1.0, std::abs(Dot(normals_[j], u))));
+  const double beta = 0.5 * (beta_i + beta_j);
+  return beta > 1e-9 ? chord * beta / std::sin(beta) : chord;
+}
+
+double HoleModel::TangentHingeDistance(std::size_t i, std::size_t j) const {
+  const double arc = NormalArcDistance(i, j);
+  const Vec3& p = positions_[i];
+  const Vec3& q = positions_[j];
+  const Vec3 u = Cross(normals_[i], normals_[j]);
+  const double uu = Dot(u, u);
+  if (uu < 1e-6) return arc;  // tangent planes (nearly) parallel
+  // The line where the planes n_i . x = h_i and n_j . x = h_j meet: x0 + t u.
+  const double hi = Dot(normals_[i], p), hj = Dot(normals_[j], q);
+  const Vec3 x0 = (1 / uu) * (hi * Cross(normals_[j], u) + hj * Cross(u, normals_[i]));
+  const double length = std::sqrt(uu);
+  const Vec3 e = (1 / length) * u;
+  const double tp = Dot(p - x0, e), tq = Dot(q - x0, e);
+  const double ap = Norm(p - (x0 + tp * e)), aq = Norm(q - (x0 + tq * e));
+  // Unfold one plane onto the other about the line.
+  const double hinge = std::hypot(ap + aq, tp - tq);
+  // A meeting line far outside the hole (planes almost parallel, a step) says nothing about the
+  // patch: keep the arc there.
+  return hinge <= 2 * arc ? std::max(hinge, arc) : arc;
+}
+
+std::size_t HoleModel::memory_bytes() const {
+  return sizeof(*this) + vertices_.capacity() * sizeof(VertexId) +
+         (layout_x_.capacity() + layout_y_.capacity()) * sizeof(double) +
+         (positions_.capacity() + normals_.capacity()) * sizeof(Vec3);
+}
+
+}  // namespace geodesic

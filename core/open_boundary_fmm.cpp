@@ -1,0 +1,172 @@
+#include "core/open_boundary_fmm.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "absl/strings/str_format.h"
+#include "core/marching_front.h"
+
+namespace geodesic {
+
+namespace {
+
+// Above this many sources the chord guard (straight-line distance to the nearest source) costs
+// more than the march itself; the remaining guard (never above the reference) still holds.
+constexpr std::size_t kMaxSourcesForChordGuard = 1024;
+// Label correction may revisit a vertex; this bounds the total work to a multiple of the
+// shadow's size whatever the priority blend does.
+constexpr std::size_t kMaxPopsPerShadowVertex = 16;
+
+}  // namespace
+
+OpenBoundarySolver::OpenBoundarySolver(const FastMarchingSolver& fmm, const MeshAnalysis& analysis)
+    : fmm_(fmm), analysis_(analysis) {
+  holes_.reserve(analysis.boundary_loops.size());
+  for (const BoundaryLoop& loop : analysis.boundary_loops) {
+    holes_.emplace_back(fmm.mesh(), loop);
+  }
+}
+
+std::size_t OpenBoundarySolver::memory_bytes() const {
+  std::size_t bytes = sizeof(*this);
+  for (const HoleModel& h : holes_) bytes += h.memory_bytes();
+  return bytes;
+}
+
+absl::StatusOr<OpenBoundaryField> OpenBoundarySolver::Compute(
+    std::span<const SurfacePoint> sources, const OpenBoundaryOptions& options) const {
+  FastMarchingOptions reference_options;
+  reference_options.max_distance = options.max_distance;
+  reference_options.cancel = options.cancel;
+  absl::StatusOr<DistanceField> reference = fmm_.Compute(sources, reference_options);
+  if (!reference.ok()) return reference.status();
+  return Compute(sources, *reference, options);
+}
+
+absl::StatusOr<OpenBoundaryField> OpenBoundarySolver::Compute(
+    std::span<const SurfacePoint> sources, const DistanceField& reference,
+    const OpenBoundaryOptions& options) const {
+  const TriangleMesh& mesh = fmm_.mesh();
+  if (absl::Status s = ValidateSources(mesh, sources); !s.ok()) return s;
+  if (absl::Status s = ValidateMaxDistance(options.max_distance); !s.ok()) return s;
+  if (!(options.lambda >= 0 && options.lambda <= 1)) {
+    return absl::InvalidArgumentError(
+        absl::StrFormat("lambda must lie in [0, 1], got %g", options.lambda));
+  }
+  const std::size_t nv = mesh.num_vertices();
+  if (reference.distance.size() != nv) {
+    return absl::InvalidArgumentError(
+        absl::StrFormat("reference field has %d values, but the mesh has %d vertices",
+                        reference.distance.size(), nv));
+  }
+  if (mesh.has_boundary() && reference.boundary_shadow.size() != nv) {
+    return absl::InvalidArgumentError(
+        "reference field lacks the boundary shadow; compute it with FastMarchingSolver");
+  }
+
+  OpenBoundaryField result;
+  result.distance = reference.distance;
+  result.shadow.assign(nv, 0);
+  result.unreached_count = reference.unreached_count;
+  if (!mesh.has_boundary()) return result;  // nothing casts a shadow: the reference is exact
+
+  const std::vector<double>& reference_distance = reference.distance;
+  std::vector<std::uint8_t>& shadow = result.shadow;
+  for (std::size_t v = 0; v < nv; ++v) {
+    shadow[v] = reference.boundary_shadow[v] && std::isfinite(reference_distance[v]);
+    result.shadow_count += shadow[v];
+  }
+  if (result.shadow_count == 0) return result;
+
+  // Straight-line distance to the nearest source: no surface path is shorter.
+  std::vector<Vec3> source_positions;
+  if (sources.size() <= kMaxSourcesForChordGuard) {
+    for (const SurfacePoint& s : sources) source_positions.push_back(PositionOf(mesh, s));
+  }
+  auto chord = [&](VertexId v) {
+    double best = source_positions.empty() ? 0.0 : kInfinity;
+    for (const Vec3& s : source_positions) best = std::min(best, Distance(s, mesh.position(v)));
+    return best;
+  };
+
+  // Everything outside the shadow is final; the shadow is re-marched from its border.
+  MarchingFront front(mesh, fmm_.stencils(), UpdateRule::kVirtualSource);
+  for (VertexId v = 0; v < nv; ++v) {
+    if (!shadow[v]) front.SetAccepted(v, reference_distance[v]);
+  }
+  const double lambda = options.lambda;
+  auto guarded_offer = [&](VertexId target, double value) {
+    if (!shadow[target] || !std::isfinite(value)) return;
+    value = std::clamp(value, chord(target), reference_distance[target]);
+    const double key = lambda * reference_distance[target] + (1 - lambda) * value;
+    if (front.is_accepted(target)) {
+      // Label correction: a vertex accepted early under the blended priority may still improve.
+      if (value < front.distance(target) * (1 - 1e-12)) front.Reopen(target, value, key);
+      return;
+    }
+    front.Offer(target, value, key);
+  };
+  // Adaptation 1: a boundary vertex never restarts the wave. Where plain FMM would pivot at one,
+  // the wave continues straight past it (the wavefront value), or the candidate is dropped.
+  auto relax = [&](VertexId v) {
+    front.RelaxNeighbours<true>(v, [&](VertexId target, const Candidate& c) {
+      if (c.pivot != kInvalidIndex && mesh.is_boundary_vertex(c.pivot)) {
+        guarded_offer(target, c.wavefront_value);
+        return;
+      }
+      guarded_offer(target, c.value);
+    });
+  };
+  // Adaptation 2 across the missing patch: a known rim vertex predicts the rest of its rim.
+  auto bridge = [&](VertexId v) {
+    if (options.patch_model == PatchModel::kNone) return;
+    const int loop = analysis_.boundary_loop_of_vertex[v];
+    if (loop < 0) return;
+    const HoleModel& hole = holes_[loop];
+    if (!hole.usable()) return;
+    if (std::abs(hole.total_curvature()) > options.max_patch_curvature) return;
+    const std::vector<VertexId>& rim = hole.vertices();
+    const std::size_t i =
+        static_cast<std::size_t>(std::find(rim.begin(), rim.end(), v) - rim.begin());
+    const double dv = front.distance(v);
+    for (std::size_t j = 0; j < rim.size(); ++j) {
+      if (j != i) guarded_offer(rim[j], dv + hole.PatchDistance(i, j, options.patch_model));
+    }
+  };
+
+  // Seed the shadow from its border and from every known rim vertex.
+  for (VertexId v = 0; v < nv; ++v) {
+    if (shadow[v] || !std::isfinite(reference_distance[v])) continue;
+    bool borders_shadow = false;
+    for (HalfedgeId corner : mesh.vertex_corners(v)) {
+      for (VertexId u : mesh.triangle(TriangleMesh::face_of(corner))) borders_shadow |= shadow[u];
+    }
+    if (borders_shadow) relax(v);
+    if (mesh.is_boundary_vertex(v)) bridge(v);
+  }
+
+  const std::size_t max_pops = kMaxPopsPerShadowVertex * result.shadow_count + 1024;
+  std::size_t pops = 0;
+  while (true) {
+    const VertexId v = front.PopNext();
+    if (v == kInvalidIndex) break;
+    front.Accept(v);
+    if ((++pops & 4095) == 0 && options.cancel && options.cancel()) {
+      return absl::CancelledError("distance computation cancelled");
+    }
+    if (pops > max_pops) break;  // label correction did not settle; keep what is known
+    relax(v);
+    if (mesh.is_boundary_vertex(v)) bridge(v);
+  }
+
+  for (VertexId v = 0; v < nv; ++v) {
+    if (!shadow[v]) continue;
+    // Shadow vertices the re-march could not reach keep the reference value.
+    const double d = front.is_accepted(v) ? front.distance(v) : reference_distance[v];
+    result.distance[v] = std::min(d, reference_distance[v]);
+    if (result.distance[v] < reference_distance[v]) ++result.corrected_count;
+  }
+  return result;
+}
+
+}  // namespace geodesic

@@ -1,0 +1,83 @@
+// Open-boundary fast marching: geodesic distance that propagates across holes.
+//
+// Implements "Geodesic Distance Propagation Across Open Boundaries": on a mesh with holes the
+// plain FMM bends every path around the holes, overestimating distance in their "shadow". This
+// solver starts from the plain FMM reference field D1 and re-marches the shadow with
+//   1. boundary vertices only receiving: a boundary vertex never acts as the pivot of a
+//      point-source restart, so the wave continues straight past the rim;
+//   2. bidirectional propagation across the missing patch: values on the rim are predicted
+//      from the rest of the rim through an intrinsic model of the missing patch;
+//   3. the blended priority lambda * D1 + (1 - lambda) * D.
+// docs/algorithm.md gives the reading of the paper implemented here and the measurements behind
+// every choice. On a mesh without boundary the result equals the reference bit for bit.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "core/boundary_analysis.h"
+#include "core/cancellation.h"
+#include "core/fast_marching.h"
+#include "core/hole_model.h"
+#include "core/surface_point.h"
+
+namespace geodesic {
+
+struct OpenBoundaryOptions {
+  // Weight of the reference field in the queue priority, in [0, 1] (NaN rejected).
+  double lambda = 0.5;
+  // How distance crosses a hole: each known rim vertex predicts the rest of its rim through
+  // this model of the missing patch (hole_model.h). kNone keeps only the boundary rule.
+  PatchModel patch_model = PatchModel::kConservative;
+  // Holes whose missing patch has more total Gaussian curvature than this (in absolute value,
+  // steradians, from Gauss-Bonnet on the rim) are not crossed: on tips and creases every model
+  // of the patch undershoots the true distance (docs/algorithm.md has the measurements).
+  double max_patch_curvature = 1.0;
+  double max_distance = kInfinity;
+  CancelCallback cancel;
+};
+
+struct OpenBoundaryField {
+  // Per vertex; never above the reference, never below the straight-line distance to the
+  // nearest source, +inf exactly where the reference is +inf.
+  std::vector<double> distance;
+  // Per vertex, 1 in the shadow region (the part of the reference shaped by the holes), which
+  // is the only part re-marched.
+  std::vector<std::uint8_t> shadow;
+  std::size_t shadow_count = 0;
+  std::size_t corrected_count = 0;  // vertices whose value dropped below the reference
+  std::size_t unreached_count = 0;
+};
+
+// Per mesh: the hole models (one per boundary loop). Compute is const and thread-safe.
+class OpenBoundarySolver {
+ public:
+  // Both arguments must outlive the solver and describe the same mesh.
+  OpenBoundarySolver(const FastMarchingSolver& fmm, const MeshAnalysis& analysis);
+
+  // `reference` must be FastMarchingSolver::Compute for the same sources and max_distance with
+  // the default update rule; it can be reused across lambda values.
+  // InvalidArgument for bad sources, lambda outside [0, 1] or NaN, or a reference of the wrong
+  // size; Cancelled when options.cancel fired.
+  absl::StatusOr<OpenBoundaryField> Compute(std::span<const SurfacePoint> sources,
+                                            const DistanceField& reference,
+                                            const OpenBoundaryOptions& options = {}) const;
+
+  // Computes the reference itself first.
+  absl::StatusOr<OpenBoundaryField> Compute(std::span<const SurfacePoint> sources,
+                                            const OpenBoundaryOptions& options = {}) const;
+
+  std::size_t memory_bytes() const;
+
+  const std::vector<HoleModel>& hole_models() const { return holes_; }
+
+ private:
+  const FastMarchingSolver& fmm_;
+  const MeshAnalysis& analysis_;
+  std::vector<HoleModel> holes_;
+};
+
+}  // namespace geodesic

@@ -1,0 +1,62 @@
+// A mesh with everything computed once for it: boundary analysis and solver precomputation.
+// This is what the CLI and the server's cache hold; it is immutable and shared across threads.
+#pragma once
+
+#include <memory>
+#include <span>
+
+#include "absl/status/statusor.h"
+#include "core/boundary_analysis.h"
+#include "core/fast_marching.h"
+#include "core/open_boundary_fmm.h"
+#include "core/triangle_mesh.h"
+
+namespace geodesic {
+
+enum class DistanceMethod { kFastMarching, kOpenBoundary };
+
+struct DistanceQuery {
+  std::span<const SurfacePoint> sources;
+  DistanceMethod method = DistanceMethod::kOpenBoundary;
+  double lambda = 0.5;
+  double max_distance = kInfinity;
+  CancelCallback cancel;
+};
+
+struct DistanceResult {
+  std::vector<double> distance;
+  // The shadow region (DistanceField::boundary_shadow); empty on meshes without boundary.
+  std::vector<std::uint8_t> shadow;
+  std::size_t unreached_count = 0;
+  std::size_t shadow_count = 0;
+  std::size_t corrected_count = 0;
+};
+
+class PreparedMesh {
+ public:
+  static std::shared_ptr<const PreparedMesh> Create(TriangleMesh mesh);
+
+  const TriangleMesh& mesh() const { return mesh_; }
+  const MeshAnalysis& analysis() const { return analysis_; }
+  const FastMarchingSolver& fast_marching() const { return fmm_; }
+  const OpenBoundarySolver& open_boundary() const { return open_; }
+
+  // Runs the query; for kOpenBoundary, `reference` (plain FMM for the same sources and
+  // max_distance) is used when given and computed otherwise.
+  absl::StatusOr<DistanceResult> Compute(const DistanceQuery& query,
+                                         const DistanceField* reference = nullptr) const;
+
+  std::size_t memory_bytes() const;
+
+  PreparedMesh(const PreparedMesh&) = delete;
+  PreparedMesh& operator=(const PreparedMesh&) = delete;
+
+ private:
+  explicit PreparedMesh(TriangleMesh mesh);
+  TriangleMesh mesh_;
+  MeshAnalysis analysis_;
+  FastMarchingSolver fmm_;
+  OpenBoundarySolver open_;
+};
+
+}  // namespace geodesic
