@@ -1,0 +1,50 @@
+# Unit, property and known-answer tests, run by ctest.
+include(GoogleTest)
+
+# Meshes generated in code (plane, sphere, cylinder, with holes) shared by the tests.
+add_library(geodesic_test_support STATIC analytic_meshes.cpp)
+target_link_libraries(geodesic_test_support PUBLIC geodesic::core)
+
+# geodesic_add_test(NAME SOURCES... [LIBS libs...])
+function(geodesic_add_test name)
+  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
+  target_link_libraries(${name} PRIVATE geodesic_test_support GTest::gtest_main GTest::gmock ${ARG_LIBS})
+  target_compile_definitions(${name} PRIVATE GEODESIC_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+# --- core ---
+geodesic_add_test(fast_marching_test fast_marching_test.cpp)
+geodesic_add_test(open_boundary_test open_boundary_test.cpp)
+geodesic_add_test(hole_punching_test hole_punching_test.cpp)
+geodesic_add_test(triangle_mesh_test triangle_mesh_test.cpp)
+geodesic_add_test(mesh_io_test mesh_io_test.cpp)
+geodesic_add_test(boundary_analysis_test boundary_analysis_test.cpp)
+geodesic_add_test(field_io_test field_io_test.cpp)
+geodesic_add_test(surface_point_test surface_point_test.cpp)
+geodesic_add_test(error_metrics_test error_metrics_test.cpp)
+
+# --- CLI: the contract other tools script against, end to end ---
+add_test(NAME cli_test
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:geodesic>
+          ${PROJECT_SOURCE_DIR}/data/max_planck.obj)
+set_tests_properties(cli_test PROPERTIES TIMEOUT 300)
+
+# --- service: a real server on 127.0.0.1 with an ephemeral port ---
+if(GEODESIC_BUILD_SERVICE)
+  geodesic_add_test(service_cache_test service_cache_test.cpp LIBS geodesic::server)
+  geodesic_add_test(service_api_test service_api_test.cpp LIBS geodesic::server geodesic::client)
+  geodesic_add_test(service_status_test service_status_test.cpp
+                    LIBS geodesic::server geodesic::client)
+  geodesic_add_test(service_scale_test service_scale_test.cpp
+                    LIBS geodesic::server geodesic::client)
+endif()
+
+# --- benchmark ground truth: exact geodesics (CGAL), only when the benchmarks have it ---
+if(GEODESIC_BUILD_BENCHMARKS)
+  find_package(CGAL CONFIG QUIET)
+  if(CGAL_FOUND)
+    geodesic_add_test(exact_geodesics_test exact_geodesics_test.cpp LIBS geodesic_exact_geodesics)
+  endif()
+endif()

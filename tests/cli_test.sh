@@ -1,0 +1,183 @@
+#!/usr/bin/env bash
+# End-to-end checks of the `geodesic` CLI contract: exit statuses, output formats, help, punch.
+#   tests/cli_test.sh PATH/TO/geodesic MESH     (MESH: a closed mesh)
+set -uo pipefail
+
+G=${1:?usage: cli_test.sh PATH/TO/geodesic MESH}
+MESH=${2:?usage: cli_test.sh PATH/TO/geodesic MESH}
+T=$(mktemp -d)
+trap 'rm -rf "$T"' EXIT
+passed=0
+failed=0
+
+check() {  # check "description" command...
+  local what=$1
+  shift
+  if "$@"; then
+    passed=$((passed + 1))
+  else
+    failed=$((failed + 1))
+    echo "FAIL: $what"
+  fi
+}
+# Runs the CLI and checks its exit status; output in $T/out, errors in $T/err.
+expect_status() {  # expect_status STATUS args...
+  local want=$1
+  shift
+  "$G" "$@" >"$T/out" 2>"$T/err"
+  local got=$?
+  if [ "$got" -ne "$want" ]; then
+    echo "  geodesic $* exited $got, expected $want; stderr: $(tail -1 "$T/err")"
+    return 1
+  fi
+}
+lines() { grep -c '' "$1"; }
+
+# --- help and usage errors ---
+check "top-level --help exits 0 and lists the commands" \
+  bash -c '"$0" --help | grep -q compute && "$0" --help | grep -q punch' "$G"
+for cmd in info compute punch; do
+  check "$cmd --help exits 0 with a usage line" \
+    bash -c '"$0" "$1" --help | grep -q "^usage: geodesic $1"' "$G" "$cmd"
+done
+check "no command: usage error" expect_status 2
+check "unknown command: usage error" expect_status 2 frobnicate
+check "unknown global option: usage error" expect_status 2 --frob info "$MESH"
+check "unknown flag: usage error" expect_status 2 compute "$MESH" --bogus-flag
+check "unknown flag named on stderr" grep -q -- "--bogus-flag" "$T/err"
+check "missing --output: usage error" expect_status 2 compute "$MESH" --source 0 --method fmm
+check "missing required flag named" grep -q -- "--output" "$T/err"
+check "no source: usage error" expect_status 2 compute "$MESH" --method fmm --output "$T/x.txt"
+check "bad number: usage error" \
+  expect_status 2 compute "$MESH" --source 0 --method fmm --lambda abc --output "$T/x.txt"
+check "negative vertex: usage error" \
+  expect_status 2 compute "$MESH" --source -3 --method fmm --output "$T/x.txt"
+check "bad method: usage error" \
+  expect_status 2 compute "$MESH" --source 0 --method dijkstra --output "$T/x.txt"
+check "lambda outside [0, 1]: usage error" \
+  expect_status 2 compute "$MESH" --source 0 --method open-boundary --lambda 2 --output "$T/x.txt"
+check "bad output extension: usage error" \
+  expect_status 2 compute "$MESH" --source 0 --method fmm --output "$T/x.bin"
+check "bad source point: usage error" \
+  expect_status 2 compute "$MESH" --source-point 3:0.5,0.5 --method fmm --output "$T/x.txt"
+check "punch without --keep: usage error" \
+  expect_status 2 punch "$MESH" --holes 2 --radius 0.05 --output "$T/h.off" --map "$T/h.map"
+check "punch --holes 0: usage error" \
+  expect_status 2 punch "$MESH" --holes 0 --radius 0.05 --keep 0 --output "$T/h.off" --map "$T/h.map"
+check "--server in a build without remote commands: usage error" \
+  expect_status 2 --server localhost:1 info "$MESH"
+
+# --- failures (exit 1) ---
+check "missing mesh file: failure" expect_status 1 info "$T/does-not-exist.obj"
+head -c 3000 /dev/urandom >"$T/garbage.off"
+check "garbage mesh: failure" expect_status 1 info "$T/garbage.off"
+check "out-of-range source: failure" \
+  expect_status 1 compute "$MESH" --source 99999999 --method fmm --output "$T/x.txt"
+check "out-of-range source named on stderr" grep -q 99999999 "$T/err"
+check "source face out of range: failure" \
+  expect_status 1 compute "$MESH" --source-point 99999999:0.2,0.3,0.5 --method fmm --output "$T/x.txt"
+check "punch keep vertex out of range: failure" \
+  expect_status 1 punch "$MESH" --holes 2 --radius 0.05 --keep 99999999 --output "$T/h.off" --map "$T/h.map"
+check "unwritable output: failure" \
+  expect_status 1 compute "$MESH" --source 0 --method fmm --output "$T/no/such/dir/x.txt"
+
+# --- info ---
+check "info exits 0" expect_status 0 info "$MESH"
+check "info reports vertices and watertightness" \
+  bash -c 'grep -q "^vertices: " "$0" && grep -q "^watertight: yes" "$0"' "$T/out"
+check "info --json exits 0" expect_status 0 info "$MESH" --json
+cp "$T/out" "$T/info.json"
+check "info --json is one JSON object with the analysis" python3 - "$T/info.json" <<'PY'
+import json, sys
+info = json.load(open(sys.argv[1]))
+for key in ("num_vertices", "num_faces", "num_edges", "num_components", "euler_characteristic",
+            "genus", "watertight", "num_boundary_loops", "boundary_loops", "bounding_box",
+            "mean_edge_length", "total_area"):
+    assert key in info, key
+assert info["watertight"] is True and info["num_boundary_loops"] == 0
+assert info["num_vertices"] - info["num_edges"] + info["num_faces"] == info["euler_characteristic"]
+PY
+NV=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["num_vertices"])' "$T/info.json")
+
+# --- punch ---
+check "punch exits 0" expect_status 0 punch "$MESH" --holes 3 --radius 0.07 --seed 5 --keep 0 \
+  --output "$T/holed.off" --map "$T/holed.map"
+KEPT=$(grep . "$T/out" | tail -1 | grep -Eo '[0-9]+' | tail -1)
+check "punch wrote the mesh and the map" test -s "$T/holed.off" -a -s "$T/holed.map"
+"$G" info "$T/holed.off" --json >"$T/holed.json" 2>/dev/null
+HNV=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["num_vertices"])' "$T/holed.json")
+check "punch map has one line per vertex of the holed mesh" test "$(lines "$T/holed.map")" = "$HNV"
+check "the holed mesh has three boundary loops" python3 -c '
+import json, sys
+assert json.load(open(sys.argv[1]))["num_boundary_loops"] == 3' "$T/holed.json"
+check "the keep vertex maps back to vertex 0" test "$(sed -n "$((KEPT + 1))p" "$T/holed.map")" = 0
+check "punch is deterministic for a seed" bash -c '
+"$0" punch "$1" --holes 3 --radius 0.07 --seed 5 --keep 0 --output "$2/again.off" --map "$2/again.map" >/dev/null 2>&1 &&
+cmp -s "$2/holed.map" "$2/again.map"' "$G" "$MESH" "$T"
+
+# --- compute: every output format ---
+check "compute .txt exits 0" \
+  expect_status 0 compute "$MESH" --source 0 --method fmm --output "$T/d.txt" --shadow-output "$T/s.txt"
+check "summary names the method" grep -q "^method: fmm" "$T/out"
+check ".txt has one line per vertex" test "$(lines "$T/d.txt")" = "$NV"
+check ".txt source distance is 0 and no value is negative" python3 -c '
+import sys
+d = [float(x) for x in open(sys.argv[1])]
+assert d[0] == 0 and all(x >= 0 for x in d) and max(d) > 0' "$T/d.txt"
+check "fmm shadow on a closed mesh: one 0 per vertex" \
+  bash -c 'test "$(grep -c "^0$" "$0")" = "$1" -a "$(grep -c "" "$0")" = "$1"' "$T/s.txt" "$NV"
+check "compute .csv exits 0" expect_status 0 compute "$MESH" --source 0 --method fmm --output "$T/d.csv"
+check ".csv has a header and one row per vertex" \
+  bash -c 'test "$(head -1 "$0")" = "vertex,distance" -a "$(grep -c "" "$0")" = "$(($1 + 1))"' "$T/d.csv" "$NV"
+check "compute .npy exits 0" expect_status 0 compute "$MESH" --source 0 --method fmm --output "$T/d.npy"
+check ".npy is float64 with the vertex count as shape" python3 - "$T/d.npy" "$T/d.txt" "$NV" <<'PY'
+import ast, struct, sys
+data = open(sys.argv[1], "rb").read()
+assert data[:6] == b"\x93NUMPY", data[:6]
+header_len = struct.unpack("<H", data[8:10])[0]
+header = ast.literal_eval(data[10:10 + header_len].decode("latin1"))
+n = int(sys.argv[3])
+assert header["descr"] == "<f8" and header["shape"] == (n,), header
+values = struct.unpack("<%dd" % n, data[10 + header_len:])
+text = [float(x) for x in open(sys.argv[2])]
+assert all(abs(a - b) <= 1e-12 * max(1, abs(b)) for a, b in zip(values, text))
+PY
+check "compute .ply exits 0" expect_status 0 compute "$MESH" --source 0 --method fmm --output "$T/d.ply"
+check ".ply header declares the vertices, a distance and colours" python3 - "$T/d.ply" "$NV" <<'PY'
+import sys
+data = open(sys.argv[1], "rb").read()
+header = data[:data.index(b"end_header")].decode("ascii")
+assert header.startswith("ply"), header
+assert ("element vertex %s" % sys.argv[2]) in header, header
+assert "distance" in header and "red" in header, header
+PY
+check "a face-point source works" \
+  expect_status 0 compute "$MESH" --source-point 0:0.2,0.3,0.5 --method fmm --output "$T/fp.txt"
+check "--max-distance leaves far vertices at inf" bash -c '
+"$0" compute "$1" --source 0 --method fmm --max-distance 1e-9 --output "$2/near.txt" >/dev/null 2>&1 &&
+grep -q "^inf$" "$2/near.txt"' "$G" "$MESH" "$T"
+
+# --- compute on the holed mesh: open-boundary never above fmm ---
+SRC=${KEPT:-0}
+check "fmm on the holed mesh exits 0" expect_status 0 compute "$T/holed.off" --source "$SRC" \
+  --method fmm --output "$T/hf.txt" --shadow-output "$T/hfs.txt"
+check "open-boundary on the holed mesh exits 0" expect_status 0 compute "$T/holed.off" \
+  --source "$SRC" --method open-boundary --lambda 0.5 --output "$T/ho.txt" --shadow-output "$T/hos.txt"
+check "open-boundary summary reports shadow and corrected counts" \
+  grep -q "^shadow: [0-9]* vertices, corrected: [0-9]*" "$T/out"
+check "holed outputs have one line per vertex" bash -c '
+for f in hf ho hfs hos; do test "$(grep -c "" "$0/$f.txt")" = "$1" || exit 1; done' "$T" "$HNV"
+check "0 <= open-boundary <= fmm, and the holes cast a shadow" python3 - "$T" <<'PY'
+import math, sys
+t = sys.argv[1]
+f = [float(x) for x in open(t + "/hf.txt")]
+o = [float(x) for x in open(t + "/ho.txt")]
+shadow = [int(x) for x in open(t + "/hos.txt")]
+assert len(f) == len(o)
+for a, b in zip(f, o):
+    assert not math.isnan(b) and b >= 0 and b <= a * (1 + 1e-9) + 1e-12, (a, b)
+assert set(shadow) <= {0, 1} and sum(shadow) > 0
+PY
+
+echo "cli_test: $passed passed, $failed failed"
+[ "$failed" -eq 0 ]

@@ -1,0 +1,235 @@
+// Open-boundary fast marching: known answers across holes (plane, sphere, cylinder), the
+// properties every result must have, the closed-mesh identity and error handling.
+#include "core/open_boundary_fmm.h"
+
+#include <cmath>
+#include <numbers>
+
+#include "core/error_metrics.h"
+#include "core/hole_punching.h"
+#include "core/mesh_io.h"
+#include "core/prepared_mesh.h"
+#include "gtest/gtest.h"
+#include "tests/analytic_meshes.h"
+
+namespace geodesic {
+namespace {
+
+using analytic::RemoveFacesWhere;
+using analytic::SubMesh;
+
+struct Fields {
+  DistanceField fmm;
+  OpenBoundaryField open;
+};
+
+Fields SolveBoth(const PreparedMesh& prepared, VertexId source, double lambda = 0.5) {
+  const SurfacePoint s = SurfacePoint::AtVertex(source);
+  absl::StatusOr<DistanceField> fmm = prepared.fast_marching().Compute({&s, 1});
+  EXPECT_TRUE(fmm.ok()) << fmm.status();
+  OpenBoundaryOptions options;
+  options.lambda = lambda;
+  absl::StatusOr<OpenBoundaryField> open = prepared.open_boundary().Compute({&s, 1}, *fmm, options);
+  EXPECT_TRUE(open.ok()) << open.status();
+  return {*std::move(fmm), *std::move(open)};
+}
+
+// Checks D(source) = 0, chord <= D <= D_fmm and no NaN, vertex by vertex.
+void ExpectBoundsHold(const TriangleMesh& mesh, VertexId source, const Fields& f) {
+  EXPECT_EQ(f.open.distance[source], 0.0);
+  for (VertexId v = 0; v < mesh.num_vertices(); ++v) {
+    const double d = f.open.distance[v];
+    ASSERT_FALSE(std::isnan(d)) << v;
+    EXPECT_LE(d, f.fmm.distance[v]) << v;
+    EXPECT_GE(d, Distance(mesh.position(v), mesh.position(source)) * (1 - 1e-12)) << v;
+  }
+}
+
+// Mean relative error of a holed-mesh field against a truth given on the holed vertices.
+double MeanError(std::span<const double> field, const std::vector<double>& truth) {
+  return MeanRelativeError(field, truth).mean;
+}
+
+TEST(OpenBoundaryTest, FlatGridWithHolesApproachesEuclideanDistance) {
+  // Two square holes between the source and most of the grid. The plane is flat, so the
+  // distance on the complete plane is Euclidean.
+  const TriangleMesh grid = analytic::MakeGrid(60, 60, 1.0);
+  absl::StatusOr<SubMesh> holed = RemoveFacesWhere(grid, [](const Vec3& c) {
+    const bool hole_a = std::abs(c.x - 0.35) < 0.08 && std::abs(c.y - 0.4) < 0.12;
+    const bool hole_b = std::hypot(c.x - 0.65, c.y - 0.65) < 0.1;
+    return hole_a || hole_b;
+  });
+  ASSERT_TRUE(holed.ok()) << holed.status();
+  auto prepared = PreparedMesh::Create(std::move(holed->mesh));
+  ASSERT_EQ(prepared->analysis().boundary_loops.size(), 3u);  // outer border + two holes
+  const VertexId source = holed->new_vertex[analytic::GridVertex(60, 6, 8)];
+  std::vector<double> truth(prepared->mesh().num_vertices());
+  for (VertexId v = 0; v < truth.size(); ++v) {
+    truth[v] = Distance(prepared->mesh().position(v), prepared->mesh().position(source));
+  }
+  const Fields f = SolveBoth(*prepared, source);
+  ExpectBoundsHold(prepared->mesh(), source, f);
+  const double e_fmm = MeanError(f.fmm.distance, truth);
+  const double e_open = MeanError(f.open.distance, truth);
+  EXPECT_GT(e_fmm, 2e-3);  // the holes matter
+  EXPECT_LT(e_open, 0.25 * e_fmm);
+  EXPECT_GT(f.open.shadow_count, 0u);
+  EXPECT_GT(f.open.corrected_count, 0u);
+}
+
+TEST(OpenBoundaryTest, SphereWithHolesApproachesTheClosedSphere) {
+  // Two round holes of angular radius 0.35 on the unit icosphere; the reference is plain FMM on
+  // the closed sphere, so only the error the holes cause is measured (E_hole).
+  const TriangleMesh sphere = analytic::MakeIcosphere(5);
+  const Vec3 hole_centres[] = {{1, 0.2, 0}, {-0.3, 1, 0.4}};
+  absl::StatusOr<SubMesh> holed = RemoveFacesWhere(sphere, [&](const Vec3& c) {
+    for (const Vec3& h : hole_centres) {
+      if (std::acos(std::clamp(Dot(c, h) / Norm(c) / Norm(h), -1.0, 1.0)) < 0.35) return true;
+    }
+    return false;
+  });
+  ASSERT_TRUE(holed.ok()) << holed.status();
+  auto prepared = PreparedMesh::Create(std::move(holed->mesh));
+  ASSERT_EQ(prepared->analysis().boundary_loops.size(), 2u);
+  // Source on the far side of the first hole from most of the sphere.
+  VertexId source = 0;
+  double best = -2;
+  for (VertexId v = 0; v < prepared->mesh().num_vertices(); ++v) {
+    const double along = Dot(prepared->mesh().position(v), Vec3{0.8, 0.0, -0.6});
+    if (along > best) best = along, source = v;
+  }
+  const SurfacePoint closed_source = SurfacePoint::AtVertex(holed->original_vertex[source]);
+  absl::StatusOr<DistanceField> closed = ComputeFastMarching(sphere, {&closed_source, 1});
+  ASSERT_TRUE(closed.ok());
+  const SurfacePoint s = SurfacePoint::AtVertex(source);
+  absl::StatusOr<DistanceField> fmm = prepared->fast_marching().Compute({&s, 1});
+  ASSERT_TRUE(fmm.ok());
+  auto e_hole = [&](std::span<const double> field) {
+    return MeanRelativeError(field, closed->distance, holed->original_vertex).mean;
+  };
+  const double e_fmm = e_hole(fmm->distance);
+  EXPECT_GT(e_fmm, 3e-3);  // measured 0.64 %
+  // Measured ratios: default 0.26, normal arc 0.023 (exact on a sphere), boundary rule alone 0.60.
+  const std::pair<PatchModel, double> expected_ratio[] = {
+      {PatchModel::kConservative, 0.35}, {PatchModel::kNormalArc, 0.05}, {PatchModel::kNone, 0.75}};
+  for (auto [model, bound] : expected_ratio) {
+    OpenBoundaryOptions options;
+    options.patch_model = model;
+    absl::StatusOr<OpenBoundaryField> open =
+        prepared->open_boundary().Compute({&s, 1}, *fmm, options);
+    ASSERT_TRUE(open.ok());
+    ExpectBoundsHold(prepared->mesh(), source, {*fmm, *open});
+    EXPECT_LT(e_hole(open->distance), bound * e_fmm) << static_cast<int>(model);
+  }
+}
+
+TEST(OpenBoundaryTest, CylinderWithHoleApproachesUnrolledDistance) {
+  const double radius = 0.5, height = 3.0;
+  const TriangleMesh cylinder = analytic::MakeOpenCylinder(radius, height, 96, 180);
+  absl::StatusOr<SubMesh> holed = RemoveFacesWhere(cylinder, [&](const Vec3& c) {
+    const double angle = std::atan2(c.y, c.x);
+    return std::hypot(radius * angle, c.z - 1.2) < 0.35;  // a disk around angle 0, z = 1.2
+  });
+  ASSERT_TRUE(holed.ok()) << holed.status();
+  auto prepared = PreparedMesh::Create(std::move(holed->mesh));
+  // Source on the line angle = 0 below the hole: the hole hides the strip above it.
+  VertexId source = 0;
+  double best = 1e9;
+  for (VertexId v = 0; v < prepared->mesh().num_vertices(); ++v) {
+    const Vec3 p = prepared->mesh().position(v);
+    const double miss = std::hypot(p.x - radius, p.y, p.z - 0.4);
+    if (miss < best) best = miss, source = v;
+  }
+  auto unrolled = [&](const Vec3& a, const Vec3& b) {
+    double dtheta = std::abs(std::atan2(a.y, a.x) - std::atan2(b.y, b.x));
+    dtheta = std::min(dtheta, 2 * std::numbers::pi - dtheta);
+    return std::hypot(radius * dtheta, a.z - b.z);
+  };
+  const Vec3 s = prepared->mesh().position(source);
+  std::vector<double> truth(prepared->mesh().num_vertices());
+  for (VertexId v = 0; v < truth.size(); ++v) truth[v] = unrolled(prepared->mesh().position(v), s);
+  const Fields f = SolveBoth(*prepared, source);
+  ExpectBoundsHold(prepared->mesh(), source, f);
+  const double e_fmm = MeanError(f.fmm.distance, truth);
+  const double e_open = MeanError(f.open.distance, truth);
+  EXPECT_GT(e_fmm, 2e-3);
+  EXPECT_LT(e_open, 0.35 * e_fmm);
+}
+
+TEST(OpenBoundaryTest, ClosedMeshGivesThePlainFieldBitForBit) {
+  auto sphere = PreparedMesh::Create(analytic::MakeIcosphere(4));
+  const Fields f = SolveBoth(*sphere, 11);
+  EXPECT_EQ(f.open.distance, f.fmm.distance);
+  EXPECT_EQ(f.open.shadow_count, 0u);
+  absl::StatusOr<TriangleMesh> bunny = LoadMesh(GEODESIC_DATA_DIR "/bunny.obj");
+  ASSERT_TRUE(bunny.ok()) << bunny.status();
+  auto prepared = PreparedMesh::Create(*std::move(bunny));
+  for (double lambda : {0.0, 0.5, 1.0}) {
+    const Fields g = SolveBoth(*prepared, 9631, lambda);
+    EXPECT_EQ(g.open.distance, g.fmm.distance);
+  }
+}
+
+TEST(OpenBoundaryTest, PunchedBunnyStaysWithinBoundsForEveryLambda) {
+  absl::StatusOr<TriangleMesh> bunny = LoadMesh(GEODESIC_DATA_DIR "/bunny.obj");
+  ASSERT_TRUE(bunny.ok()) << bunny.status();
+  for (std::uint64_t seed : {1, 2, 3}) {
+    HolePunchOptions punch;
+    punch.num_holes = 3;
+    punch.radius_fraction = 0.08;
+    punch.seed = seed;
+    punch.keep_vertex = 9631;
+    absl::StatusOr<PunchedMesh> holed = PunchHoles(*bunny, punch);
+    ASSERT_TRUE(holed.ok()) << holed.status();
+    auto prepared = PreparedMesh::Create(std::move(holed->mesh));
+    for (double lambda : {0.0, 0.5, 1.0}) {
+      ExpectBoundsHold(prepared->mesh(), *holed->kept_vertex,
+                       SolveBoth(*prepared, *holed->kept_vertex, lambda));
+    }
+  }
+}
+
+TEST(OpenBoundaryTest, ReusedReferenceGivesTheSameField) {
+  const TriangleMesh grid = analytic::MakeGrid(30, 30, 1.0);
+  absl::StatusOr<SubMesh> holed =
+      RemoveFacesWhere(grid, [](const Vec3& c) { return std::hypot(c.x - 0.5, c.y - 0.5) < 0.15; });
+  ASSERT_TRUE(holed.ok());
+  auto prepared = PreparedMesh::Create(std::move(holed->mesh));
+  const SurfacePoint s = SurfacePoint::AtVertex(3);
+  absl::StatusOr<DistanceField> reference = prepared->fast_marching().Compute({&s, 1});
+  ASSERT_TRUE(reference.ok());
+  for (double lambda : {0.0, 0.3, 1.0}) {
+    OpenBoundaryOptions options;
+    options.lambda = lambda;
+    absl::StatusOr<OpenBoundaryField> reused =
+        prepared->open_boundary().Compute({&s, 1}, *reference, options);
+    absl::StatusOr<OpenBoundaryField> fresh = prepared->open_boundary().Compute({&s, 1}, options);
+    ASSERT_TRUE(reused.ok() && fresh.ok());
+    EXPECT_EQ(reused->distance, fresh->distance);
+    EXPECT_EQ(reused->shadow, fresh->shadow);
+  }
+}
+
+TEST(OpenBoundaryTest, RejectsBadParameters) {
+  auto prepared = PreparedMesh::Create(analytic::MakeGrid(6, 6, 1.0));
+  const SurfacePoint s = SurfacePoint::AtVertex(0);
+  absl::StatusOr<DistanceField> reference = prepared->fast_marching().Compute({&s, 1});
+  ASSERT_TRUE(reference.ok());
+  for (double lambda : {-0.1, 1.1, std::nan("")}) {
+    OpenBoundaryOptions options;
+    options.lambda = lambda;
+    absl::Status status = prepared->open_boundary().Compute({&s, 1}, *reference, options).status();
+    EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument) << lambda;
+    EXPECT_NE(status.message().find("lambda"), std::string::npos);
+  }
+  DistanceField wrong_size = *reference;
+  wrong_size.distance.pop_back();
+  EXPECT_EQ(prepared->open_boundary().Compute({&s, 1}, wrong_size).status().code(),
+            absl::StatusCode::kInvalidArgument);
+  const SurfacePoint bad = SurfacePoint::AtVertex(999);
+  EXPECT_EQ(prepared->open_boundary().Compute({&bad, 1}).status().code(),
+            absl::StatusCode::kInvalidArgument);
+}
+
+}  // namespace
+}  // namespace geodesic

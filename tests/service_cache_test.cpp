@@ -1,0 +1,137 @@
+// The server's building blocks without gRPC: content ids, the mesh LRU and the reference cache.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/prepared_mesh.h"
+#include "gtest/gtest.h"
+#include "server/mesh_cache.h"
+#include "server/mesh_id.h"
+#include "server/reference_cache.h"
+#include "tests/analytic_meshes.h"
+
+namespace geodesic::service {
+namespace {
+
+TEST(MeshIdTest, IsContentDerivedAndWellFormed) {
+  const TriangleMesh a = analytic::MakeGrid(4, 4, 1.0);
+  const TriangleMesh b = analytic::MakeGrid(4, 4, 1.0);
+  const TriangleMesh c = analytic::MakeGrid(4, 4, 2.0);  // same connectivity, other positions
+  const TriangleMesh d = analytic::MakeGrid(4, 5, 1.0);
+  const std::string id = ComputeMeshId(a);
+  EXPECT_TRUE(IsWellFormedMeshId(id)) << id;
+  EXPECT_EQ(id, ComputeMeshId(b));
+  EXPECT_NE(id, ComputeMeshId(c));
+  EXPECT_NE(id, ComputeMeshId(d));
+  EXPECT_FALSE(IsWellFormedMeshId(""));
+  EXPECT_FALSE(IsWellFormedMeshId(id.substr(1)));
+  EXPECT_FALSE(IsWellFormedMeshId(std::string(32, 'G')));
+}
+
+std::shared_ptr<const PreparedMesh> Prepared(int n) {
+  return PreparedMesh::Create(analytic::MakeGrid(n, n, 1.0));
+}
+
+TEST(MeshCacheTest, EvictsLeastRecentlyUsedWithinBudget) {
+  const auto a = Prepared(10), b = Prepared(11), c = Prepared(12);
+  const std::size_t budget = a->memory_bytes() + b->memory_bytes() + c->memory_bytes() / 2;
+  MeshCache cache(budget);
+  ASSERT_TRUE(cache.Insert("a", "", a).ok());
+  ASSERT_TRUE(cache.Insert("b", "", b).ok());
+  ASSERT_NE(cache.Find("a"), nullptr);  // a is now the most recent, b the least
+  absl::StatusOr<MeshCache::InsertResult> inserted = cache.Insert("c", "", c);
+  ASSERT_TRUE(inserted.ok()) << inserted.status();
+  EXPECT_TRUE(inserted->inserted);
+  EXPECT_EQ(inserted->evicted_ids, std::vector<std::string>{"b"});
+  EXPECT_EQ(cache.Find("b"), nullptr);
+  EXPECT_NE(cache.Find("a"), nullptr);
+  EXPECT_LE(cache.bytes_used(), budget);
+  EXPECT_EQ(cache.bytes_used(), a->memory_bytes() + c->memory_bytes());
+}
+
+TEST(MeshCacheTest, NeverEvictsAMeshInUse) {
+  const auto a = Prepared(10), b = Prepared(11);
+  MeshCache cache(a->memory_bytes() + b->memory_bytes() / 2);
+  ASSERT_TRUE(cache.Insert("a", "", a).ok());
+  std::shared_ptr<const CachedMesh> in_use = cache.Find("a");  // a running query holds it
+  absl::StatusOr<MeshCache::InsertResult> rejected = cache.Insert("b", "", b);
+  EXPECT_EQ(rejected.status().code(), absl::StatusCode::kResourceExhausted);
+  EXPECT_NE(cache.Find("a"), nullptr);
+  in_use.reset();
+  absl::StatusOr<MeshCache::InsertResult> accepted = cache.Insert("b", "", b);
+  ASSERT_TRUE(accepted.ok()) << accepted.status();
+  EXPECT_EQ(accepted->evicted_ids, std::vector<std::string>{"a"});
+}
+
+TEST(MeshCacheTest, RejectsAMeshLargerThanTheBudgetAndKeepsTheFirstName) {
+  const auto a = Prepared(10);
+  MeshCache small(a->memory_bytes() - 1);
+  EXPECT_EQ(small.Insert("a", "", a).status().code(), absl::StatusCode::kResourceExhausted);
+  EXPECT_EQ(small.size(), 0u);
+
+  MeshCache cache(a->memory_bytes());
+  ASSERT_TRUE(cache.Insert("a", "first", a).ok());
+  absl::StatusOr<MeshCache::InsertResult> again = cache.Insert("a", "second", a);
+  ASSERT_TRUE(again.ok());
+  EXPECT_FALSE(again->inserted);
+  EXPECT_EQ(again->entry->name, "first");
+  EXPECT_EQ(cache.size(), 1u);
+  EXPECT_EQ(cache.bytes_used(), a->memory_bytes());
+  EXPECT_EQ(cache.Erase("a"), a->memory_bytes());
+  EXPECT_EQ(cache.Erase("a"), std::nullopt);
+  EXPECT_EQ(cache.bytes_used(), 0u);
+}
+
+TEST(ReferenceKeyTest, IgnoresSourceOrderAndRepetitionButNotLimitsOrMesh) {
+  const std::vector<SurfacePoint> ab = {SurfacePoint::AtVertex(3),
+                                        SurfacePoint::InFace(2, {0.2, 0.3, 0.5})};
+  const std::vector<SurfacePoint> ba_a = {SurfacePoint::InFace(2, {0.2, 0.3, 0.5}),
+                                          SurfacePoint::AtVertex(3), SurfacePoint::AtVertex(3)};
+  const std::vector<SurfacePoint> other_point = {SurfacePoint::AtVertex(3),
+                                                 SurfacePoint::InFace(2, {0.3, 0.2, 0.5})};
+  EXPECT_EQ(MakeReferenceKey("m", ab, kInfinity), MakeReferenceKey("m", ba_a, kInfinity));
+  EXPECT_NE(MakeReferenceKey("m", ab, kInfinity), MakeReferenceKey("m", other_point, kInfinity));
+  EXPECT_NE(MakeReferenceKey("m", ab, kInfinity), MakeReferenceKey("m", ab, 2.0));
+  EXPECT_NE(MakeReferenceKey("m", ab, kInfinity), MakeReferenceKey("n", ab, kInfinity));
+  // A vertex and a face point with the same index are different sources.
+  EXPECT_NE(MakeReferenceKey("m", std::vector{SurfacePoint::AtVertex(2)}, kInfinity),
+            MakeReferenceKey("m", std::vector{SurfacePoint::InFace(2, {1, 0, 0})}, kInfinity));
+}
+
+std::shared_ptr<const DistanceField> FieldOfSize(std::size_t n) {
+  auto field = std::make_shared<DistanceField>();
+  field->distance.assign(n, 1.0);
+  return field;
+}
+
+TEST(ReferenceFieldCacheTest, CountsHitsAndEvictsWithinItsBudget) {
+  const std::size_t one = ReferenceFieldCache::FieldBytes(*FieldOfSize(1000));
+  ReferenceFieldCache cache(2 * one + one / 2);
+  const auto key = [](const char* mesh, VertexId v) {
+    return MakeReferenceKey(mesh, std::vector{SurfacePoint::AtVertex(v)}, kInfinity);
+  };
+  EXPECT_EQ(cache.Find(key("m", 0)), nullptr);
+  cache.Insert(key("m", 0), FieldOfSize(1000));
+  cache.Insert(key("m", 1), FieldOfSize(1000));
+  EXPECT_NE(cache.Find(key("m", 0)), nullptr);  // 1 is now the least recent
+  cache.Insert(key("n", 2), FieldOfSize(1000));
+  EXPECT_EQ(cache.Find(key("m", 1)), nullptr);
+  EXPECT_NE(cache.Find(key("m", 0)), nullptr);
+  ReferenceCacheStats stats = cache.stats();
+  EXPECT_EQ(stats.hits, 2u);
+  EXPECT_EQ(stats.misses, 2u);
+  EXPECT_EQ(stats.entries, 2u);
+  EXPECT_LE(stats.bytes_used, stats.budget_bytes);
+
+  cache.EraseMesh("m");
+  EXPECT_EQ(cache.Find(key("m", 0)), nullptr);
+  EXPECT_NE(cache.Find(key("n", 2)), nullptr);
+  EXPECT_EQ(cache.stats().entries, 1u);
+
+  cache.Insert(key("n", 3), FieldOfSize(100000));  // larger than the whole budget: not stored
+  EXPECT_EQ(cache.Find(key("n", 3)), nullptr);
+  EXPECT_NE(cache.Find(key("n", 2)), nullptr);
+}
+
+}  // namespace
+}  // namespace geodesic::service

@@ -1,0 +1,191 @@
+// The service at scale: a mesh of more than a million vertices uploads and streams back, eight
+// concurrent clients get correct results, and cancelled or timed-out queries stop promptly.
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "client/geodesic_client.h"
+#include "core/prepared_mesh.h"
+#include "gtest/gtest.h"
+#include "server/geodesic_server.h"
+#include "tests/analytic_meshes.h"
+#include "tests/service_test_fixture.h"
+
+namespace geodesic::service {
+namespace {
+
+using client::GeodesicClient;
+using client::RemoteDistanceRequest;
+using client::RemoteDistanceResult;
+using test_support::BitwiseEqual;
+using test_support::ConnectTo;
+using test_support::LocalCompute;
+using test_support::MakeHoledGrid;
+using test_support::StartTestServer;
+using Clock = std::chrono::steady_clock;
+
+double SecondsSince(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+TEST(ServiceScaleTest, AMillionVertexMeshUploadsAndStreamsBack) {
+  std::unique_ptr<GeodesicServer> server = StartTestServer();
+  ASSERT_NE(server, nullptr);
+  std::unique_ptr<GeodesicClient> client = ConnectTo(*server);
+  std::shared_ptr<const PreparedMesh> local =
+      PreparedMesh::Create(analytic::MakeGrid(1000, 1000, 1.0));
+  ASSERT_GE(local->mesh().num_vertices(), 1'000'000u);
+
+  const Clock::time_point start = Clock::now();
+  absl::StatusOr<v1::MeshInfo> info = client->UploadMesh(local->mesh());
+  const double upload_s = SecondsSince(start);
+  ASSERT_TRUE(info.ok()) << info.status();
+  std::printf("upload of %zu vertices: %.2f s\n", local->mesh().num_vertices(), upload_s);
+  EXPECT_EQ(info->num_vertices(), local->mesh().num_vertices());
+  EXPECT_EQ(info->num_faces(), local->mesh().num_faces());
+  EXPECT_EQ(info->boundary_loops_size(), 1);
+
+  RemoteDistanceRequest request;
+  request.mesh_id = info->mesh_id();
+  request.method = DistanceMethod::kFastMarching;
+  request.sources = {SurfacePoint::AtVertex(500 * 1001 + 500)};
+  request.return_shadow = true;
+  absl::StatusOr<RemoteDistanceResult> remote = client->ComputeDistance(request);
+  ASSERT_TRUE(remote.ok()) << remote.status();
+  std::printf("remote fmm: compute %.0f ms\n", remote->compute_ms);
+  EXPECT_EQ(remote->shadow.size(), local->mesh().num_vertices());
+  EXPECT_TRUE(BitwiseEqual(remote->distance, LocalCompute(*local, request).distance));
+}
+
+TEST(ServiceScaleTest, EightConcurrentClientsGetCorrectResults) {
+  ServerOptions options;
+  options.workers = 2;
+  std::unique_ptr<GeodesicServer> server = StartTestServer(options);
+  ASSERT_NE(server, nullptr);
+  std::shared_ptr<const PreparedMesh> local = PreparedMesh::Create(MakeHoledGrid(100));
+  std::string mesh_id;
+  {
+    absl::StatusOr<v1::MeshInfo> info = ConnectTo(*server)->UploadMesh(local->mesh());
+    ASSERT_TRUE(info.ok()) << info.status();
+    mesh_id = info->mesh_id();
+  }
+
+  constexpr int kClients = 8;
+  constexpr int kRequestsPerClient = 4;
+  std::vector<RemoteDistanceRequest> requests;
+  std::vector<std::vector<double>> expected;
+  for (int i = 0; i < kClients * kRequestsPerClient; ++i) {
+    RemoteDistanceRequest request;
+    request.mesh_id = mesh_id;
+    request.method = i % 3 == 0 ? DistanceMethod::kFastMarching : DistanceMethod::kOpenBoundary;
+    request.lambda = 0.2 * (i % 5);
+    // A few sources repeat across clients, so some requests share cached reference fields.
+    request.sources = {SurfacePoint::AtVertex(static_cast<VertexId>((i % 11) * 731 % 9000))};
+    requests.push_back(request);
+    expected.push_back(LocalCompute(*local, request).distance);
+  }
+
+  std::atomic<int> correct{0};
+  std::vector<std::string> failures(kClients);
+  std::vector<std::thread> threads;
+  for (int c = 0; c < kClients; ++c) {
+    threads.emplace_back([&, c] {
+      std::unique_ptr<GeodesicClient> client = ConnectTo(*server);  // its own channel
+      for (int k = 0; k < kRequestsPerClient; ++k) {
+        const int i = c * kRequestsPerClient + k;
+        absl::StatusOr<RemoteDistanceResult> result = client->ComputeDistance(requests[i]);
+        if (!result.ok()) {
+          failures[c] += std::string(result.status().message()) + "; ";
+        } else if (!BitwiseEqual(result->distance, expected[i])) {
+          failures[c] += "request " + std::to_string(i) + " differs; ";
+        } else {
+          ++correct;
+        }
+      }
+    });
+  }
+  for (std::thread& t : threads) t.join();
+  for (int c = 0; c < kClients; ++c) EXPECT_EQ(failures[c], "") << "client " << c;
+  EXPECT_EQ(correct.load(), kClients * kRequestsPerClient);
+  EXPECT_EQ(server->stats().computes, static_cast<std::uint64_t>(kClients * kRequestsPerClient));
+  EXPECT_GT(server->stats().reference_cache.hits, 0u);
+}
+
+// A query on a large mesh is stopped by the client (cancel) and by its deadline; the worker
+// must be free again long before the full computation would have ended.
+class ServiceStopTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ServerOptions options;
+    options.workers = 1;
+    server_ = StartTestServer(options);
+    ASSERT_NE(server_, nullptr);
+    client_ = ConnectTo(*server_);
+    absl::StatusOr<v1::MeshInfo> info = client_->UploadMesh(MakeHoledGrid(700));
+    ASSERT_TRUE(info.ok()) << info.status();
+    request_.mesh_id = info->mesh_id();
+    request_.method = DistanceMethod::kOpenBoundary;
+    // How long a full computation takes here (the reference cache is keyed by sources, so
+    // each query below uses its own source and marches from scratch).
+    request_.sources = {SurfacePoint::AtVertex(0)};
+    absl::StatusOr<RemoteDistanceResult> full = client_->ComputeDistance(request_);
+    ASSERT_TRUE(full.ok()) << full.status();
+    full_ms_ = full->compute_ms;
+    std::printf("full open-boundary computation: %.0f ms\n", full_ms_);
+    ASSERT_GT(full_ms_, 200) << "the mesh is too small to observe a prompt stop";
+  }
+
+  // Milliseconds from `since` until no task is queued or running on the workers.
+  double MillisecondsUntilIdle(Clock::time_point since) {
+    while (server_->tasks_in_flight() != 0) {
+      std::this_thread::sleep_for(std::chrono::microseconds(200));
+    }
+    return 1000 * SecondsSince(since);
+  }
+
+  std::unique_ptr<GeodesicServer> server_;
+  std::unique_ptr<GeodesicClient> client_;
+  RemoteDistanceRequest request_;
+  double full_ms_ = 0;
+};
+
+TEST_F(ServiceStopTest, ACancelledQueryStopsPromptly) {
+  request_.sources = {SurfacePoint::AtVertex(1)};
+  client::CallCanceller canceller;
+  client::CallOptions call;
+  call.canceller = &canceller;
+  Clock::time_point cancelled_at;
+  std::thread cancel_soon([&] {
+    while (server_->tasks_in_flight() == 0) std::this_thread::yield();
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));  // well into the march
+    cancelled_at = Clock::now();
+    canceller.Cancel();
+  });
+  const absl::Status status = client_->ComputeDistance(request_, call).status();
+  cancel_soon.join();
+  EXPECT_EQ(status.code(), absl::StatusCode::kCancelled) << status;
+  const double stop_ms = MillisecondsUntilIdle(cancelled_at);
+  std::printf("worker free %.1f ms after the cancel (full run %.0f ms)\n", stop_ms, full_ms_);
+  EXPECT_LT(stop_ms, full_ms_ / 4);
+  EXPECT_EQ(server_->stats().reference_cache.entries, 1u);  // nothing partial was cached
+}
+
+TEST_F(ServiceStopTest, AnExpiredDeadlineStopsTheQuery) {
+  request_.sources = {SurfacePoint::AtVertex(2)};
+  client::CallOptions call;
+  call.timeout = absl::Milliseconds(30);
+  const Clock::time_point start = Clock::now();
+  const absl::Status status = client_->ComputeDistance(request_, call).status();
+  EXPECT_EQ(status.code(), absl::StatusCode::kDeadlineExceeded) << status;
+  const double idle_ms = MillisecondsUntilIdle(start);
+  std::printf("worker free %.1f ms after the call started, deadline 30 ms (full run %.0f ms)\n",
+              idle_ms, full_ms_);
+  EXPECT_LT(idle_ms, 30 + full_ms_ / 4);
+}
+
+}  // namespace
+}  // namespace geodesic::service

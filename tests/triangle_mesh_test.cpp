@@ -1,0 +1,194 @@
+#include "core/triangle_mesh.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "tests/analytic_meshes.h"
+
+namespace geodesic {
+namespace {
+
+using ::testing::AllOf;
+using ::testing::HasSubstr;
+
+std::string MessageOf(const absl::StatusOr<TriangleMesh>& mesh) {
+  return std::string(mesh.status().message());
+}
+
+// A unit square split into two triangles, plus whatever the test appends.
+std::vector<Vec3> SquarePositions() { return {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}}; }
+std::vector<Triangle> SquareTriangles() { return {{0, 1, 2}, {0, 2, 3}}; }
+
+TEST(TriangleMeshCreateTest, AcceptsASquare) {
+  absl::StatusOr<TriangleMesh> mesh = TriangleMesh::Create(SquarePositions(), SquareTriangles());
+  ASSERT_TRUE(mesh.ok()) << mesh.status();
+  EXPECT_EQ(mesh->num_vertices(), 4u);
+  EXPECT_EQ(mesh->num_faces(), 2u);
+  EXPECT_EQ(mesh->num_edges(), 5u);
+  EXPECT_TRUE(mesh->has_boundary());
+  // The diagonal: corner 2 of face 0 runs 2 -> 0, corner 0 of face 1 runs 0 -> 2.
+  EXPECT_EQ(mesh->opposite(TriangleMesh::halfedge(0, 2)), TriangleMesh::halfedge(1, 0));
+  EXPECT_EQ(mesh->opposite(TriangleMesh::halfedge(1, 0)), TriangleMesh::halfedge(0, 2));
+  EXPECT_EQ(mesh->opposite(TriangleMesh::halfedge(0, 0)), kInvalidIndex);
+  EXPECT_DOUBLE_EQ(mesh->edge_length(TriangleMesh::halfedge(0, 2)), std::sqrt(2.0));
+  EXPECT_DOUBLE_EQ(mesh->edge_length(TriangleMesh::halfedge(0, 0)), 1.0);
+  EXPECT_EQ(mesh->vertex_corners(0).size(), 2u);
+  EXPECT_EQ(mesh->vertex_corners(1).size(), 1u);
+  for (VertexId v = 0; v < 4; ++v) EXPECT_TRUE(mesh->is_boundary_vertex(v)) << v;
+  EXPECT_GT(mesh->memory_bytes(), 0u);
+}
+
+TEST(TriangleMeshCreateTest, ClosedSphereHasNoBoundary) {
+  const TriangleMesh sphere = analytic::MakeIcosphere(1);
+  EXPECT_FALSE(sphere.has_boundary());
+  EXPECT_EQ(sphere.num_vertices(), 42u);
+  EXPECT_EQ(sphere.num_faces(), 80u);
+  EXPECT_EQ(sphere.num_edges(), 120u);
+  for (HalfedgeId h = 0; h < 3 * sphere.num_faces(); ++h) {
+    const HalfedgeId o = sphere.opposite(h);
+    ASSERT_NE(o, kInvalidIndex) << h;
+    EXPECT_EQ(sphere.opposite(o), h);
+    EXPECT_DOUBLE_EQ(sphere.edge_length(o), sphere.edge_length(h));
+  }
+}
+
+TEST(TriangleMeshCreateTest, RejectsNoVertices) {
+  absl::StatusOr<TriangleMesh> mesh = TriangleMesh::Create({}, {});
+  EXPECT_EQ(mesh.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(MessageOf(mesh), HasSubstr("no vertices"));
+}
+
+TEST(TriangleMeshCreateTest, RejectsNoFaces) {
+  absl::StatusOr<TriangleMesh> mesh = TriangleMesh::Create(SquarePositions(), {});
+  EXPECT_EQ(mesh.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(MessageOf(mesh), HasSubstr("no faces"));
+}
+
+TEST(TriangleMeshCreateTest, RejectsNanCoordinateNamingTheVertex) {
+  std::vector<Vec3> positions = SquarePositions();
+  positions[2].y = std::numeric_limits<double>::quiet_NaN();
+  absl::StatusOr<TriangleMesh> mesh = TriangleMesh::Create(positions, SquareTriangles());
+  EXPECT_EQ(mesh.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(MessageOf(mesh), AllOf(HasSubstr("vertex 2"), HasSubstr("non-finite")));
+}
+
+TEST(TriangleMeshCreateTest, RejectsInfiniteCoordinateNamingTheVertex) {
+  std::vector<Vec3> positions = SquarePositions();
+  positions[3].z = -std::numeric_limits<double>::infinity();
+  absl::StatusOr<TriangleMesh> mesh = TriangleMesh::Create(positions, SquareTriangles());
+  EXPECT_EQ(mesh.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(MessageOf(mesh), AllOf(HasSubstr("vertex 3"), HasSubstr("non-finite")));
+}
+
+TEST(TriangleMeshCreateTest, RejectsIndexOutOfRangeNamingFaceAndVertex) {
+  std::vector<Triangle> triangles = SquareTriangles();
+  triangles[1] = {0, 2, 7};
+  absl::StatusOr<TriangleMesh> mesh = TriangleMesh::Create(SquarePositions(), triangles);
+  EXPECT_EQ(mesh.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(MessageOf(mesh),
+              AllOf(HasSubstr("face 1"), HasSubstr("vertex 7"), HasSubstr("4 vertices")));
+}
+
+TEST(TriangleMeshCreateTest, RejectsFaceRepeatingAVertex) {
+  std::vector<Triangle> triangles = SquareTriangles();
+  triangles.push_back({1, 3, 1});
+  absl::StatusOr<TriangleMesh> mesh = TriangleMesh::Create(SquarePositions(), triangles);
+  EXPECT_EQ(mesh.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(MessageOf(mesh), AllOf(HasSubstr("face 2"), HasSubstr("repeats")));
+}
+
+TEST(TriangleMeshCreateTest, RejectsZeroAreaFace) {
+  std::vector<Vec3> positions = SquarePositions();
+  positions.push_back({2, 0, 0});  // 4, on the line through 0 and 1
+  std::vector<Triangle> triangles = SquareTriangles();
+  triangles.push_back({0, 1, 4});
+  absl::StatusOr<TriangleMesh> mesh = TriangleMesh::Create(positions, triangles);
+  EXPECT_EQ(mesh.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(MessageOf(mesh), AllOf(HasSubstr("face 2"), HasSubstr("zero area")));
+}
+
+TEST(TriangleMeshCreateTest, RejectsFaceOnCoincidentPositions) {
+  std::vector<Vec3> positions = SquarePositions();
+  positions.push_back({1, 1, 0});  // 4, at the same place as vertex 2
+  std::vector<Triangle> triangles = {{0, 1, 2}, {0, 2, 3}, {1, 2, 4}};
+  absl::StatusOr<TriangleMesh> mesh = TriangleMesh::Create(positions, triangles);
+  EXPECT_EQ(mesh.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(MessageOf(mesh), AllOf(HasSubstr("face 2"), HasSubstr("zero area")));
+}
+
+TEST(TriangleMeshCreateTest, RejectsDuplicateFaceEvenWithOtherOrientation) {
+  std::vector<Triangle> triangles = SquareTriangles();
+  triangles.push_back({2, 1, 0});
+  absl::StatusOr<TriangleMesh> mesh = TriangleMesh::Create(SquarePositions(), triangles);
+  EXPECT_EQ(mesh.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(MessageOf(mesh), AllOf(HasSubstr("face 2"), HasSubstr("duplicates face 0")));
+}
+
+TEST(TriangleMeshCreateTest, RejectsNonManifoldEdge) {
+  // Three triangles hinged on the edge 0-1.
+  const std::vector<Vec3> positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}};
+  const std::vector<Triangle> triangles = {{0, 1, 2}, {1, 0, 3}, {0, 1, 4}};
+  absl::StatusOr<TriangleMesh> mesh = TriangleMesh::Create(positions, triangles);
+  EXPECT_EQ(mesh.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(MessageOf(mesh), AllOf(HasSubstr("edge (0, 1)"), HasSubstr("non-manifold")));
+}
+
+TEST(TriangleMeshCreateTest, RejectsNonManifoldVertexWithTwoFans) {
+  // Two triangles that touch only at vertex 2 (a bow tie).
+  const std::vector<Vec3> positions = {{-1, -1, 0}, {-1, 1, 0}, {0, 0, 0}, {1, -1, 0}, {1, 1, 0}};
+  const std::vector<Triangle> triangles = {{0, 2, 1}, {2, 3, 4}};
+  absl::StatusOr<TriangleMesh> mesh = TriangleMesh::Create(positions, triangles);
+  EXPECT_EQ(mesh.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(MessageOf(mesh), AllOf(HasSubstr("vertex 2"), HasSubstr("non-manifold")));
+}
+
+TEST(TriangleMeshCreateTest, RejectsTwoClosedFansSharingAVertex) {
+  // Two tetrahedra glued at one apex: every edge is manifold, the apex is not.
+  std::vector<Vec3> positions = {{0, 0, 0},  {1, 0, 1},   {-1, 0, 1}, {0, 1, 1},
+                                 {1, 0, -1}, {-1, 0, -1}, {0, 1, -1}};
+  std::vector<Triangle> triangles = {{0, 1, 2}, {0, 2, 3}, {0, 3, 1}, {1, 3, 2},
+                                     {0, 5, 4}, {0, 6, 5}, {0, 4, 6}, {4, 5, 6}};
+  absl::StatusOr<TriangleMesh> mesh = TriangleMesh::Create(positions, triangles);
+  EXPECT_EQ(mesh.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(MessageOf(mesh), AllOf(HasSubstr("vertex 0"), HasSubstr("non-manifold")));
+}
+
+TEST(TriangleMeshCreateTest, AllowsIsolatedVertices) {
+  std::vector<Vec3> positions = SquarePositions();
+  positions.push_back({5, 5, 5});
+  absl::StatusOr<TriangleMesh> mesh = TriangleMesh::Create(positions, SquareTriangles());
+  ASSERT_TRUE(mesh.ok()) << mesh.status();
+  EXPECT_EQ(mesh->num_vertices(), 5u);
+  EXPECT_TRUE(mesh->vertex_corners(4).empty());
+  EXPECT_FALSE(mesh->is_boundary_vertex(4));
+}
+
+TEST(TriangleMeshCreateTest, AllowsSeveralComponents) {
+  std::vector<Vec3> positions = SquarePositions();
+  std::vector<Triangle> triangles = SquareTriangles();
+  for (const Vec3& p : SquarePositions()) positions.push_back(p + Vec3{3, 0, 0});
+  triangles.push_back({4, 5, 6});
+  triangles.push_back({4, 6, 7});
+  absl::StatusOr<TriangleMesh> mesh = TriangleMesh::Create(positions, triangles);
+  ASSERT_TRUE(mesh.ok()) << mesh.status();
+  EXPECT_EQ(mesh->num_faces(), 4u);
+  EXPECT_EQ(mesh->num_edges(), 10u);
+}
+
+TEST(TriangleMeshCreateTest, AllowsInconsistentOrientation) {
+  std::vector<Triangle> triangles = {{0, 1, 2}, {0, 3, 2}};  // second face flipped
+  absl::StatusOr<TriangleMesh> mesh = TriangleMesh::Create(SquarePositions(), triangles);
+  ASSERT_TRUE(mesh.ok()) << mesh.status();
+  EXPECT_EQ(mesh->num_edges(), 5u);
+  const HalfedgeId diagonal = TriangleMesh::halfedge(0, 2);  // 2 -> 0
+  ASSERT_NE(mesh->opposite(diagonal), kInvalidIndex);
+  EXPECT_EQ(TriangleMesh::face_of(mesh->opposite(diagonal)), 1u);
+}
+
+}  // namespace
+}  // namespace geodesic
