@@ -1,0 +1,541 @@
+// The commands that work on local files: info, compute, punch.
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/strings/ascii.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
+#include "absl/strings/str_split.h"
+#include "client/cli/arguments.h"
+#include "client/cli/commands.h"
+#include "client/cli/progress.h"
+#include "core/boundary_analysis.h"
+#include "core/fast_marching.h"
+#include "core/field_io.h"
+#include "core/hole_punching.h"
+#include "core/mesh_io.h"
+#include "core/prepared_mesh.h"
+#include "core/surface_point.h"
+
+namespace geodesic::cli {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double MillisecondsSince(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+// Parses the command line; returns an exit status when the command must stop here (help shown
+// or a usage error reported), nothing when it should run.
+std::optional<int> ParseOrExit(ArgumentParser& parser, absl::string_view command,
+                               std::span<const std::string> args) {
+  absl::StatusOr<ArgumentParser::Outcome> outcome = parser.Parse(args);
+  if (!outcome.ok()) return ReportUsageError(command, outcome.status(), parser.UsageLine());
+  if (*outcome == ArgumentParser::Outcome::kHelpRequested) return kExitSuccess;
+  return std::nullopt;
+}
+
+absl::StatusOr<TriangleMesh> LoadWithProgress(const std::string& path) {
+  ProgressLine progress(absl::StrCat("loading mesh ", path));
+  return LoadMesh(path);
+}
+
+std::string LowerCaseExtension(const std::string& path) {
+  std::string extension = std::filesystem::path(path).extension().string();
+  if (!extension.empty()) extension.erase(0, 1);  // the dot
+  return absl::AsciiStrToLower(extension);
+}
+
+// ------------------------------------------------------------------------------------- info --
+
+constexpr absl::string_view kInfo = "geodesic info";
+
+// A JSON string literal.
+std::string JsonString(absl::string_view text) {
+  std::string out = "\"";
+  for (const char c : text) {
+    switch (c) {
+      case '"':
+        out += "\\\"";
+        break;
+      case '\\':
+        out += "\\\\";
+        break;
+      case '\n':
+        out += "\\n";
+        break;
+      case '\t':
+        out += "\\t";
+        break;
+      case '\r':
+        out += "\\r";
+        break;
+      default:
+        if (static_cast<unsigned char>(c) < 0x20) {
+          absl::StrAppendFormat(&out, "\\u%04x", static_cast<int>(c));
+        } else {
+          out += c;
+        }
+    }
+  }
+  return out + "\"";
+}
+
+// A JSON number with full precision; JSON has no infinity or NaN, so those become null.
+std::string JsonNumber(double value) {
+  return std::isfinite(value) ? absl::StrFormat("%.17g", value) : "null";
+}
+
+std::string JsonVec3(const Vec3& v) {
+  return absl::StrCat("[", JsonNumber(v.x), ", ", JsonNumber(v.y), ", ", JsonNumber(v.z), "]");
+}
+
+void PrintAnalysisJson(const std::string& path, const MeshAnalysis& a) {
+  std::string out = "{\n";
+  absl::StrAppend(&out, "  \"mesh\": ", JsonString(path), ",\n");
+  absl::StrAppend(&out, "  \"num_vertices\": ", a.num_vertices, ",\n");
+  absl::StrAppend(&out, "  \"num_faces\": ", a.num_faces, ",\n");
+  absl::StrAppend(&out, "  \"num_edges\": ", a.num_edges, ",\n");
+  absl::StrAppend(&out, "  \"num_isolated_vertices\": ", a.num_isolated_vertices, ",\n");
+  absl::StrAppend(&out, "  \"num_components\": ", a.num_components, ",\n");
+  absl::StrAppend(&out, "  \"euler_characteristic\": ", a.euler_characteristic, ",\n");
+  absl::StrAppend(&out, "  \"genus\": ", a.genus, ",\n");
+  absl::StrAppend(&out, "  \"watertight\": ", a.watertight ? "true" : "false", ",\n");
+  absl::StrAppend(&out, "  \"num_boundary_loops\": ", a.boundary_loops.size(), ",\n");
+  absl::StrAppend(&out, "  \"boundary_loops\": [");
+  for (std::size_t i = 0; i < a.boundary_loops.size(); ++i) {
+    absl::StrAppend(&out, i == 0 ? "\n" : ",\n",
+                    "    {\"num_vertices\": ", a.boundary_loops[i].vertices.size(),
+                    ", \"perimeter\": ", JsonNumber(a.boundary_loops[i].perimeter), "}");
+  }
+  absl::StrAppend(&out, a.boundary_loops.empty() ? "],\n" : "\n  ],\n");
+  absl::StrAppend(&out, "  \"bounding_box\": {\"min\": ", JsonVec3(a.bounding_box.min),
+                  ", \"max\": ", JsonVec3(a.bounding_box.max),
+                  ", \"diagonal\": ", JsonNumber(a.bounding_box.diagonal()), "},\n");
+  absl::StrAppend(&out, "  \"mean_edge_length\": ", JsonNumber(a.mean_edge_length), ",\n");
+  absl::StrAppend(&out, "  \"total_area\": ", JsonNumber(a.total_area), "\n");
+  out += "}\n";
+  std::cout << out;
+}
+
+void PrintAnalysisText(const std::string& path, const MeshAnalysis& a) {
+  // A scanned mesh can have thousands of small holes; the text view lists the largest ones.
+  constexpr std::size_t kLoopsListed = 20;
+  const auto& box = a.bounding_box;
+  std::string out;
+  absl::StrAppendFormat(&out, "mesh: %s\n", path);
+  absl::StrAppendFormat(&out, "vertices: %d (%d isolated)\n", a.num_vertices,
+                        a.num_isolated_vertices);
+  absl::StrAppendFormat(&out, "faces: %d\n", a.num_faces);
+  absl::StrAppendFormat(&out, "edges: %d\n", a.num_edges);
+  absl::StrAppendFormat(&out, "components: %d\n", a.num_components);
+  absl::StrAppendFormat(&out, "euler characteristic: %d\n", a.euler_characteristic);
+  absl::StrAppendFormat(&out, "genus: %d\n", a.genus);
+  absl::StrAppendFormat(&out, "watertight: %s\n", a.watertight ? "yes" : "no");
+  absl::StrAppendFormat(&out, "boundary loops: %d\n", a.boundary_loops.size());
+  for (std::size_t i = 0; i < a.boundary_loops.size() && i < kLoopsListed; ++i) {
+    absl::StrAppendFormat(&out, "  loop %d: %d vertices, perimeter %.6g\n", i,
+                          a.boundary_loops[i].vertices.size(), a.boundary_loops[i].perimeter);
+  }
+  if (a.boundary_loops.size() > kLoopsListed) {
+    absl::StrAppendFormat(&out, "  ... %d more (see --json)\n",
+                          a.boundary_loops.size() - kLoopsListed);
+  }
+  absl::StrAppendFormat(
+      &out, "bounding box: (%.6g, %.6g, %.6g) - (%.6g, %.6g, %.6g), diagonal %.6g\n", box.min.x,
+      box.min.y, box.min.z, box.max.x, box.max.y, box.max.z, box.diagonal());
+  absl::StrAppendFormat(&out, "mean edge length: %.6g\n", a.mean_edge_length);
+  absl::StrAppendFormat(&out, "total area: %.6g\n", a.total_area);
+  std::cout << out;
+}
+
+int RunInfo(const GlobalOptions&, std::span<const std::string> args) {
+  std::string mesh_path;
+  bool json = false;
+  ArgumentParser parser(
+      std::string(kInfo), "MESH [--json]",
+      "Prints what the mesh is made of: counts, components, Euler characteristic\n"
+      "and genus, whether it is watertight, its boundary loops (holes) with\n"
+      "their vertex counts and perimeters, bounding box, mean edge length and\n"
+      "surface area.");
+  parser.AddPositional("MESH", "mesh file (.obj, .off, .ply or .stl)", &mesh_path);
+  parser.AddSwitch("--json", "print one JSON object instead of text", &json);
+  if (std::optional<int> exit = ParseOrExit(parser, kInfo, args)) return *exit;
+
+  absl::StatusOr<TriangleMesh> mesh = LoadWithProgress(mesh_path);
+  if (!mesh.ok()) return ReportFailure(kInfo, mesh.status());
+  MeshAnalysis analysis;
+  {
+    ProgressLine progress("analysing mesh");
+    analysis = AnalyzeMesh(*mesh);
+  }
+  if (json) {
+    PrintAnalysisJson(mesh_path, analysis);
+  } else {
+    PrintAnalysisText(mesh_path, analysis);
+  }
+  return kExitSuccess;
+}
+
+// ---------------------------------------------------------------------------------- compute --
+
+constexpr absl::string_view kCompute = "geodesic compute";
+
+// "F:b0,b1,b2" -> a face point (validated against the mesh later).
+absl::StatusOr<SurfacePoint> ParseFacePoint(absl::string_view text) {
+  const std::vector<absl::string_view> face_and_weights = absl::StrSplit(text, ':');
+  const absl::Status syntax = absl::InvalidArgumentError(
+      absl::StrCat("'", text,
+                   "' is not FACE:B0,B1,B2 (a face index and three barycentric "
+                   "coordinates)"));
+  if (face_and_weights.size() != 2) return syntax;
+  absl::StatusOr<std::uint64_t> face = ParseUint64(face_and_weights[0]);
+  const std::vector<absl::string_view> weights = absl::StrSplit(face_and_weights[1], ',');
+  if (!face.ok() || weights.size() != 3) return syntax;
+  std::array<double, 3> barycentric;
+  for (int k = 0; k < 3; ++k) {
+    absl::StatusOr<double> w = ParseDouble(weights[k]);
+    if (!w.ok()) return syntax;
+    barycentric[k] = *w;
+  }
+  if (*face > kInvalidIndex - 1) {
+    return absl::InvalidArgumentError(absl::StrCat("face ", *face, " is out of range"));
+  }
+  return SurfacePoint::InFace(static_cast<FaceId>(*face), barycentric);
+}
+
+std::string DescribeSources(const std::vector<std::uint64_t>& vertices,
+                            const std::vector<std::string>& face_points) {
+  constexpr std::size_t kListed = 8;
+  std::vector<std::string> parts;
+  for (std::uint64_t v : vertices) parts.push_back(absl::StrCat("vertex ", v));
+  for (const std::string& p : face_points) parts.push_back(absl::StrCat("face point ", p));
+  const std::size_t total = parts.size();
+  if (total > kListed) {
+    parts.resize(kListed);
+    parts.push_back(absl::StrCat("... ", total - kListed, " more"));
+  }
+  return absl::StrCat(total, " (", absl::StrJoin(parts, ", "), ")");
+}
+
+int RunCompute(const GlobalOptions&, std::span<const std::string> args) {
+  std::string mesh_path, method_name, output_path, shadow_path;
+  std::vector<std::uint64_t> source_vertices;
+  std::vector<std::string> face_point_texts;
+  std::vector<SurfacePoint> sources;
+  double lambda = 0.5;
+  double max_distance = kInfinity;
+
+  ArgumentParser parser(
+      std::string(kCompute),
+      "MESH --source V [--source V ...] [--source-point F:b0,b1,b2]\n"
+      "       --method fmm|open-boundary [--lambda L] [--max-distance D] --output FILE\n"
+      "       [--shadow-output FILE]",
+      "Computes the geodesic distance from the sources to every vertex and writes it to FILE,\n"
+      "in the format its extension names:\n"
+      "  .txt  one value per line in vertex order, 'inf' where unreached\n"
+      "  .csv  header 'vertex,distance', then one 'vertex,value' row per vertex\n"
+      "  .npy  NumPy float64 array of shape (num_vertices,)\n"
+      "  .ply  the mesh with a per-vertex 'distance' property and colours\n"
+      "Methods: 'fmm' is plain fast marching, whose paths bend around holes; 'open-boundary'\n"
+      "propagates distance across holes (the shadow region behind them is re-marched).\n"
+      "--shadow-output writes one 0/1 per vertex: the shadow region re-marched by\n"
+      "open-boundary; for fmm, the reference field's boundary shadow (the vertices whose\n"
+      "value came through a restart at a boundary vertex), all zeros on a closed mesh.\n"
+      "At least one source is needed (--source or --source-point).");
+  parser.AddPositional("MESH", "mesh file (.obj, .off, .ply or .stl)", &mesh_path);
+  parser.AddFlag(
+      "--source", "V", "source vertex index",
+      [&](absl::string_view text) {
+        absl::StatusOr<std::uint64_t> v = ParseUint64(text);
+        if (!v.ok()) return v.status();
+        source_vertices.push_back(*v);
+        return absl::OkStatus();
+      },
+      /*required=*/false, /*repeatable=*/true);
+  parser.AddFlag(
+      "--source-point", "F:b0,b1,b2", "source inside face F with barycentric coordinates b0,b1,b2",
+      [&](absl::string_view text) {
+        absl::StatusOr<SurfacePoint> point = ParseFacePoint(text);
+        if (!point.ok()) return point.status();
+        face_point_texts.emplace_back(text);
+        sources.push_back(*point);
+        return absl::OkStatus();
+      },
+      /*required=*/false, /*repeatable=*/true);
+  parser.AddString("--method", "fmm|open-boundary", "distance method", &method_name,
+                   /*required=*/true);
+  parser.AddDouble("--lambda", "L",
+                   "open-boundary: weight of the reference field in the queue priority, in [0, 1] "
+                   "(default 0.5; ignored by fmm)",
+                   &lambda);
+  parser.AddDouble("--max-distance", "D",
+                   "stop marching beyond this distance; farther vertices are 'inf' (default: no "
+                   "limit)",
+                   &max_distance);
+  parser.AddString("--output", "FILE", "distance output (.txt, .csv, .npy or .ply)", &output_path,
+                   /*required=*/true);
+  parser.AddString("--shadow-output", "FILE", "shadow mask output, one 0/1 per line", &shadow_path);
+  if (std::optional<int> exit = ParseOrExit(parser, kCompute, args)) return *exit;
+
+  // Everything that can be checked without the mesh is a usage error.
+  auto usage = [&](std::string message) {
+    return ReportUsageError(kCompute, absl::InvalidArgumentError(message), parser.UsageLine());
+  };
+  DistanceMethod method;
+  if (method_name == "fmm") {
+    method = DistanceMethod::kFastMarching;
+  } else if (method_name == "open-boundary") {
+    method = DistanceMethod::kOpenBoundary;
+  } else {
+    return usage(absl::StrCat("bad value for --method: '", method_name,
+                              "' is not 'fmm' or 'open-boundary'"));
+  }
+  if (source_vertices.empty() && sources.empty()) {
+    return usage("no source given: use --source V or --source-point F:b0,b1,b2");
+  }
+  if (!(lambda >= 0 && lambda <= 1)) {
+    return usage(absl::StrCat("bad value for --lambda: ", lambda, " is not in [0, 1]"));
+  }
+  if (!(max_distance > 0)) {
+    return usage(absl::StrCat("bad value for --max-distance: ", max_distance, " is not positive"));
+  }
+  if (absl::StatusOr<FieldFormat> format = FieldFormatFromPath(output_path); !format.ok()) {
+    return usage(absl::StrCat("bad value for --output: ", format.status().message()));
+  }
+
+  const Clock::time_point start = Clock::now();
+  absl::StatusOr<TriangleMesh> loaded = LoadWithProgress(mesh_path);
+  if (!loaded.ok()) return ReportFailure(kCompute, loaded.status());
+  const double load_ms = MillisecondsSince(start);
+
+  for (std::uint64_t v : source_vertices) {
+    if (v >= loaded->num_vertices()) {
+      return ReportFailure(kCompute,
+                           absl::InvalidArgumentError(absl::StrFormat(
+                               "source vertex %d is out of range: the mesh has %d vertices", v,
+                               loaded->num_vertices())));
+    }
+    sources.push_back(SurfacePoint::AtVertex(static_cast<VertexId>(v)));
+  }
+  for (const SurfacePoint& source : sources) {
+    if (absl::Status status = ValidateSurfacePoint(*loaded, source); !status.ok()) {
+      return ReportFailure(kCompute, status);
+    }
+  }
+
+  Clock::time_point phase = Clock::now();
+  std::shared_ptr<const PreparedMesh> prepared;
+  {
+    ProgressLine progress("preparing mesh");
+    prepared = PreparedMesh::Create(*std::move(loaded));
+  }
+  const double prepare_ms = MillisecondsSince(phase);
+  const TriangleMesh& mesh = prepared->mesh();
+
+  // The plain FMM reference: the answer for fmm, and the input open-boundary refines.
+  phase = Clock::now();
+  FastMarchingOptions reference_options;
+  reference_options.max_distance = max_distance;
+  absl::StatusOr<DistanceField> reference;
+  {
+    ProgressLine progress("computing fast marching");
+    reference = prepared->fast_marching().Compute(sources, reference_options);
+  }
+  if (!reference.ok()) return ReportFailure(kCompute, reference.status());
+  const double reference_ms = MillisecondsSince(phase);
+
+  DistanceResult result;
+  double open_ms = 0;
+  if (method == DistanceMethod::kFastMarching) {
+    result.distance = reference->distance;
+    result.unreached_count = reference->unreached_count;
+    result.shadow = reference->boundary_shadow;
+    if (result.shadow.empty()) result.shadow.assign(mesh.num_vertices(), 0);
+    result.shadow_count =
+        static_cast<std::size_t>(std::count(result.shadow.begin(), result.shadow.end(), 1));
+  } else {
+    phase = Clock::now();
+    DistanceQuery query;
+    query.sources = sources;
+    query.method = DistanceMethod::kOpenBoundary;
+    query.lambda = lambda;
+    query.max_distance = max_distance;
+    absl::StatusOr<DistanceResult> computed;
+    {
+      ProgressLine progress("computing open-boundary distance");
+      computed = prepared->Compute(query, &*reference);
+    }
+    if (!computed.ok()) return ReportFailure(kCompute, computed.status());
+    result = *std::move(computed);
+    open_ms = MillisecondsSince(phase);
+  }
+
+  {
+    ProgressLine progress(absl::StrCat("writing ", output_path));
+    if (absl::Status status = WriteField(output_path, result.distance, &mesh); !status.ok()) {
+      return ReportFailure(kCompute, status);
+    }
+    if (!shadow_path.empty()) {
+      if (absl::Status status = WriteMask(shadow_path, result.shadow); !status.ok()) {
+        return ReportFailure(kCompute, status);
+      }
+    }
+  }
+
+  double max_finite = 0;
+  for (double d : result.distance) {
+    if (std::isfinite(d)) max_finite = std::max(max_finite, d);
+  }
+  std::string summary;
+  if (method == DistanceMethod::kFastMarching) {
+    absl::StrAppend(&summary, "method: fmm\n");
+  } else {
+    absl::StrAppendFormat(&summary, "method: open-boundary (lambda %g)\n", lambda);
+  }
+  absl::StrAppendFormat(&summary, "mesh: %s (%d vertices, %d faces)\n", mesh_path,
+                        mesh.num_vertices(), mesh.num_faces());
+  absl::StrAppendFormat(&summary, "sources: %s\n",
+                        DescribeSources(source_vertices, face_point_texts));
+  absl::StrAppendFormat(&summary, "time: load %.1f ms, prepare %.1f ms, fmm %.1f ms", load_ms,
+                        prepare_ms, reference_ms);
+  if (method == DistanceMethod::kOpenBoundary) {
+    absl::StrAppendFormat(&summary, ", open-boundary %.1f ms", open_ms);
+  }
+  absl::StrAppend(&summary, "\n");
+  absl::StrAppendFormat(&summary, "max finite distance: %.9g\n", max_finite);
+  absl::StrAppendFormat(&summary, "unreached: %d\n", result.unreached_count);
+  if (method == DistanceMethod::kFastMarching) {
+    absl::StrAppendFormat(&summary, "shadow: %d vertices (boundary shadow of the fmm field)\n",
+                          result.shadow_count);
+  } else {
+    absl::StrAppendFormat(&summary, "shadow: %d vertices, corrected: %d\n", result.shadow_count,
+                          result.corrected_count);
+  }
+  absl::StrAppendFormat(&summary, "output: %s\n", output_path);
+  if (!shadow_path.empty()) absl::StrAppendFormat(&summary, "shadow output: %s\n", shadow_path);
+  std::cout << summary;
+  return kExitSuccess;
+}
+
+// ------------------------------------------------------------------------------------ punch --
+
+constexpr absl::string_view kPunch = "geodesic punch";
+
+absl::Status WriteVertexMap(const std::string& path, const std::vector<VertexId>& original) {
+  std::ofstream out(path);
+  if (!out) return absl::PermissionDeniedError(absl::StrCat("cannot open ", path, " for writing"));
+  std::string text;
+  text.reserve(original.size() * 7);
+  for (VertexId v : original) absl::StrAppend(&text, v, "\n");
+  out << text;
+  out.close();
+  if (!out) return absl::DataLossError(absl::StrCat("failed writing ", path));
+  return absl::OkStatus();
+}
+
+int RunPunch(const GlobalOptions&, std::span<const std::string> args) {
+  std::string mesh_path, output_path, map_path;
+  HolePunchOptions options;
+  std::uint64_t keep = 0;
+  ArgumentParser parser(
+      std::string(kPunch), "MESH --holes K --radius R --seed S --keep V --output OUT --map MAP",
+      "Punches K holes into MESH: removes K geodesic balls of radius R * sqrt(surface area)\n"
+      "around centres drawn with seed S, none touching vertex V, then keeps the largest\n"
+      "manifold component. Centres are more than 2R + one mean edge length apart, so holes\n"
+      "never merge. Writes the holed mesh to OUT (format by extension: .obj .off .ply .stl)\n"
+      "and to MAP one line per vertex of OUT: its index in MESH. The last line printed ends\n"
+      "with the new index of V.");
+  parser.AddPositional("MESH", "mesh file (.obj, .off, .ply or .stl), usually closed", &mesh_path);
+  parser.AddInt("--holes", "K", "number of holes, at least 1 (default 3)", &options.num_holes);
+  parser.AddDouble("--radius", "R",
+                   "hole radius as a fraction of sqrt(surface area), in (0, 0.5] (default 0.08)",
+                   &options.radius_fraction);
+  parser.AddUint64("--seed", "S", "random seed for the hole centres (default 1)", &options.seed);
+  parser.AddUint64("--keep", "V", "vertex no hole may touch; it stays interior", &keep,
+                   /*required=*/true);
+  parser.AddString("--output", "OUT", "holed mesh output", &output_path, /*required=*/true);
+  parser.AddString("--map", "MAP", "vertex map output", &map_path, /*required=*/true);
+  if (std::optional<int> exit = ParseOrExit(parser, kPunch, args)) return *exit;
+
+  auto usage = [&](std::string message) {
+    return ReportUsageError(kPunch, absl::InvalidArgumentError(message), parser.UsageLine());
+  };
+  if (options.num_holes < 1) {
+    return usage(absl::StrCat("bad value for --holes: ", options.num_holes, " is below 1"));
+  }
+  if (!(options.radius_fraction > 0 && options.radius_fraction <= 0.5)) {
+    return usage(
+        absl::StrCat("bad value for --radius: ", options.radius_fraction, " is not in (0, 0.5]"));
+  }
+  if (!IsSupportedMeshFormat(LowerCaseExtension(output_path))) {
+    return usage(absl::StrCat("bad value for --output: '", output_path,
+                              "' does not end in .obj, .off, .ply or .stl"));
+  }
+
+  absl::StatusOr<TriangleMesh> mesh = LoadWithProgress(mesh_path);
+  if (!mesh.ok()) return ReportFailure(kPunch, mesh.status());
+  if (keep >= mesh->num_vertices()) {
+    return ReportFailure(kPunch, absl::InvalidArgumentError(absl::StrFormat(
+                                     "keep vertex %d is out of range: the mesh has %d vertices",
+                                     keep, mesh->num_vertices())));
+  }
+  options.keep_vertex = static_cast<VertexId>(keep);
+
+  absl::StatusOr<PunchedMesh> punched;
+  {
+    ProgressLine progress("punching holes");
+    punched = PunchHoles(*mesh, options);
+  }
+  if (!punched.ok()) return ReportFailure(kPunch, punched.status());
+  {
+    ProgressLine progress(absl::StrCat("writing ", output_path));
+    if (absl::Status status = WriteMesh(punched->mesh, output_path); !status.ok()) {
+      return ReportFailure(kPunch, status);
+    }
+    if (absl::Status status = WriteVertexMap(map_path, punched->original_vertex); !status.ok()) {
+      return ReportFailure(kPunch, status);
+    }
+  }
+
+  const MeshAnalysis analysis = AnalyzeMesh(punched->mesh);
+  std::string summary;
+  absl::StrAppendFormat(&summary, "punched %d holes of radius %g * sqrt(area), seed %d\n",
+                        options.num_holes, options.radius_fraction, options.seed);
+  absl::StrAppendFormat(&summary, "hole centres (vertices of %s): %s\n", mesh_path,
+                        absl::StrJoin(punched->hole_centers, " "));
+  absl::StrAppendFormat(&summary, "vertices: %d -> %d, faces: %d -> %d, boundary loops: %d\n",
+                        mesh->num_vertices(), punched->mesh.num_vertices(), mesh->num_faces(),
+                        punched->mesh.num_faces(), analysis.boundary_loops.size());
+  absl::StrAppendFormat(&summary, "wrote %s and %s\n", output_path, map_path);
+  // Scripts read the last integer of this last line.
+  absl::StrAppendFormat(&summary, "keep vertex %d is now vertex %d\n", keep, *punched->kept_vertex);
+  std::cout << summary;
+  return kExitSuccess;
+}
+
+constexpr Command kLocalCommands[] = {
+    {"info", "print a mesh's boundary analysis (counts, genus, holes, size)", RunInfo},
+    {"compute", "compute geodesic distance from sources (fmm or open-boundary)", RunCompute},
+    {"punch", "punch geodesic holes into a mesh, with a vertex map back to it", RunPunch},
+};
+
+}  // namespace
+
+std::span<const Command> LocalCommands() { return kLocalCommands; }
+
+}  // namespace geodesic::cli

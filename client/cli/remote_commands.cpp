@@ -1,0 +1,550 @@
+// The commands that run on a geodesic server (geodesic --server ADDR ...): upload, info, list,
+// delete, health, compute. Flags and output formats follow the local commands; `compute`
+// writes exactly the values a local `geodesic compute` of the same request writes.
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
+#include "absl/strings/str_split.h"
+#include "absl/time/time.h"
+#include "client/cli/arguments.h"
+#include "client/cli/commands.h"
+#include "client/cli/progress.h"
+#include "client/geodesic_client.h"
+#include "core/field_io.h"
+#include "core/prepared_mesh.h"
+#include "core/surface_point.h"
+
+namespace geodesic::cli {
+namespace {
+
+using client::GeodesicClient;
+using Clock = std::chrono::steady_clock;
+
+constexpr double kDefaultTimeoutSeconds = 300;
+
+double MillisecondsSince(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+std::optional<int> ParseOrExit(ArgumentParser& parser, absl::string_view command,
+                               std::span<const std::string> args) {
+  absl::StatusOr<ArgumentParser::Outcome> outcome = parser.Parse(args);
+  if (!outcome.ok()) return ReportUsageError(command, outcome.status(), parser.UsageLine());
+  if (*outcome == ArgumentParser::Outcome::kHelpRequested) return kExitSuccess;
+  return std::nullopt;
+}
+
+void AddTimeoutFlag(ArgumentParser& parser, double* seconds) {
+  parser.AddDouble("--timeout", "S",
+                   absl::StrFormat("give up after S seconds (default %g)", kDefaultTimeoutSeconds),
+                   seconds);
+}
+
+// The client for --server, or a usage error for a bad timeout.
+absl::StatusOr<std::unique_ptr<GeodesicClient>> MakeClient(const GlobalOptions& global,
+                                                           double timeout_seconds) {
+  if (!(timeout_seconds > 0) || timeout_seconds > 1e7) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("bad value for --timeout: ", timeout_seconds, " is not a positive duration"));
+  }
+  client::ClientOptions options;
+  options.timeout = absl::Seconds(timeout_seconds);
+  return GeodesicClient::Connect(*global.server, options);
+}
+
+// The server's status, prefixed with where it came from when the server was unreachable.
+int ReportRemoteFailure(absl::string_view command, const GlobalOptions& global,
+                        const absl::Status& status) {
+  if (status.code() == absl::StatusCode::kUnavailable ||
+      status.code() == absl::StatusCode::kDeadlineExceeded) {
+    return ReportFailure(
+        command, absl::Status(status.code(),
+                              absl::StrCat("server ", *global.server, ": ", status.message())));
+  }
+  return ReportFailure(command, status);
+}
+
+std::string JsonString(absl::string_view text) {
+  std::string out = "\"";
+  for (const char c : text) {
+    switch (c) {
+      case '"':
+        out += "\\\"";
+        break;
+      case '\\':
+        out += "\\\\";
+        break;
+      case '\n':
+        out += "\\n";
+        break;
+      default:
+        if (static_cast<unsigned char>(c) < 0x20) {
+          absl::StrAppendFormat(&out, "\\u%04x", static_cast<int>(c));
+        } else {
+          out += c;
+        }
+    }
+  }
+  return out + "\"";
+}
+
+std::string JsonNumber(double value) {
+  return std::isfinite(value) ? absl::StrFormat("%.17g", value) : "null";
+}
+
+std::string JsonVec3(const v1::Vec3& v) {
+  return absl::StrCat("[", JsonNumber(v.x()), ", ", JsonNumber(v.y()), ", ", JsonNumber(v.z()),
+                      "]");
+}
+
+double Diagonal(const v1::MeshInfo& info) {
+  const v1::Vec3& a = info.bounding_box_min();
+  const v1::Vec3& b = info.bounding_box_max();
+  return Distance({a.x(), a.y(), a.z()}, {b.x(), b.y(), b.z()});
+}
+
+// ----------------------------------------------------------------------------------- upload --
+
+constexpr absl::string_view kUpload = "geodesic upload";
+
+int RunUpload(const GlobalOptions& global, std::span<const std::string> args) {
+  std::string mesh_path, name;
+  double timeout = kDefaultTimeoutSeconds;
+  ArgumentParser parser(
+      std::string(kUpload), "MESH [--name NAME]",
+      "Uploads a mesh file to the server, which validates it, analyses its boundary and\n"
+      "keeps it for queries. The mesh id is derived from the mesh's content: uploading the\n"
+      "same mesh again returns the same id and stores nothing new. The id is the last line\n"
+      "printed.");
+  parser.AddPositional("MESH", "mesh file (.obj, .off, .ply or .stl)", &mesh_path);
+  parser.AddString("--name", "NAME", "label shown by info and list (default: the file name)",
+                   &name);
+  AddTimeoutFlag(parser, &timeout);
+  if (std::optional<int> exit = ParseOrExit(parser, kUpload, args)) return *exit;
+  absl::StatusOr<std::unique_ptr<GeodesicClient>> client = MakeClient(global, timeout);
+  if (!client.ok()) return ReportUsageError(kUpload, client.status(), parser.UsageLine());
+  if (name.empty()) name = mesh_path.substr(mesh_path.find_last_of('/') + 1);
+
+  absl::StatusOr<v1::MeshInfo> info;
+  {
+    ProgressLine progress(absl::StrCat("uploading ", mesh_path));
+    info = (*client)->UploadMeshFile(mesh_path, name);
+  }
+  if (!info.ok()) return ReportRemoteFailure(kUpload, global, info.status());
+  std::string out;
+  absl::StrAppendFormat(&out, "uploaded: %s\n", mesh_path);
+  absl::StrAppendFormat(&out, "vertices: %d, faces: %d, boundary loops: %d\n", info->num_vertices(),
+                        info->num_faces(), info->boundary_loops_size());
+  if (info->already_stored()) {
+    absl::StrAppend(&out, "stored: already on the server (nothing new stored)\n");
+  } else {
+    absl::StrAppendFormat(&out, "stored: %d bytes\n", info->memory_bytes());
+  }
+  absl::StrAppend(&out, info->mesh_id(), "\n");  // scripts read the last line
+  std::cout << out;
+  return kExitSuccess;
+}
+
+// ------------------------------------------------------------------------------------- info --
+
+constexpr absl::string_view kInfo = "geodesic info";
+
+void PrintInfoText(const v1::MeshInfo& info) {
+  constexpr int kLoopsListed = 20;  // as the local command
+  const v1::Vec3& lo = info.bounding_box_min();
+  const v1::Vec3& hi = info.bounding_box_max();
+  std::string out;
+  absl::StrAppendFormat(&out, "mesh: %s\n", info.mesh_id());
+  absl::StrAppendFormat(&out, "vertices: %d (%d isolated)\n", info.num_vertices(),
+                        info.num_isolated_vertices());
+  absl::StrAppendFormat(&out, "faces: %d\n", info.num_faces());
+  absl::StrAppendFormat(&out, "edges: %d\n", info.num_edges());
+  absl::StrAppendFormat(&out, "components: %d\n", info.num_components());
+  absl::StrAppendFormat(&out, "euler characteristic: %d\n", info.euler_characteristic());
+  absl::StrAppendFormat(&out, "genus: %d\n", info.genus());
+  absl::StrAppendFormat(&out, "watertight: %s\n", info.watertight() ? "yes" : "no");
+  absl::StrAppendFormat(&out, "boundary loops: %d\n", info.boundary_loops_size());
+  for (int i = 0; i < info.boundary_loops_size() && i < kLoopsListed; ++i) {
+    absl::StrAppendFormat(&out, "  loop %d: %d vertices, perimeter %.6g\n", i,
+                          info.boundary_loops(i).num_vertices(),
+                          info.boundary_loops(i).perimeter());
+  }
+  if (info.boundary_loops_size() > kLoopsListed) {
+    absl::StrAppendFormat(&out, "  ... %d more (see --json)\n",
+                          info.boundary_loops_size() - kLoopsListed);
+  }
+  absl::StrAppendFormat(&out,
+                        "bounding box: (%.6g, %.6g, %.6g) - (%.6g, %.6g, %.6g), diagonal %.6g\n",
+                        lo.x(), lo.y(), lo.z(), hi.x(), hi.y(), hi.z(), Diagonal(info));
+  absl::StrAppendFormat(&out, "mean edge length: %.6g\n", info.mean_edge_length());
+  absl::StrAppendFormat(&out, "total area: %.6g\n", info.total_area());
+  absl::StrAppendFormat(&out, "name: %s\n", info.name());
+  absl::StrAppendFormat(&out, "server memory: %d bytes\n", info.memory_bytes());
+  std::cout << out;
+}
+
+void PrintInfoJson(const v1::MeshInfo& info) {
+  std::string out = "{\n";
+  absl::StrAppend(&out, "  \"mesh\": ", JsonString(info.mesh_id()), ",\n");
+  absl::StrAppend(&out, "  \"num_vertices\": ", info.num_vertices(), ",\n");
+  absl::StrAppend(&out, "  \"num_faces\": ", info.num_faces(), ",\n");
+  absl::StrAppend(&out, "  \"num_edges\": ", info.num_edges(), ",\n");
+  absl::StrAppend(&out, "  \"num_isolated_vertices\": ", info.num_isolated_vertices(), ",\n");
+  absl::StrAppend(&out, "  \"num_components\": ", info.num_components(), ",\n");
+  absl::StrAppend(&out, "  \"euler_characteristic\": ", info.euler_characteristic(), ",\n");
+  absl::StrAppend(&out, "  \"genus\": ", info.genus(), ",\n");
+  absl::StrAppend(&out, "  \"watertight\": ", info.watertight() ? "true" : "false", ",\n");
+  absl::StrAppend(&out, "  \"num_boundary_loops\": ", info.boundary_loops_size(), ",\n");
+  absl::StrAppend(&out, "  \"boundary_loops\": [");
+  for (int i = 0; i < info.boundary_loops_size(); ++i) {
+    absl::StrAppend(&out, i == 0 ? "\n" : ",\n",
+                    "    {\"num_vertices\": ", info.boundary_loops(i).num_vertices(),
+                    ", \"perimeter\": ", JsonNumber(info.boundary_loops(i).perimeter()), "}");
+  }
+  absl::StrAppend(&out, info.boundary_loops_size() == 0 ? "],\n" : "\n  ],\n");
+  absl::StrAppend(&out, "  \"bounding_box\": {\"min\": ", JsonVec3(info.bounding_box_min()),
+                  ", \"max\": ", JsonVec3(info.bounding_box_max()),
+                  ", \"diagonal\": ", JsonNumber(Diagonal(info)), "},\n");
+  absl::StrAppend(&out, "  \"mean_edge_length\": ", JsonNumber(info.mean_edge_length()), ",\n");
+  absl::StrAppend(&out, "  \"total_area\": ", JsonNumber(info.total_area()), ",\n");
+  absl::StrAppend(&out, "  \"name\": ", JsonString(info.name()), ",\n");
+  absl::StrAppend(&out, "  \"memory_bytes\": ", info.memory_bytes(), "\n");
+  out += "}\n";
+  std::cout << out;
+}
+
+int RunInfo(const GlobalOptions& global, std::span<const std::string> args) {
+  std::string mesh_id;
+  bool json = false;
+  double timeout = kDefaultTimeoutSeconds;
+  ArgumentParser parser(std::string(kInfo), "ID [--json]",
+                        "Prints the boundary analysis of a mesh stored on the server, as the\n"
+                        "local 'geodesic info' does, plus its name and the memory it uses there.");
+  parser.AddPositional("ID", "mesh id (printed by upload)", &mesh_id);
+  parser.AddSwitch("--json", "print one JSON object instead of text", &json);
+  AddTimeoutFlag(parser, &timeout);
+  if (std::optional<int> exit = ParseOrExit(parser, kInfo, args)) return *exit;
+  absl::StatusOr<std::unique_ptr<GeodesicClient>> client = MakeClient(global, timeout);
+  if (!client.ok()) return ReportUsageError(kInfo, client.status(), parser.UsageLine());
+  absl::StatusOr<v1::MeshInfo> info = (*client)->GetMeshInfo(mesh_id);
+  if (!info.ok()) return ReportRemoteFailure(kInfo, global, info.status());
+  if (json) {
+    PrintInfoJson(*info);
+  } else {
+    PrintInfoText(*info);
+  }
+  return kExitSuccess;
+}
+
+// ------------------------------------------------------------------------------------- list --
+
+constexpr absl::string_view kList = "geodesic list";
+
+int RunList(const GlobalOptions& global, std::span<const std::string> args) {
+  double timeout = kDefaultTimeoutSeconds;
+  ArgumentParser parser(std::string(kList), "",
+                        "Lists the meshes stored on the server, most recently used first: one\n"
+                        "line per mesh with its id, sizes, boundary loops, memory and name, then\n"
+                        "a line with the cache's use.");
+  AddTimeoutFlag(parser, &timeout);
+  if (std::optional<int> exit = ParseOrExit(parser, kList, args)) return *exit;
+  absl::StatusOr<std::unique_ptr<GeodesicClient>> client = MakeClient(global, timeout);
+  if (!client.ok()) return ReportUsageError(kList, client.status(), parser.UsageLine());
+  absl::StatusOr<v1::ListMeshesResponse> list = (*client)->ListMeshes();
+  if (!list.ok()) return ReportRemoteFailure(kList, global, list.status());
+  std::string out;
+  for (const v1::MeshInfo& mesh : list->meshes()) {
+    absl::StrAppendFormat(&out, "%s  vertices %d  faces %d  loops %d  bytes %d  %s\n",
+                          mesh.mesh_id(), mesh.num_vertices(), mesh.num_faces(),
+                          mesh.boundary_loops_size(), mesh.memory_bytes(), mesh.name());
+  }
+  absl::StrAppendFormat(&out, "%d meshes, %d of %d cache bytes used\n", list->meshes_size(),
+                        list->cache_bytes_used(), list->cache_bytes_budget());
+  std::cout << out;
+  return kExitSuccess;
+}
+
+// ----------------------------------------------------------------------------------- delete --
+
+constexpr absl::string_view kDelete = "geodesic delete";
+
+int RunDelete(const GlobalOptions& global, std::span<const std::string> args) {
+  std::string mesh_id;
+  double timeout = kDefaultTimeoutSeconds;
+  ArgumentParser parser(std::string(kDelete), "ID",
+                        "Removes a mesh and its cached reference fields from the server. Queries\n"
+                        "already running on it finish normally.");
+  parser.AddPositional("ID", "mesh id", &mesh_id);
+  AddTimeoutFlag(parser, &timeout);
+  if (std::optional<int> exit = ParseOrExit(parser, kDelete, args)) return *exit;
+  absl::StatusOr<std::unique_ptr<GeodesicClient>> client = MakeClient(global, timeout);
+  if (!client.ok()) return ReportUsageError(kDelete, client.status(), parser.UsageLine());
+  absl::StatusOr<std::uint64_t> freed = (*client)->DeleteMesh(mesh_id);
+  if (!freed.ok()) return ReportRemoteFailure(kDelete, global, freed.status());
+  std::cout << absl::StrFormat("deleted %s (freed %d bytes)\n", mesh_id, *freed);
+  return kExitSuccess;
+}
+
+// ----------------------------------------------------------------------------------- health --
+
+constexpr absl::string_view kHealth = "geodesic health";
+
+int RunHealth(const GlobalOptions& global, std::span<const std::string> args) {
+  std::string service;
+  double timeout = 5;
+  ArgumentParser parser(
+      std::string(kHealth), "[--service NAME]",
+      "Asks the server's grpc.health.v1 service and prints SERVING, NOT_SERVING or\n"
+      "SERVICE_UNKNOWN. Exit status 0 only when serving, so it works as a container\n"
+      "health check.");
+  parser.AddString("--service", "NAME",
+                   "service to ask about, e.g. geodesic.v1.GeodesicService (default: the server)",
+                   &service);
+  parser.AddDouble("--timeout", "S", "give up after S seconds (default 5)", &timeout);
+  if (std::optional<int> exit = ParseOrExit(parser, kHealth, args)) return *exit;
+  absl::StatusOr<std::unique_ptr<GeodesicClient>> client = MakeClient(global, timeout);
+  if (!client.ok()) return ReportUsageError(kHealth, client.status(), parser.UsageLine());
+  absl::StatusOr<client::ServingStatus> status = (*client)->CheckHealth(service);
+  if (!status.ok()) return ReportRemoteFailure(kHealth, global, status.status());
+  std::cout << client::ServingStatusName(*status) << "\n";
+  return *status == client::ServingStatus::kServing ? kExitSuccess : kExitFailure;
+}
+
+// ---------------------------------------------------------------------------------- compute --
+
+constexpr absl::string_view kCompute = "geodesic compute";
+
+// "F:b0,b1,b2" -> a face point (checked against the mesh by the server), as the local command.
+absl::StatusOr<SurfacePoint> ParseFacePoint(absl::string_view text) {
+  const std::vector<absl::string_view> face_and_weights = absl::StrSplit(text, ':');
+  const absl::Status syntax = absl::InvalidArgumentError(absl::StrCat(
+      "'", text, "' is not FACE:B0,B1,B2 (a face index and three barycentric coordinates)"));
+  if (face_and_weights.size() != 2) return syntax;
+  absl::StatusOr<std::uint64_t> face = ParseUint64(face_and_weights[0]);
+  const std::vector<absl::string_view> weights = absl::StrSplit(face_and_weights[1], ',');
+  if (!face.ok() || weights.size() != 3) return syntax;
+  std::array<double, 3> barycentric;
+  for (int k = 0; k < 3; ++k) {
+    absl::StatusOr<double> w = ParseDouble(weights[k]);
+    if (!w.ok()) return syntax;
+    barycentric[k] = *w;
+  }
+  if (*face > kInvalidIndex - 1) {
+    return absl::InvalidArgumentError(absl::StrCat("face ", *face, " is out of range"));
+  }
+  return SurfacePoint::InFace(static_cast<FaceId>(*face), barycentric);
+}
+
+std::string DescribeSources(const std::vector<std::uint64_t>& vertices,
+                            const std::vector<std::string>& face_points) {
+  constexpr std::size_t kListed = 8;
+  std::vector<std::string> parts;
+  for (std::uint64_t v : vertices) parts.push_back(absl::StrCat("vertex ", v));
+  for (const std::string& p : face_points) parts.push_back(absl::StrCat("face point ", p));
+  const std::size_t total = parts.size();
+  if (total > kListed) {
+    parts.resize(kListed);
+    parts.push_back(absl::StrCat("... ", total - kListed, " more"));
+  }
+  return absl::StrCat(total, " (", absl::StrJoin(parts, ", "), ")");
+}
+
+int RunCompute(const GlobalOptions& global, std::span<const std::string> args) {
+  std::string mesh_id, method_name, output_path, shadow_path;
+  std::vector<std::uint64_t> source_vertices;
+  std::vector<std::string> face_point_texts;
+  std::vector<SurfacePoint> face_points;
+  double lambda = 0.5;
+  double max_distance = kInfinity;
+  double timeout = kDefaultTimeoutSeconds;
+
+  ArgumentParser parser(
+      std::string(kCompute),
+      "--mesh-id ID --source V [--source V ...] [--source-point F:b0,b1,b2]\n"
+      "       --method fmm|open-boundary [--lambda L] [--max-distance D] --output FILE\n"
+      "       [--shadow-output FILE]",
+      "Computes the geodesic distance from the sources to every vertex of a mesh stored on\n"
+      "the server and writes it to FILE in the format its extension names (.txt, .csv, .npy,\n"
+      "or .ply, for which the mesh is fetched from the server). The values are exactly those\n"
+      "of a local 'geodesic compute' of the same mesh and request. The server keeps the plain\n"
+      "FMM reference field of recent source sets, so a lambda sweep or a switch of method on\n"
+      "the same sources does not march it again; the summary says whether it did.\n"
+      "--shadow-output writes one 0/1 per vertex, as the local command.");
+  parser.AddString("--mesh-id", "ID", "mesh id (printed by upload)", &mesh_id, /*required=*/true);
+  parser.AddFlag(
+      "--source", "V", "source vertex index",
+      [&](absl::string_view text) {
+        absl::StatusOr<std::uint64_t> v = ParseUint64(text);
+        if (!v.ok()) return v.status();
+        source_vertices.push_back(*v);
+        return absl::OkStatus();
+      },
+      /*required=*/false, /*repeatable=*/true);
+  parser.AddFlag(
+      "--source-point", "F:b0,b1,b2", "source inside face F with barycentric coordinates b0,b1,b2",
+      [&](absl::string_view text) {
+        absl::StatusOr<SurfacePoint> point = ParseFacePoint(text);
+        if (!point.ok()) return point.status();
+        face_point_texts.emplace_back(text);
+        face_points.push_back(*point);
+        return absl::OkStatus();
+      },
+      /*required=*/false, /*repeatable=*/true);
+  parser.AddString("--method", "fmm|open-boundary", "distance method", &method_name,
+                   /*required=*/true);
+  parser.AddDouble("--lambda", "L",
+                   "open-boundary: weight of the reference field in the queue priority, in [0, 1] "
+                   "(default 0.5; ignored by fmm)",
+                   &lambda);
+  parser.AddDouble("--max-distance", "D",
+                   "stop marching beyond this distance; farther vertices are 'inf' (default: no "
+                   "limit)",
+                   &max_distance);
+  parser.AddString("--output", "FILE", "distance output (.txt, .csv, .npy or .ply)", &output_path,
+                   /*required=*/true);
+  parser.AddString("--shadow-output", "FILE", "shadow mask output, one 0/1 per line", &shadow_path);
+  AddTimeoutFlag(parser, &timeout);
+  if (std::optional<int> exit = ParseOrExit(parser, kCompute, args)) return *exit;
+
+  auto usage = [&](std::string message) {
+    return ReportUsageError(kCompute, absl::InvalidArgumentError(message), parser.UsageLine());
+  };
+  DistanceMethod method;
+  if (method_name == "fmm") {
+    method = DistanceMethod::kFastMarching;
+  } else if (method_name == "open-boundary") {
+    method = DistanceMethod::kOpenBoundary;
+  } else {
+    return usage(absl::StrCat("bad value for --method: '", method_name,
+                              "' is not 'fmm' or 'open-boundary'"));
+  }
+  if (source_vertices.empty() && face_points.empty()) {
+    return usage("no source given: use --source V or --source-point F:b0,b1,b2");
+  }
+  if (!(lambda >= 0 && lambda <= 1)) {
+    return usage(absl::StrCat("bad value for --lambda: ", lambda, " is not in [0, 1]"));
+  }
+  if (!(max_distance > 0)) {
+    return usage(absl::StrCat("bad value for --max-distance: ", max_distance, " is not positive"));
+  }
+  absl::StatusOr<FieldFormat> format = FieldFormatFromPath(output_path);
+  if (!format.ok()) {
+    return usage(absl::StrCat("bad value for --output: ", format.status().message()));
+  }
+  absl::StatusOr<std::unique_ptr<GeodesicClient>> connected = MakeClient(global, timeout);
+  if (!connected.ok()) return usage(std::string(connected.status().message()));
+  GeodesicClient& client = **connected;
+
+  absl::StatusOr<v1::MeshInfo> info = client.GetMeshInfo(mesh_id);
+  if (!info.ok()) return ReportRemoteFailure(kCompute, global, info.status());
+  for (std::uint64_t v : source_vertices) {
+    if (v >= info->num_vertices()) {
+      return ReportFailure(kCompute,
+                           absl::InvalidArgumentError(absl::StrFormat(
+                               "source vertex %d is out of range: the mesh has %d vertices", v,
+                               info->num_vertices())));
+    }
+  }
+
+  // Face points first, then vertices: the order the local command builds its sources in.
+  client::RemoteDistanceRequest request;
+  request.mesh_id = mesh_id;
+  request.method = method;
+  request.lambda = lambda;
+  request.max_distance = max_distance;
+  request.return_shadow = !shadow_path.empty();
+  request.sources = face_points;
+  for (std::uint64_t v : source_vertices) {
+    request.sources.push_back(SurfacePoint::AtVertex(static_cast<VertexId>(v)));
+  }
+
+  const Clock::time_point start = Clock::now();
+  absl::StatusOr<client::RemoteDistanceResult> result;
+  {
+    ProgressLine progress("computing on the server");
+    result = client.ComputeDistance(request);
+  }
+  if (!result.ok()) return ReportRemoteFailure(kCompute, global, result.status());
+  const double round_trip_ms = MillisecondsSince(start);
+
+  {
+    ProgressLine progress(absl::StrCat("writing ", output_path));
+    std::optional<TriangleMesh> mesh;
+    if (*format == FieldFormat::kPly) {
+      absl::StatusOr<TriangleMesh> fetched = client.GetMeshGeometry(mesh_id);
+      if (!fetched.ok()) return ReportRemoteFailure(kCompute, global, fetched.status());
+      mesh = *std::move(fetched);
+    }
+    if (absl::Status status =
+            WriteField(output_path, result->distance, mesh.has_value() ? &*mesh : nullptr);
+        !status.ok()) {
+      return ReportFailure(kCompute, status);
+    }
+    if (!shadow_path.empty()) {
+      if (absl::Status status = WriteMask(shadow_path, result->shadow); !status.ok()) {
+        return ReportFailure(kCompute, status);
+      }
+    }
+  }
+
+  double max_finite = 0;
+  for (double d : result->distance) {
+    if (std::isfinite(d)) max_finite = std::max(max_finite, d);
+  }
+  std::string summary;
+  if (method == DistanceMethod::kFastMarching) {
+    absl::StrAppend(&summary, "method: fmm\n");
+  } else {
+    absl::StrAppendFormat(&summary, "method: open-boundary (lambda %g)\n", lambda);
+  }
+  absl::StrAppendFormat(&summary, "mesh: %s (%d vertices, %d faces)\n", mesh_id,
+                        info->num_vertices(), info->num_faces());
+  absl::StrAppendFormat(&summary, "sources: %s\n",
+                        DescribeSources(source_vertices, face_point_texts));
+  absl::StrAppendFormat(&summary,
+                        "time: server compute %.1f ms (reference field %s), queue %.1f ms, "
+                        "round trip %.1f ms\n",
+                        result->compute_ms,
+                        result->reference_cache_hit ? "from the server's cache" : "computed",
+                        result->queue_ms, round_trip_ms);
+  absl::StrAppendFormat(&summary, "max finite distance: %.9g\n", max_finite);
+  absl::StrAppendFormat(&summary, "unreached: %d\n", result->unreached_count);
+  if (method == DistanceMethod::kFastMarching) {
+    absl::StrAppendFormat(&summary, "shadow: %d vertices (boundary shadow of the fmm field)\n",
+                          result->shadow_count);
+  } else {
+    absl::StrAppendFormat(&summary, "shadow: %d vertices, corrected: %d\n", result->shadow_count,
+                          result->corrected_count);
+  }
+  absl::StrAppendFormat(&summary, "output: %s\n", output_path);
+  if (!shadow_path.empty()) absl::StrAppendFormat(&summary, "shadow output: %s\n", shadow_path);
+  std::cout << summary;
+  return kExitSuccess;
+}
+
+constexpr Command kRemoteCommands[] = {
+    {"upload", "upload a mesh file; prints its content-derived id last", RunUpload},
+    {"info", "print a stored mesh's boundary analysis", RunInfo},
+    {"list", "list the stored meshes and the cache's use", RunList},
+    {"delete", "remove a stored mesh", RunDelete},
+    {"health", "check that the server is serving (exit 0) or not (exit 1)", RunHealth},
+    {"compute", "compute geodesic distance on a stored mesh (--mesh-id ID)", RunCompute},
+};
+
+}  // namespace
+
+std::span<const Command> RemoteCommands() { return kRemoteCommands; }
+
+}  // namespace geodesic::cli
