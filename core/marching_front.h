@@ -93,6 +93,9 @@ class MarchingFront {
     return kInvalidIndex;
   }
   double key(VertexId v) const { return key_[v]; }
+  // Limits RelaxNeighbours to targets whose entry in `mask` is non-zero; `mask` must outlive
+  // the front.
+  void RestrictTargets(const std::vector<std::uint8_t>& mask) { target_mask_ = &mask; }
   void Accept(VertexId v) { state_[v] = kAccepted; }
 
   // Calls visit(target, candidate) for every update that accepting v enables: the two-point
@@ -109,7 +112,7 @@ class MarchingFront {
       for (int step = 1; step <= 2; ++step) {
         const int kt = (k + step) % 3;  // target corner
         const VertexId target = t[kt];
-        if ((!kVisitAccepted && state_[target] == kAccepted) || frozen_[target]) continue;
+        if (!IsTarget<kVisitAccepted>(target)) continue;
         const VertexId other = t[(k + 3 - step) % 3];
         const HalfedgeId target_corner = 3 * f + kt;
         if (state_[other] == kAccepted && !(unfold_ && stencils_.corner_is_split(target_corner))) {
@@ -127,7 +130,7 @@ class MarchingFront {
     if (!unfold_) return;
     for (std::uint32_t i : stencils_.virtual_stencils_of(v)) {
       const VirtualStencil& s = stencils_.virtual_stencil(i);
-      if ((!kVisitAccepted && state_[s.target] == kAccepted) || frozen_[s.target]) continue;
+      if (!IsTarget<kVisitAccepted>(s.target)) continue;
       const VertexId other = s.p == v ? s.q : s.p;
       if (state_[other] != kAccepted) continue;
       visit(s.target, TwoPoint(s.geometry, s.p, s.q));
@@ -148,6 +151,12 @@ class MarchingFront {
     VertexId vertex;
   };
   static bool Later(const Entry& a, const Entry& b) { return a.key > b.key; }
+
+  template <bool kVisitAccepted>
+  bool IsTarget(VertexId v) const {
+    if ((!kVisitAccepted && state_[v] == kAccepted) || frozen_[v]) return false;
+    return target_mask_ == nullptr || (*target_mask_)[v] != 0;
+  }
 
   void Push(VertexId v, double key) {
     key_[v] = key;
@@ -185,6 +194,7 @@ class MarchingFront {
   std::vector<std::uint8_t> state_;
   std::vector<std::uint8_t> frozen_;
   std::vector<Entry> heap_;
+  const std::vector<std::uint8_t>* target_mask_ = nullptr;
 };
 
 }  // namespace geodesic

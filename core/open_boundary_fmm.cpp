@@ -78,26 +78,29 @@ absl::StatusOr<OpenBoundaryField> OpenBoundarySolver::Compute(
   }
   if (result.shadow_count == 0) return result;
 
-  // Straight-line distance to the nearest source: no surface path is shorter.
-  std::vector<Vec3> source_positions;
+  // Straight-line distance to the nearest source, per shadow vertex: no surface path is shorter.
+  std::vector<double> chord(nv, 0.0);
   if (sources.size() <= kMaxSourcesForChordGuard) {
+    std::vector<Vec3> source_positions;
     for (const SurfacePoint& s : sources) source_positions.push_back(PositionOf(mesh, s));
+    for (VertexId v = 0; v < nv; ++v) {
+      if (!shadow[v]) continue;
+      double best = kInfinity;
+      for (const Vec3& s : source_positions) best = std::min(best, Distance(s, mesh.position(v)));
+      chord[v] = best;
+    }
   }
-  auto chord = [&](VertexId v) {
-    double best = source_positions.empty() ? 0.0 : kInfinity;
-    for (const Vec3& s : source_positions) best = std::min(best, Distance(s, mesh.position(v)));
-    return best;
-  };
 
   // Everything outside the shadow is final; the shadow is re-marched from its border.
   MarchingFront front(mesh, fmm_.stencils(), UpdateRule::kVirtualSource);
+  front.RestrictTargets(shadow);
   for (VertexId v = 0; v < nv; ++v) {
     if (!shadow[v]) front.SetAccepted(v, reference_distance[v]);
   }
   const double lambda = options.lambda;
   auto guarded_offer = [&](VertexId target, double value) {
     if (!shadow[target] || !std::isfinite(value)) return;
-    value = std::clamp(value, chord(target), reference_distance[target]);
+    value = std::min(std::max(value, chord[target]), reference_distance[target]);
     const double key = lambda * reference_distance[target] + (1 - lambda) * value;
     if (front.is_accepted(target)) {
       // Label correction: a vertex accepted early under the blended priority may still improve.

@@ -17,6 +17,8 @@ SEED=${SEED:-1}
 OUT=out
 G=$BUILD_DIR/client/cli/geodesic
 
+scripts/install-deps.sh
+
 if [ ! -f "$BUILD_DIR/CMakeCache.txt" ]; then
   echo "demo: configuring $BUILD_DIR/"
   generator=()
