@@ -1,0 +1,72 @@
+# Benchmarks: accuracy harness, update-rule accuracy, solver speed, ground-truth check.
+# scripts/run-benchmarks.sh builds and runs them and writes docs/benchmarks.md.
+#
+# CGAL (exact polyhedral geodesics, the E_exact ground truth) is optional: without it the
+# accuracy harness builds without --exact and the CGAL-only programs are skipped.
+
+find_package(benchmark CONFIG)
+find_package(CGAL CONFIG QUIET)
+find_package(Threads REQUIRED)
+
+# Exact fields are cached here between runs (CGAL takes up to a minute per source on 50K
+# vertices); --cache-dir overrides it.
+set(GEODESIC_BENCH_CACHE_DIR "${CMAKE_BINARY_DIR}/exact-geodesics-cache" CACHE PATH
+    "Directory for cached exact geodesic fields used by the benchmarks")
+
+add_library(geodesic_bench_common STATIC bench_common.cpp)
+target_link_libraries(geodesic_bench_common PUBLIC geodesic::core)
+target_compile_definitions(geodesic_bench_common
+  PRIVATE GEODESIC_BENCH_CACHE_DIR="${GEODESIC_BENCH_CACHE_DIR}")
+
+# Warnings for every program here.
+function(geodesic_bench_warnings target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic)
+endfunction()
+geodesic_bench_warnings(geodesic_bench_common)
+
+if(CGAL_FOUND)
+  # CGAL stays inside this library: nothing outside bench/ links it.
+  add_library(geodesic_exact_geodesics STATIC exact_geodesics.cpp)
+  target_link_libraries(geodesic_exact_geodesics PUBLIC geodesic::core PRIVATE CGAL::CGAL Threads::Threads)
+  geodesic_bench_warnings(geodesic_exact_geodesics)
+  target_compile_definitions(geodesic_exact_geodesics PUBLIC GEODESIC_HAVE_EXACT_GEODESICS=1)
+
+  add_executable(exact_reference_check exact_reference_check.cpp)
+  target_link_libraries(exact_reference_check PRIVATE geodesic_bench_common geodesic_exact_geodesics)
+  geodesic_bench_warnings(exact_reference_check)
+
+  add_executable(update_rule_accuracy update_rule_accuracy.cpp)
+  target_link_libraries(update_rule_accuracy PRIVATE geodesic_bench_common geodesic_exact_geodesics)
+  geodesic_bench_warnings(update_rule_accuracy)
+else()
+  message(STATUS "CGAL not found: skipping exact_reference_check and update_rule_accuracy; "
+                 "accuracy_harness builds without --exact (scripts/install-deps.sh --bench)")
+endif()
+
+add_executable(accuracy_harness accuracy_harness.cpp)
+target_link_libraries(accuracy_harness PRIVATE geodesic_bench_common)
+geodesic_bench_warnings(accuracy_harness)
+if(CGAL_FOUND)
+  target_link_libraries(accuracy_harness PRIVATE geodesic_exact_geodesics)
+endif()
+
+if(benchmark_FOUND)
+  add_executable(fmm_speed fmm_speed.cpp)
+  target_link_libraries(fmm_speed PRIVATE geodesic_bench_common benchmark::benchmark)
+  geodesic_bench_warnings(fmm_speed)
+else()
+  message(STATUS "Google Benchmark not found: skipping fmm_speed (scripts/install-deps.sh)")
+endif()
+
+# Load benchmark of the gRPC service (own client; results in the "Service" section of
+# docs/benchmarks.md).
+if(GEODESIC_BUILD_SERVICE)
+  add_executable(load_service load_service.cpp)
+  target_link_libraries(load_service PRIVATE geodesic_bench_common geodesic::server geodesic::client)
+  geodesic_bench_warnings(load_service)
+endif()
+
+# What each open-boundary design choice buys (docs/algorithm.md).
+add_executable(open_boundary_ablation open_boundary_ablation.cpp)
+target_link_libraries(open_boundary_ablation PRIVATE geodesic::core)
+geodesic_bench_warnings(open_boundary_ablation)
