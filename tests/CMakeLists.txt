@@ -33,7 +33,7 @@ set_tests_properties(cli_test PROPERTIES TIMEOUT 300)
 
 # --- service: a real server on 127.0.0.1 with an ephemeral port ---
 if(GEODESIC_BUILD_SERVICE)
-  geodesic_add_test(service_cache_test service_cache_test.cpp LIBS geodesic::server)
+  geodesic_add_test(service_components_test service_components_test.cpp LIBS geodesic::server)
   geodesic_add_test(service_api_test service_api_test.cpp LIBS geodesic::server geodesic::client)
   geodesic_add_test(service_status_test service_status_test.cpp
                     LIBS geodesic::server geodesic::client)
@@ -48,3 +48,5 @@ if(GEODESIC_BUILD_BENCHMARKS)
     geodesic_add_test(exact_geodesics_test exact_geodesics_test.cpp LIBS geodesic_exact_geodesics)
   endif()
 endif()
+geodesic_add_test(concurrency_test concurrency_test.cpp LIBS TBB::tbb)
+geodesic_add_test(openmesh_crosscheck_test openmesh_crosscheck_test.cpp LIBS OpenMeshCore)
