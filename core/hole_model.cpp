@@ -13,6 +13,9 @@ constexpr double kPi = std::numbers::pi;
 // Loops whose turning angles sum to less than this (or more than 4 pi minus it) do not bound a
 // disk-like hole: the two rims of a cut through a tube turn by about 0 each.
 constexpr double kMinTotalTurning = 0.5 * kPi;
+// Crossing a loop costs O(n^2) offers; loops longer than this (the outer border of a large scan
+// rather than a hole) are not crossed.
+constexpr std::size_t kMaxCrossedLoopVertices = 4096;
 // Below this |total curvature| the intrinsic patch is flat.
 constexpr double kFlatCurvature = 1e-6;
 
@@ -41,7 +44,7 @@ Vec3 VertexNormal(const TriangleMesh& mesh, VertexId v) {
 HoleModel::HoleModel(const TriangleMesh& mesh, const BoundaryLoop& loop)
     : vertices_(loop.vertices) {
   const std::size_t n = vertices_.size();
-  if (n < 3) return;
+  if (n < 3 || n > kMaxCrossedLoopVertices) return;
   std::vector<double> turning(n), length(n);
   double total_turning = 0;
   positions_.reserve(n);

@@ -38,7 +38,8 @@ class HoleModel {
   HoleModel(const TriangleMesh& mesh, const BoundaryLoop& loop);
 
   // False when the loop does not bound a disk-like hole (e.g. one of the two rims of a cut
-  // through a tube, whose turning angles sum to about 0); such loops are never crossed.
+  // through a tube, whose turning angles sum to about 0), or when it has more than 4096
+  // vertices (crossing costs O(n^2)); such loops are never crossed.
   bool usable() const { return usable_; }
   const std::vector<VertexId>& vertices() const { return vertices_; }
   // 2 pi minus the rim's total turning: the total Gaussian curvature of the missing patch.

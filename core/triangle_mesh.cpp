@@ -111,58 +111,71 @@ absl::StatusOr<TriangleMesh> TriangleMesh::Create(std::vector<Vec3> positions,
     }
   }
 
-  // Edge lengths and opposite half-edges. The faces sharing edge (a, b) are found among the
-  // corners of a, which keeps the search local (vertex degree) instead of a global sort.
+  // Edge lengths.
   mesh.edge_lengths_.resize(3 * nf);
-  mesh.opposite_.assign(3 * nf, kInvalidIndex);
-  std::size_t boundary_halfedges = 0;
   for (FaceId f = 0; f < nf; ++f) {
     const Triangle& t = mesh.triangles_[f];
     for (int k = 0; k < 3; ++k) {
-      const VertexId a = t[k];
-      const VertexId b = t[(k + 1) % 3];
-      const HalfedgeId h = 3 * f + k;
-      mesh.edge_lengths_[h] = Distance(mesh.positions_[a], mesh.positions_[b]);
-      int sharing = 0;
-      for (HalfedgeId c : mesh.vertex_corners(a)) {
-        const FaceId g = face_of(c);
-        if (g == f) continue;
-        const Triangle& u = mesh.triangles_[g];
-        const int ca = static_cast<int>(c % 3);
-        // In face g, the edge (a, b) is either a -> next (consistent orientation) or prev -> a.
-        if (u[(ca + 1) % 3] == b) {
-          mesh.opposite_[h] = c;
-          ++sharing;
-        } else if (u[(ca + 2) % 3] == b) {
-          mesh.opposite_[h] = 3 * g + (ca + 2) % 3;
-          ++sharing;
-        }
-      }
-      if (sharing > 1) {
+      mesh.edge_lengths_[3 * f + k] =
+          Distance(mesh.positions_[t[k]], mesh.positions_[t[(k + 1) % 3]]);
+    }
+  }
+
+  // Opposite half-edges. Every edge (a, b) with a < b is paired at vertex a, among the
+  // half-edges around a sorted by their other end: O(degree log degree) per vertex, so a vertex
+  // of huge degree (a cone apex, a hostile file) costs no more than its share.
+  mesh.opposite_.assign(3 * nf, kInvalidIndex);
+  std::size_t boundary_halfedges = 0;
+  struct Incident {
+    VertexId other;
+    HalfedgeId halfedge;
+    bool operator<(const Incident& o) const {
+      return other != o.other ? other < o.other : halfedge < o.halfedge;
+    }
+  };
+  std::vector<Incident> around;
+  for (VertexId a = 0; a < nv; ++a) {
+    around.clear();
+    for (HalfedgeId c : mesh.vertex_corners(a)) {
+      const FaceId f = face_of(c);
+      const int k = static_cast<int>(c % 3);
+      const Triangle& t = mesh.triangles_[f];
+      // Half-edge c runs a -> next; half-edge 3f + (k + 2) runs prev -> a.
+      if (t[(k + 1) % 3] > a) around.push_back({t[(k + 1) % 3], c});
+      if (t[(k + 2) % 3] > a) around.push_back({t[(k + 2) % 3], 3 * f + (k + 2) % 3});
+    }
+    std::sort(around.begin(), around.end());
+    for (std::size_t i = 0; i < around.size();) {
+      std::size_t j = i + 1;
+      while (j < around.size() && around[j].other == around[i].other) ++j;
+      if (j - i > 2) {
         return absl::InvalidArgumentError(absl::StrFormat(
-            "edge (%d, %d) is non-manifold: it is shared by %d faces (face %d among them)",
-            std::min(a, b), std::max(a, b), sharing + 1, f));
+            "edge (%d, %d) is non-manifold: it is shared by %d faces (faces %d, %d, %d among "
+            "them)",
+            a, around[i].other, j - i, face_of(around[i].halfedge), face_of(around[i + 1].halfedge),
+            face_of(around[i + 2].halfedge)));
       }
-      if (sharing == 0) ++boundary_halfedges;
+      if (j - i == 2) {
+        mesh.opposite_[around[i].halfedge] = around[i + 1].halfedge;
+        mesh.opposite_[around[i + 1].halfedge] = around[i].halfedge;
+      } else {
+        ++boundary_halfedges;
+      }
+      i = j;
     }
   }
   mesh.num_edges_ = (3 * nf + boundary_halfedges) / 2;
 
   // Non-manifold vertices: the faces around a vertex must form a single fan, i.e. be connected
-  // through the edges incident to the vertex.
+  // through the edges incident to the vertex. `visited_by[f] == v + 1` marks faces reached from v.
   mesh.boundary_vertex_.assign(nv, 0);
-  std::vector<std::uint8_t> reached;
+  std::vector<VertexId> visited_by(nf, 0);
   std::vector<HalfedgeId> stack;
   for (VertexId v = 0; v < nv; ++v) {
     const auto corners = mesh.vertex_corners(v);
     if (corners.empty()) continue;
-    reached.assign(corners.size(), 0);
-    auto index_of = [&](HalfedgeId corner) {
-      return static_cast<std::size_t>(std::find(corners.begin(), corners.end(), corner) -
-                                      corners.begin());
-    };
     stack.assign(1, corners[0]);
-    reached[0] = 1;
+    visited_by[face_of(corners[0])] = v + 1;
     std::size_t count = 1;
     while (!stack.empty()) {
       const HalfedgeId c = stack.back();
@@ -177,14 +190,11 @@ absl::StatusOr<TriangleMesh> TriangleMesh::Create(std::vector<Vec3> positions,
           continue;
         }
         const FaceId g = face_of(o);
+        if (visited_by[g] == v + 1) continue;
+        visited_by[g] = v + 1;
+        ++count;
         const Triangle& u = mesh.triangles_[g];
-        const int cv = u[0] == v ? 0 : (u[1] == v ? 1 : 2);
-        const std::size_t i = index_of(3 * g + cv);
-        if (i < corners.size() && !reached[i]) {
-          reached[i] = 1;
-          ++count;
-          stack.push_back(3 * g + cv);
-        }
+        stack.push_back(3 * g + (u[0] == v ? 0 : (u[1] == v ? 1 : 2)));
       }
     }
     if (count != corners.size()) {

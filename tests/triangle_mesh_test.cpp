@@ -192,3 +192,30 @@ TEST(TriangleMeshCreateTest, AllowsInconsistentOrientation) {
 
 }  // namespace
 }  // namespace geodesic
+
+namespace geodesic {
+namespace {
+
+TEST(TriangleMeshScaleTest, AVertexOfHugeDegreeBuildsInLinearTime) {
+  // A disk fanned around one apex: the apex has 200000 faces. Adjacency is built per vertex in
+  // O(degree log degree), so this takes milliseconds (a quadratic search would take minutes and
+  // hit the test timeout).
+  constexpr int kRim = 200000;
+  std::vector<Vec3> positions{{0, 0, 0}};
+  std::vector<Triangle> triangles;
+  for (int i = 0; i < kRim; ++i) {
+    const double angle = 2 * 3.14159265358979323846 * i / kRim;
+    positions.push_back({std::cos(angle), std::sin(angle), 0});
+    triangles.push_back(
+        {0, static_cast<VertexId>(1 + i), static_cast<VertexId>(1 + (i + 1) % kRim)});
+  }
+  absl::StatusOr<TriangleMesh> mesh = TriangleMesh::Create(positions, triangles);
+  ASSERT_TRUE(mesh.ok()) << mesh.status();
+  EXPECT_EQ(mesh->vertex_corners(0).size(), static_cast<std::size_t>(kRim));
+  EXPECT_FALSE(mesh->is_boundary_vertex(0));
+  EXPECT_TRUE(mesh->is_boundary_vertex(1));
+  EXPECT_EQ(mesh->num_edges(), 2u * kRim);
+}
+
+}  // namespace
+}  // namespace geodesic
