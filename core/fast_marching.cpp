@@ -37,13 +37,17 @@ absl::StatusOr<DistanceField> FastMarchingSolver::Compute(
   std::vector<std::uint8_t> shadow(track_shadow ? mesh_.num_vertices() : 0, 0);
   front.SeedSources(sources);
 
-  // A new value's shadow bit: set when the wave restarted at a boundary vertex, inherited from
-  // the vertices the value was computed from otherwise.
+  // A new value's shadow bit: set when the wave restarted at a boundary vertex (other than a
+  // source), inherited from the vertices the value was computed from otherwise.
   auto on_improve = [&](VertexId target, const Candidate& candidate) {
     if (!track_shadow) return;
     std::uint8_t bit = 0;
     for (int i = 0; i < candidate.num_parents; ++i) bit |= shadow[candidate.parents[i]];
-    if (candidate.pivot != kInvalidIndex) bit |= mesh_.is_boundary_vertex(candidate.pivot) ? 1 : 0;
+    // A source on the boundary is where the wave starts, not a restart around a hole.
+    if (candidate.pivot != kInvalidIndex && mesh_.is_boundary_vertex(candidate.pivot) &&
+        !front.is_frozen(candidate.pivot)) {
+      bit = 1;
+    }
     shadow[target] = bit;
   };
 

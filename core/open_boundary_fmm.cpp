@@ -7,7 +7,6 @@
 #include "core/marching_front.h"
 
 namespace geodesic {
-
 namespace {
 
 // Above this many sources the chord guard (straight-line distance to the nearest source) costs
@@ -113,7 +112,8 @@ absl::StatusOr<OpenBoundaryField> OpenBoundarySolver::Compute(
   // the wave continues straight past it (the wavefront value), or the candidate is dropped.
   auto relax = [&](VertexId v) {
     front.RelaxNeighbours<true>(v, [&](VertexId target, const Candidate& c) {
-      if (c.pivot != kInvalidIndex && mesh.is_boundary_vertex(c.pivot)) {
+      if (c.pivot != kInvalidIndex && mesh.is_boundary_vertex(c.pivot) &&
+          !front.is_frozen(c.pivot)) {
         guarded_offer(target, c.wavefront_value);
         return;
       }

@@ -156,6 +156,33 @@ TEST(OpenBoundaryTest, CylinderWithHoleApproachesUnrolledDistance) {
   EXPECT_LT(e_open, 0.35 * e_fmm);
 }
 
+TEST(OpenBoundaryTest, SourceOnTheRimOfAHole) {
+  // A source on a boundary vertex is where the wave starts, not a restart around the hole: its
+  // neighbourhood is not in shadow, and the hole still shadows the side facing away.
+  const TriangleMesh grid = analytic::MakeGrid(50, 50, 1.0);
+  absl::StatusOr<SubMesh> holed =
+      RemoveFacesWhere(grid, [](const Vec3& c) { return std::hypot(c.x - 0.5, c.y - 0.5) < 0.12; });
+  ASSERT_TRUE(holed.ok());
+  auto prepared = PreparedMesh::Create(std::move(holed->mesh));
+  const int hole = prepared->analysis().boundary_loops[0].perimeter < 3 ? 0 : 1;
+  const VertexId source = prepared->analysis().boundary_loops[hole].vertices[0];
+  ASSERT_TRUE(prepared->mesh().is_boundary_vertex(source));
+  const Fields f = SolveBoth(*prepared, source);
+  ExpectBoundsHold(prepared->mesh(), source, f);
+  EXPECT_GT(f.open.shadow_count, 0u);
+  EXPECT_EQ(f.open.shadow[source], 0);
+  for (HalfedgeId corner : prepared->mesh().vertex_corners(source)) {
+    for (VertexId v : prepared->mesh().triangle(TriangleMesh::face_of(corner))) {
+      EXPECT_EQ(f.open.shadow[v], 0) << v;  // reached straight from the source
+    }
+  }
+  std::vector<double> truth(prepared->mesh().num_vertices());
+  for (VertexId v = 0; v < truth.size(); ++v) {
+    truth[v] = Distance(prepared->mesh().position(v), prepared->mesh().position(source));
+  }
+  EXPECT_LT(MeanError(f.open.distance, truth), 0.5 * MeanError(f.fmm.distance, truth));
+}
+
 TEST(OpenBoundaryTest, ClosedMeshGivesThePlainFieldBitForBit) {
   auto sphere = PreparedMesh::Create(analytic::MakeIcosphere(4));
   const Fields f = SolveBoth(*sphere, 11);
