@@ -1,11 +1,18 @@
 #include "core/fast_marching.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "absl/strings/str_format.h"
 #include "core/marching_front.h"
 
 namespace geodesic {
+
+namespace {
+// Up to this many sources the field is clamped to the straight-line distance (a few distance
+// evaluations per vertex); with more, the clamp would cost more than the march.
+constexpr std::size_t kMaxSourcesForChordClamp = 8;
+}  // namespace
 
 absl::Status ValidateSources(const TriangleMesh& mesh, std::span<const SurfacePoint> sources) {
   if (sources.empty()) return absl::InvalidArgumentError("no sources given");
@@ -51,11 +58,25 @@ absl::StatusOr<DistanceField> FastMarchingSolver::Compute(
     shadow[target] = bit;
   };
 
+  // No surface path is shorter than the straight segment. Near slivers the unfolded stencils can
+  // undershoot it by a fraction of a percent; clamping at acceptance keeps every value (and what
+  // is propagated from it) at or above the chord to the nearest source.
+  std::vector<Vec3> source_positions;
+  if (sources.size() <= kMaxSourcesForChordClamp) {
+    for (const SurfacePoint& s : sources) source_positions.push_back(PositionOf(mesh_, s));
+  }
+
   std::size_t accepted = 0;
   while (true) {
     const VertexId v = front.PopNext();
     if (v == kInvalidIndex) break;
     if (front.distance(v) > options.max_distance) break;
+    if (!source_positions.empty()) {
+      double chord = kInfinity;
+      for (const Vec3& s : source_positions)
+        chord = std::min(chord, Distance(s, mesh_.position(v)));
+      if (front.distance(v) < chord) front.SetAccepted(v, chord);
+    }
     front.Accept(v);
     if ((++accepted & 4095) == 0 && options.cancel && options.cancel()) {
       return absl::CancelledError("distance computation cancelled");

@@ -39,7 +39,8 @@ struct FastMarchingOptions {
 
 struct DistanceField {
   // Per vertex, in mesh units. +inf where no path exists (another component, an isolated vertex)
-  // or beyond max_distance. Never NaN, never negative.
+  // or beyond max_distance. Never NaN, never negative; with up to 8 sources, never below the
+  // straight-line distance to the nearest source.
   std::vector<double> distance;
   std::size_t unreached_count = 0;  // number of +inf entries
   // Per vertex, 1 where the value came, directly or through its update chain, from a

@@ -112,7 +112,7 @@ class MarchingFront {
       for (int step = 1; step <= 2; ++step) {
         const int kt = (k + step) % 3;  // target corner
         const VertexId target = t[kt];
-        if (!IsTarget<kVisitAccepted>(target)) continue;
+        if (!IsTarget<kVisitAccepted>(target, dv)) continue;
         const VertexId other = t[(k + 3 - step) % 3];
         const HalfedgeId target_corner = 3 * f + kt;
         if (state_[other] == kAccepted && !(unfold_ && stencils_.corner_is_split(target_corner))) {
@@ -130,7 +130,7 @@ class MarchingFront {
     if (!unfold_) return;
     for (std::uint32_t i : stencils_.virtual_stencils_of(v)) {
       const VirtualStencil& s = stencils_.virtual_stencil(i);
-      if (!IsTarget<kVisitAccepted>(s.target)) continue;
+      if (!IsTarget<kVisitAccepted>(s.target, dv)) continue;
       const VertexId other = s.p == v ? s.q : s.p;
       if (state_[other] != kAccepted) continue;
       visit(s.target, TwoPoint(s.geometry, s.p, s.q));
@@ -152,10 +152,13 @@ class MarchingFront {
   };
   static bool Later(const Entry& a, const Entry& b) { return a.key > b.key; }
 
+  // Whether relaxing from a vertex at distance `from` may lower v. An accepted vertex already
+  // at or below `from` cannot be lowered by a wave passing through the nearer vertex.
   template <bool kVisitAccepted>
-  bool IsTarget(VertexId v) const {
-    if ((!kVisitAccepted && state_[v] == kAccepted) || frozen_[v]) return false;
-    return target_mask_ == nullptr || (*target_mask_)[v] != 0;
+  bool IsTarget(VertexId v, double from) const {
+    if (frozen_[v] || (target_mask_ != nullptr && (*target_mask_)[v] == 0)) return false;
+    if (state_[v] != kAccepted) return true;
+    return kVisitAccepted && distance_[v] > from;
   }
 
   void Push(VertexId v, double key) {

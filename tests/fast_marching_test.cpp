@@ -136,6 +136,23 @@ TEST(FastMarchingTest, BunnyMatchesExactPolyhedralDistance) {
   EXPECT_GT(MeanRelativeError(planar.distance, exact).mean, 3 * error);
 }
 
+TEST(FastMarchingTest, NeverBelowTheStraightLineDistance) {
+  // Max Planck is half obtuse slivers, where unfolded stencils can undershoot the chord; the
+  // field is clamped at acceptance so no value is below it.
+  absl::StatusOr<TriangleMesh> mesh = LoadMesh(GEODESIC_DATA_DIR "/max_planck.obj");
+  ASSERT_TRUE(mesh.ok()) << mesh.status();
+  const FastMarchingSolver solver(*mesh);
+  for (VertexId source = 0; source < mesh->num_vertices(); source += 263) {
+    const SurfacePoint s = SurfacePoint::AtVertex(source);
+    absl::StatusOr<DistanceField> field = solver.Compute({&s, 1});
+    ASSERT_TRUE(field.ok());
+    for (VertexId v = 0; v < mesh->num_vertices(); ++v) {
+      ASSERT_GE(field->distance[v], Distance(mesh->position(v), mesh->position(source)))
+          << "source " << source << ", vertex " << v;
+    }
+  }
+}
+
 TEST(FastMarchingTest, UnreachableVerticesAreInfinite) {
   // Two separate grids in one mesh, plus an isolated vertex.
   const TriangleMesh a = MakeGrid(5, 5, 1.0);
