@@ -93,6 +93,7 @@ absl::StatusOr<OpenBoundaryField> OpenBoundarySolver::Compute(
   // Everything outside the shadow is final; the shadow is re-marched from its border.
   MarchingFront front(mesh, fmm_.stencils(), UpdateRule::kVirtualSource);
   front.RestrictTargets(shadow);
+  front.SeedSources(sources);  // marks them: a restart at a source is where the wave begins
   for (VertexId v = 0; v < nv; ++v) {
     if (!shadow[v]) front.SetAccepted(v, reference_distance[v]);
   }
