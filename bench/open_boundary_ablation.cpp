@@ -5,11 +5,15 @@
 // E_hole(open) / E_hole(fmm) of each variant over all configurations.
 //
 //   open_boundary_ablation [--meshes DIR] [--seeds N] [--holes K] [--radius R] [--verbose]
-//                          [--lambda-sweep]
+//                          [--lambda-sweep] [--csv FILE]
+//
+// --csv FILE also writes one row per configuration and variant (mesh, seed, variant, lambda,
+// E_hole of plain FMM and of the variant), for plots (scripts/make-figures.sh draws Fig. 10).
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -77,6 +81,7 @@ int Run(int argc, char** argv) {
   int seeds = 6, holes = 3;
   double radius = 0.07;
   bool verbose = false, lambda_sweep = false;
+  std::string csv_path;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     auto value = [&]() -> std::string {
@@ -98,6 +103,8 @@ int Run(int argc, char** argv) {
       verbose = true;
     else if (arg == "--lambda-sweep")
       lambda_sweep = true;
+    else if (arg == "--csv")
+      csv_path = value();
     else {
       std::fprintf(stderr, "unknown argument %s\n", arg.c_str());
       return 2;
@@ -114,6 +121,16 @@ int Run(int argc, char** argv) {
   const std::vector<Variant> variants = lambda_sweep ? LambdaVariants() : DesignVariants();
   std::vector<std::vector<double>> ratios(variants.size());
   std::vector<std::vector<double>> mean_error(variants.size());
+  std::ofstream csv;
+  if (!csv_path.empty()) {
+    csv.open(csv_path);
+    if (!csv) {
+      std::fprintf(stderr, "cannot open %s for writing\n", csv_path.c_str());
+      return 1;
+    }
+    csv << "mesh,seed,variant,lambda,e_hole_fmm,e_hole_open\n";
+    csv.precision(9);
+  }
   std::printf("%d holes of radius %.3f sqrt(area), %d seeds per mesh, meshes from %s\n", holes,
               radius, seeds, folder.c_str());
   for (const auto& path : meshes) {
@@ -155,6 +172,10 @@ int Run(int argc, char** argv) {
         per_mesh[k].push_back(e_open / e_fmm);
         mean_error[k].push_back(e_open);
         if (verbose) std::printf(" %.3f", e_open / e_fmm);
+        if (csv.is_open()) {
+          csv << path.stem().string() << ',' << seed << ",\"" << variants[k].name << "\","
+              << variants[k].options.lambda << ',' << e_fmm << ',' << e_open << '\n';
+        }
       }
       if (verbose) std::printf("\n");
     }
@@ -175,6 +196,13 @@ int Run(int argc, char** argv) {
     for (double e : mean_error[k]) mean += e / mean_error[k].size();
     std::printf("| %s | %zu | %.4f %% | %.3f | %.3f | %.3f |\n", variants[k].name, ratios[k].size(),
                 100 * mean, s.median, s.p90, s.worst);
+  }
+  if (csv.is_open()) {
+    csv.close();
+    if (!csv) {
+      std::fprintf(stderr, "failed writing %s\n", csv_path.c_str());
+      return 1;
+    }
   }
   return 0;
 }

@@ -1,0 +1,839 @@
+// Accuracy harness: how much of the error that holes cause does open-boundary FMM remove?
+//
+// For every mesh of a folder and every seed: pick a source vertex from the seed, punch holes
+// that keep it (core/hole_punching.h), and compare on the holed mesh M'
+//   - plain FMM on the closed mesh M (the reference of E_hole),
+//   - plain FMM on M',
+//   - open-boundary FMM on M' (reusing the plain FMM field of M' as its reference),
+// with E_hole = mean relative error against FMM on M, and (with --exact) E_exact = mean relative
+// error against CGAL's exact polyhedral distance on M. Metric definitions: docs/algorithm.md.
+//
+// Prints one table per mesh as it finishes, then a summary (median and worst ratio, per-mesh
+// medians); --csv writes every number at full precision, --baseline compares with an earlier
+// CSV (joined on mesh, seed, holes, radius), --markdown writes the tables for docs/benchmarks.md.
+// Run with --help for the options.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
+#include "bench/bench_common.h"
+#include "core/error_metrics.h"
+#include "core/fast_marching.h"
+#include "core/hole_model.h"
+#include "core/hole_punching.h"
+#include "core/mesh_io.h"
+#include "core/open_boundary_fmm.h"
+#include "core/prepared_mesh.h"
+#include "core/surface_point.h"
+#ifdef GEODESIC_HAVE_EXACT_GEODESICS
+#include "bench/exact_geodesics.h"
+#endif
+
+namespace geodesic::bench {
+namespace {
+
+constexpr const char* kUsage = R"(usage: accuracy_harness [options]
+
+  --meshes DIR          folder of closed meshes (default /work/shared/meshes)
+  --meshes-list A,B     only these meshes (file names without extension), in this order
+  --seeds N             seeds first-seed .. first-seed + N - 1 (default 8)
+  --first-seed S        (default 1)
+  --holes SPEC          number of holes: K, a list 1,3,5 (each run), or a range 1:5 (one drawn
+                        per seed) (default 1:5)
+  --radius SPEC         hole radius as a fraction of sqrt(area), same forms (default 0.03:0.12)
+  --lambda L            open-boundary priority blend (default 0.5)
+  --lambda-sweep SPEC   also measure E_hole(open) for these lambdas, e.g. 0:1:0.1 or 0,0.5,1
+  --patch-model NAME    how distance crosses a hole (core/hole_model.h): none, intrinsic-cap,
+                        normal-arc, tangent-hinge, conservative (default: the solver's default)
+  --max-patch-curvature K  holes with more |total curvature| are not crossed (default: the
+                        solver's default)
+  --exact               also E_exact against CGAL exact geodesics on the closed mesh
+  --cache-dir DIR       cache of exact fields (default: in the build directory)
+  --exact-jobs N        compute missing exact fields on N threads (default 1)
+  --csv OUT             write every row at full precision
+  --lambda-csv OUT      the lambda sweep as CSV (lambda, one column per mesh, all)
+  --baseline CSV        compare with an earlier --csv output
+  --markdown OUT        write the summary and tables as Markdown
+  --quiet               only the summary
+
+The source of a seed is the same vertex in every program (bench_common.h SourceFromSeed), so
+exact fields cached by update_rule_accuracy are reused here and the other way round.
+)";
+
+struct Options {
+  std::string mesh_dir = kDefaultMeshDir;
+  std::vector<std::string> mesh_names;
+  int num_seeds = 8;
+  std::uint64_t first_seed = 1;
+  ValueSpec holes;
+  ValueSpec radius;
+  double lambda = 0.5;
+  std::vector<double> lambda_sweep;
+  OpenBoundaryOptions open;  // lambda is set from `lambda`
+  bool exact = false;
+  int exact_jobs = 1;
+  std::string cache_dir = DefaultExactCacheDir();
+  std::string csv_path;
+  std::string lambda_csv_path;
+  std::string baseline_path;
+  std::string markdown_path;
+  bool quiet = false;
+};
+
+// Salts that decorrelate the per-seed draws of the hole count and the radius.
+constexpr std::uint64_t kHolesSalt = 0x40125A17ull;
+constexpr std::uint64_t kRadiusSalt = 0x7AD105ull;
+// A seed whose source cannot be kept clear of the holes tries another source (same seed).
+constexpr int kSourceAttempts = 4;
+
+struct Row {
+  std::string mesh;
+  std::uint64_t seed = 0;
+  int holes = 0;
+  double radius = 0;
+  VertexId source = 0;  // in M
+  int attempt = 0;
+  std::size_t vertices = 0;        // of M
+  std::size_t vertices_holed = 0;  // of M'
+  std::size_t boundary_loops = 0;
+  std::size_t shadow = 0;
+  std::size_t corrected = 0;
+  double e_hole_fmm = NAN, e_hole_open = NAN, ratio = NAN;
+  double e_exact_fmm_holed = NAN, e_exact_open_holed = NAN, e_exact_fmm_closed = NAN;
+  double exact_vs_closed = NAN;  // e_exact_open_holed / e_exact_fmm_closed
+  // Vertices of M' outside chord <= D_open <= D_fmm(M') (relative tolerance 1e-9), or NaN.
+  std::size_t violations = 0;
+  double fmm_ms = 0;          // plain FMM on M'
+  double open_ms = 0;         // open-boundary on M' with the reused reference
+  std::vector<double> sweep;  // E_hole(open) per lambda of the sweep
+  std::string error;          // non-empty when the configuration could not be run
+};
+
+constexpr std::pair<const char*, PatchModel> kPatchModels[] = {
+    {"none", PatchModel::kNone},
+    {"intrinsic-cap", PatchModel::kIntrinsicCap},
+    {"normal-arc", PatchModel::kNormalArc},
+    {"tangent-hinge", PatchModel::kTangentHinge},
+    {"conservative", PatchModel::kConservative},
+};
+
+absl::StatusOr<PatchModel> ParsePatchModel(const std::string& name) {
+  for (const auto& [n, model] : kPatchModels) {
+    if (name == n) return model;
+  }
+  return absl::InvalidArgumentError("--patch-model: unknown model '" + name + "'");
+}
+
+std::string PatchModelName(PatchModel model) {
+  for (const auto& [n, m] : kPatchModels) {
+    if (m == model) return n;
+  }
+  return "?";
+}
+
+// The open-boundary settings in words, for the headers of the outputs.
+std::string DescribeOpenOptions(const Options& o) {
+  return absl::StrFormat("lambda %g, patch model %s, max patch curvature %g", o.lambda,
+                         PatchModelName(o.open.patch_model), o.open.max_patch_curvature);
+}
+
+absl::StatusOr<Options> ParseOptions(int argc, char** argv) {
+  Options o;
+  std::string holes_text = "1:5", radius_text = "0.03:0.12";
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    auto value = [&]() -> absl::StatusOr<std::string> {
+      if (i + 1 >= argc) return absl::InvalidArgumentError(arg + " needs a value");
+      return std::string(argv[++i]);
+    };
+    auto number = [&](double& out) -> absl::Status {
+      absl::StatusOr<std::string> v = value();
+      if (!v.ok()) return v.status();
+      if (!absl::SimpleAtod(*v, &out) || !std::isfinite(out)) {
+        return absl::InvalidArgumentError(absl::StrFormat("%s: '%s' is not a number", arg, *v));
+      }
+      return absl::OkStatus();
+    };
+    absl::Status status;
+    if (arg == "--help" || arg == "-h") {
+      std::cout << kUsage;
+      std::exit(0);
+    } else if (arg == "--meshes") {
+      absl::StatusOr<std::string> v = value();
+      if (!v.ok()) return v.status();
+      o.mesh_dir = *v;
+    } else if (arg == "--meshes-list") {
+      absl::StatusOr<std::string> v = value();
+      if (!v.ok()) return v.status();
+      o.mesh_names = SplitList(*v);
+    } else if (arg == "--exact-jobs") {
+      double n = 0;
+      status = number(n);
+      if (status.ok() && (n < 1 || n != std::floor(n) || n > 256)) {
+        status = absl::InvalidArgumentError("--exact-jobs must be an integer in [1, 256]");
+      }
+      o.exact_jobs = static_cast<int>(n);
+    } else if (arg == "--seeds" || arg == "--first-seed") {
+      double n = 0;
+      status = number(n);
+      if (status.ok() && (n < (arg == "--seeds" ? 1 : 0) || n != std::floor(n) || n > 1e9)) {
+        status = absl::InvalidArgumentError(arg + " must be a positive integer");
+      }
+      if (arg == "--seeds") {
+        o.num_seeds = static_cast<int>(n);
+      } else {
+        o.first_seed = static_cast<std::uint64_t>(n);
+      }
+    } else if (arg == "--holes" || arg == "--radius" || arg == "--lambda-sweep" ||
+               arg == "--cache-dir" || arg == "--csv" || arg == "--lambda-csv" ||
+               arg == "--baseline" || arg == "--markdown") {
+      absl::StatusOr<std::string> v = value();
+      if (!v.ok()) return v.status();
+      if (arg == "--holes") holes_text = *v;
+      if (arg == "--radius") radius_text = *v;
+      if (arg == "--cache-dir") o.cache_dir = *v;
+      if (arg == "--csv") o.csv_path = *v;
+      if (arg == "--lambda-csv") o.lambda_csv_path = *v;
+      if (arg == "--baseline") o.baseline_path = *v;
+      if (arg == "--markdown") o.markdown_path = *v;
+      if (arg == "--lambda-sweep") {
+        // "a:b:step" or a list.
+        const std::vector<std::string> parts = SplitList(*v, ':');
+        if (parts.size() == 3) {
+          double lo, hi, step;
+          if (!absl::SimpleAtod(parts[0], &lo) || !absl::SimpleAtod(parts[1], &hi) ||
+              !absl::SimpleAtod(parts[2], &step) || !(step > 0) || hi < lo) {
+            return absl::InvalidArgumentError("--lambda-sweep: expected LOW:HIGH:STEP");
+          }
+          for (int k = 0; lo + k * step <= hi + 1e-9; ++k) {
+            o.lambda_sweep.push_back(std::round((lo + k * step) * 1e6) / 1e6);
+          }
+        } else {
+          for (const std::string& p : SplitList(*v)) {
+            double l;
+            if (!absl::SimpleAtod(p, &l)) {
+              return absl::InvalidArgumentError("--lambda-sweep: '" + p + "' is not a number");
+            }
+            o.lambda_sweep.push_back(l);
+          }
+        }
+      }
+    } else if (arg == "--lambda") {
+      status = number(o.lambda);
+    } else if (arg == "--patch-model") {
+      absl::StatusOr<std::string> v = value();
+      if (!v.ok()) return v.status();
+      absl::StatusOr<PatchModel> model = ParsePatchModel(*v);
+      if (!model.ok()) return model.status();
+      o.open.patch_model = *model;
+    } else if (arg == "--max-patch-curvature") {
+      status = number(o.open.max_patch_curvature);
+    } else if (arg == "--exact") {
+      o.exact = true;
+    } else if (arg == "--quiet") {
+      o.quiet = true;
+    } else {
+      status = absl::InvalidArgumentError("unknown argument " + arg);
+    }
+    if (!status.ok()) return status;
+  }
+  absl::StatusOr<ValueSpec> holes = ParseValueSpec(holes_text, /*integer=*/true);
+  if (!holes.ok())
+    return absl::InvalidArgumentError("--holes: " + std::string(holes.status().message()));
+  absl::StatusOr<ValueSpec> radius = ParseValueSpec(radius_text, /*integer=*/false);
+  if (!radius.ok())
+    return absl::InvalidArgumentError("--radius: " + std::string(radius.status().message()));
+  o.holes = *holes;
+  o.radius = *radius;
+#ifndef GEODESIC_HAVE_EXACT_GEODESICS
+  if (o.exact) {
+    return absl::FailedPreconditionError(
+        "--exact needs CGAL: this build has none (scripts/install-deps.sh --bench, then "
+        "reconfigure)");
+  }
+#endif
+  return o;
+}
+
+double Milliseconds(std::chrono::steady_clock::duration d) {
+  return std::chrono::duration<double, std::milli>(d).count();
+}
+
+std::size_t CountViolations(const TriangleMesh& mesh, VertexId source, std::span<const double> open,
+                            std::span<const double> fmm) {
+  const Vec3 s = mesh.position(source);
+  std::size_t count = 0;
+  for (VertexId v = 0; v < mesh.num_vertices(); ++v) {
+    const double d = open[v];
+    if (std::isnan(d)) {
+      ++count;
+      continue;
+    }
+    if (std::isinf(fmm[v])) {
+      count += std::isinf(d) ? 0 : 1;
+      continue;
+    }
+    const double chord = Distance(mesh.position(v), s);
+    const double tolerance = 1e-9 * std::max(1.0, fmm[v]);
+    if (d < chord - tolerance || d > fmm[v] + tolerance) ++count;
+  }
+  return count;
+}
+
+// Everything computed once per (mesh, source).
+struct SourceData {
+  DistanceField closed_fmm;
+  std::vector<double> exact;  // empty without --exact
+  double e_exact_fmm_closed = NAN;
+};
+
+class Harness {
+ public:
+  explicit Harness(Options options) : o_(std::move(options)) {}
+
+  int Run() {
+    absl::StatusOr<std::vector<MeshFile>> meshes = ListMeshFiles(o_.mesh_dir, o_.mesh_names);
+    if (!meshes.ok()) {
+      std::cerr << "accuracy_harness: " << meshes.status().message() << "\n";
+      return 1;
+    }
+    if (meshes->empty()) {
+      std::cerr << "accuracy_harness: no meshes in " << o_.mesh_dir << "\n";
+      return 1;
+    }
+    if (!o_.baseline_path.empty()) {
+      if (absl::Status s = LoadBaseline(); !s.ok()) {
+        std::cerr << "accuracy_harness: --baseline: " << s.message() << "\n";
+        return 1;
+      }
+    }
+    if (!o_.quiet) {
+      std::cout << absl::StrFormat(
+          "accuracy_harness: %d meshes x %d seeds (from %d), holes %s, radius %s x sqrt(area), "
+          "%s%s\n\n",
+          meshes->size(), o_.num_seeds, o_.first_seed, o_.holes.ToString(), o_.radius.ToString(),
+          DescribeOpenOptions(o_), o_.exact ? ", with E_exact" : "");
+    }
+    for (const MeshFile& mesh : *meshes) RunMesh(mesh);
+    return Report();
+  }
+
+ private:
+  void RunMesh(const MeshFile& file) {
+    const std::size_t first_row = rows_.size();
+    std::cerr << "accuracy_harness: " << file.name << " ..." << std::endl;
+    absl::StatusOr<TriangleMesh> loaded = LoadMesh(file.path);
+    if (!loaded.ok()) {
+      Row row;
+      row.mesh = file.name;
+      row.error = std::string(loaded.status().message());
+      rows_.push_back(row);
+      PrintMeshTable(first_row);
+      return;
+    }
+    const TriangleMesh& mesh = *loaded;
+    const FastMarchingSolver closed_solver(mesh);
+#ifdef GEODESIC_HAVE_EXACT_GEODESICS
+    std::unique_ptr<ExactGeodesics> exact;
+    if (o_.exact) {
+      exact = std::make_unique<ExactGeodesics>(mesh, o_.cache_dir);
+      // The first-choice sources of all seeds in parallel; later choices (when holes cannot
+      // avoid the first) are computed when needed.
+      if (o_.exact_jobs > 1 && !o_.cache_dir.empty()) {
+        std::vector<VertexId> sources;
+        for (int k = 0; k < o_.num_seeds; ++k) {
+          sources.push_back(SourceFromSeed(mesh, o_.first_seed + static_cast<std::uint64_t>(k)));
+        }
+        if (absl::Status s = PrefillExactCache(mesh, o_.cache_dir, sources, o_.exact_jobs);
+            !s.ok()) {
+          std::cerr << "accuracy_harness: " << s.message() << "\n";
+        }
+      }
+    }
+#endif
+    std::map<VertexId, SourceData> per_source;
+    auto source_data = [&](VertexId source) -> absl::StatusOr<const SourceData*> {
+      auto it = per_source.find(source);
+      if (it != per_source.end()) return &it->second;
+      SourceData data;
+      const SurfacePoint s = SurfacePoint::AtVertex(source);
+      absl::StatusOr<DistanceField> closed = closed_solver.Compute({&s, 1});
+      if (!closed.ok()) return closed.status();
+      data.closed_fmm = *std::move(closed);
+#ifdef GEODESIC_HAVE_EXACT_GEODESICS
+      if (exact != nullptr) {
+        absl::StatusOr<ExactField> field = exact->FromVertex(source);
+        if (!field.ok()) return field.status();
+        if (!field->from_cache) {
+          std::cerr << absl::StrFormat("  exact distances from vertex %u: %.1f s\n", source,
+                                       field->compute_seconds);
+        }
+        data.exact = std::move(field->distance);
+        data.e_exact_fmm_closed = MeanRelativeError(data.closed_fmm.distance, data.exact).mean;
+      }
+#endif
+      return &per_source.emplace(source, std::move(data)).first->second;
+    };
+
+    for (int k = 0; k < o_.num_seeds; ++k) {
+      const std::uint64_t seed = o_.first_seed + static_cast<std::uint64_t>(k);
+      for (double holes : o_.holes.ForSeed(seed, kHolesSalt)) {
+        for (double radius : o_.radius.ForSeed(seed, kRadiusSalt)) {
+          Row row;
+          row.mesh = file.name;
+          row.seed = seed;
+          row.holes = static_cast<int>(holes);
+          row.radius = radius;
+          row.vertices = mesh.num_vertices();
+          RunConfiguration(mesh, source_data, row);
+          rows_.push_back(std::move(row));
+        }
+      }
+    }
+    PrintMeshTable(first_row);
+  }
+
+  template <typename SourceDataFn>
+  void RunConfiguration(const TriangleMesh& mesh, SourceDataFn& source_data, Row& row) {
+    std::optional<PunchedMesh> punched;
+    std::string last_error;
+    for (int attempt = 0; attempt < kSourceAttempts && !punched; ++attempt) {
+      HolePunchOptions punch;
+      punch.num_holes = row.holes;
+      punch.radius_fraction = row.radius;
+      punch.seed = row.seed;
+      row.source = SourceFromSeed(mesh, row.seed, attempt);
+      row.attempt = attempt;
+      punch.keep_vertex = row.source;
+      absl::StatusOr<PunchedMesh> result = PunchHoles(mesh, punch);
+      if (result.ok()) {
+        punched = *std::move(result);
+      } else {
+        last_error = std::string(result.status().message());
+      }
+    }
+    if (!punched) {
+      row.error = "punching failed: " + last_error;
+      return;
+    }
+    absl::StatusOr<const SourceData*> data = source_data(row.source);
+    if (!data.ok()) {
+      row.error = std::string(data.status().message());
+      return;
+    }
+    const std::vector<VertexId> original_vertex = std::move(punched->original_vertex);
+    const VertexId source = *punched->kept_vertex;
+    const std::shared_ptr<const PreparedMesh> holed =
+        PreparedMesh::Create(std::move(punched->mesh));
+    row.vertices_holed = holed->mesh().num_vertices();
+    row.boundary_loops = holed->analysis().boundary_loops.size();
+
+    const SurfacePoint s = SurfacePoint::AtVertex(source);
+    auto start = std::chrono::steady_clock::now();
+    absl::StatusOr<DistanceField> fmm = holed->fast_marching().Compute({&s, 1});
+    row.fmm_ms = Milliseconds(std::chrono::steady_clock::now() - start);
+    if (!fmm.ok()) {
+      row.error = "fmm on the holed mesh: " + std::string(fmm.status().message());
+      return;
+    }
+    OpenBoundaryOptions open_options = o_.open;
+    open_options.lambda = o_.lambda;
+    start = std::chrono::steady_clock::now();
+    absl::StatusOr<OpenBoundaryField> open =
+        holed->open_boundary().Compute({&s, 1}, *fmm, open_options);
+    row.open_ms = Milliseconds(std::chrono::steady_clock::now() - start);
+    if (!open.ok()) {
+      row.error = "open-boundary: " + std::string(open.status().message());
+      return;
+    }
+    row.shadow = open->shadow_count;
+    row.corrected = open->corrected_count;
+    row.violations = CountViolations(holed->mesh(), source, open->distance, fmm->distance);
+
+    const std::vector<double>& closed = (*data)->closed_fmm.distance;
+    row.e_hole_fmm = MeanRelativeError(fmm->distance, closed, original_vertex).mean;
+    row.e_hole_open = MeanRelativeError(open->distance, closed, original_vertex).mean;
+    row.ratio = row.e_hole_fmm > 0 ? row.e_hole_open / row.e_hole_fmm : NAN;
+    if (!(*data)->exact.empty()) {
+      const std::vector<double>& exact = (*data)->exact;
+      row.e_exact_fmm_holed = MeanRelativeError(fmm->distance, exact, original_vertex).mean;
+      row.e_exact_open_holed = MeanRelativeError(open->distance, exact, original_vertex).mean;
+      row.e_exact_fmm_closed = (*data)->e_exact_fmm_closed;
+      row.exact_vs_closed = row.e_exact_open_holed / row.e_exact_fmm_closed;
+    }
+    for (double lambda : o_.lambda_sweep) {
+      OpenBoundaryOptions sweep_options = open_options;
+      sweep_options.lambda = lambda;
+      absl::StatusOr<OpenBoundaryField> field =
+          holed->open_boundary().Compute({&s, 1}, *fmm, sweep_options);
+      row.sweep.push_back(
+          field.ok() ? MeanRelativeError(field->distance, closed, original_vertex).mean : NAN);
+    }
+  }
+
+  static std::string Key(const std::string& mesh, const std::string& seed, int holes,
+                         double radius) {
+    return absl::StrFormat("%s/%s/%d/%.4f", mesh, seed, holes, radius);
+  }
+
+  absl::Status LoadBaseline() {
+    absl::StatusOr<std::vector<std::vector<std::string>>> csv = ReadCsv(o_.baseline_path);
+    if (!csv.ok()) return csv.status();
+    const std::vector<std::string>& header = csv->front();
+    auto column = [&](const std::string& name) -> int {
+      auto it = std::find(header.begin(), header.end(), name);
+      return it == header.end() ? -1 : static_cast<int>(it - header.begin());
+    };
+    const int mesh = column("mesh"), seed = column("seed"), holes = column("holes"),
+              radius = column("radius"), ratio = column("ratio");
+    if (mesh < 0 || seed < 0 || holes < 0 || radius < 0 || ratio < 0) {
+      return absl::InvalidArgumentError("expected columns mesh, seed, holes, radius, ratio");
+    }
+    for (std::size_t r = 1; r < csv->size(); ++r) {
+      const std::vector<std::string>& f = (*csv)[r];
+      if (f.size() != header.size()) continue;
+      int h = 0;
+      double rad = 0, value = NAN;
+      if (!absl::SimpleAtoi(f[holes], &h) || !absl::SimpleAtod(f[radius], &rad)) continue;
+      if (!absl::SimpleAtod(f[ratio], &value)) value = NAN;
+      baseline_[Key(f[mesh], f[seed], h, rad)] = value;
+    }
+    return absl::OkStatus();
+  }
+
+  double BaselineRatio(const Row& row) const {
+    auto it = baseline_.find(Key(row.mesh, absl::StrFormat("%d", row.seed), row.holes, row.radius));
+    return it == baseline_.end() ? NAN : it->second;
+  }
+
+  Table MakeRowTable(std::size_t begin, std::size_t end) const {
+    std::vector<std::string> header = {"mesh", "seed",  "src",    "holes",        "r",
+                                       "V'",   "loops", "shadow", "E_hole fmm %", "E_hole open %",
+                                       "ratio"};
+    if (!baseline_.empty()) header.insert(header.end(), {"base ratio", "change"});
+    if (o_.exact) {
+      header.insert(header.end(), {"E_exact fmm(M') %", "E_exact open(M') %", "E_exact fmm(M) %",
+                                   "open(M')/fmm(M)"});
+    }
+    header.insert(header.end(), {"viol", "fmm ms", "open ms"});
+    Table table(header);
+    for (std::size_t i = begin; i < end; ++i) {
+      const Row& r = rows_[i];
+      if (!r.error.empty()) {
+        table.AddRow({r.mesh, absl::StrFormat("%d", r.seed), "-", absl::StrFormat("%d", r.holes),
+                      Fixed(r.radius, 4), "error: " + r.error});
+        continue;
+      }
+      std::vector<std::string> cells = {r.mesh,
+                                        absl::StrFormat("%d", r.seed),
+                                        absl::StrFormat("%u", r.source),
+                                        absl::StrFormat("%d", r.holes),
+                                        Fixed(r.radius, 4),
+                                        absl::StrFormat("%u", r.vertices_holed),
+                                        absl::StrFormat("%u", r.boundary_loops),
+                                        absl::StrFormat("%u", r.shadow),
+                                        PercentSignificant(r.e_hole_fmm),
+                                        PercentSignificant(r.e_hole_open),
+                                        Fixed(r.ratio, 3)};
+      if (!baseline_.empty()) {
+        const double base = BaselineRatio(r);
+        cells.push_back(Fixed(base, 3));
+        cells.push_back(std::isnan(base) ? "-" : absl::StrFormat("%+.3f", r.ratio - base));
+      }
+      if (o_.exact) {
+        cells.insert(cells.end(), {Percent(r.e_exact_fmm_holed), Percent(r.e_exact_open_holed),
+                                   Percent(r.e_exact_fmm_closed), Fixed(r.exact_vs_closed, 3)});
+      }
+      cells.insert(cells.end(),
+                   {absl::StrFormat("%u", r.violations), Fixed(r.fmm_ms, 1), Fixed(r.open_ms, 1)});
+      table.AddRow(std::move(cells));
+    }
+    return table;
+  }
+
+  void PrintMeshTable(std::size_t first_row) const {
+    if (o_.quiet) return;
+    MakeRowTable(first_row, rows_.size()).PrintText(std::cout);
+    std::cout << std::endl;
+  }
+
+  struct Summary {
+    std::vector<std::string> lines;
+    Table per_mesh{{}};
+  };
+
+  Summary Summarize() const {
+    Summary summary;
+    std::vector<double> ratios, exact_ratios, base_ratios;
+    std::size_t failed = 0, worse = 0, violations = 0, better_than_base = 0, worse_than_base = 0;
+    const Row* worst = nullptr;
+    const Row* worst_exact = nullptr;
+    const Row* worst_excess = nullptr;  // largest E_hole(open) - E_hole(fmm)
+    for (const Row& r : rows_) {
+      if (!r.error.empty()) {
+        ++failed;
+        continue;
+      }
+      violations += r.violations;
+      ratios.push_back(r.ratio);
+      if (r.ratio > 1) ++worse;
+      if (worst_excess == nullptr ||
+          r.e_hole_open - r.e_hole_fmm > worst_excess->e_hole_open - worst_excess->e_hole_fmm) {
+        worst_excess = &r;
+      }
+      if (!std::isnan(r.ratio) && (worst == nullptr || r.ratio > worst->ratio)) worst = &r;
+      if (o_.exact) {
+        exact_ratios.push_back(r.exact_vs_closed);
+        if (!std::isnan(r.exact_vs_closed) &&
+            (worst_exact == nullptr || r.exact_vs_closed > worst_exact->exact_vs_closed)) {
+          worst_exact = &r;
+        }
+      }
+      const double base = BaselineRatio(r);
+      if (!std::isnan(base)) {
+        base_ratios.push_back(base);
+        if (r.ratio < base - 1e-3) ++better_than_base;
+        if (r.ratio > base + 1e-3) ++worse_than_base;
+      }
+    }
+    auto describe = [](const Row* r) {
+      return r == nullptr ? std::string("-")
+                          : absl::StrFormat("%s seed %d, %d holes, r = %.4f", r->mesh, r->seed,
+                                            r->holes, r->radius);
+    };
+    const double median = Median(ratios);
+    const double worst_ratio = worst == nullptr ? NAN : worst->ratio;
+    summary.lines.push_back(absl::StrFormat(
+        "%d configurations (%d could not be run); E_hole ratio open / fmm: median %s, worst %s "
+        "(%s); open worse than fmm in %d",
+        ratios.size(), failed, Fixed(median, 3), Fixed(worst_ratio, 3), describe(worst), worse));
+    summary.lines.push_back(absl::StrFormat(
+        "targets: median <= 0.2: %s; worst <= 1.0: %s; bound violations (chord <= D <= D_fmm, "
+        "NaN): %d",
+        median <= 0.2 ? "met" : "NOT met", worst_ratio <= 1.0 ? "met" : "NOT met", violations));
+    if (worst_excess != nullptr) {
+      summary.lines.push_back(absl::StrFormat(
+          "largest E_hole(open) - E_hole(fmm): %s %% (%s; E_hole fmm %s %%, open %s %%)",
+          PercentSignificant(worst_excess->e_hole_open - worst_excess->e_hole_fmm),
+          describe(worst_excess), PercentSignificant(worst_excess->e_hole_fmm),
+          PercentSignificant(worst_excess->e_hole_open)));
+    }
+    if (o_.exact) {
+      const double worst_e = worst_exact == nullptr ? NAN : worst_exact->exact_vs_closed;
+      summary.lines.push_back(absl::StrFormat(
+          "E_exact(open on M') / E_exact(fmm on M): median %s, worst %s (%s); target <= 1.2: %s",
+          Fixed(Median(exact_ratios), 3), Fixed(worst_e, 3), describe(worst_exact),
+          worst_e <= 1.2 ? "met" : "NOT met"));
+    }
+    if (!baseline_.empty()) {
+      summary.lines.push_back(absl::StrFormat(
+          "vs baseline %s: %d matched, %d better, %d worse (by > 0.001); median ratio %s -> %s",
+          o_.baseline_path, base_ratios.size(), better_than_base, worse_than_base,
+          Fixed(Median(base_ratios), 3), Fixed(median, 3)));
+    }
+
+    std::vector<std::string> header = {
+        "mesh",         "V",          "configs", "median E_hole fmm %", "median E_hole open %",
+        "median ratio", "worst ratio"};
+    if (o_.exact) {
+      header.insert(header.end(), {"median E_exact fmm(M) %", "median E_exact fmm(M') %",
+                                   "median E_exact open(M') %", "median open(M')/fmm(M)"});
+    }
+    Table per_mesh(header);
+    std::vector<std::string> names;
+    for (const Row& r : rows_) {
+      if (std::find(names.begin(), names.end(), r.mesh) == names.end()) names.push_back(r.mesh);
+    }
+    for (const std::string& name : names) {
+      std::vector<double> fmm, open, ratio, ex_closed, ex_fmm, ex_open, ex_ratio;
+      std::size_t vertices = 0, configs = 0;
+      double worst_mesh = NAN;
+      for (const Row& r : rows_) {
+        if (r.mesh != name || !r.error.empty()) continue;
+        ++configs;
+        vertices = r.vertices;
+        fmm.push_back(r.e_hole_fmm);
+        open.push_back(r.e_hole_open);
+        ratio.push_back(r.ratio);
+        if (!std::isnan(r.ratio) && (std::isnan(worst_mesh) || r.ratio > worst_mesh)) {
+          worst_mesh = r.ratio;
+        }
+        ex_closed.push_back(r.e_exact_fmm_closed);
+        ex_fmm.push_back(r.e_exact_fmm_holed);
+        ex_open.push_back(r.e_exact_open_holed);
+        ex_ratio.push_back(r.exact_vs_closed);
+      }
+      std::vector<std::string> cells = {name,
+                                        absl::StrFormat("%u", vertices),
+                                        absl::StrFormat("%u", configs),
+                                        PercentSignificant(Median(fmm)),
+                                        PercentSignificant(Median(open)),
+                                        Fixed(Median(ratio), 3),
+                                        Fixed(worst_mesh, 3)};
+      if (o_.exact) {
+        cells.insert(cells.end(), {Percent(Median(ex_closed)), Percent(Median(ex_fmm)),
+                                   Percent(Median(ex_open)), Fixed(Median(ex_ratio), 3)});
+      }
+      per_mesh.AddRow(std::move(cells));
+    }
+    summary.per_mesh = std::move(per_mesh);
+    return summary;
+  }
+
+  Table LambdaTable() const {
+    std::vector<std::string> names;
+    for (const Row& r : rows_) {
+      if (std::find(names.begin(), names.end(), r.mesh) == names.end()) names.push_back(r.mesh);
+    }
+    std::vector<std::string> header = {"lambda"};
+    for (const std::string& n : names) header.push_back(n + " E_hole %");
+    header.push_back("all: mean E_hole %");
+    header.push_back("all: median ratio");
+    Table table(header);
+    for (std::size_t l = 0; l < o_.lambda_sweep.size(); ++l) {
+      std::vector<std::string> cells = {absl::StrFormat("%.2f", o_.lambda_sweep[l])};
+      double total = 0;
+      std::size_t count = 0;
+      std::vector<double> ratios;
+      for (const std::string& n : names) {
+        double sum = 0;
+        std::size_t k = 0;
+        for (const Row& r : rows_) {
+          if (r.mesh != n || !r.error.empty() || l >= r.sweep.size()) continue;
+          sum += r.sweep[l];
+          ++k;
+          ratios.push_back(r.e_hole_fmm > 0 ? r.sweep[l] / r.e_hole_fmm : NAN);
+        }
+        cells.push_back(k > 0 ? PercentSignificant(sum / static_cast<double>(k)) : "-");
+        total += sum;
+        count += k;
+      }
+      cells.push_back(count > 0 ? PercentSignificant(total / static_cast<double>(count)) : "-");
+      cells.push_back(Fixed(Median(ratios), 3));
+      table.AddRow(std::move(cells));
+    }
+    return table;
+  }
+
+  bool WriteCsv() const {
+    std::ofstream out(o_.csv_path);
+    out << "mesh,seed,source,source_attempt,holes,radius,vertices,vertices_holed,boundary_loops,"
+           "shadow,corrected,e_hole_fmm,e_hole_open,ratio,e_exact_fmm_holed,e_exact_open_holed,"
+           "e_exact_fmm_closed,exact_open_holed_over_fmm_closed,violations,fmm_ms,open_ms,error\n";
+    for (const Row& r : rows_) {
+      std::string error = r.error;
+      std::replace(error.begin(), error.end(), ',', ';');
+      out << absl::StrFormat(
+          "%s,%d,%u,%d,%d,%.4f,%u,%u,%u,%u,%u,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%u,%.3f,%.3f,%s\n",
+          r.mesh, r.seed, r.source, r.attempt, r.holes, r.radius, r.vertices, r.vertices_holed,
+          r.boundary_loops, r.shadow, r.corrected, r.e_hole_fmm, r.e_hole_open, r.ratio,
+          r.e_exact_fmm_holed, r.e_exact_open_holed, r.e_exact_fmm_closed, r.exact_vs_closed,
+          r.violations, r.fmm_ms, r.open_ms, error);
+    }
+    return static_cast<bool>(out);
+  }
+
+  bool WriteLambdaCsv() const {
+    std::vector<std::string> names;
+    for (const Row& r : rows_) {
+      if (std::find(names.begin(), names.end(), r.mesh) == names.end()) names.push_back(r.mesh);
+    }
+    std::ofstream out(o_.lambda_csv_path);
+    out << "lambda," << absl::StrJoin(names, ",") << ",all\n";
+    for (std::size_t l = 0; l < o_.lambda_sweep.size(); ++l) {
+      out << absl::StrFormat("%.4f", o_.lambda_sweep[l]);
+      double total = 0;
+      std::size_t count = 0;
+      for (const std::string& n : names) {
+        double sum = 0;
+        std::size_t k = 0;
+        for (const Row& r : rows_) {
+          if (r.mesh != n || !r.error.empty() || l >= r.sweep.size()) continue;
+          sum += r.sweep[l];
+          ++k;
+        }
+        out << absl::StrFormat(",%.9g", k > 0 ? 100 * sum / static_cast<double>(k) : NAN);
+        total += sum;
+        count += k;
+      }
+      out << absl::StrFormat(",%.9g\n", count > 0 ? 100 * total / static_cast<double>(count) : NAN);
+    }
+    return static_cast<bool>(out);
+  }
+
+  int Report() const {
+    const Summary summary = Summarize();
+    std::cout << "Summary\n";
+    for (const std::string& line : summary.lines) std::cout << "  " << line << "\n";
+    std::cout << "\n";
+    summary.per_mesh.PrintText(std::cout);
+    if (!o_.lambda_sweep.empty()) {
+      std::cout << "\nE_hole(open) mean over configurations, per lambda\n";
+      LambdaTable().PrintText(std::cout);
+    }
+    int status = 0;
+    if (!o_.csv_path.empty() && !WriteCsv()) {
+      std::cerr << "accuracy_harness: cannot write " << o_.csv_path << "\n";
+      status = 1;
+    }
+    if (!o_.lambda_csv_path.empty() && !WriteLambdaCsv()) {
+      std::cerr << "accuracy_harness: cannot write " << o_.lambda_csv_path << "\n";
+      status = 1;
+    }
+    if (!o_.markdown_path.empty()) {
+      std::ofstream md(o_.markdown_path);
+      md << absl::StrFormat(
+          "Setting: %d seeds (from %d) per mesh, holes %s, radius %s x sqrt(area), %s.\n\n",
+          o_.num_seeds, o_.first_seed, o_.holes.ToString(), o_.radius.ToString(),
+          DescribeOpenOptions(o_));
+      for (const std::string& line : summary.lines) md << "- " << line << "\n";
+      md << "\n";
+      summary.per_mesh.PrintMarkdown(md);
+      if (!o_.lambda_sweep.empty()) {
+        md << "\nMean E_hole(open) over the configurations, per lambda:\n\n";
+        LambdaTable().PrintMarkdown(md);
+      }
+      md << "\n<details><summary>All configurations</summary>\n\n";
+      MakeRowTable(0, rows_.size()).PrintMarkdown(md);
+      md << "\n</details>\n";
+      if (!md) {
+        std::cerr << "accuracy_harness: cannot write " << o_.markdown_path << "\n";
+        status = 1;
+      }
+    }
+    for (const Row& r : rows_) {
+      if (!r.error.empty()) status = 1;
+    }
+    return status;
+  }
+
+  Options o_;
+  std::vector<Row> rows_;
+  std::map<std::string, double> baseline_;
+};
+
+}  // namespace
+}  // namespace geodesic::bench
+
+int main(int argc, char** argv) {
+  absl::StatusOr<geodesic::bench::Options> options = geodesic::bench::ParseOptions(argc, argv);
+  if (!options.ok()) {
+    std::cerr << "accuracy_harness: " << options.status().message() << "\n\n"
+              << geodesic::bench::kUsage;
+    return 2;
+  }
+  return geodesic::bench::Harness(*std::move(options)).Run();
+}

@@ -1,0 +1,334 @@
+// Solver speed, single-threaded, on every mesh of a folder, closed and with holes punched.
+//
+//   fmm_speed [--meshes DIR] [--meshes-list A,B] [--holes K] [--radius R] [--seed S]
+//             [--markdown OUT] [Google Benchmark flags, e.g. --benchmark_repetitions=5]
+//
+// Benchmarks, named METHOD/MESH/VARIANT (VARIANT = closed or holed):
+//   prepare       PreparedMesh::Create (boundary analysis, stencils, hole models), memory
+//   fmm_virtual   plain FMM, virtual-source update (the default, and the open-boundary reference)
+//   fmm_planar    plain FMM, textbook planar update
+//   open_total    open-boundary FMM computing its own reference
+//   open_reused   open-boundary FMM given a precomputed reference (the correction pass alone)
+// Every solve starts from the vertex SourceFromSeed(seed); the holed variant punches --holes
+// holes of radius --radius * sqrt(area) keeping that vertex. After the run, a table gives
+// ns/vertex and the ratios open / fmm measured in this same run (the minimum over repetitions when
+// --benchmark_repetitions is given).
+#include <benchmark/benchmark.h>
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_format.h"
+#include "bench/bench_common.h"
+#include "core/fast_marching.h"
+#include "core/hole_punching.h"
+#include "core/mesh_io.h"
+#include "core/open_boundary_fmm.h"
+#include "core/prepared_mesh.h"
+
+namespace geodesic::bench {
+namespace {
+
+struct Case {
+  std::string mesh_name;
+  std::string variant;  // "closed" or "holed"
+  std::shared_ptr<const PreparedMesh> prepared;
+  SurfacePoint source;
+  DistanceField reference;
+};
+
+void BM_Prepare(benchmark::State& state, const Case* c) {
+  for (auto _ : state) {
+    state.PauseTiming();
+    TriangleMesh copy = c->prepared->mesh();
+    state.ResumeTiming();
+    std::shared_ptr<const PreparedMesh> prepared = PreparedMesh::Create(std::move(copy));
+    benchmark::DoNotOptimize(prepared.get());
+  }
+  state.counters["MB"] = static_cast<double>(c->prepared->memory_bytes()) / 1e6;
+}
+
+void SetVertexCounters(benchmark::State& state, const Case& c) {
+  // Seconds per vertex, printed with an SI prefix (e.g. "350n" = 350 ns per vertex).
+  state.counters["per_vertex"] = benchmark::Counter(
+      static_cast<double>(c.prepared->mesh().num_vertices()),
+      benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+}
+
+void BM_Fmm(benchmark::State& state, const Case* c, UpdateRule rule) {
+  FastMarchingOptions options;
+  options.update_rule = rule;
+  for (auto _ : state) {
+    absl::StatusOr<DistanceField> field =
+        c->prepared->fast_marching().Compute({&c->source, 1}, options);
+    if (!field.ok()) {
+      state.SkipWithError(std::string(field.status().message()).c_str());
+      break;
+    }
+    benchmark::DoNotOptimize(field->distance.data());
+  }
+  SetVertexCounters(state, *c);
+}
+
+void BM_OpenTotal(benchmark::State& state, const Case* c) {
+  for (auto _ : state) {
+    absl::StatusOr<OpenBoundaryField> field = c->prepared->open_boundary().Compute({&c->source, 1});
+    if (!field.ok()) {
+      state.SkipWithError(std::string(field.status().message()).c_str());
+      break;
+    }
+    benchmark::DoNotOptimize(field->distance.data());
+  }
+  SetVertexCounters(state, *c);
+}
+
+void BM_OpenReused(benchmark::State& state, const Case* c) {
+  for (auto _ : state) {
+    absl::StatusOr<OpenBoundaryField> field =
+        c->prepared->open_boundary().Compute({&c->source, 1}, c->reference);
+    if (!field.ok()) {
+      state.SkipWithError(std::string(field.status().message()).c_str());
+      break;
+    }
+    benchmark::DoNotOptimize(field->distance.data());
+  }
+  SetVertexCounters(state, *c);
+}
+
+// Console output as usual, plus the measured times of every benchmark kept for the ratio table.
+class CollectingReporter : public benchmark::ConsoleReporter {
+ public:
+  struct Measurement {
+    double cpu_ms = NAN;
+    double real_ms = NAN;
+    bool from_aggregate = false;  // the minimum over repetitions
+  };
+
+  CollectingReporter() : ConsoleReporter(isatty(STDOUT_FILENO) ? OO_ColorTabular : OO_Tabular) {}
+
+  void ReportRuns(const std::vector<Run>& runs) override {
+    ConsoleReporter::ReportRuns(runs);
+    for (const Run& run : runs) {
+      if (run.error_occurred) continue;
+      Measurement& m = results_[run.run_name.function_name];
+      const Measurement now = {run.GetAdjustedCPUTime() * Scale(run.time_unit),
+                               run.GetAdjustedRealTime() * Scale(run.time_unit),
+                               run.run_type == Run::RT_Aggregate};
+      if (run.run_type == Run::RT_Aggregate) {
+        if (run.aggregate_name == "min") m = now;
+      } else if (!m.from_aggregate) {
+        m = now;
+      }
+    }
+  }
+
+  Measurement Get(const std::string& name) const {
+    auto it = results_.find(name);
+    return it == results_.end() ? Measurement{} : it->second;
+  }
+
+ private:
+  static double Scale(benchmark::TimeUnit unit) {
+    switch (unit) {
+      case benchmark::kNanosecond:
+        return 1e-6;
+      case benchmark::kMicrosecond:
+        return 1e-3;
+      case benchmark::kMillisecond:
+        return 1;
+      case benchmark::kSecond:
+        return 1e3;
+    }
+    return NAN;
+  }
+  std::map<std::string, Measurement> results_;
+};
+
+// Milliseconds, plus the minimum over repetitions: on a shared machine every disturbance makes a
+// run slower, never faster, so the fastest repetition is the closest to the solver's own cost.
+void Configure(benchmark::internal::Benchmark* b) {
+  b->Unit(benchmark::kMillisecond)->ComputeStatistics("min", [](const std::vector<double>& v) {
+    return *std::min_element(v.begin(), v.end());
+  });
+}
+
+int Run(int argc, char** argv) {
+  std::string mesh_dir = kDefaultMeshDir, markdown_path;
+  std::vector<std::string> names;
+  int holes = 3;
+  double radius = 0.08;
+  long long seed = 1;
+  // Our flags first; everything else goes to Google Benchmark.
+  std::vector<char*> rest = {argv[0]};
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    const bool ours = arg == "--meshes" || arg == "--meshes-list" || arg == "--holes" ||
+                      arg == "--radius" || arg == "--seed" || arg == "--markdown";
+    if (!ours) {
+      rest.push_back(argv[i]);
+      continue;
+    }
+    if (i + 1 >= argc) {
+      std::cerr << "fmm_speed: " << arg << " needs a value\n";
+      return 2;
+    }
+    const std::string value = argv[++i];
+    bool ok = true;
+    if (arg == "--meshes") mesh_dir = value;
+    if (arg == "--meshes-list") names = SplitList(value);
+    if (arg == "--markdown") markdown_path = value;
+    if (arg == "--holes") ok = absl::SimpleAtoi(value, &holes) && holes >= 1;
+    if (arg == "--radius") ok = absl::SimpleAtod(value, &radius) && radius > 0 && radius <= 0.5;
+    if (arg == "--seed") ok = absl::SimpleAtoi(value, &seed) && seed >= 0;
+    if (!ok) {
+      std::cerr << "fmm_speed: bad value '" << value << "' for " << arg << "\n";
+      return 2;
+    }
+  }
+  int rest_argc = static_cast<int>(rest.size());
+  benchmark::Initialize(&rest_argc, rest.data());
+  if (benchmark::ReportUnrecognizedArguments(rest_argc, rest.data())) return 2;
+
+  absl::StatusOr<std::vector<MeshFile>> meshes = ListMeshFiles(mesh_dir, names);
+  if (!meshes.ok()) {
+    std::cerr << "fmm_speed: " << meshes.status().message() << "\n";
+    return 1;
+  }
+  std::vector<std::unique_ptr<Case>> cases;
+  for (const MeshFile& file : *meshes) {
+    absl::StatusOr<TriangleMesh> mesh = LoadMesh(file.path);
+    if (!mesh.ok()) {
+      std::cerr << "fmm_speed: " << file.name << ": " << mesh.status().message() << "\n";
+      return 1;
+    }
+    // The holed variant: the first source choice of the seed that the holes can avoid.
+    std::optional<PunchedMesh> punched;
+    VertexId source = 0;
+    std::string error;
+    for (int attempt = 0; attempt < 4 && !punched; ++attempt) {
+      source = SourceFromSeed(*mesh, static_cast<std::uint64_t>(seed), attempt);
+      HolePunchOptions options;
+      options.num_holes = holes;
+      options.radius_fraction = radius;
+      options.seed = static_cast<std::uint64_t>(seed);
+      options.keep_vertex = source;
+      absl::StatusOr<PunchedMesh> result = PunchHoles(*mesh, options);
+      if (result.ok()) {
+        punched = *std::move(result);
+      } else {
+        error = std::string(result.status().message());
+      }
+    }
+    if (!punched) {
+      std::cerr << "fmm_speed: " << file.name << ": cannot punch holes: " << error << "\n";
+      return 1;
+    }
+    auto add_case = [&](TriangleMesh m, VertexId v, const char* variant) -> absl::Status {
+      auto c = std::make_unique<Case>();
+      c->mesh_name = file.name;
+      c->variant = variant;
+      c->prepared = PreparedMesh::Create(std::move(m));
+      c->source = SurfacePoint::AtVertex(v);
+      absl::StatusOr<DistanceField> reference =
+          c->prepared->fast_marching().Compute({&c->source, 1});
+      if (!reference.ok()) return reference.status();
+      c->reference = *std::move(reference);
+      cases.push_back(std::move(c));
+      return absl::OkStatus();
+    };
+    const VertexId holed_source = *punched->kept_vertex;
+    absl::Status status = add_case(*std::move(mesh), source, "closed");
+    if (status.ok()) status = add_case(std::move(punched->mesh), holed_source, "holed");
+    if (!status.ok()) {
+      std::cerr << "fmm_speed: " << file.name << ": " << status.message() << "\n";
+      return 1;
+    }
+  }
+
+  for (const auto& c : cases) {
+    const std::string suffix = "/" + c->mesh_name + "/" + c->variant;
+    const Case* p = c.get();
+    benchmark::RegisterBenchmark(("prepare" + suffix).c_str(), BM_Prepare, p)->Apply(Configure);
+    benchmark::RegisterBenchmark(("fmm_virtual" + suffix).c_str(), BM_Fmm, p,
+                                 UpdateRule::kVirtualSource)
+        ->Apply(Configure);
+    benchmark::RegisterBenchmark(("fmm_planar" + suffix).c_str(), BM_Fmm, p, UpdateRule::kPlanar)
+        ->Apply(Configure);
+    benchmark::RegisterBenchmark(("open_total" + suffix).c_str(), BM_OpenTotal, p)
+        ->Apply(Configure);
+    benchmark::RegisterBenchmark(("open_reused" + suffix).c_str(), BM_OpenReused, p)
+        ->Apply(Configure);
+  }
+  CollectingReporter reporter;
+  benchmark::RunSpecifiedBenchmarks(&reporter);
+  benchmark::Shutdown();
+
+  // CPU time, not wall time: on a shared machine the wall time of a single-threaded solve also
+  // counts the time other processes held the core. Both are in the JSON output.
+  Table table({"mesh", "variant", "V", "prepare ms", "MB", "fmm ms", "fmm ns/vertex", "planar ms",
+               "planar ns/vertex", "open total ms", "open reused ms", "open total / fmm",
+               "open reused / fmm", "fmm wall ms"});
+  std::vector<std::string> verdicts;
+  for (const auto& c : cases) {
+    const std::string suffix = "/" + c->mesh_name + "/" + c->variant;
+    const double vertices = static_cast<double>(c->prepared->mesh().num_vertices());
+    const double prepare = reporter.Get("prepare" + suffix).cpu_ms;
+    const double fmm = reporter.Get("fmm_virtual" + suffix).cpu_ms;
+    const double fmm_wall = reporter.Get("fmm_virtual" + suffix).real_ms;
+    const double planar = reporter.Get("fmm_planar" + suffix).cpu_ms;
+    const double total = reporter.Get("open_total" + suffix).cpu_ms;
+    const double reused = reporter.Get("open_reused" + suffix).cpu_ms;
+    table.AddRow({c->mesh_name, c->variant, absl::StrFormat("%.0f", vertices), Fixed(prepare, 2),
+                  Fixed(static_cast<double>(c->prepared->memory_bytes()) / 1e6, 1), Fixed(fmm, 2),
+                  Fixed(fmm * 1e6 / vertices, 0), Fixed(planar, 2),
+                  Fixed(planar * 1e6 / vertices, 0), Fixed(total, 2), Fixed(reused, 3),
+                  Fixed(total / fmm, 2), Fixed(reused / fmm, 2), Fixed(fmm_wall, 2)});
+    if (c->mesh_name == "bunny" && c->variant == "closed") {
+      verdicts.push_back(absl::StrFormat("bunny closed: plain FMM %s ms (target <= 8 ms): %s",
+                                         Fixed(fmm, 2), fmm <= 8 ? "met" : "NOT met"));
+    }
+    if (c->variant == "holed") {
+      verdicts.push_back(absl::StrFormat(
+          "%s holed: open total / fmm %s (target <= 1.6: %s), open reused / fmm %s (target <= "
+          "1.0: %s; issue 3: <= 0.6: %s)",
+          c->mesh_name, Fixed(total / fmm, 2), total / fmm <= 1.6 ? "met" : "NOT met",
+          Fixed(reused / fmm, 2), reused / fmm <= 1.0 ? "met" : "NOT met",
+          reused / fmm <= 0.6 ? "met" : "NOT met"));
+    }
+  }
+  std::cout << "\n";
+  table.PrintText(std::cout);
+  for (const std::string& v : verdicts) std::cout << v << "\n";
+  if (!markdown_path.empty()) {
+    std::ofstream md(markdown_path);
+    md << absl::StrFormat(
+        "Single-threaded; source SourceFromSeed(%d); holed = %d holes of radius %g x sqrt(area) "
+        "punched with seed %d. Times are CPU time per solve (the minimum over repetitions when "
+        "repeated); the last column is the wall time of plain FMM, which includes waiting for "
+        "the core on a loaded machine.\n\n",
+        seed, holes, radius, seed);
+    table.PrintMarkdown(md);
+    md << "\n";
+    for (const std::string& v : verdicts) md << "- " << v << "\n";
+    if (!md) {
+      std::cerr << "fmm_speed: cannot write " << markdown_path << "\n";
+      return 1;
+    }
+  }
+  return 0;
+}
+
+}  // namespace
+}  // namespace geodesic::bench
+
+int main(int argc, char** argv) { return geodesic::bench::Run(argc, argv); }

@@ -1,0 +1,220 @@
+#!/usr/bin/env bash
+# Regenerates the measured part of docs/benchmarks.md: builds the benchmark programs (Release) and
+# runs them with fixed seeds on the shared meshes.
+#
+#   scripts/run-benchmarks.sh [--quick] [--build-dir DIR] [--meshes DIR] [--jobs N]
+#
+#   --quick        bunny and camel, 3 seeds, no lambda sweep, short speed runs (a few minutes);
+#                  writes BUILD/bench-results/benchmarks.md and leaves docs/ alone
+#   --build-dir    build directory (default: build-bench in the repository)
+#   --meshes       folder of closed meshes (default: /work/shared/meshes)
+#   --jobs N       threads for the build and for exact fields not cached yet (default: nproc)
+#
+# Exact geodesic fields (CGAL, the E_exact ground truth) are cached in BUILD/exact-geodesics-cache;
+# a first full run spends most of its time filling it (10-15 minutes on 2 cores).
+# Only the part of docs/benchmarks.md between the "engine benchmarks" markers is rewritten, so
+# other sections of that file survive a regeneration.
+set -euo pipefail
+
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+build="$root/build-bench"
+meshes="/work/shared/meshes"
+jobs="$(nproc)"
+quick=0
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --quick) quick=1 ;;
+    --build-dir) build="$(realpath -m "$2")"; shift ;;
+    --meshes) meshes="$(realpath -m "$2")"; shift ;;
+    --jobs) jobs="$2"; shift ;;
+    -h|--help) sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    *) echo "run-benchmarks: unknown argument $1 (see --help)" >&2; exit 2 ;;
+  esac
+  shift
+done
+
+"$root/scripts/install-deps.sh" --bench
+
+# Tests and the service are not needed here; leaving them out keeps the build short.
+cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release \
+  -DGEODESIC_BUILD_TESTS=OFF -DGEODESIC_BUILD_SERVICE=OFF >/dev/null
+cmake --build "$build" -j "$jobs" \
+  --target accuracy_harness update_rule_accuracy fmm_speed exact_reference_check
+
+out="$build/bench-results"
+rm -rf "$out"  # no stale result of an earlier run may reach the report
+mkdir -p "$out"
+bin="$build/bench"
+rel_bin="$(realpath -m --relative-to="$root" "$bin")"
+
+if [ "$quick" -eq 1 ]; then
+  mesh_args=(--meshes "$meshes" --meshes-list bunny,camel)
+  seeds_a=3; seeds_b=3; sweep_args=(); speed_args=(--benchmark_min_time=0.1)
+  reference_args=()
+else
+  mesh_args=(--meshes "$meshes")
+  seeds_a=5; seeds_b=8
+  sweep_args=(--lambda-sweep 0:1:0.1 --lambda-csv "$out/lambda-sweep.csv")
+  speed_args=(--benchmark_repetitions=5 --benchmark_report_aggregates_only=true)
+  reference_args=(--no-cache)  # recompute, so the check is of the current CGAL code
+fi
+
+# run_step NAME COMMAND...: runs it, keeps its output in $out/NAME.log, and records the command
+# (with paths relative to the repository) and its wall time for the report.
+declare -A step_command step_seconds step_status
+run_step() {
+  local name="$1"; shift
+  local shown="${*//$bin/$rel_bin}"
+  shown="${shown//$out/$(realpath -m --relative-to="$root" "$out")}"
+  echo "== $name: $shown" >&2
+  local start=$SECONDS status=0
+  "$@" > "$out/$name.log" || status=$?
+  step_command[$name]="$shown"
+  step_seconds[$name]=$((SECONDS - start))
+  step_status[$name]=$status
+  cat "$out/$name.log"
+  [ "$status" -eq 0 ] || echo "run-benchmarks: $name exited with $status" >&2
+}
+
+load_before="$(cut -d' ' -f1-3 /proc/loadavg)"
+run_step reference "$bin/exact_reference_check" "${reference_args[@]}" --markdown "$out/reference.md"
+run_step update_rules "$bin/update_rule_accuracy" "${mesh_args[@]}" --seeds "$seeds_b" \
+  --jobs "$jobs" --csv "$out/update-rules.csv" --markdown "$out/update-rules.md"
+run_step holes_a "$bin/accuracy_harness" "${mesh_args[@]}" --seeds "$seeds_a" --holes 3 \
+  --radius 0.05:0.1 --exact --exact-jobs "$jobs" --csv "$out/holes-a.csv" \
+  --markdown "$out/holes-a.md"
+run_step holes_b "$bin/accuracy_harness" "${mesh_args[@]}" --seeds "$seeds_b" --holes 1:5 \
+  --radius 0.03:0.12 --exact --exact-jobs "$jobs" "${sweep_args[@]}" --csv "$out/holes-b.csv" \
+  --markdown "$out/holes-b.md"
+run_step speed "$bin/fmm_speed" "${mesh_args[@]}" "${speed_args[@]}" \
+  --benchmark_out="$out/speed.json" --benchmark_out_format=json --markdown "$out/speed.md"
+
+docs="$root/docs"
+if [ "$quick" -eq 1 ]; then
+  target="$out/benchmarks.md"
+  image_dir="$out"
+else
+  target="$docs/benchmarks.md"
+  image_dir="$docs/images"
+fi
+mkdir -p "$image_dir"
+
+# The lambda curve (paper Fig. 10) as a picture, when gnuplot is present.
+lambda_png=""
+if [ -s "$out/lambda-sweep.csv" ] && command -v gnuplot >/dev/null; then
+  lambda_png="$image_dir/lambda-sweep.png"
+  columns=$(head -1 "$out/lambda-sweep.csv" | tr ',' '\n' | wc -l)
+  gnuplot <<EOF
+set terminal pngcairo size 900,560 noenhanced
+set output "$lambda_png"
+set datafile separator ","
+set key outside right
+set xlabel "lambda (weight of the plain FMM field in the priority)"
+set ylabel "mean E_hole(open-boundary) %"
+set logscale y
+set grid
+plot for [i=2:$((columns - 1))] "$out/lambda-sweep.csv" using 1:i with linespoints lw 2 title columnhead(i), \
+  "$out/lambda-sweep.csv" using 1:$columns with linespoints lw 4 dt 2 lc rgb "black" title "all meshes"
+EOF
+fi
+
+cpu_model="$(lscpu | sed -n 's/^Model name:[[:space:]]*//p' | head -1)"
+commit="$(git -C "$root" rev-parse --short HEAD 2>/dev/null || echo "none yet")"
+dirty=""
+[ -n "$(git -C "$root" status --porcelain 2>/dev/null | head -1)" ] && dirty=" (with uncommitted changes)"
+command_line="scripts/run-benchmarks.sh"
+[ "$quick" -eq 1 ] && command_line+=" --quick"
+
+section="$out/section.md"
+{
+  echo "<!-- BEGIN engine benchmarks: generated by $command_line; edit the script, not this part -->"
+  echo
+  echo "Regenerate with \`$command_line\` (builds Release, fixed seeds; exact fields are cached in"
+  echo "the build directory, so a first run spends 10-15 minutes more, in CGAL, than the next ones)."
+  echo "Step times below are those of this run. Google Benchmark's warning that its library \"was"
+  echo "built as DEBUG\" is about Debian's libbenchmark package, not about the measured code."
+  echo
+  echo "| machine fact | value |"
+  echo "|---|---|"
+  echo "| CPU | $cpu_model |"
+  echo "| cores | $(nproc) (shared with other work; load average at start: $load_before) |"
+  echo "| date | $(date -u '+%Y-%m-%d %H:%M UTC') |"
+  echo "| compiler | $(c++ --version | head -1) |"
+  echo "| commit | $commit$dirty |"
+  echo "| meshes | \`$meshes\` |"
+  echo
+  echo "Metrics (docs/algorithm.md): E_hole(X) = mean over the holed mesh M' of"
+  echo "|D_X(M') - D_fmm(M)| / D_fmm(M), against plain FMM on the closed mesh M; E_exact(X) = the same"
+  echo "against exact polyhedral distance on M (CGAL Surface_mesh_shortest_path). Ratio ="
+  echo "E_hole(open-boundary) / E_hole(fmm). Sources, hole counts and radii are drawn from the seed"
+  echo "with SplitMix64 (bench/bench_common.h), so every run and every program uses the same ones."
+  echo
+  echo "## Ground truth: CGAL against MMP"
+  echo
+  echo "CGAL's exact distances compared with the exact MMP distances shipped with the meshes"
+  echo "(\`reference/*.ref\`, column 1); the last column is the"
+  echo "E_exact of the reference's own fast marching (column 2) for scale."
+  echo
+  echo "\`${step_command[reference]}\` (${step_seconds[reference]} s)"
+  echo
+  cat "$out/reference.md"
+  echo
+  echo "## Plain FMM: planar against virtual-source update (E_exact, closed meshes)"
+  echo
+  echo "\`${step_command[update_rules]}\` (${step_seconds[update_rules]} s)"
+  echo
+  cat "$out/update-rules.md"
+  echo
+  echo "## Hole error: open-boundary against plain FMM"
+  echo
+  echo "### Setting A: 3 holes, radius 0.05-0.1"
+  echo
+  echo "\`${step_command[holes_a]}\` (${step_seconds[holes_a]} s)"
+  echo
+  cat "$out/holes-a.md"
+  echo
+  echo "### Setting B: 1-5 holes, radius 0.03-0.12, with the lambda sweep"
+  echo
+  echo "\`${step_command[holes_b]}\` (${step_seconds[holes_b]} s)"
+  echo
+  cat "$out/holes-b.md"
+  if [ -n "$lambda_png" ]; then
+    echo
+    echo "![mean E_hole(open-boundary) against lambda]($(realpath -m --relative-to="$(dirname "$target")" "$lambda_png"))"
+  fi
+  echo
+  echo "## Speed"
+  echo
+  echo "On this shared machine even CPU time grows when the other core is busy (shared caches and"
+  echo "memory bandwidth, hypervisor steal), by up to about 40 % between runs: compare the ratios"
+  echo "within one run rather than absolute times across runs."
+  echo
+  echo "\`${step_command[speed]}\` (${step_seconds[speed]} s)"
+  echo
+  cat "$out/speed.md"
+  echo
+  failed=""
+  for name in reference update_rules holes_a holes_b speed; do
+    [ "${step_status[$name]}" -eq 0 ] || failed+=" $name (exit ${step_status[$name]})"
+  done
+  if [ -n "$failed" ]; then
+    echo "Steps that did not finish cleanly:$failed; see their logs in the build directory."
+    echo
+  fi
+  echo "<!-- END engine benchmarks -->"
+} > "$section"
+
+# Replace the generated block, keeping everything around it.
+python3 - "$target" "$section" <<'EOF'
+import pathlib, re, sys
+target, section = pathlib.Path(sys.argv[1]), pathlib.Path(sys.argv[2]).read_text()
+old = target.read_text() if target.exists() else ""
+pattern = re.compile(r"<!-- BEGIN engine benchmarks.*?<!-- END engine benchmarks -->\n?", re.S)
+if pattern.search(old):
+    new = pattern.sub(lambda _: section, old, count=1)
+else:
+    body = re.sub(r"\A# Benchmarks\s*\n", "", old)
+    new = "# Benchmarks\n\n" + section + ("\n" + body if body.strip() else "")
+target.write_text(new)
+EOF
+echo "run-benchmarks: wrote $target" >&2
