@@ -22,6 +22,7 @@
 #include "client/cli/arguments.h"
 #include "client/cli/commands.h"
 #include "client/cli/progress.h"
+#include "client/cli/render_command.h"
 #include "core/boundary_analysis.h"
 #include "core/fast_marching.h"
 #include "core/field_io.h"
@@ -532,6 +533,7 @@ constexpr Command kLocalCommands[] = {
     {"info", "print a mesh's boundary analysis (counts, genus, holes, size)", RunInfo},
     {"compute", "compute geodesic distance from sources (fmm or open-boundary)", RunCompute},
     {"punch", "punch geodesic holes into a mesh, with a vertex map back to it", RunPunch},
+    {"render", "draw fields on a mesh as a PNG: colour map, isolines, panels", RunRender},
 };
 
 }  // namespace
