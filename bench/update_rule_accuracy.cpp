@@ -1,5 +1,7 @@
-// Base accuracy of plain FMM: E_exact of the textbook planar update against the virtual-source
-// update, on every closed mesh of a folder, from several sources each.
+// Base accuracy of plain FMM on every closed mesh of a folder, from several sources each: the
+// textbook planar update (no unfolding, as in geometry-central), the planar update with obtuse
+// corners unfolded (Kimmel-Sethian), the virtual-source update without unfolding, and the default
+// (virtual source, unfolded). The target compares the default with the textbook update.
 //
 //   update_rule_accuracy [--meshes DIR] [--meshes-list A,B] [--seeds N] [--first-seed S]
 //                        [--cache-dir DIR] [--csv OUT] [--markdown OUT]
@@ -33,14 +35,30 @@ constexpr const char* kUsage =
     "                            [--markdown OUT] [--jobs N]\n"
     "--jobs N computes missing exact fields on N threads (default 1).\n";
 
-// Issue targets: virtual-source E_exact <= 0.4 % on the bunny, >= 3x below planar everywhere.
+// Targets: default E_exact <= 0.4 % on the bunny, >= 3x below the textbook update everywhere.
 constexpr double kBunnyTarget = 0.004;
 constexpr double kMinImprovement = 3.0;
 
+struct Variant {
+  const char* name;
+  UpdateRule rule;
+  bool unfold;
+};
+// The first is the textbook baseline, the last the solver's default.
+constexpr Variant kVariants[] = {
+    {"textbook planar", UpdateRule::kPlanar, false},
+    {"planar, unfolded (KS)", UpdateRule::kPlanar, true},
+    {"virtual source, not unfolded", UpdateRule::kVirtualSource, false},
+    {"default (virtual source, unfolded)", UpdateRule::kVirtualSource, true},
+};
+constexpr std::size_t kNumVariants = std::size(kVariants);
+
 struct SourceResult {
   VertexId source;
-  double planar = NAN, virtual_source = NAN;
-  double planar_ms = 0, virtual_ms = 0;
+  double error[kNumVariants] = {};
+  double ms[kNumVariants] = {};
+  double planar() const { return error[0]; }
+  double virtual_source() const { return error[kNumVariants - 1]; }
 };
 
 int Run(int argc, char** argv) {
@@ -97,13 +115,15 @@ int Run(int argc, char** argv) {
     return 1;
   }
 
-  Table table({"mesh", "V", "obtuse tris %", "split corners", "sources", "planar E_exact %",
-               "virtual E_exact %", "planar / virtual", "worst source ratio", "planar ms",
-               "virtual ms"});
+  Table table({"mesh", "V", "obtuse tris %", "split corners", "sources",
+               "textbook planar E_exact %", "planar unfolded %", "virtual not unfolded %",
+               "default E_exact %", "textbook / default", "worst source ratio", "textbook ms",
+               "default ms"});
   std::ofstream csv;
   if (!csv_path.empty()) {
     csv.open(csv_path);
-    csv << "mesh,seed,source,e_exact_planar,e_exact_virtual,planar_ms,virtual_ms\n";
+    csv << "mesh,seed,source,e_exact_textbook,e_exact_planar_unfolded,e_exact_virtual_not_unfolded,"
+           "e_exact_default,textbook_ms,default_ms\n";
   }
   std::vector<std::string> verdicts;
   std::vector<std::string> below_target_means, below_target_sources;
@@ -142,39 +162,39 @@ int Run(int argc, char** argv) {
                                       : absl::StrFormat("%.1f s", truth->compute_seconds))
                 << std::endl;
       const SurfacePoint s = SurfacePoint::AtVertex(r.source);
-      for (UpdateRule rule : {UpdateRule::kPlanar, UpdateRule::kVirtualSource}) {
+      for (std::size_t k = 0; k < kNumVariants; ++k) {
         FastMarchingOptions options;
-        options.update_rule = rule;
+        options.update_rule = kVariants[k].rule;
+        options.unfold_obtuse_corners = kVariants[k].unfold;
         const auto start = std::chrono::steady_clock::now();
         absl::StatusOr<DistanceField> field = solver.Compute({&s, 1}, options);
-        const double ms =
+        r.ms[k] =
             std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
                 .count();
         if (!field.ok()) {
           std::cerr << "update_rule_accuracy: " << field.status().message() << "\n";
           return 1;
         }
-        const double error = MeanRelativeError(field->distance, truth->distance).mean;
-        (rule == UpdateRule::kPlanar ? r.planar : r.virtual_source) = error;
-        (rule == UpdateRule::kPlanar ? r.planar_ms : r.virtual_ms) = ms;
+        r.error[k] = MeanRelativeError(field->distance, truth->distance).mean;
       }
       if (csv.is_open()) {
-        csv << absl::StrFormat("%s,%d,%u,%.9g,%.9g,%.3f,%.3f\n", file.name, seed, r.source,
-                               r.planar, r.virtual_source, r.planar_ms, r.virtual_ms);
+        csv << absl::StrFormat("%s,%d,%u,%.9g,%.9g,%.9g,%.9g,%.3f,%.3f\n", file.name, seed,
+                               r.source, r.error[0], r.error[1], r.error[2], r.error[3], r.ms[0],
+                               r.ms[kNumVariants - 1]);
       }
       results.push_back(r);
     }
-    double planar = 0, virtual_source = 0, worst_ratio = INFINITY;
+    double mean[kNumVariants] = {}, worst_ratio = INFINITY;
     std::vector<double> planar_ms, virtual_ms;
     for (const SourceResult& r : results) {
-      planar += r.planar;
-      virtual_source += r.virtual_source;
-      worst_ratio = std::min(worst_ratio, r.planar / r.virtual_source);
-      planar_ms.push_back(r.planar_ms);
-      virtual_ms.push_back(r.virtual_ms);
+      for (std::size_t k = 0; k < kNumVariants; ++k) {
+        mean[k] += r.error[k] / static_cast<double>(results.size());
+      }
+      worst_ratio = std::min(worst_ratio, r.planar() / r.virtual_source());
+      planar_ms.push_back(r.ms[0]);
+      virtual_ms.push_back(r.ms[kNumVariants - 1]);
     }
-    planar /= static_cast<double>(results.size());
-    virtual_source /= static_cast<double>(results.size());
+    const double planar = mean[0], virtual_source = mean[kNumVariants - 1];
     const double ratio = planar / virtual_source;
     if (!(ratio >= kMinImprovement)) {
       below_target_means.push_back(absl::StrFormat("%s %.2f", file.name, ratio));
@@ -183,21 +203,22 @@ int Run(int argc, char** argv) {
       below_target_sources.push_back(absl::StrFormat("%s %.2f", file.name, worst_ratio));
     }
     if (file.name == "bunny") {
-      verdicts.push_back(absl::StrFormat(
-          "bunny: virtual-source E_exact %s %% (target <= %s %%): %s", Percent(virtual_source),
-          Percent(kBunnyTarget, 1), virtual_source <= kBunnyTarget ? "met" : "NOT met"));
+      verdicts.push_back(absl::StrFormat("bunny: default E_exact %s %% (target <= %s %%): %s",
+                                         Percent(virtual_source), Percent(kBunnyTarget, 1),
+                                         virtual_source <= kBunnyTarget ? "met" : "NOT met"));
     }
     table.AddRow({file.name, absl::StrFormat("%u", mesh->num_vertices()),
                   Fixed(100.0 * static_cast<double>(solver.stencils().num_obtuse_corners()) /
                             static_cast<double>(mesh->num_faces()),
                         1),
                   absl::StrFormat("%u", solver.stencils().num_split_corners()),
-                  absl::StrFormat("%u", results.size()), Percent(planar), Percent(virtual_source),
-                  Fixed(ratio, 2), Fixed(worst_ratio, 2), Fixed(Median(planar_ms), 2),
-                  Fixed(Median(virtual_ms), 2)});
+                  absl::StrFormat("%u", results.size()), Percent(mean[0]), Percent(mean[1]),
+                  Percent(mean[2]), Percent(mean[3]), Fixed(ratio, 2), Fixed(worst_ratio, 2),
+                  Fixed(Median(planar_ms), 2), Fixed(Median(virtual_ms), 2)});
   }
   verdicts.push_back(absl::StrFormat(
-      "virtual-source mean E_exact at least %gx below planar on every mesh: %s", kMinImprovement,
+      "default mean E_exact at least %gx below the textbook planar update on every mesh: %s",
+      kMinImprovement,
       below_target_means.empty() ? std::string("met")
                                  : "NOT met (" + absl::StrJoin(below_target_means, ", ") + ")"));
   verdicts.push_back(absl::StrFormat(

@@ -115,7 +115,9 @@ class MarchingFront {
         if (!IsTarget<kVisitAccepted>(target, dv)) continue;
         const VertexId other = t[(k + 3 - step) % 3];
         const HalfedgeId target_corner = 3 * f + kt;
-        if (state_[other] == kAccepted && !(unfold_ && stencils_.corner_is_split(target_corner))) {
+        // The direct update runs even at a split obtuse corner: where it is causal it is as good
+        // as the virtual stencils, and taking the better of both measured lower E_exact.
+        if (state_[other] == kAccepted) {
           const VertexId p = t[(kt + 1) % 3], q = t[(kt + 2) % 3];
           visit(target, TwoPoint(CornerGeometry(mesh_, f, kt), p, q));
         } else {
