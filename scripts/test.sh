@@ -8,7 +8,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 BUILD_DIR=${BUILD_DIR:-build}
-scripts/install-deps.sh
+scripts/install-deps.sh --bench  # --bench: CGAL, the exact ground truth some tests use
 generator=()
 command -v ninja >/dev/null && generator=(-G Ninja)
 [ -f "$BUILD_DIR/CMakeCache.txt" ] || cmake -S . -B "$BUILD_DIR" "${generator[@]}" -DCMAKE_BUILD_TYPE=Release

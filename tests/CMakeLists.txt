@@ -30,6 +30,10 @@ add_test(NAME cli_test
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:geodesic>
           ${PROJECT_SOURCE_DIR}/data/max_planck.obj)
 set_tests_properties(cli_test PROPERTIES TIMEOUT 300)
+# `geodesic render` and its rasterizer; the PNG is decoded with libpng.
+geodesic_add_test(render_test render_test.cpp LIBS geodesic_mesh_renderer)
+target_compile_definitions(render_test PRIVATE GEODESIC_CLI="$<TARGET_FILE:geodesic>")
+add_dependencies(render_test geodesic)
 
 # --- service: a real server on 127.0.0.1 with an ephemeral port ---
 if(GEODESIC_BUILD_SERVICE)
@@ -39,6 +43,16 @@ if(GEODESIC_BUILD_SERVICE)
                     LIBS geodesic::server geodesic::client)
   geodesic_add_test(service_scale_test service_scale_test.cpp
                     LIBS geodesic::server geodesic::client)
+  # The executables end to end: remote CLI commands, identical files, SIGTERM drain.
+  add_test(NAME service_cli_test
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/service_cli_test.sh $<TARGET_FILE:geodesic>
+            $<TARGET_FILE:geodesic-server> ${PROJECT_SOURCE_DIR}/data/max_planck.obj)
+  set_tests_properties(service_cli_test PROPERTIES TIMEOUT 120)
+  # The container's runtime stage installs every shared library the two binaries load.
+  add_test(NAME service_runtime_deps_test
+    COMMAND bash ${PROJECT_SOURCE_DIR}/docker/check-runtime-deps.sh
+            $<TARGET_FILE:geodesic-server> $<TARGET_FILE:geodesic>)
+  set_tests_properties(service_runtime_deps_test PROPERTIES TIMEOUT 120)
 endif()
 
 # --- benchmark ground truth: exact geodesics (CGAL), only when the benchmarks have it ---

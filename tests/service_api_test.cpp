@@ -213,6 +213,9 @@ TEST_F(ServiceApiTest, ReferenceCacheIsHitOnALambdaChangeAndAMethodSwitch) {
   ASSERT_TRUE(reordered.ok()) << reordered.status();
   EXPECT_TRUE(reordered->reference_cache_hit);
   EXPECT_TRUE(BitwiseEqual(reordered->distance, second->distance));
+  // Sharing the field across orders is sound because the solver's answer does not depend on
+  // the order of the sources: the local computation in this order gives the same values.
+  EXPECT_TRUE(BitwiseEqual(reordered->distance, LocalCompute(*local_, request).distance));
 
   request.method = DistanceMethod::kFastMarching;
   absl::StatusOr<RemoteDistanceResult> fmm = client_->ComputeDistance(request);

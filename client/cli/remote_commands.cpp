@@ -23,6 +23,7 @@
 #include "client/cli/progress.h"
 #include "client/geodesic_client.h"
 #include "core/field_io.h"
+#include "core/mesh_io.h"
 #include "core/prepared_mesh.h"
 #include "core/surface_point.h"
 
@@ -62,6 +63,14 @@ absl::StatusOr<std::unique_ptr<GeodesicClient>> MakeClient(const GlobalOptions& 
   client::ClientOptions options;
   options.timeout = absl::Seconds(timeout_seconds);
   return GeodesicClient::Connect(*global.server, options);
+}
+
+// A mesh id argument that cannot be one is a usage error, like a bad number.
+absl::Status CheckMeshIdArgument(absl::string_view what, const std::string& id) {
+  if (client::IsWellFormedMeshId(id)) return absl::OkStatus();
+  return absl::InvalidArgumentError(
+      absl::StrCat("bad value for ", what, ": '", id,
+                   "' is not a mesh id (32 lower-case hex digits, as printed by upload)"));
 }
 
 // The server's status, prefixed with where it came from when the server was unreachable.
@@ -124,10 +133,10 @@ int RunUpload(const GlobalOptions& global, std::span<const std::string> args) {
   double timeout = kDefaultTimeoutSeconds;
   ArgumentParser parser(
       std::string(kUpload), "MESH [--name NAME]",
-      "Uploads a mesh file to the server, which validates it, analyses its boundary and\n"
-      "keeps it for queries. The mesh id is derived from the mesh's content: uploading the\n"
-      "same mesh again returns the same id and stores nothing new. The id is the last line\n"
-      "printed.");
+      "Reads a mesh file (as the local commands do) and uploads it to the server, which\n"
+      "validates it, analyses its boundary and keeps it for queries. The mesh id is derived\n"
+      "from the mesh's content: uploading the same mesh again returns the same id and stores\n"
+      "nothing new. The id is the last line printed.");
   parser.AddPositional("MESH", "mesh file (.obj, .off, .ply or .stl)", &mesh_path);
   parser.AddString("--name", "NAME", "label shown by info and list (default: the file name)",
                    &name);
@@ -137,10 +146,18 @@ int RunUpload(const GlobalOptions& global, std::span<const std::string> args) {
   if (!client.ok()) return ReportUsageError(kUpload, client.status(), parser.UsageLine());
   if (name.empty()) name = mesh_path.substr(mesh_path.find_last_of('/') + 1);
 
+  // Read here, as the local commands read meshes: a malformed file fails with the same message,
+  // and the upload carries the content id a hashing load balancer routes on.
+  absl::StatusOr<TriangleMesh> mesh;
+  {
+    ProgressLine progress(absl::StrCat("loading mesh ", mesh_path));
+    mesh = LoadMesh(mesh_path);
+  }
+  if (!mesh.ok()) return ReportFailure(kUpload, mesh.status());
   absl::StatusOr<v1::MeshInfo> info;
   {
     ProgressLine progress(absl::StrCat("uploading ", mesh_path));
-    info = (*client)->UploadMeshFile(mesh_path, name);
+    info = (*client)->UploadMesh(*mesh, name);
   }
   if (!info.ok()) return ReportRemoteFailure(kUpload, global, info.status());
   std::string out;
@@ -236,6 +253,9 @@ int RunInfo(const GlobalOptions& global, std::span<const std::string> args) {
   parser.AddSwitch("--json", "print one JSON object instead of text", &json);
   AddTimeoutFlag(parser, &timeout);
   if (std::optional<int> exit = ParseOrExit(parser, kInfo, args)) return *exit;
+  if (absl::Status status = CheckMeshIdArgument("ID", mesh_id); !status.ok()) {
+    return ReportUsageError(kInfo, status, parser.UsageLine());
+  }
   absl::StatusOr<std::unique_ptr<GeodesicClient>> client = MakeClient(global, timeout);
   if (!client.ok()) return ReportUsageError(kInfo, client.status(), parser.UsageLine());
   absl::StatusOr<v1::MeshInfo> info = (*client)->GetMeshInfo(mesh_id);
@@ -289,6 +309,9 @@ int RunDelete(const GlobalOptions& global, std::span<const std::string> args) {
   parser.AddPositional("ID", "mesh id", &mesh_id);
   AddTimeoutFlag(parser, &timeout);
   if (std::optional<int> exit = ParseOrExit(parser, kDelete, args)) return *exit;
+  if (absl::Status status = CheckMeshIdArgument("ID", mesh_id); !status.ok()) {
+    return ReportUsageError(kDelete, status, parser.UsageLine());
+  }
   absl::StatusOr<std::unique_ptr<GeodesicClient>> client = MakeClient(global, timeout);
   if (!client.ok()) return ReportUsageError(kDelete, client.status(), parser.UsageLine());
   absl::StatusOr<std::uint64_t> freed = (*client)->DeleteMesh(mesh_id);
@@ -421,6 +444,9 @@ int RunCompute(const GlobalOptions& global, std::span<const std::string> args) {
   auto usage = [&](std::string message) {
     return ReportUsageError(kCompute, absl::InvalidArgumentError(message), parser.UsageLine());
   };
+  if (absl::Status status = CheckMeshIdArgument("--mesh-id", mesh_id); !status.ok()) {
+    return usage(std::string(status.message()));
+  }
   DistanceMethod method;
   if (method_name == "fmm") {
     method = DistanceMethod::kFastMarching;

@@ -1,6 +1,10 @@
-// The server's building blocks without gRPC: content ids, the mesh LRU and the reference cache.
+// The server's building blocks without gRPC: content ids, the mesh LRU, the reference cache and
+// the compute pool.
+#include <atomic>
+#include <chrono>
 #include <memory>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "core/prepared_mesh.h"
@@ -8,6 +12,7 @@
 #include "server/mesh_cache.h"
 #include "server/mesh_id.h"
 #include "server/reference_cache.h"
+#include "server/worker_pool.h"
 #include "tests/analytic_meshes.h"
 
 namespace geodesic::service {
@@ -23,6 +28,12 @@ TEST(MeshIdTest, IsContentDerivedAndWellFormed) {
   EXPECT_EQ(id, ComputeMeshId(b));
   EXPECT_NE(id, ComputeMeshId(c));
   EXPECT_NE(id, ComputeMeshId(d));
+  // From the raw arrays, before validation: the same id.
+  std::vector<double> coordinates;
+  for (const Vec3& p : a.positions()) coordinates.insert(coordinates.end(), {p.x, p.y, p.z});
+  std::vector<std::uint32_t> indices;
+  for (const Triangle& t : a.triangles()) indices.insert(indices.end(), t.begin(), t.end());
+  EXPECT_EQ(ComputeMeshIdOfArrays(coordinates, indices), id);
   EXPECT_FALSE(IsWellFormedMeshId(""));
   EXPECT_FALSE(IsWellFormedMeshId(id.substr(1)));
   EXPECT_FALSE(IsWellFormedMeshId(std::string(32, 'G')));
@@ -131,6 +142,48 @@ TEST(ReferenceFieldCacheTest, CountsHitsAndEvictsWithinItsBudget) {
   cache.Insert(key("n", 3), FieldOfSize(100000));  // larger than the whole budget: not stored
   EXPECT_EQ(cache.Find(key("n", 3)), nullptr);
   EXPECT_NE(cache.Find(key("n", 2)), nullptr);
+}
+
+TEST(WorkerPoolTest, RunsAsManyTasksAtOnceAsItHasThreads) {
+  // Each task waits until `kThreads` tasks are running together; with fewer real threads the
+  // barrier is never reached and the tasks time out.
+  constexpr int kThreads = 2;
+  for (int round = 0; round < 3; ++round) {
+    WorkerPool pool(kThreads);
+    std::atomic<int> running{0};
+    std::atomic<int> met{0};
+    for (int i = 0; i < kThreads; ++i) {
+      pool.Submit([&] {
+        ++running;
+        const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+        while (running.load() < kThreads && std::chrono::steady_clock::now() < give_up) {
+          std::this_thread::yield();
+        }
+        if (running.load() == kThreads) ++met;
+      });
+    }
+    pool.WaitIdle();
+    EXPECT_EQ(met.load(), kThreads) << "round " << round;
+    EXPECT_EQ(pool.in_flight(), 0u);
+  }
+}
+
+TEST(WorkerPoolTest, NeverRunsMoreTasksThanThreads) {
+  WorkerPool pool(1);
+  std::atomic<int> running{0};
+  std::atomic<int> max_running{0};
+  for (int i = 0; i < 8; ++i) {
+    pool.Submit([&] {
+      const int now = ++running;
+      int seen = max_running.load();
+      while (now > seen && !max_running.compare_exchange_weak(seen, now)) {
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+      --running;
+    });
+  }
+  pool.WaitIdle();
+  EXPECT_EQ(max_running.load(), 1);
 }
 
 }  // namespace

@@ -1,0 +1,456 @@
+#include "client/geodesic_client.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+#include <fstream>
+#include <iterator>
+#include <optional>
+#include <utility>
+
+#include "absl/strings/ascii.h"
+#include "absl/strings/str_cat.h"
+#include "core/mesh_io.h"
+#include "grpc/health/v1/health.grpc.pb.h"
+#include "grpcpp/grpcpp.h"
+#include "proto/conversions.h"
+#include "server/mesh_id.h"
+
+namespace geodesic::client {
+namespace {
+
+using service::FromGrpcStatus;
+
+// Copies the values of one chunk into the result, checking that it stays inside the field.
+absl::Status AbsorbChunk(const v1::DistanceChunk& chunk, bool first, RemoteDistanceResult* result,
+                         std::size_t* received) {
+  if (first) {
+    if (!chunk.has_summary()) return absl::DataLossError("first result chunk has no summary");
+    const v1::DistanceSummary& summary = chunk.summary();
+    result->distance.assign(summary.num_vertices(), kInfinity);
+    if (summary.has_shadow()) result->shadow.assign(summary.num_vertices(), 0);
+    result->unreached_count = summary.unreached_count();
+    result->shadow_count = summary.shadow_count();
+    result->corrected_count = summary.corrected_count();
+    result->method = summary.method() == v1::METHOD_FMM ? DistanceMethod::kFastMarching
+                                                        : DistanceMethod::kOpenBoundary;
+    result->reference_cache_hit = summary.reference_cache_hit();
+    result->compute_ms = summary.compute_ms();
+    result->queue_ms = summary.queue_ms();
+  }
+  const std::size_t n = result->distance.size();
+  const std::size_t offset = chunk.offset();
+  const std::size_t count = static_cast<std::size_t>(chunk.values_size());
+  if (offset > n || count > n - offset) {
+    return absl::DataLossError(absl::StrCat("result chunk [", offset, ", ", offset + count,
+                                            ") lies outside the ", n, " vertices"));
+  }
+  if (count > 0) {
+    std::memcpy(result->distance.data() + offset, chunk.values().data(), count * sizeof(double));
+  }
+  if (!result->shadow.empty()) {
+    if (chunk.shadow().size() != count) {
+      return absl::DataLossError("result chunk's shadow mask does not match its values");
+    }
+    std::memcpy(result->shadow.data() + offset, chunk.shadow().data(), count);
+  }
+  *received += count;
+  return absl::OkStatus();
+}
+
+absl::Status CheckComplete(const RemoteDistanceResult& result, std::size_t received,
+                           bool any_chunk) {
+  if (!any_chunk) return absl::DataLossError("the server sent no result");
+  if (received != result.distance.size()) {
+    return absl::DataLossError(
+        absl::StrCat("received ", received, " of ", result.distance.size(), " distance values"));
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+namespace internal {
+
+// Keeps a canceller attached to a context for the duration of one call.
+class CancellerScope {
+ public:
+  CancellerScope(CallCanceller* canceller, grpc::ClientContext* context) : canceller_(canceller) {
+    if (canceller_ != nullptr) canceller_->Attach(context);
+  }
+  ~CancellerScope() {
+    if (canceller_ != nullptr) canceller_->Detach();
+  }
+  CancellerScope(const CancellerScope&) = delete;
+  CancellerScope& operator=(const CancellerScope&) = delete;
+
+ private:
+  CallCanceller* canceller_;
+};
+
+}  // namespace internal
+
+// ---------------------------------------------------------------------------------------------
+
+void CallCanceller::Cancel() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (context_ != nullptr) context_->TryCancel();
+}
+
+void CallCanceller::Attach(grpc::ClientContext* context) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  context_ = context;
+}
+
+void CallCanceller::Detach() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  context_ = nullptr;
+}
+
+bool IsWellFormedMeshId(std::string_view id) { return service::IsWellFormedMeshId(id); }
+
+std::string_view ServingStatusName(ServingStatus status) {
+  switch (status) {
+    case ServingStatus::kServing:
+      return "SERVING";
+    case ServingStatus::kNotServing:
+      return "NOT_SERVING";
+    case ServingStatus::kServiceUnknown:
+      return "SERVICE_UNKNOWN";
+    case ServingStatus::kUnknown:
+      break;
+  }
+  return "UNKNOWN";
+}
+
+v1::DistanceRequest ToProto(const RemoteDistanceRequest& request) {
+  v1::DistanceRequest out;
+  out.set_mesh_id(request.mesh_id);
+  for (const SurfacePoint& source : request.sources) *out.add_sources() = service::ToProto(source);
+  out.set_method(service::ToProto(request.method));
+  out.set_lambda(request.lambda);
+  if (request.max_distance != kInfinity) out.set_max_distance(request.max_distance);
+  out.set_return_shadow(request.return_shadow);
+  out.set_values_per_chunk(request.values_per_chunk);
+  return out;
+}
+
+std::unique_ptr<GeodesicClient> GeodesicClient::Connect(const std::string& address,
+                                                        const ClientOptions& options) {
+  grpc::ChannelArguments args;
+  args.SetMaxReceiveMessageSize(options.max_receive_message_bytes);
+  return std::make_unique<GeodesicClient>(
+      grpc::CreateCustomChannel(address, grpc::InsecureChannelCredentials(), args), options);
+}
+
+GeodesicClient::GeodesicClient(std::shared_ptr<grpc::Channel> channel, const ClientOptions& options)
+    : channel_(std::move(channel)),
+      options_(options),
+      stub_(v1::GeodesicService::NewStub(channel_)) {}
+
+void GeodesicClient::Prepare(grpc::ClientContext* context, const CallOptions& call,
+                             const std::string& mesh_id) const {
+  const absl::Duration timeout =
+      call.timeout > absl::ZeroDuration() ? call.timeout : options_.timeout;
+  context->set_deadline(std::chrono::system_clock::now() + absl::ToChronoMilliseconds(timeout));
+  if (!mesh_id.empty()) context->AddMetadata(kMeshIdMetadataKey, mesh_id);
+}
+
+absl::StatusOr<v1::MeshInfo> GeodesicClient::Upload(const v1::MeshUploadHeader& header,
+                                                    std::span<const Vec3> positions,
+                                                    std::span<const Triangle> triangles,
+                                                    std::string_view bytes,
+                                                    const std::string& mesh_id,
+                                                    const CallOptions& call) {
+  grpc::ClientContext context;
+  Prepare(&context, call, mesh_id);
+  internal::CancellerScope canceller_scope(call.canceller, &context);
+  v1::MeshInfo info;
+  std::unique_ptr<grpc::ClientWriter<v1::MeshChunk>> writer = stub_->UploadMesh(&context, &info);
+
+  const std::size_t chunk_bytes = std::max<std::size_t>(options_.upload_chunk_bytes, 4096);
+  v1::MeshChunk chunk;
+  *chunk.mutable_header() = header;
+  bool header_pending = true;
+  bool stream_ok = true;
+  const auto send = [&](v1::MeshChunk& message) {
+    if (!stream_ok) return;
+    // A failed write means the server already finished the call (e.g. it rejected the header);
+    // its status comes from Finish below.
+    stream_ok = writer->Write(message);
+    message.Clear();
+    header_pending = false;
+  };
+
+  // Positions: whole vertices per message.
+  const std::size_t vertices_per_chunk = std::max<std::size_t>(1, chunk_bytes / sizeof(Vec3));
+  for (std::size_t begin = 0; begin < positions.size() && stream_ok; begin += vertices_per_chunk) {
+    const std::size_t end = std::min(positions.size(), begin + vertices_per_chunk);
+    google::protobuf::RepeatedField<double>* out = chunk.mutable_positions();
+    out->Reserve(static_cast<int>(3 * (end - begin)));
+    for (std::size_t v = begin; v < end; ++v) {
+      out->AddAlreadyReserved(positions[v].x);
+      out->AddAlreadyReserved(positions[v].y);
+      out->AddAlreadyReserved(positions[v].z);
+    }
+    send(chunk);
+  }
+  const std::size_t faces_per_chunk = std::max<std::size_t>(1, chunk_bytes / sizeof(Triangle));
+  for (std::size_t begin = 0; begin < triangles.size() && stream_ok; begin += faces_per_chunk) {
+    const std::size_t end = std::min(triangles.size(), begin + faces_per_chunk);
+    google::protobuf::RepeatedField<std::uint32_t>* out = chunk.mutable_triangles();
+    out->Resize(static_cast<int>(3 * (end - begin)), 0);
+    std::memcpy(out->mutable_data(), triangles.data() + begin, (end - begin) * sizeof(Triangle));
+    send(chunk);
+  }
+  for (std::size_t begin = 0; begin < bytes.size() && stream_ok; begin += chunk_bytes) {
+    const std::size_t end = std::min(bytes.size(), begin + chunk_bytes);
+    chunk.set_file_bytes(bytes.data() + begin, end - begin);
+    send(chunk);
+  }
+  if (header_pending) send(chunk);  // an empty mesh: still send the header
+  if (stream_ok) writer->WritesDone();
+  const grpc::Status status = writer->Finish();
+  if (!status.ok()) return FromGrpcStatus(status);
+  return info;
+}
+
+absl::StatusOr<v1::MeshInfo> GeodesicClient::UploadMesh(std::span<const Vec3> positions,
+                                                        std::span<const Triangle> triangles,
+                                                        const std::string& name,
+                                                        const CallOptions& call) {
+  v1::MeshUploadHeader header;
+  header.set_name(name);
+  header.mutable_raw()->set_num_vertices(positions.size());
+  header.mutable_raw()->set_num_faces(triangles.size());
+  return Upload(header, positions, triangles, {},
+                service::ComputeMeshIdOfArrays(positions, triangles), call);
+}
+
+absl::StatusOr<v1::MeshInfo> GeodesicClient::UploadMesh(const TriangleMesh& mesh,
+                                                        const std::string& name,
+                                                        const CallOptions& call) {
+  return UploadMesh(mesh.positions(), mesh.triangles(), name, call);
+}
+
+absl::StatusOr<v1::MeshInfo> GeodesicClient::UploadMeshBytes(std::string_view bytes,
+                                                             const std::string& format,
+                                                             const std::string& name,
+                                                             const CallOptions& call) {
+  v1::MeshUploadHeader header;
+  header.set_name(name);
+  header.mutable_file()->set_format(format);
+  header.mutable_file()->set_size_bytes(bytes.size());
+  return Upload(header, {}, {}, bytes, "", call);
+}
+
+absl::StatusOr<v1::MeshInfo> GeodesicClient::UploadMeshFile(const std::string& path,
+                                                            const std::string& name,
+                                                            const CallOptions& call) {
+  const std::size_t dot = path.rfind('.');
+  const std::size_t slash = path.find_last_of('/');
+  std::string format;
+  if (dot != std::string::npos && (slash == std::string::npos || dot > slash)) {
+    format = absl::AsciiStrToLower(path.substr(dot + 1));
+  }
+  if (!IsSupportedMeshFormat(format)) {
+    return absl::InvalidArgumentError(absl::StrCat("cannot tell the mesh format of \"", path,
+                                                   "\" (expected .obj, .off, .ply or .stl)"));
+  }
+  std::ifstream file(path, std::ios::binary);
+  if (!file) return absl::NotFoundError(absl::StrCat("cannot open mesh file \"", path, "\""));
+  std::string bytes((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
+  if (file.bad()) return absl::DataLossError(absl::StrCat("error reading \"", path, "\""));
+  return UploadMeshBytes(bytes, format, name, call);
+}
+
+absl::StatusOr<v1::MeshInfo> GeodesicClient::GetMeshInfo(const std::string& mesh_id,
+                                                         const CallOptions& call) {
+  grpc::ClientContext context;
+  Prepare(&context, call, mesh_id);
+  internal::CancellerScope canceller_scope(call.canceller, &context);
+  v1::GetMeshInfoRequest request;
+  request.set_mesh_id(mesh_id);
+  v1::MeshInfo info;
+  const grpc::Status status = stub_->GetMeshInfo(&context, request, &info);
+  if (!status.ok()) return FromGrpcStatus(status);
+  return info;
+}
+
+absl::StatusOr<v1::ListMeshesResponse> GeodesicClient::ListMeshes(const CallOptions& call) {
+  grpc::ClientContext context;
+  Prepare(&context, call);
+  internal::CancellerScope canceller_scope(call.canceller, &context);
+  v1::ListMeshesResponse response;
+  const grpc::Status status = stub_->ListMeshes(&context, v1::ListMeshesRequest(), &response);
+  if (!status.ok()) return FromGrpcStatus(status);
+  return response;
+}
+
+absl::StatusOr<std::uint64_t> GeodesicClient::DeleteMesh(const std::string& mesh_id,
+                                                         const CallOptions& call) {
+  grpc::ClientContext context;
+  Prepare(&context, call, mesh_id);
+  internal::CancellerScope canceller_scope(call.canceller, &context);
+  v1::DeleteMeshRequest request;
+  request.set_mesh_id(mesh_id);
+  v1::DeleteMeshResponse response;
+  const grpc::Status status = stub_->DeleteMesh(&context, request, &response);
+  if (!status.ok()) return FromGrpcStatus(status);
+  return response.freed_bytes();
+}
+
+absl::StatusOr<TriangleMesh> GeodesicClient::GetMeshGeometry(const std::string& mesh_id,
+                                                             const CallOptions& call) {
+  grpc::ClientContext context;
+  Prepare(&context, call, mesh_id);
+  internal::CancellerScope canceller_scope(call.canceller, &context);
+  v1::GetMeshInfoRequest request;
+  request.set_mesh_id(mesh_id);
+  std::unique_ptr<grpc::ClientReader<v1::MeshChunk>> reader =
+      stub_->GetMeshGeometry(&context, request);
+  std::vector<double> coordinates;
+  std::vector<VertexId> indices;
+  v1::MeshChunk chunk;
+  while (reader->Read(&chunk)) {
+    if (chunk.has_header() && chunk.header().has_raw()) {
+      coordinates.reserve(3 * chunk.header().raw().num_vertices());
+      indices.reserve(3 * chunk.header().raw().num_faces());
+    }
+    coordinates.insert(coordinates.end(), chunk.positions().begin(), chunk.positions().end());
+    indices.insert(indices.end(), chunk.triangles().begin(), chunk.triangles().end());
+  }
+  const grpc::Status status = reader->Finish();
+  if (!status.ok()) return FromGrpcStatus(status);
+  if (coordinates.size() % 3 != 0 || indices.size() % 3 != 0) {
+    return absl::DataLossError("mesh geometry stream ended inside a vertex or face");
+  }
+  std::vector<Vec3> positions(coordinates.size() / 3);
+  for (std::size_t v = 0; v < positions.size(); ++v) {
+    positions[v] = {coordinates[3 * v], coordinates[3 * v + 1], coordinates[3 * v + 2]};
+  }
+  std::vector<Triangle> triangles(indices.size() / 3);
+  for (std::size_t f = 0; f < triangles.size(); ++f) {
+    triangles[f] = {indices[3 * f], indices[3 * f + 1], indices[3 * f + 2]};
+  }
+  return TriangleMesh::Create(std::move(positions), std::move(triangles));
+}
+
+absl::StatusOr<RemoteDistanceResult> GeodesicClient::ComputeDistance(
+    const RemoteDistanceRequest& request, const CallOptions& call) {
+  grpc::ClientContext context;
+  Prepare(&context, call, request.mesh_id);
+  internal::CancellerScope canceller_scope(call.canceller, &context);
+  std::unique_ptr<grpc::ClientReader<v1::DistanceChunk>> reader =
+      stub_->ComputeDistance(&context, ToProto(request));
+  RemoteDistanceResult result;
+  v1::DistanceChunk chunk;
+  std::size_t received = 0;
+  bool first = true;
+  absl::Status stream_status;
+  while (reader->Read(&chunk)) {
+    if (stream_status.ok()) stream_status = AbsorbChunk(chunk, first, &result, &received);
+    first = false;
+  }
+  const grpc::Status status = reader->Finish();
+  if (!status.ok()) return FromGrpcStatus(status);
+  if (!stream_status.ok()) return stream_status;
+  if (absl::Status complete = CheckComplete(result, received, !first); !complete.ok()) {
+    return complete;
+  }
+  return result;
+}
+
+absl::StatusOr<std::vector<absl::StatusOr<RemoteDistanceResult>>> GeodesicClient::BatchCompute(
+    std::span<const RemoteDistanceRequest> requests, const CallOptions& call) {
+  grpc::ClientContext context;
+  // Route by mesh id when the whole batch is on one mesh.
+  std::string batch_mesh_id = requests.empty() ? "" : requests.front().mesh_id;
+  for (const RemoteDistanceRequest& request : requests) {
+    if (request.mesh_id != batch_mesh_id) batch_mesh_id.clear();
+  }
+  Prepare(&context, call, batch_mesh_id);
+  internal::CancellerScope canceller_scope(call.canceller, &context);
+  v1::BatchComputeRequest batch;
+  for (const RemoteDistanceRequest& request : requests) *batch.add_requests() = ToProto(request);
+  std::unique_ptr<grpc::ClientReader<v1::BatchComputeChunk>> reader =
+      stub_->BatchCompute(&context, batch);
+
+  struct Partial {
+    RemoteDistanceResult result;
+    std::size_t received = 0;
+    bool any_chunk = false;
+    std::optional<absl::Status> final_status;
+  };
+  std::vector<Partial> partial(requests.size());
+  absl::Status stream_status;
+  v1::BatchComputeChunk message;
+  while (reader->Read(&message)) {
+    if (!stream_status.ok()) continue;
+    if (message.request_index() >= partial.size()) {
+      stream_status =
+          absl::DataLossError(absl::StrCat("result tagged with request ", message.request_index(),
+                                           " of a batch of ", partial.size()));
+      continue;
+    }
+    Partial& p = partial[message.request_index()];
+    if (p.final_status.has_value()) {
+      stream_status = absl::DataLossError(
+          absl::StrCat("chunk for request ", message.request_index(), " after its end"));
+      continue;
+    }
+    if (message.has_chunk()) {
+      absl::Status absorbed = AbsorbChunk(message.chunk(), !p.any_chunk, &p.result, &p.received);
+      p.any_chunk = true;
+      if (!absorbed.ok()) p.final_status = absorbed;
+    }
+    if (message.done() && !p.final_status.has_value()) {
+      absl::Status status(static_cast<absl::StatusCode>(message.status_code()),
+                          message.status_message());
+      if (status.ok()) status = CheckComplete(p.result, p.received, p.any_chunk);
+      p.final_status = status;
+    }
+  }
+  const grpc::Status status = reader->Finish();
+  if (!status.ok()) return FromGrpcStatus(status);
+  if (!stream_status.ok()) return stream_status;
+
+  std::vector<absl::StatusOr<RemoteDistanceResult>> results;
+  results.reserve(partial.size());
+  for (std::size_t i = 0; i < partial.size(); ++i) {
+    if (!partial[i].final_status.has_value()) {
+      results.emplace_back(absl::DataLossError(absl::StrCat("no result for request ", i)));
+    } else if (!partial[i].final_status->ok()) {
+      results.emplace_back(*partial[i].final_status);
+    } else {
+      results.emplace_back(std::move(partial[i].result));
+    }
+  }
+  return results;
+}
+
+absl::StatusOr<ServingStatus> GeodesicClient::CheckHealth(const std::string& service,
+                                                          const CallOptions& call) {
+  grpc::ClientContext context;
+  Prepare(&context, call);
+  internal::CancellerScope canceller_scope(call.canceller, &context);
+  std::unique_ptr<grpc::health::v1::Health::Stub> health =
+      grpc::health::v1::Health::NewStub(channel_);
+  grpc::health::v1::HealthCheckRequest request;
+  request.set_service(service);
+  grpc::health::v1::HealthCheckResponse response;
+  const grpc::Status status = health->Check(&context, request, &response);
+  if (!status.ok()) return FromGrpcStatus(status);
+  switch (response.status()) {
+    case grpc::health::v1::HealthCheckResponse::SERVING:
+      return ServingStatus::kServing;
+    case grpc::health::v1::HealthCheckResponse::NOT_SERVING:
+      return ServingStatus::kNotServing;
+    case grpc::health::v1::HealthCheckResponse::SERVICE_UNKNOWN:
+      return ServingStatus::kServiceUnknown;
+    default:
+      return ServingStatus::kUnknown;
+  }
+}
+
+}  // namespace geodesic::client

@@ -1,0 +1,183 @@
+// C++ client for geodesic.v1.GeodesicService.
+//
+// Every call has a deadline (ClientOptions::timeout unless CallOptions overrides it), uploads
+// and results are chunked so mesh size is never bounded by gRPC's message limit, and every
+// result is an absl::StatusOr carrying the server's status code and message unchanged.
+//
+//   auto client = geodesic::client::GeodesicClient::Connect("127.0.0.1:50051");
+//   absl::StatusOr<geodesic::v1::MeshInfo> info = client->UploadMeshFile("bunny.obj");
+//   geodesic::client::RemoteDistanceRequest request;
+//   request.mesh_id = info->mesh_id();
+//   request.sources = {geodesic::SurfacePoint::AtVertex(0)};
+//   absl::StatusOr<geodesic::client::RemoteDistanceResult> result =
+//       client->ComputeDistance(request);
+//
+// A client is thread-safe: any number of threads may issue calls on one instance.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "absl/time/time.h"
+#include "core/fast_marching.h"
+#include "core/prepared_mesh.h"
+#include "core/surface_point.h"
+#include "core/triangle_mesh.h"
+#include "geodesic/v1/geodesic.grpc.pb.h"
+
+namespace grpc {
+class Channel;
+class ClientContext;
+}  // namespace grpc
+
+namespace geodesic::client {
+
+// Every call that names a mesh (and every raw-array upload, whose id the client computes before
+// sending) carries the mesh id in this metadata entry, so a load balancer in front of several
+// servers can hash on it and send each mesh's queries to the replica that caches it
+// (docs/service.md, "Several replicas").
+inline constexpr char kMeshIdMetadataKey[] = "x-mesh-id";
+
+struct ClientOptions {
+  // Deadline of every call, counted from its start.
+  absl::Duration timeout = absl::Seconds(60);
+  // Payload bytes per upload message (well under gRPC's default 4 MiB limit).
+  std::size_t upload_chunk_bytes = std::size_t{1} << 20;
+  // Largest message the client accepts.
+  int max_receive_message_bytes = 64 << 20;
+};
+
+namespace internal {
+class CancellerScope;
+}
+
+// Cancels the call it is attached to (see CallOptions) from any thread. A canceller is reusable:
+// Cancel affects only the call running at that moment.
+class CallCanceller {
+ public:
+  void Cancel();
+
+ private:
+  friend class internal::CancellerScope;
+  void Attach(grpc::ClientContext* context);
+  void Detach();
+  std::mutex mutex_;
+  grpc::ClientContext* context_ = nullptr;
+};
+
+struct CallOptions {
+  // Overrides ClientOptions::timeout for this call when positive.
+  absl::Duration timeout = absl::ZeroDuration();
+  // When set, canceller->Cancel() from another thread cancels this call.
+  CallCanceller* canceller = nullptr;
+};
+
+struct RemoteDistanceRequest {
+  std::string mesh_id;
+  std::vector<SurfacePoint> sources;
+  DistanceMethod method = DistanceMethod::kOpenBoundary;
+  double lambda = 0.5;              // in [0, 1]
+  double max_distance = kInfinity;  // vertices farther report +inf
+  // Also return the shadow mask: for open-boundary the re-marched shadow region, for FMM the
+  // reference field's boundary shadow (all zeros on a closed mesh).
+  bool return_shadow = false;
+  std::uint32_t values_per_chunk = 0;  // 0: the server's default
+};
+
+struct RemoteDistanceResult {
+  // The same values (bit for bit) as PreparedMesh::Compute for the same query.
+  std::vector<double> distance;
+  std::vector<std::uint8_t> shadow;  // one 0/1 per vertex, when requested
+  std::size_t unreached_count = 0;
+  std::size_t shadow_count = 0;
+  std::size_t corrected_count = 0;
+  DistanceMethod method = DistanceMethod::kOpenBoundary;
+  bool reference_cache_hit = false;  // the reference field came from the server's cache
+  double compute_ms = 0;             // on the server's worker
+  double queue_ms = 0;               // waiting for a worker
+};
+
+// True for a well-formed mesh id (32 lower-case hex digits), so tools can reject a typo before
+// calling the server.
+bool IsWellFormedMeshId(std::string_view id);
+
+enum class ServingStatus { kUnknown, kServing, kNotServing, kServiceUnknown };
+std::string_view ServingStatusName(ServingStatus status);  // "SERVING", "NOT_SERVING", ...
+
+class GeodesicClient {
+ public:
+  // A client on a plaintext channel to "host:port". Connecting happens on the first call, so
+  // an unreachable server shows up as UNAVAILABLE from that call.
+  static std::unique_ptr<GeodesicClient> Connect(const std::string& address,
+                                                 const ClientOptions& options = {});
+  GeodesicClient(std::shared_ptr<grpc::Channel> channel, const ClientOptions& options);
+
+  // Uploads vertex and face arrays; returns the stored mesh's info (its id is content-derived;
+  // already_stored tells whether the server had it).
+  absl::StatusOr<v1::MeshInfo> UploadMesh(std::span<const Vec3> positions,
+                                          std::span<const Triangle> triangles,
+                                          const std::string& name = "",
+                                          const CallOptions& call = {});
+  absl::StatusOr<v1::MeshInfo> UploadMesh(const TriangleMesh& mesh, const std::string& name = "",
+                                          const CallOptions& call = {});
+  // Uploads a file's bytes for the server to parse; `format` is "obj", "off", "ply" or "stl".
+  // The id is not known before the server parses the file, so this upload carries no routing
+  // metadata; behind a hashing load balancer, load the file and upload its arrays instead.
+  absl::StatusOr<v1::MeshInfo> UploadMeshBytes(std::string_view bytes, const std::string& format,
+                                               const std::string& name = "",
+                                               const CallOptions& call = {});
+  // Reads the file and uploads its bytes, the format taken from the extension (see
+  // UploadMeshBytes). NotFound when the file cannot be read, InvalidArgument for an unsupported
+  // extension.
+  absl::StatusOr<v1::MeshInfo> UploadMeshFile(const std::string& path, const std::string& name = "",
+                                              const CallOptions& call = {});
+
+  absl::StatusOr<v1::MeshInfo> GetMeshInfo(const std::string& mesh_id,
+                                           const CallOptions& call = {});
+  absl::StatusOr<v1::ListMeshesResponse> ListMeshes(const CallOptions& call = {});
+  // Returns the bytes the server freed.
+  absl::StatusOr<std::uint64_t> DeleteMesh(const std::string& mesh_id,
+                                           const CallOptions& call = {});
+
+  // The stored mesh, rebuilt from the server's arrays (e.g. to write a result as PLY).
+  absl::StatusOr<TriangleMesh> GetMeshGeometry(const std::string& mesh_id,
+                                               const CallOptions& call = {});
+
+  absl::StatusOr<RemoteDistanceResult> ComputeDistance(const RemoteDistanceRequest& request,
+                                                       const CallOptions& call = {});
+  // One result (or that request's error) per request, in request order. The outer status is
+  // the call's own: empty or oversized batch, cancellation, deadline, transport.
+  absl::StatusOr<std::vector<absl::StatusOr<RemoteDistanceResult>>> BatchCompute(
+      std::span<const RemoteDistanceRequest> requests, const CallOptions& call = {});
+
+  // grpc.health.v1 Check; `service` empty for the server as a whole.
+  absl::StatusOr<ServingStatus> CheckHealth(const std::string& service = "",
+                                            const CallOptions& call = {});
+
+  const ClientOptions& options() const { return options_; }
+
+ private:
+  // Sets the deadline, and the routing metadata when `mesh_id` is not empty.
+  void Prepare(grpc::ClientContext* context, const CallOptions& call,
+               const std::string& mesh_id = "") const;
+  absl::StatusOr<v1::MeshInfo> Upload(const v1::MeshUploadHeader& header,
+                                      std::span<const Vec3> positions,
+                                      std::span<const Triangle> triangles, std::string_view bytes,
+                                      const std::string& mesh_id, const CallOptions& call);
+
+  std::shared_ptr<grpc::Channel> channel_;
+  ClientOptions options_;
+  std::unique_ptr<v1::GeodesicService::Stub> stub_;
+};
+
+// The proto form of a request, as the client sends it (exposed for tools that build batches).
+v1::DistanceRequest ToProto(const RemoteDistanceRequest& request);
+
+}  // namespace geodesic::client

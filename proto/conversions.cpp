@@ -1,0 +1,115 @@
+#include "proto/conversions.h"
+
+#include <variant>
+
+#include "absl/strings/str_cat.h"
+
+namespace geodesic::service {
+
+grpc::Status ToGrpcStatus(const absl::Status& status) {
+  if (status.ok()) return grpc::Status::OK;
+  return grpc::Status(static_cast<grpc::StatusCode>(status.code()), std::string(status.message()));
+}
+
+absl::Status FromGrpcStatus(const grpc::Status& status) {
+  if (status.ok()) return absl::OkStatus();
+  return absl::Status(static_cast<absl::StatusCode>(status.error_code()), status.error_message());
+}
+
+v1::SurfacePoint ToProto(const SurfacePoint& point) {
+  v1::SurfacePoint out;
+  if (const VertexId* vertex = std::get_if<VertexId>(&point.location)) {
+    out.set_vertex(*vertex);
+  } else {
+    const FacePoint& face_point = std::get<FacePoint>(point.location);
+    v1::FacePoint* face = out.mutable_face_point();
+    face->set_face(face_point.face);
+    for (double b : face_point.barycentric) face->add_barycentric(b);
+  }
+  return out;
+}
+
+absl::StatusOr<SurfacePoint> FromProto(const v1::SurfacePoint& point, std::size_t index) {
+  switch (point.location_case()) {
+    case v1::SurfacePoint::kVertex:
+      return SurfacePoint::AtVertex(point.vertex());
+    case v1::SurfacePoint::kFacePoint: {
+      const v1::FacePoint& face = point.face_point();
+      if (face.barycentric_size() != 3) {
+        return absl::InvalidArgumentError(
+            absl::StrCat("source ", index, " is a face point with ", face.barycentric_size(),
+                         " barycentric coordinates; it needs exactly 3"));
+      }
+      return SurfacePoint::InFace(face.face(),
+                                  {face.barycentric(0), face.barycentric(1), face.barycentric(2)});
+    }
+    case v1::SurfacePoint::LOCATION_NOT_SET:
+      break;
+  }
+  return absl::InvalidArgumentError(
+      absl::StrCat("source ", index, " has no location (set vertex or face_point)"));
+}
+
+absl::StatusOr<std::vector<SurfacePoint>> SourcesFromProto(
+    const google::protobuf::RepeatedPtrField<v1::SurfacePoint>& sources) {
+  std::vector<SurfacePoint> out;
+  out.reserve(sources.size());
+  for (int i = 0; i < sources.size(); ++i) {
+    absl::StatusOr<SurfacePoint> point = FromProto(sources[i], static_cast<std::size_t>(i));
+    if (!point.ok()) return point.status();
+    out.push_back(*point);
+  }
+  return out;
+}
+
+v1::Method ToProto(DistanceMethod method) {
+  return method == DistanceMethod::kFastMarching ? v1::METHOD_FMM : v1::METHOD_OPEN_BOUNDARY;
+}
+
+absl::StatusOr<DistanceMethod> FromProto(v1::Method method) {
+  switch (method) {
+    case v1::METHOD_FMM:
+      return DistanceMethod::kFastMarching;
+    case v1::METHOD_UNSPECIFIED:
+    case v1::METHOD_OPEN_BOUNDARY:
+      return DistanceMethod::kOpenBoundary;
+    default:
+      break;
+  }
+  return absl::InvalidArgumentError(absl::StrCat("unknown method ", static_cast<int>(method),
+                                                 " (expected METHOD_FMM or METHOD_OPEN_BOUNDARY)"));
+}
+
+std::string_view MethodName(DistanceMethod method) {
+  return method == DistanceMethod::kFastMarching ? "fmm" : "open_boundary";
+}
+
+void FillMeshInfo(const PreparedMesh& mesh, v1::MeshInfo* info) {
+  const MeshAnalysis& analysis = mesh.analysis();
+  info->set_num_vertices(analysis.num_vertices);
+  info->set_num_faces(analysis.num_faces);
+  info->set_num_edges(analysis.num_edges);
+  info->set_num_isolated_vertices(analysis.num_isolated_vertices);
+  info->set_num_components(analysis.num_components);
+  info->set_euler_characteristic(analysis.euler_characteristic);
+  info->set_genus(analysis.genus);
+  info->set_watertight(analysis.watertight);
+  info->clear_boundary_loops();
+  for (const BoundaryLoop& loop : analysis.boundary_loops) {
+    v1::BoundaryLoopInfo* out = info->add_boundary_loops();
+    out->set_num_vertices(loop.vertices.size());
+    out->set_perimeter(loop.perimeter);
+  }
+  const auto set_vec = [](const Vec3& v, v1::Vec3* out) {
+    out->set_x(v.x);
+    out->set_y(v.y);
+    out->set_z(v.z);
+  };
+  set_vec(analysis.bounding_box.min, info->mutable_bounding_box_min());
+  set_vec(analysis.bounding_box.max, info->mutable_bounding_box_max());
+  info->set_mean_edge_length(analysis.mean_edge_length);
+  info->set_total_area(analysis.total_area);
+  info->set_memory_bytes(mesh.memory_bytes());
+}
+
+}  // namespace geodesic::service

@@ -1,0 +1,42 @@
+// Conversions between the geodesic.v1 messages and the core types, shared by the server and the
+// client library. The core never sees a proto; these functions are the only place that does both.
+#pragma once
+
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "core/prepared_mesh.h"
+#include "core/surface_point.h"
+#include "geodesic/v1/geodesic.pb.h"
+#include "grpcpp/support/status.h"
+
+namespace geodesic::service {
+
+// absl::StatusCode and grpc::StatusCode share their numbering (both follow google.rpc.Code),
+// so the code passes through unchanged and the message is kept verbatim.
+grpc::Status ToGrpcStatus(const absl::Status& status);
+absl::Status FromGrpcStatus(const grpc::Status& status);
+
+v1::SurfacePoint ToProto(const SurfacePoint& point);
+// InvalidArgument naming the source by its index when the message has no location or a face
+// point does not have exactly three barycentric coordinates. Whether the point lies on a
+// particular mesh is checked later by the core.
+absl::StatusOr<SurfacePoint> FromProto(const v1::SurfacePoint& point, std::size_t index);
+absl::StatusOr<std::vector<SurfacePoint>> SourcesFromProto(
+    const google::protobuf::RepeatedPtrField<v1::SurfacePoint>& sources);
+
+v1::Method ToProto(DistanceMethod method);
+// METHOD_UNSPECIFIED maps to the core default (open boundary); an unknown enum value (from a
+// newer client) is InvalidArgument.
+absl::StatusOr<DistanceMethod> FromProto(v1::Method method);
+// "fmm" or "open_boundary", the spelling the CLI and the logs use.
+std::string_view MethodName(DistanceMethod method);
+
+// Fills the mesh's sizes and boundary analysis (not the id, name or already_stored).
+void FillMeshInfo(const PreparedMesh& mesh, v1::MeshInfo* info);
+
+}  // namespace geodesic::service

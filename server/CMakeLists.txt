@@ -1,0 +1,30 @@
+# The gRPC server: mesh cache, reference-field cache, compute pool, and the geodesic-server
+# executable.
+find_package(gRPC CONFIG REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
+
+# Content-derived mesh ids; the client library computes them too (to route by mesh id).
+add_library(geodesic_mesh_id STATIC mesh_id.cpp)
+add_library(geodesic::mesh_id ALIAS geodesic_mesh_id)
+target_compile_options(geodesic_mesh_id PRIVATE -Wall -Wextra)
+target_link_libraries(geodesic_mesh_id PUBLIC geodesic::core PRIVATE PkgConfig::XXHASH)
+
+add_library(geodesic_server_lib STATIC
+  distance_query.cpp
+  geodesic_server.cpp
+  geodesic_service.cpp
+  mesh_cache.cpp
+  reference_cache.cpp
+  request_log.cpp
+  worker_pool.cpp
+)
+add_library(geodesic::server ALIAS geodesic_server_lib)
+target_compile_options(geodesic_server_lib PRIVATE -Wall -Wextra)
+target_link_libraries(geodesic_server_lib
+  PUBLIC geodesic::proto_conversions geodesic::core gRPC::grpc++ TBB::tbb absl::time
+  PUBLIC geodesic::mesh_id
+  PRIVATE gRPC::grpc++_reflection)
+
+add_executable(geodesic-server main.cpp)
+target_link_libraries(geodesic-server PRIVATE geodesic::server)

@@ -1,0 +1,109 @@
+#include "server/geodesic_server.h"
+
+#include <chrono>
+#include <thread>
+
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_cat.h"
+#include "grpcpp/ext/proto_server_reflection_plugin.h"
+#include "grpcpp/grpcpp.h"
+#include "grpcpp/health_check_service_interface.h"
+
+namespace geodesic::service {
+namespace {
+
+constexpr char kServiceName[] = "geodesic.v1.GeodesicService";
+
+// Splits "host:port" at the last colon; the host may be "[::1]".
+bool SplitHostPort(const std::string& address, std::string* host, std::string* port) {
+  const std::size_t colon = address.rfind(':');
+  if (colon == std::string::npos || colon == 0 || colon + 1 == address.size()) return false;
+  *host = address.substr(0, colon);
+  *port = address.substr(colon + 1);
+  return true;
+}
+
+}  // namespace
+
+absl::Status ValidateListenAddress(const std::string& address) {
+  std::string host, port;
+  int port_number = 0;
+  if (!SplitHostPort(address, &host, &port) || !absl::SimpleAtoi(port, &port_number) ||
+      port_number < 0 || port_number > 65535) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("listen address \"", address, "\" is not HOST:PORT with a port in 0..65535"));
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<std::unique_ptr<GeodesicServer>> GeodesicServer::Start(
+    const ServerOptions& options) {
+  if (absl::Status status = ValidateListenAddress(options.listen_address); !status.ok()) {
+    return status;
+  }
+  if (options.workers < 0) {
+    return absl::InvalidArgumentError(absl::StrCat("workers must be >= 0, got ", options.workers));
+  }
+  std::unique_ptr<GeodesicServer> server(new GeodesicServer());
+  server->options_ = options;
+  const int workers = options.workers > 0
+                          ? options.workers
+                          : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  server->log_ = std::make_unique<RequestLog>(options.log);
+  server->pool_ = std::make_unique<WorkerPool>(workers);
+  server->service_ = std::make_unique<GeodesicServiceImpl>(options.service, server->pool_.get(),
+                                                           server->log_.get());
+
+  // Both are process-wide switches read when a server is built. Without the reflection call
+  // the linker drops the plugin (--as-needed) and reflection silently disappears.
+  grpc::EnableDefaultHealthCheckService(true);
+  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+
+  grpc::ServerBuilder builder;
+  builder.AddListeningPort(options.listen_address, grpc::InsecureServerCredentials(),
+                           &server->port_);
+  builder.RegisterService(server->service_.get());
+  builder.SetMaxReceiveMessageSize(options.max_receive_message_bytes);
+  server->server_ = builder.BuildAndStart();
+  if (server->server_ == nullptr || server->port_ == 0) {
+    server->server_.reset();
+    return absl::UnavailableError(absl::StrCat("cannot listen on ", options.listen_address,
+                                               " (address in use, not local, or not permitted)"));
+  }
+  std::string host, port;
+  SplitHostPort(options.listen_address, &host, &port);
+  server->address_ = absl::StrCat(host, ":", server->port_);
+
+  grpc::HealthCheckServiceInterface* health = server->server_->GetHealthCheckService();
+  if (health != nullptr) {
+    health->SetServingStatus(true);
+    health->SetServingStatus(kServiceName, true);
+  }
+  return server;
+}
+
+GeodesicServer::~GeodesicServer() { Shutdown(); }
+
+void GeodesicServer::Shutdown() {
+  std::lock_guard<std::mutex> lock(shutdown_mutex_);
+  if (shut_down_ || server_ == nullptr) return;
+  shut_down_ = true;
+  if (grpc::HealthCheckServiceInterface* health = server_->GetHealthCheckService()) {
+    // NOT_SERVING first, so health probes and load balancers see the drain; Shutdown() of the
+    // health service also ends its open Watch streams.
+    health->SetServingStatus(false);
+    health->Shutdown();
+  }
+  const auto deadline =
+      std::chrono::system_clock::now() + absl::ToChronoMilliseconds(options_.drain_timeout);
+  server_->Shutdown(deadline);
+  // Every call has finished; worker tasks finish their reactor as their last action, so this
+  // only waits for their epilogues.
+  pool_->WaitIdle();
+}
+
+void GeodesicServer::Wait() {
+  if (server_ != nullptr) server_->Wait();
+}
+
+}  // namespace geodesic::service

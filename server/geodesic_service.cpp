@@ -1,0 +1,846 @@
+#include "server/geodesic_service.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstring>
+#include <deque>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "core/mesh_io.h"
+#include "core/prepared_mesh.h"
+#include "proto/conversions.h"
+#include "server/distance_query.h"
+#include "server/mesh_id.h"
+
+namespace geodesic::service {
+namespace {
+
+using State = GeodesicServiceImpl::State;
+using Clock = std::chrono::steady_clock;
+
+double MillisecondsSince(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+// Whether a call should stop: set by OnCancel (client cancelled, connection lost, server
+// shutting down past its drain deadline) or by the deadline passing. Polled by the marches.
+class CallCancellation {
+ public:
+  explicit CallCancellation(const grpc::CallbackServerContext* context)
+      : deadline_(context->deadline()) {}
+
+  void Cancel() { cancelled_.store(true, std::memory_order_relaxed); }
+  bool DeadlinePassed() const { return std::chrono::system_clock::now() >= deadline_; }
+  bool ShouldStop() const { return cancelled_.load(std::memory_order_relaxed) || DeadlinePassed(); }
+  CancelCallback AsCallback() const {
+    return [this] { return ShouldStop(); };
+  }
+  // The status to finish a stopped call with.
+  absl::Status StopStatus() const {
+    if (DeadlinePassed())
+      return absl::DeadlineExceededError("deadline exceeded; computation stopped");
+    return absl::CancelledError("call cancelled; computation stopped");
+  }
+  // The core reports any stop as Cancelled; say which one it was.
+  absl::Status Translate(const absl::Status& status) const {
+    if (status.code() == absl::StatusCode::kCancelled) return StopStatus();
+    return status;
+  }
+
+ private:
+  const std::chrono::system_clock::time_point deadline_;
+  std::atomic<bool> cancelled_{false};
+};
+
+absl::StatusOr<std::shared_ptr<const CachedMesh>> LookupMesh(State& state,
+                                                             const std::string& mesh_id) {
+  if (mesh_id.empty()) return absl::InvalidArgumentError("mesh_id is empty");
+  if (!IsWellFormedMeshId(mesh_id)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("mesh_id \"", mesh_id.substr(0, 64),
+                     "\" is malformed (expected 32 lower-case hex digits)"));
+  }
+  std::shared_ptr<const CachedMesh> mesh = state.meshes.Find(mesh_id);
+  if (mesh == nullptr) {
+    return absl::NotFoundError(absl::StrCat(
+        "no mesh with id ", mesh_id, " (never uploaded, deleted, or evicted from the cache)"));
+  }
+  return mesh;
+}
+
+// A DistanceRequest checked and converted; everything that can be decided without the mesh
+// data or a march is decided here, on the gRPC thread, so bad requests never queue.
+struct ParsedDistanceRequest {
+  std::shared_ptr<const CachedMesh> mesh;
+  DistanceParams params;
+  std::uint32_t values_per_chunk = 0;
+};
+
+absl::StatusOr<ParsedDistanceRequest> ParseDistanceRequest(State& state,
+                                                           const v1::DistanceRequest& request) {
+  const ServiceLimits& limits = state.config.limits;
+  ParsedDistanceRequest parsed;
+  if (static_cast<std::size_t>(request.sources_size()) > limits.max_sources) {
+    return absl::ResourceExhaustedError(absl::StrCat("request has ", request.sources_size(),
+                                                     " sources; the server accepts at most ",
+                                                     limits.max_sources));
+  }
+  absl::StatusOr<std::vector<SurfacePoint>> sources = SourcesFromProto(request.sources());
+  if (!sources.ok()) return sources.status();
+  parsed.params.sources = *std::move(sources);
+  absl::StatusOr<DistanceMethod> method = FromProto(request.method());
+  if (!method.ok()) return method.status();
+  parsed.params.method = *method;
+  if (request.has_lambda()) parsed.params.lambda = request.lambda();
+  if (request.has_max_distance()) parsed.params.max_distance = request.max_distance();
+  parsed.params.return_shadow = request.return_shadow();
+  if (absl::Status status = ValidateDistanceParams(parsed.params); !status.ok()) return status;
+
+  parsed.values_per_chunk = request.values_per_chunk() == 0 ? limits.default_values_per_chunk
+                                                            : request.values_per_chunk();
+  if (parsed.values_per_chunk > limits.max_values_per_chunk) {
+    return absl::InvalidArgumentError(absl::StrCat("values_per_chunk ", parsed.values_per_chunk,
+                                                   " exceeds the limit of ",
+                                                   limits.max_values_per_chunk));
+  }
+  absl::StatusOr<std::shared_ptr<const CachedMesh>> mesh = LookupMesh(state, request.mesh_id());
+  if (!mesh.ok()) return mesh.status();
+  parsed.mesh = *std::move(mesh);
+  return parsed;
+}
+
+// Fills `chunk` with values [offset, offset + count) of the outcome, plus the summary for the
+// first chunk. Returns the offset after the chunk.
+std::size_t FillDistanceChunk(const DistanceOutcome& outcome, const DistanceParams& params,
+                              double queue_ms, std::size_t offset, std::size_t count,
+                              v1::DistanceChunk* chunk) {
+  chunk->Clear();
+  const std::span<const double> distance = outcome.distance();
+  const std::span<const std::uint8_t> shadow = outcome.shadow();
+  if (offset == 0) {
+    v1::DistanceSummary* summary = chunk->mutable_summary();
+    summary->set_num_vertices(distance.size());
+    summary->set_unreached_count(outcome.unreached_count);
+    summary->set_shadow_count(outcome.shadow_count);
+    summary->set_corrected_count(outcome.corrected_count);
+    summary->set_reference_cache_hit(outcome.reference_cache_hit);
+    summary->set_compute_ms(outcome.compute_ms);
+    summary->set_queue_ms(queue_ms);
+    summary->set_method(ToProto(params.method));
+    summary->set_has_shadow(!shadow.empty());
+  }
+  const std::size_t end = std::min(distance.size(), offset + count);
+  chunk->set_offset(offset);
+  google::protobuf::RepeatedField<double>* values = chunk->mutable_values();
+  values->Resize(static_cast<int>(end - offset), 0.0);
+  std::memcpy(values->mutable_data(), distance.data() + offset, (end - offset) * sizeof(double));
+  if (!shadow.empty()) {
+    chunk->set_shadow(reinterpret_cast<const char*>(shadow.data() + offset), end - offset);
+  }
+  return end;
+}
+
+// ---------------------------------------------------------------------------------------------
+// UploadMesh
+
+class UploadMeshReactor final : public grpc::ServerReadReactor<v1::MeshChunk> {
+ public:
+  UploadMeshReactor(State& state, grpc::CallbackServerContext* context, v1::MeshInfo* response)
+      : state_(state), context_(context), response_(response), cancellation_(context) {
+    StartRead(&chunk_);
+  }
+
+  void OnReadDone(bool ok) override {
+    if (!ok) {
+      // End of the client's stream (or a broken call: then OnCancel has fired).
+      if (cancellation_.ShouldStop()) return FinishWith(cancellation_.StopStatus());
+      if (absl::Status status = CheckComplete(); !status.ok()) return FinishWith(status);
+      receive_ms_ = MillisecondsSince(start_);
+      state_.pool->Submit([this] { Build(); });
+      return;
+    }
+    if (absl::Status status = Absorb(chunk_); !status.ok()) return FinishWith(status);
+    StartRead(&chunk_);
+  }
+
+  void OnCancel() override { cancellation_.Cancel(); }
+
+  void OnDone() override {
+    RequestLog::Line line("rpc", "UploadMesh");
+    line.Add("peer", context_->peer());
+    if (!mesh_id_.empty()) line.Add("mesh", mesh_id_);
+    if (header_.has_value()) {
+      line.Add("kind", std::string_view(header_->has_file() ? "file" : "raw"));
+      if (!header_->name().empty()) line.Add("name", header_->name());
+    }
+    line.Add("vertices", num_vertices_);
+    line.Add("bytes_received", bytes_received_);
+    line.Add("already_stored", response_->already_stored());
+    line.Add("receive_ms", receive_ms_);
+    line.Add("validate_ms", validate_ms_);
+    line.Add("prepare_ms", prepare_ms_);
+    line.Add("ms", MillisecondsSince(start_));
+    line.Status(status_);
+    state_.log->Write(line);
+    delete this;
+  }
+
+ private:
+  absl::Status Absorb(const v1::MeshChunk& chunk) {
+    const ServiceLimits& limits = state_.config.limits;
+    bytes_received_ += chunk.ByteSizeLong();
+    if (!header_.has_value()) {
+      if (!chunk.has_header() ||
+          chunk.header().source_case() == v1::MeshUploadHeader::SOURCE_NOT_SET) {
+        return absl::InvalidArgumentError(
+            "the first upload message must carry a header with a raw or file layout");
+      }
+      header_ = chunk.header();
+      if (header_->has_raw()) {
+        const v1::RawMeshLayout& raw = header_->raw();
+        if (raw.num_vertices() > limits.max_mesh_vertices) {
+          return absl::ResourceExhaustedError(absl::StrCat("mesh declares ", raw.num_vertices(),
+                                                           " vertices; the server accepts at most ",
+                                                           limits.max_mesh_vertices));
+        }
+        if (raw.num_faces() > limits.max_mesh_faces) {
+          return absl::ResourceExhaustedError(absl::StrCat("mesh declares ", raw.num_faces(),
+                                                           " faces; the server accepts at most ",
+                                                           limits.max_mesh_faces));
+        }
+        positions_.reserve(3 * raw.num_vertices());
+        triangles_.reserve(3 * raw.num_faces());
+      } else {
+        const v1::MeshFileLayout& file = header_->file();
+        if (!IsSupportedMeshFormat(file.format())) {
+          return absl::InvalidArgumentError(absl::StrCat("unsupported mesh format \"",
+                                                         file.format().substr(0, 32),
+                                                         "\" (expected obj, off, ply or stl)"));
+        }
+        if (file.size_bytes() > limits.max_file_bytes) {
+          return absl::ResourceExhaustedError(absl::StrCat("mesh file declares ", file.size_bytes(),
+                                                           " bytes; the server accepts at most ",
+                                                           limits.max_file_bytes));
+        }
+        file_bytes_.reserve(file.size_bytes());
+      }
+    }
+    if (header_->has_raw()) {
+      if (!chunk.file_bytes().empty()) {
+        return absl::InvalidArgumentError("file_bytes sent in an upload declared as raw arrays");
+      }
+      const v1::RawMeshLayout& raw = header_->raw();
+      if (positions_.size() + chunk.positions_size() > 3 * raw.num_vertices()) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            "upload sent more coordinates than the declared ", raw.num_vertices(), " vertices"));
+      }
+      if (triangles_.size() + chunk.triangles_size() > 3 * raw.num_faces()) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            "upload sent more face indices than the declared ", raw.num_faces(), " faces"));
+      }
+      positions_.insert(positions_.end(), chunk.positions().begin(), chunk.positions().end());
+      triangles_.insert(triangles_.end(), chunk.triangles().begin(), chunk.triangles().end());
+    } else {
+      if (chunk.positions_size() > 0 || chunk.triangles_size() > 0) {
+        return absl::InvalidArgumentError("raw arrays sent in an upload declared as a file");
+      }
+      const std::uint64_t declared = header_->file().size_bytes();
+      const std::uint64_t limit = declared > 0 ? declared : limits.max_file_bytes;
+      if (file_bytes_.size() + chunk.file_bytes().size() > limit) {
+        return declared > 0 ? absl::InvalidArgumentError(absl::StrCat(
+                                  "upload sent more than the declared ", declared, " file bytes"))
+                            : absl::ResourceExhaustedError(
+                                  absl::StrCat("mesh file exceeds the server's limit of ",
+                                               limits.max_file_bytes, " bytes"));
+      }
+      file_bytes_.append(chunk.file_bytes());
+    }
+    return absl::OkStatus();
+  }
+
+  absl::Status CheckComplete() const {
+    if (!header_.has_value()) return absl::InvalidArgumentError("empty upload: no header received");
+    if (header_->has_raw()) {
+      const v1::RawMeshLayout& raw = header_->raw();
+      if (positions_.size() != 3 * raw.num_vertices()) {
+        return absl::InvalidArgumentError(
+            absl::StrCat("upload ended after ", positions_.size(), " coordinates; the declared ",
+                         raw.num_vertices(), " vertices need ", 3 * raw.num_vertices()));
+      }
+      if (triangles_.size() != 3 * raw.num_faces()) {
+        return absl::InvalidArgumentError(
+            absl::StrCat("upload ended after ", triangles_.size(), " face indices; the declared ",
+                         raw.num_faces(), " faces need ", 3 * raw.num_faces()));
+      }
+    } else if (header_->file().size_bytes() > 0 &&
+               file_bytes_.size() != header_->file().size_bytes()) {
+      return absl::InvalidArgumentError(absl::StrCat("upload ended after ", file_bytes_.size(),
+                                                     " of the declared ",
+                                                     header_->file().size_bytes(), " file bytes"));
+    }
+    return absl::OkStatus();
+  }
+
+  // On a worker: validate, hash, deduplicate, prepare and store.
+  void Build() {
+    if (header_->has_raw()) {
+      // Raw arrays are the canonical arrays already: a mesh stored under their id is this
+      // mesh, validated before, so a re-upload skips validation and preparation.
+      mesh_id_ = ComputeMeshIdOfArrays(positions_, triangles_);
+      if (FinishIfStored()) return;
+    }
+    Clock::time_point phase = Clock::now();
+    absl::StatusOr<TriangleMesh> mesh = MakeMesh();
+    validate_ms_ = MillisecondsSince(phase);
+    if (!mesh.ok()) return FinishWith(mesh.status());
+    num_vertices_ = mesh->num_vertices();
+    mesh_id_ = ComputeMeshId(*mesh);
+    if (FinishIfStored()) return;
+    if (cancellation_.ShouldStop()) return FinishWith(cancellation_.StopStatus());
+    phase = Clock::now();
+    std::shared_ptr<const PreparedMesh> prepared = PreparedMesh::Create(*std::move(mesh));
+    prepare_ms_ = MillisecondsSince(phase);
+    absl::StatusOr<MeshCache::InsertResult> inserted =
+        state_.meshes.Insert(mesh_id_, header_->name(), std::move(prepared));
+    if (!inserted.ok()) return FinishWith(inserted.status());
+    for (const std::string& evicted : inserted->evicted_ids) state_.references.EraseMesh(evicted);
+    *response_ = inserted->entry->info;
+    response_->set_already_stored(!inserted->inserted);
+    state_.uploads.fetch_add(1, std::memory_order_relaxed);
+    FinishWith(absl::OkStatus());
+  }
+
+  // Answers with the stored entry when mesh_id_ is stored already.
+  bool FinishIfStored() {
+    std::shared_ptr<const CachedMesh> stored = state_.meshes.Find(mesh_id_);
+    if (stored == nullptr) return false;
+    num_vertices_ = stored->info.num_vertices();
+    *response_ = stored->info;
+    response_->set_already_stored(true);
+    FinishWith(absl::OkStatus());
+    return true;
+  }
+
+  absl::StatusOr<TriangleMesh> MakeMesh() {
+    if (header_->has_file()) {
+      std::string bytes = std::move(file_bytes_);
+      return LoadMeshFromBytes(bytes, header_->file().format());
+    }
+    static_assert(sizeof(Vec3) == 3 * sizeof(double) && sizeof(Triangle) == 3 * sizeof(VertexId));
+    std::vector<Vec3> positions(positions_.size() / 3);
+    for (std::size_t v = 0; v < positions.size(); ++v) {
+      positions[v] = {positions_[3 * v], positions_[3 * v + 1], positions_[3 * v + 2]};
+    }
+    std::vector<double>().swap(positions_);
+    std::vector<Triangle> triangles(triangles_.size() / 3);
+    std::memcpy(triangles.data(), triangles_.data(), triangles_.size() * sizeof(VertexId));
+    std::vector<VertexId>().swap(triangles_);
+    return TriangleMesh::Create(std::move(positions), std::move(triangles));
+  }
+
+  void FinishWith(const absl::Status& status) {
+    status_ = status;
+    Finish(ToGrpcStatus(status));
+  }
+
+  State& state_;
+  grpc::CallbackServerContext* const context_;
+  v1::MeshInfo* const response_;
+  CallCancellation cancellation_;
+  const Clock::time_point start_ = Clock::now();
+
+  v1::MeshChunk chunk_;
+  std::optional<v1::MeshUploadHeader> header_;
+  std::vector<double> positions_;
+  std::vector<VertexId> triangles_;
+  std::string file_bytes_;
+  std::size_t bytes_received_ = 0;
+  std::size_t num_vertices_ = 0;
+  double receive_ms_ = 0;   // until the last chunk arrived
+  double validate_ms_ = 0;  // parsing / TriangleMesh::Create
+  double prepare_ms_ = 0;   // PreparedMesh::Create (analysis, stencils, hole models)
+  std::string mesh_id_;
+  absl::Status status_;
+};
+
+// ---------------------------------------------------------------------------------------------
+// ComputeDistance
+
+class ComputeDistanceReactor final : public grpc::ServerWriteReactor<v1::DistanceChunk> {
+ public:
+  ComputeDistanceReactor(State& state, grpc::CallbackServerContext* context,
+                         const v1::DistanceRequest& request)
+      : state_(state), context_(context), cancellation_(context) {
+    mesh_id_ = request.mesh_id().substr(0, 64);
+    num_sources_ = static_cast<std::size_t>(request.sources_size());
+    absl::StatusOr<ParsedDistanceRequest> parsed = ParseDistanceRequest(state_, request);
+    if (!parsed.ok()) {
+      FinishWith(parsed.status());
+      return;
+    }
+    request_ = *std::move(parsed);
+    state_.pool->Submit([this] { Run(); });
+  }
+
+  void OnWriteDone(bool ok) override {
+    if (finished_) return;
+    if (!ok) {
+      // The stream broke: the client went away or the call was cancelled.
+      FinishWith(cancellation_.ShouldStop()
+                     ? cancellation_.StopStatus()
+                     : absl::CancelledError("the client stopped reading the stream"));
+      return;
+    }
+    WriteNext();
+  }
+
+  void OnCancel() override { cancellation_.Cancel(); }
+
+  void OnDone() override {
+    RequestLog::Line line("rpc", "ComputeDistance");
+    line.Add("peer", context_->peer());
+    line.Add("mesh", mesh_id_);
+    line.Add("sources", num_sources_);
+    line.Add("method", MethodName(request_.params.method));
+    if (outcome_.has_value()) {
+      line.Add("cache_hit", outcome_->reference_cache_hit);
+      line.Add("compute_ms", outcome_->compute_ms);
+    }
+    line.Add("queue_ms", queue_ms_);
+    line.Add("ms", MillisecondsSince(start_));
+    line.Status(status_);
+    state_.log->Write(line);
+    delete this;
+  }
+
+ private:
+  // On a worker.
+  void Run() {
+    queue_ms_ = MillisecondsSince(start_);
+    if (cancellation_.ShouldStop()) return FinishWith(cancellation_.StopStatus());
+    state_.computes.fetch_add(1, std::memory_order_relaxed);
+    absl::StatusOr<DistanceOutcome> outcome = RunDistanceQuery(
+        *request_.mesh, state_.references, request_.params, cancellation_.AsCallback());
+    // The outcome owns (or shares) its values; the mesh is no longer needed and may be evicted.
+    request_.mesh.reset();
+    if (!outcome.ok()) return FinishWith(cancellation_.Translate(outcome.status()));
+    outcome_ = *std::move(outcome);
+    WriteNext();
+  }
+
+  void WriteNext() {
+    next_offset_ = FillDistanceChunk(*outcome_, request_.params, queue_ms_, next_offset_,
+                                     request_.values_per_chunk, &chunk_);
+    if (next_offset_ == outcome_->distance().size()) {
+      status_ = absl::OkStatus();
+      finished_ = true;
+      StartWriteAndFinish(&chunk_, grpc::WriteOptions(), grpc::Status::OK);
+    } else {
+      StartWrite(&chunk_);
+    }
+  }
+
+  void FinishWith(const absl::Status& status) {
+    status_ = status;
+    finished_ = true;
+    Finish(ToGrpcStatus(status));
+  }
+
+  State& state_;
+  grpc::CallbackServerContext* const context_;
+  CallCancellation cancellation_;
+  const Clock::time_point start_ = Clock::now();
+  std::string mesh_id_;
+  std::size_t num_sources_ = 0;
+
+  ParsedDistanceRequest request_;
+  std::optional<DistanceOutcome> outcome_;
+  double queue_ms_ = 0;
+  std::size_t next_offset_ = 0;
+  v1::DistanceChunk chunk_;
+  bool finished_ = false;
+  absl::Status status_;
+};
+
+// ---------------------------------------------------------------------------------------------
+// GetMeshGeometry: copying out of the immutable mesh is cheap, so it streams from gRPC's
+// threads without the worker pool.
+
+class MeshGeometryReactor final : public grpc::ServerWriteReactor<v1::MeshChunk> {
+ public:
+  MeshGeometryReactor(State& state, grpc::CallbackServerContext* context,
+                      const v1::GetMeshInfoRequest& request)
+      : state_(state), context_(context), mesh_id_(request.mesh_id().substr(0, 64)) {
+    absl::StatusOr<std::shared_ptr<const CachedMesh>> mesh = LookupMesh(state_, request.mesh_id());
+    if (!mesh.ok()) {
+      FinishWith(mesh.status());
+      return;
+    }
+    mesh_ = *std::move(mesh);
+    WriteNext();
+  }
+
+  void OnWriteDone(bool ok) override {
+    if (finished_) return;
+    if (!ok) return FinishWith(absl::CancelledError("the client stopped reading the stream"));
+    WriteNext();
+  }
+
+  void OnDone() override {
+    RequestLog::Line line("rpc", "GetMeshGeometry");
+    line.Add("peer", context_->peer());
+    line.Add("mesh", mesh_id_);
+    line.Add("ms", MillisecondsSince(start_));
+    line.Status(status_);
+    state_.log->Write(line);
+    delete this;
+  }
+
+ private:
+  static constexpr std::size_t kChunkBytes = std::size_t{1} << 20;
+
+  void WriteNext() {
+    const TriangleMesh& mesh = mesh_->mesh->mesh();
+    chunk_.Clear();
+    if (!header_sent_) {
+      v1::MeshUploadHeader* header = chunk_.mutable_header();
+      header->set_name(mesh_->name);
+      header->mutable_raw()->set_num_vertices(mesh.num_vertices());
+      header->mutable_raw()->set_num_faces(mesh.num_faces());
+      header_sent_ = true;
+    }
+    if (next_vertex_ < mesh.num_vertices()) {
+      const std::size_t end =
+          std::min(mesh.num_vertices(), next_vertex_ + kChunkBytes / sizeof(Vec3));
+      google::protobuf::RepeatedField<double>* out = chunk_.mutable_positions();
+      out->Reserve(static_cast<int>(3 * (end - next_vertex_)));
+      for (std::size_t v = next_vertex_; v < end; ++v) {
+        const Vec3& p = mesh.position(static_cast<VertexId>(v));
+        out->AddAlreadyReserved(p.x);
+        out->AddAlreadyReserved(p.y);
+        out->AddAlreadyReserved(p.z);
+      }
+      next_vertex_ = end;
+    } else {
+      const std::size_t end =
+          std::min(mesh.num_faces(), next_face_ + kChunkBytes / sizeof(Triangle));
+      google::protobuf::RepeatedField<std::uint32_t>* out = chunk_.mutable_triangles();
+      out->Resize(static_cast<int>(3 * (end - next_face_)), 0);
+      std::memcpy(out->mutable_data(), mesh.triangles().data() + next_face_,
+                  (end - next_face_) * sizeof(Triangle));
+      next_face_ = end;
+    }
+    if (next_vertex_ == mesh.num_vertices() && next_face_ == mesh.num_faces()) {
+      status_ = absl::OkStatus();
+      finished_ = true;
+      StartWriteAndFinish(&chunk_, grpc::WriteOptions(), grpc::Status::OK);
+    } else {
+      StartWrite(&chunk_);
+    }
+  }
+
+  void FinishWith(const absl::Status& status) {
+    status_ = status;
+    finished_ = true;
+    Finish(ToGrpcStatus(status));
+  }
+
+  State& state_;
+  grpc::CallbackServerContext* const context_;
+  const Clock::time_point start_ = Clock::now();
+  std::string mesh_id_;
+  std::shared_ptr<const CachedMesh> mesh_;
+  v1::MeshChunk chunk_;
+  bool header_sent_ = false;
+  std::size_t next_vertex_ = 0;
+  std::size_t next_face_ = 0;
+  bool finished_ = false;
+  absl::Status status_;
+};
+
+// ---------------------------------------------------------------------------------------------
+// BatchCompute
+
+class BatchComputeReactor final : public grpc::ServerWriteReactor<v1::BatchComputeChunk> {
+ public:
+  BatchComputeReactor(State& state, grpc::CallbackServerContext* context,
+                      const v1::BatchComputeRequest& request)
+      : state_(state), context_(context), cancellation_(context) {
+    const std::size_t n = static_cast<std::size_t>(request.requests_size());
+    num_requests_ = n;
+    if (n == 0) {
+      FinishNow(absl::InvalidArgumentError("batch has no requests"));
+      return;
+    }
+    if (n > state_.config.limits.max_batch_requests) {
+      FinishNow(absl::ResourceExhaustedError(
+          absl::StrCat("batch has ", n, " requests; the server accepts at most ",
+                       state_.config.limits.max_batch_requests)));
+      return;
+    }
+    items_.resize(n);
+    std::vector<std::size_t> to_run;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      remaining_ = n;
+      for (std::size_t i = 0; i < n; ++i) {
+        absl::StatusOr<ParsedDistanceRequest> parsed =
+            ParseDistanceRequest(state_, request.requests(static_cast<int>(i)));
+        if (!parsed.ok()) {
+          items_[i].status = parsed.status();
+          ready_.push_back(i);
+        } else {
+          items_[i].request = *std::move(parsed);
+          to_run.push_back(i);
+        }
+      }
+      tasks_outstanding_ = to_run.size();
+    }
+    for (std::size_t i : to_run) state_.pool->Submit([this, i] { Run(i); });
+    Pump();
+  }
+
+  void OnWriteDone(bool ok) override {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      writing_ = false;
+      if (!ok && !failed_.has_value()) {
+        failed_ = cancellation_.ShouldStop()
+                      ? cancellation_.StopStatus()
+                      : absl::CancelledError("the client stopped reading the stream");
+        cancellation_.Cancel();  // stop the items still computing
+      }
+    }
+    Pump();
+  }
+
+  void OnCancel() override { cancellation_.Cancel(); }
+
+  void OnDone() override {
+    RequestLog::Line line("rpc", "BatchCompute");
+    line.Add("peer", context_->peer());
+    line.Add("requests", num_requests_);
+    line.Add("failed_requests", failed_items_);
+    line.Add("ms", MillisecondsSince(start_));
+    line.Status(status_);
+    state_.log->Write(line);
+    delete this;
+  }
+
+ private:
+  struct Item {
+    ParsedDistanceRequest request;
+    absl::Status status;
+    std::optional<DistanceOutcome> outcome;
+    double queue_ms = 0;
+    std::size_t next_offset = 0;
+  };
+
+  // On a worker. Items run independently; a stop request ends each at its next poll.
+  void Run(std::size_t i) {
+    Item& item = items_[i];
+    item.queue_ms = MillisecondsSince(start_);
+    if (cancellation_.ShouldStop()) {
+      item.status = cancellation_.StopStatus();
+    } else {
+      state_.computes.fetch_add(1, std::memory_order_relaxed);
+      absl::StatusOr<DistanceOutcome> outcome = RunDistanceQuery(
+          *item.request.mesh, state_.references, item.request.params, cancellation_.AsCallback());
+      item.request.mesh.reset();
+      if (outcome.ok()) {
+        item.outcome = *std::move(outcome);
+      } else {
+        item.status = cancellation_.Translate(outcome.status());
+      }
+    }
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      ready_.push_back(i);
+      --tasks_outstanding_;
+    }
+    Pump();
+  }
+
+  // Starts the next write, or finishes the call, if that is due. Decisions are made under the
+  // lock; gRPC is called outside it.
+  void Pump() {
+    enum class Action { kNone, kWrite, kFinish } action = Action::kNone;
+    absl::Status finish_status;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (writing_ || finished_) return;
+      if (failed_.has_value()) {
+        // Finish only once no worker task can touch the reactor any more.
+        if (tasks_outstanding_ == 0) {
+          action = Action::kFinish;
+          finish_status = *failed_;
+        }
+      } else if (!ready_.empty()) {
+        FillNextChunkLocked();
+        writing_ = true;
+        action = Action::kWrite;
+      } else if (remaining_ == 0) {
+        action = Action::kFinish;
+      }
+      if (action == Action::kFinish) {
+        finished_ = true;
+        status_ = finish_status;
+      }
+    }
+    if (action == Action::kWrite) StartWrite(&chunk_);
+    if (action == Action::kFinish) Finish(ToGrpcStatus(finish_status));
+  }
+
+  void FillNextChunkLocked() {
+    const std::size_t i = ready_.front();
+    Item& item = items_[i];
+    chunk_.Clear();
+    chunk_.set_request_index(static_cast<std::uint32_t>(i));
+    bool done = true;
+    if (item.outcome.has_value()) {
+      item.next_offset =
+          FillDistanceChunk(*item.outcome, item.request.params, item.queue_ms, item.next_offset,
+                            item.request.values_per_chunk, chunk_.mutable_chunk());
+      done = item.next_offset == item.outcome->distance().size();
+    } else {
+      ++failed_items_;
+    }
+    if (done) {
+      chunk_.set_done(true);
+      chunk_.set_status_code(static_cast<int>(item.status.code()));
+      chunk_.set_status_message(std::string(item.status.message()));
+      item.outcome.reset();  // its values are in chunk_ or already sent
+      ready_.pop_front();
+      --remaining_;
+    }
+  }
+
+  void FinishNow(const absl::Status& status) {
+    finished_ = true;
+    status_ = status;
+    Finish(ToGrpcStatus(status));
+  }
+
+  State& state_;
+  grpc::CallbackServerContext* const context_;
+  CallCancellation cancellation_;
+  const Clock::time_point start_ = Clock::now();
+  std::size_t num_requests_ = 0;
+
+  std::vector<Item> items_;  // sized once; each item touched by one task, then under the lock
+  std::mutex mutex_;
+  std::deque<std::size_t> ready_;  // items computed (or failed) and not fully written
+  std::size_t remaining_ = 0;      // items not fully written
+  std::size_t tasks_outstanding_ = 0;
+  std::size_t failed_items_ = 0;
+  bool writing_ = false;
+  bool finished_ = false;
+  std::optional<absl::Status> failed_;
+  v1::BatchComputeChunk chunk_;
+  absl::Status status_;
+};
+
+// ---------------------------------------------------------------------------------------------
+// Unary calls: quick lookups answered on the gRPC thread.
+
+void FinishUnary(State& state, grpc::CallbackServerContext* context, std::string_view rpc,
+                 std::string_view mesh_id, Clock::time_point start, const absl::Status& status) {
+  RequestLog::Line line("rpc", rpc);
+  line.Add("peer", context->peer());
+  if (!mesh_id.empty()) line.Add("mesh", mesh_id.substr(0, 64));
+  line.Add("ms", MillisecondsSince(start));
+  line.Status(status);
+  state.log->Write(line);
+  context->DefaultReactor()->Finish(ToGrpcStatus(status));
+}
+
+}  // namespace
+
+GeodesicServiceImpl::GeodesicServiceImpl(const ServiceConfig& config, WorkerPool* pool,
+                                         RequestLog* log)
+    : state_{config, pool, log, MeshCache(config.cache_bytes),
+             ReferenceFieldCache(config.reference_cache_bytes)} {}
+
+grpc::ServerReadReactor<v1::MeshChunk>* GeodesicServiceImpl::UploadMesh(
+    grpc::CallbackServerContext* context, v1::MeshInfo* response) {
+  return new UploadMeshReactor(state_, context, response);
+}
+
+grpc::ServerUnaryReactor* GeodesicServiceImpl::GetMeshInfo(grpc::CallbackServerContext* context,
+                                                           const v1::GetMeshInfoRequest* request,
+                                                           v1::MeshInfo* response) {
+  const Clock::time_point start = Clock::now();
+  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+  absl::StatusOr<std::shared_ptr<const CachedMesh>> mesh = LookupMesh(state_, request->mesh_id());
+  if (mesh.ok()) *response = (*mesh)->info;
+  FinishUnary(state_, context, "GetMeshInfo", request->mesh_id(), start, mesh.status());
+  return reactor;
+}
+
+grpc::ServerUnaryReactor* GeodesicServiceImpl::ListMeshes(grpc::CallbackServerContext* context,
+                                                          const v1::ListMeshesRequest* /*request*/,
+                                                          v1::ListMeshesResponse* response) {
+  const Clock::time_point start = Clock::now();
+  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+  for (const std::shared_ptr<const CachedMesh>& entry : state_.meshes.List()) {
+    *response->add_meshes() = entry->info;
+  }
+  response->set_cache_bytes_used(state_.meshes.bytes_used());
+  response->set_cache_bytes_budget(state_.meshes.budget_bytes());
+  FinishUnary(state_, context, "ListMeshes", "", start, absl::OkStatus());
+  return reactor;
+}
+
+grpc::ServerUnaryReactor* GeodesicServiceImpl::DeleteMesh(grpc::CallbackServerContext* context,
+                                                          const v1::DeleteMeshRequest* request,
+                                                          v1::DeleteMeshResponse* response) {
+  const Clock::time_point start = Clock::now();
+  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+  absl::Status status;
+  absl::StatusOr<std::shared_ptr<const CachedMesh>> mesh = LookupMesh(state_, request->mesh_id());
+  if (!mesh.ok()) {
+    status = mesh.status();
+  } else if (std::optional<std::size_t> freed = state_.meshes.Erase(request->mesh_id())) {
+    state_.references.EraseMesh(request->mesh_id());
+    response->set_freed_bytes(*freed);
+  } else {
+    // Deleted by a concurrent call between the lookup and the erase.
+    status = absl::NotFoundError(absl::StrCat("no mesh with id ", request->mesh_id()));
+  }
+  FinishUnary(state_, context, "DeleteMesh", request->mesh_id(), start, status);
+  return reactor;
+}
+
+grpc::ServerWriteReactor<v1::MeshChunk>* GeodesicServiceImpl::GetMeshGeometry(
+    grpc::CallbackServerContext* context, const v1::GetMeshInfoRequest* request) {
+  return new MeshGeometryReactor(state_, context, *request);
+}
+
+grpc::ServerWriteReactor<v1::DistanceChunk>* GeodesicServiceImpl::ComputeDistance(
+    grpc::CallbackServerContext* context, const v1::DistanceRequest* request) {
+  return new ComputeDistanceReactor(state_, context, *request);
+}
+
+grpc::ServerWriteReactor<v1::BatchComputeChunk>* GeodesicServiceImpl::BatchCompute(
+    grpc::CallbackServerContext* context, const v1::BatchComputeRequest* request) {
+  return new BatchComputeReactor(state_, context, *request);
+}
+
+ServiceStats GeodesicServiceImpl::stats() const {
+  ServiceStats stats;
+  stats.uploads = state_.uploads.load();
+  stats.computes = state_.computes.load();
+  stats.meshes = state_.meshes.size();
+  stats.mesh_cache_bytes = state_.meshes.bytes_used();
+  stats.reference_cache = state_.references.stats();
+  return stats;
+}
+
+}  // namespace geodesic::service

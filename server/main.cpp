@@ -1,0 +1,198 @@
+// geodesic-server: serves geodesic.v1.GeodesicService until SIGTERM or SIGINT.
+//
+//   geodesic-server [--listen HOST:PORT] [--workers N] [--cache-bytes B]
+//                   [--reference-cache-bytes B] [--drain-seconds S] [--quiet]
+//
+// Per-request log lines go to stderr. On SIGTERM/SIGINT the health service turns NOT_SERVING,
+// running calls get --drain-seconds to finish, and the process exits with status 0.
+#include <pthread.h>
+#include <signal.h>
+
+#include <cstdlib>
+#include <iostream>
+#include <limits>
+#include <string>
+#include <string_view>
+#include <thread>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "absl/strings/ascii.h"
+#include "absl/strings/match.h"
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_cat.h"
+#include "server/geodesic_server.h"
+#include "server/request_log.h"
+
+namespace {
+
+using geodesic::service::GeodesicServer;
+using geodesic::service::RequestLog;
+using geodesic::service::ServerOptions;
+
+constexpr char kUsage[] =
+    "usage: geodesic-server [--listen HOST:PORT] [--workers N] [--cache-bytes B]\n"
+    "                       [--reference-cache-bytes B] [--drain-seconds S] [--quiet]\n";
+
+constexpr char kHelp[] =
+    "Serves geodesic distance queries over gRPC (geodesic.v1.GeodesicService, grpc.health.v1,\n"
+    "server reflection).\n"
+    "\n"
+    "  --listen HOST:PORT           address to listen on (default 127.0.0.1:50051; port 0 picks\n"
+    "                               a free port, reported in the 'listening' log line)\n"
+    "  --workers N                  compute threads (default: one per hardware thread)\n"
+    "  --cache-bytes B              mesh cache budget (default 4G); suffixes K, M, G, T (x1024)\n"
+    "  --reference-cache-bytes B    reference-field cache budget (default 1G)\n"
+    "  --drain-seconds S            on SIGTERM/SIGINT, time running calls get to finish\n"
+    "                               (default 30)\n"
+    "  --quiet                      no per-request log lines\n";
+
+// "123", "64K", "512M", "4G", "1T" (binary multiples; an optional trailing "B" or "iB").
+absl::StatusOr<std::size_t> ParseByteSize(const std::string& text) {
+  std::string s = absl::AsciiStrToUpper(text);
+  if (absl::EndsWith(s, "IB")) {
+    s.resize(s.size() - 2);
+  } else if (s.size() > 1 && s.back() == 'B') {
+    s.pop_back();
+  }
+  std::size_t multiplier = 1;
+  if (!s.empty()) {
+    switch (s.back()) {
+      case 'K':
+        multiplier = std::size_t{1} << 10;
+        break;
+      case 'M':
+        multiplier = std::size_t{1} << 20;
+        break;
+      case 'G':
+        multiplier = std::size_t{1} << 30;
+        break;
+      case 'T':
+        multiplier = std::size_t{1} << 40;
+        break;
+      default:
+        break;
+    }
+    if (multiplier != 1) s.pop_back();
+  }
+  std::uint64_t value = 0;
+  if (s.empty() || !absl::SimpleAtoi(s, &value) || value == 0 ||
+      value > std::numeric_limits<std::size_t>::max() / multiplier) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("\"", text, "\" is not a positive byte count (e.g. 1073741824, 512M, 4G)"));
+  }
+  return value * multiplier;
+}
+
+struct Flags {
+  ServerOptions options;
+  bool quiet = false;
+  bool help = false;
+};
+
+absl::StatusOr<Flags> ParseFlags(int argc, char** argv) {
+  Flags flags;
+  flags.options.log = &std::cerr;
+  for (int i = 1; i < argc; ++i) {
+    std::string arg = argv[i];
+    std::string value;
+    bool has_value = false;
+    if (const std::size_t eq = arg.find('='); arg.starts_with("--") && eq != std::string::npos) {
+      value = arg.substr(eq + 1);
+      arg = arg.substr(0, eq);
+      has_value = true;
+    }
+    const auto take_value = [&]() -> absl::StatusOr<std::string> {
+      if (has_value) return value;
+      if (i + 1 >= argc) return absl::InvalidArgumentError(absl::StrCat(arg, " needs a value"));
+      return std::string(argv[++i]);
+    };
+    if (arg == "--help" || arg == "-h") {
+      flags.help = true;
+    } else if (arg == "--quiet") {
+      flags.quiet = true;
+    } else if (arg == "--listen") {
+      absl::StatusOr<std::string> v = take_value();
+      if (!v.ok()) return v.status();
+      flags.options.listen_address = *v;
+    } else if (arg == "--workers") {
+      absl::StatusOr<std::string> v = take_value();
+      if (!v.ok()) return v.status();
+      int workers = 0;
+      if (!absl::SimpleAtoi(*v, &workers) || workers < 1 || workers > 1024) {
+        return absl::InvalidArgumentError(
+            absl::StrCat("--workers: \"", *v, "\" is not a thread count in 1..1024"));
+      }
+      flags.options.workers = workers;
+    } else if (arg == "--cache-bytes" || arg == "--reference-cache-bytes") {
+      absl::StatusOr<std::string> v = take_value();
+      if (!v.ok()) return v.status();
+      absl::StatusOr<std::size_t> bytes = ParseByteSize(*v);
+      if (!bytes.ok())
+        return absl::InvalidArgumentError(absl::StrCat(arg, ": ", bytes.status().message()));
+      (arg == "--cache-bytes" ? flags.options.service.cache_bytes
+                              : flags.options.service.reference_cache_bytes) = *bytes;
+    } else if (arg == "--drain-seconds") {
+      absl::StatusOr<std::string> v = take_value();
+      if (!v.ok()) return v.status();
+      double seconds = 0;
+      if (!absl::SimpleAtod(*v, &seconds) || !(seconds >= 0) || seconds > 86400) {
+        return absl::InvalidArgumentError(
+            absl::StrCat("--drain-seconds: \"", *v, "\" is not a number of seconds in 0..86400"));
+      }
+      flags.options.drain_timeout = absl::Seconds(seconds);
+    } else {
+      return absl::InvalidArgumentError(absl::StrCat("unknown argument \"", arg, "\""));
+    }
+  }
+  if (flags.quiet) flags.options.log = nullptr;
+  return flags;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  absl::StatusOr<Flags> flags = ParseFlags(argc, argv);
+  if (!flags.ok()) {
+    std::cerr << "geodesic-server: " << flags.status().message() << "\n" << kUsage;
+    return 2;
+  }
+  if (flags->help) {
+    std::cout << kUsage << "\n" << kHelp;
+    return 0;
+  }
+
+  // Block the shutdown signals in every thread (gRPC's and TBB's threads inherit this mask) and
+  // take them synchronously on one thread, so the shutdown runs as ordinary code.
+  sigset_t shutdown_signals;
+  sigemptyset(&shutdown_signals);
+  sigaddset(&shutdown_signals, SIGTERM);
+  sigaddset(&shutdown_signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &shutdown_signals, nullptr);
+
+  RequestLog events(&std::cerr);
+  absl::StatusOr<std::unique_ptr<GeodesicServer>> server = GeodesicServer::Start(flags->options);
+  if (!server.ok()) {
+    std::cerr << "geodesic-server: " << server.status().message() << "\n";
+    return 1;
+  }
+  events.Write(RequestLog::Line("event", "listening")
+                   .Add("address", (*server)->address())
+                   .Add("workers", static_cast<std::size_t>((*server)->workers()))
+                   .Add("cache_bytes", flags->options.service.cache_bytes)
+                   .Add("reference_cache_bytes", flags->options.service.reference_cache_bytes));
+
+  std::thread signal_thread([&] {
+    int signal_number = 0;
+    sigwait(&shutdown_signals, &signal_number);
+    events.Write(
+        RequestLog::Line("event", "shutdown")
+            .Add("signal", std::string_view(signal_number == SIGTERM ? "SIGTERM" : "SIGINT")));
+    (*server)->Shutdown();
+  });
+  (*server)->Wait();
+  signal_thread.join();
+  events.Write(RequestLog::Line("event", "stopped"));
+  return 0;
+}

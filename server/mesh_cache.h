@@ -1,0 +1,69 @@
+// The server's store of prepared meshes: LRU under a byte budget, never evicting a mesh that a
+// running request holds.
+#pragma once
+
+#include <cstddef>
+#include <list>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "core/prepared_mesh.h"
+#include "geodesic/v1/geodesic.pb.h"
+
+namespace geodesic::service {
+
+// One stored mesh. Immutable once built; requests hold a shared_ptr to it for as long as they
+// run, which is what keeps it from being evicted.
+struct CachedMesh {
+  std::string id;
+  std::string name;
+  std::shared_ptr<const PreparedMesh> mesh;
+  std::size_t bytes = 0;  // mesh->memory_bytes()
+  v1::MeshInfo info;      // filled once at insertion (already_stored false)
+};
+
+class MeshCache {
+ public:
+  explicit MeshCache(std::size_t budget_bytes) : budget_bytes_(budget_bytes) {}
+
+  struct InsertResult {
+    std::shared_ptr<const CachedMesh> entry;
+    bool inserted = false;  // false: the id was present and the stored entry is returned
+    std::vector<std::string> evicted_ids;
+  };
+
+  // Stores `mesh` under `id`, evicting least recently used meshes that no request holds until
+  // the budget is met. When the id is present already, returns the stored entry and changes
+  // nothing but its recency. ResourceExhausted when the mesh alone exceeds the budget, or when
+  // the meshes in use leave no room for it (nothing is evicted in that case).
+  absl::StatusOr<InsertResult> Insert(std::string id, std::string name,
+                                      std::shared_ptr<const PreparedMesh> mesh);
+
+  // The entry, marked most recently used; nullptr when absent.
+  std::shared_ptr<const CachedMesh> Find(const std::string& id);
+  // Removes the entry; requests holding it finish normally. Returns the bytes it accounted for,
+  // or nullopt when absent.
+  std::optional<std::size_t> Erase(const std::string& id);
+  // All entries, most recently used first.
+  std::vector<std::shared_ptr<const CachedMesh>> List() const;
+
+  std::size_t bytes_used() const;
+  std::size_t budget_bytes() const { return budget_bytes_; }
+  std::size_t size() const;
+
+ private:
+  using LruList = std::list<std::shared_ptr<const CachedMesh>>;  // front = most recent
+
+  const std::size_t budget_bytes_;
+  mutable std::mutex mutex_;
+  LruList lru_;
+  std::unordered_map<std::string, LruList::iterator> index_;
+  std::size_t bytes_used_ = 0;
+};
+
+}  // namespace geodesic::service

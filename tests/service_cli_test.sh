@@ -1,0 +1,127 @@
+#!/usr/bin/env bash
+# End to end through the executables: geodesic-server on 127.0.0.1 (ephemeral port) and the
+# remote CLI commands against it. Remote compute must write byte-identical files to a local
+# compute; SIGTERM must drain and exit 0. The container HEALTHCHECK runs the same health command.
+#   tests/service_cli_test.sh PATH/TO/geodesic PATH/TO/geodesic-server MESH
+set -uo pipefail
+
+G=${1:?usage: service_cli_test.sh GEODESIC GEODESIC_SERVER MESH}
+S=${2:?usage: service_cli_test.sh GEODESIC GEODESIC_SERVER MESH}
+MESH=${3:?usage: service_cli_test.sh GEODESIC GEODESIC_SERVER MESH}
+T=$(mktemp -d)
+SERVER_PID=
+cleanup() {
+  [ -n "$SERVER_PID" ] && kill -KILL "$SERVER_PID" 2>/dev/null
+  rm -rf "$T"
+}
+trap cleanup EXIT
+passed=0
+failed=0
+check() {  # check "description" command...
+  local what=$1
+  shift
+  if "$@"; then
+    passed=$((passed + 1))
+  else
+    failed=$((failed + 1))
+    echo "FAIL: $what"
+  fi
+}
+expect_status() {  # expect_status STATUS args...; output in $T/out, errors in $T/err
+  local want=$1
+  shift
+  "$G" "$@" >"$T/out" 2>"$T/err"
+  local got=$?
+  if [ "$got" -ne "$want" ]; then
+    echo "  geodesic $* exited $got, expected $want; stderr: $(tail -1 "$T/err")"
+    return 1
+  fi
+}
+
+# A holed copy of the mesh, so open-boundary has work to do.
+"$G" punch "$MESH" --holes 2 --radius 0.08 --seed 3 --keep 0 --output "$T/holed.obj" \
+  --map "$T/holed.map" >"$T/punch.out" || { echo "FAIL: punch"; exit 1; }
+HOLED=$T/holed.obj
+
+"$S" --listen 127.0.0.1:0 --workers 2 2>"$T/server.log" &
+SERVER_PID=$!
+ADDR=
+for _ in $(seq 100); do
+  ADDR=$(grep -o 'event=listening address=[^ ]*' "$T/server.log" | cut -d= -f3)
+  [ -n "$ADDR" ] && break
+  sleep 0.05
+done
+[ -n "$ADDR" ] || { echo "FAIL: server did not start"; cat "$T/server.log"; exit 1; }
+
+check "health is SERVING with exit 0" \
+  bash -c 'out=$("$0" --server "$1" health) && [ "$out" = SERVING ]' "$G" "$ADDR"
+check "health of the geodesic service is SERVING" \
+  expect_status 0 --server "$ADDR" health --service geodesic.v1.GeodesicService
+
+check "upload exits 0" expect_status 0 --server "$ADDR" upload "$HOLED"
+ID=$(tail -1 "$T/out")
+check "upload prints a 32-hex-digit id as its last line" bash -c '[[ "$0" =~ ^[0-9a-f]{32}$ ]]' "$ID"
+check "a second upload gives the same id and stores nothing" \
+  bash -c '"$0" --server "$1" upload "$2" >"$3/again" && [ "$(tail -1 "$3/again")" = "$4" ] &&
+           grep -q "already on the server" "$3/again"' "$G" "$ADDR" "$HOLED" "$T" "$ID"
+
+check "remote info exits 0" expect_status 0 --server "$ADDR" info "$ID"
+"$G" info "$HOLED" >"$T/local_info"
+check "remote info has the local info's lines (after the first)" \
+  bash -c 'diff <(tail -n +2 "$0" | head -n -2) <(tail -n +2 "$1")' "$T/out" "$T/local_info"
+check "remote info --json is JSON with the boundary loops" \
+  bash -c '"$0" --server "$1" info "$2" --json | python3 -c "import json,sys; d=json.load(sys.stdin); assert d[\"num_boundary_loops\"] == 2, d"' \
+  "$G" "$ADDR" "$ID"
+check "list shows the mesh" \
+  bash -c '"$0" --server "$1" list | grep -q "^$2 "' "$G" "$ADDR" "$ID"
+
+for method in fmm open-boundary; do
+  for ext in txt npy ply; do
+    check "remote compute ($method, .$ext) exits 0" \
+      expect_status 0 --server "$ADDR" compute --mesh-id "$ID" --source 0 --source 17 \
+      --source-point 5:0.2,0.3,0.5 --method "$method" --lambda 0.3 \
+      --output "$T/remote_$method.$ext" --shadow-output "$T/remote_$method.$ext.shadow"
+    "$G" compute "$HOLED" --source 0 --source 17 --source-point 5:0.2,0.3,0.5 --method "$method" \
+      --lambda 0.3 --output "$T/local_$method.$ext" --shadow-output "$T/local_$method.$ext.shadow" \
+      >/dev/null
+    check "remote and local compute ($method, .$ext) write identical files" \
+      cmp -s "$T/remote_$method.$ext" "$T/local_$method.$ext"
+    check "remote and local shadow masks ($method) are identical" \
+      cmp -s "$T/remote_$method.$ext.shadow" "$T/local_$method.$ext.shadow"
+  done
+done
+check "a repeated source set reuses the cached reference field" \
+  bash -c '"$0" --server "$1" compute --mesh-id "$2" --source 0 --source 17 --source-point 5:0.2,0.3,0.5 --method open-boundary --lambda 0.9 --output "$3/l9.txt" | grep -q "from the server.s cache"' \
+  "$G" "$ADDR" "$ID" "$T"
+
+check "a source out of range exits 1 with the reason" \
+  expect_status 1 --server "$ADDR" compute --mesh-id "$ID" --source 99999999 --method fmm \
+  --output "$T/x.txt"
+check "a bad lambda is a usage error (exit 2)" \
+  expect_status 2 --server "$ADDR" compute --mesh-id "$ID" --source 0 --method fmm --lambda 2 \
+  --output "$T/x.txt"
+check "an unknown flag is a usage error (exit 2)" expect_status 2 --server "$ADDR" list --bogus
+check "a malformed mesh id is a usage error (exit 2)" \
+  expect_status 2 --server "$ADDR" info not-a-mesh-id
+check "every remote command has --help" \
+  bash -c 'for c in upload info list delete health compute; do "$0" --server "$1" $c --help | grep -q usage || exit 1; done' \
+  "$G" "$ADDR"
+
+check "delete exits 0" expect_status 0 --server "$ADDR" delete "$ID"
+check "info of a deleted mesh exits 1 naming the id" \
+  bash -c '! "$0" --server "$1" info "$2" 2>"$3/err" && grep -q "$2" "$3/err"' "$G" "$ADDR" "$ID" "$T"
+
+kill -TERM "$SERVER_PID"
+wait "$SERVER_PID"
+status=$?
+SERVER_PID=
+check "SIGTERM stops the server with exit 0" [ "$status" -eq 0 ]
+check "the server logged its shutdown" grep -q "event=stopped" "$T/server.log"
+check "the server logged one structured line per request" \
+  grep -q "rpc=ComputeDistance .*sources=3 method=open_boundary .*status=OK" "$T/server.log"
+check "health fails (exit 1) once the server is gone" \
+  expect_status 1 --server "$ADDR" health --timeout 2
+check "an unreachable server is reported on stderr" grep -q "server $ADDR" "$T/err"
+
+echo "service_cli_test: $passed passed, $failed failed"
+[ "$failed" -eq 0 ]
