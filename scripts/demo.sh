@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
-# Demo: punch holes into the Stanford bunny, compute plain fast marching (fmm) and open-boundary
-# distance on the holed mesh, write PLY files to look at, and compare both with fmm on the
-# closed original (E_hole, docs/algorithm.md).
+# Demo: start a geodesic server on loopback, punch holes into the Stanford bunny, upload the
+# closed and the holed mesh, query plain fast marching (fmm) and open-boundary distance on the
+# holed mesh through the server, write PLY files to look at, compare both with fmm on the closed
+# original (E_hole, docs/algorithm.md), and stop the server.
 #
-#   scripts/demo.sh                 builds geodesic into build/ if needed, writes into out/
+#   scripts/demo.sh                 builds into build/ if needed, writes into out/
 #   BUILD_DIR=... MESH=... SOURCE=... HOLES=... RADIUS=... SEED=... scripts/demo.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -16,18 +17,41 @@ RADIUS=${RADIUS:-0.06}
 SEED=${SEED:-1}
 OUT=out
 G=$BUILD_DIR/client/cli/geodesic
+SERVER=$BUILD_DIR/server/geodesic-server
 
 scripts/install-deps.sh
-
 if [ ! -f "$BUILD_DIR/CMakeCache.txt" ]; then
   echo "demo: configuring $BUILD_DIR/"
   generator=()
   command -v ninja >/dev/null && generator=(-G Ninja)
   cmake -S . -B "$BUILD_DIR" "${generator[@]}" -DCMAKE_BUILD_TYPE=Release >/dev/null
 fi
-echo "demo: building geodesic"
-cmake --build "$BUILD_DIR" --target geodesic -j "$(nproc)" >/dev/null
+echo "demo: building geodesic and geodesic-server (the first build takes a few minutes)"
+cmake --build "$BUILD_DIR" --target geodesic geodesic-server -j "$(nproc)" >/dev/null
 
+mkdir -p "$OUT"
+
+# A server on a free loopback port; stopped (SIGTERM: drain, exit 0) whatever happens below.
+"$SERVER" --listen 127.0.0.1:0 --workers 2 >"$OUT/server.log" 2>&1 &
+server_pid=$!
+stop_server() {
+  if kill -0 "$server_pid" 2>/dev/null; then
+    kill -TERM "$server_pid"
+    wait "$server_pid" || { echo "demo: the server did not exit cleanly (see $OUT/server.log)" >&2; return 1; }
+  fi
+}
+trap 'stop_server || true' EXIT
+address=""
+for _ in $(seq 100); do
+  address=$(sed -n 's/.*event=listening address=\([^ ]*\).*/\1/p' "$OUT/server.log")
+  [ -n "$address" ] && break
+  kill -0 "$server_pid" 2>/dev/null || { cat "$OUT/server.log" >&2; exit 1; }
+  sleep 0.1
+done
+[ -n "$address" ] || { echo "demo: the server did not start" >&2; exit 1; }
+"$G" --server "$address" health >/dev/null
+echo "demo: server listening on $address"
+R=("$G" --server "$address")
 mkdir -p "$OUT"
 name=$(basename "${MESH%.*}")
 holed=$OUT/${name}_holes.obj
@@ -38,16 +62,26 @@ punch_log=$("$G" punch "$MESH" --holes "$HOLES" --radius "$RADIUS" --seed "$SEED
 echo "$punch_log" | sed 's/^/  /'
 new_source=$(echo "$punch_log" | grep . | tail -1 | grep -Eo '[0-9]+' | tail -1)
 
+# Upload both meshes; the mesh id is the last line upload prints.
+closed_id=$("${R[@]}" upload "$MESH" | tail -1)
+holed_id=$("${R[@]}" upload "$holed" | tail -1)
+echo "demo: uploaded $MESH as $closed_id and the holed mesh as $holed_id"
+
 # Reference on the closed original, then both methods on the holed mesh (text for the summary,
-# PLY with per-vertex distance and colours for viewing).
-"$G" compute "$MESH" --source "$SOURCE" --method fmm --output "$OUT/${name}_closed_fmm.txt" >/dev/null
+# PLY with per-vertex distance and colours for viewing). The second query on the same sources
+# reuses the server's cached fmm reference field.
+"${R[@]}" compute --mesh-id "$closed_id" --source "$SOURCE" --method fmm \
+  --output "$OUT/${name}_closed_fmm.txt" >/dev/null
 for method in fmm open-boundary; do
-  "$G" compute "$holed" --source "$new_source" --method "$method" \
+  "${R[@]}" compute --mesh-id "$holed_id" --source "$new_source" --method "$method" \
     --output "$OUT/${name}_holes_$method.txt" --shadow-output "$OUT/${name}_holes_$method.shadow" \
     >"$OUT/${name}_holes_$method.log"
-  "$G" compute "$holed" --source "$new_source" --method "$method" \
+  "${R[@]}" compute --mesh-id "$holed_id" --source "$new_source" --method "$method" \
     --output "$OUT/${name}_holes_$method.ply" >/dev/null
 done
+stop_server
+trap - EXIT
+echo "demo: server stopped"
 
 python3 - "$OUT" "$name" <<'PY'
 import math, sys
