@@ -3,6 +3,7 @@ add_library(geodesic_core
   boundary_analysis.cpp
   error_metrics.cpp
   fast_marching.cpp
+  file_bytes.cpp
   field_io.cpp
   hole_model.cpp
   hole_punching.cpp

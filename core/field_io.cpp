@@ -16,51 +16,10 @@
 #include "absl/strings/ascii.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "core/file_bytes.h"
 
 namespace geodesic {
 namespace {
-
-std::string ErrnoMessage(int error) {
-  return std::error_code(error, std::generic_category()).message();
-}
-
-absl::Status WriteBytes(const std::string& path, const std::string& bytes) {
-  errno = 0;
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) {
-    const int error = errno;
-    const std::string message = absl::StrFormat(
-        "cannot write '%s': %s", path, error != 0 ? ErrnoMessage(error) : "cannot be opened");
-    if (error == ENOENT || error == ENOTDIR) return absl::NotFoundError(message);
-    if (error == EACCES || error == EPERM || error == EROFS) {
-      return absl::PermissionDeniedError(message);
-    }
-    return absl::DataLossError(message);
-  }
-  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-  out.close();
-  if (!out) {
-    return absl::DataLossError(absl::StrFormat("cannot write '%s': %s", path,
-                                               errno != 0 ? ErrnoMessage(errno) : "write failed"));
-  }
-  return absl::OkStatus();
-}
-
-absl::StatusOr<std::string> ReadBytes(const std::string& path) {
-  std::error_code fs_error;
-  if (std::filesystem::is_directory(path, fs_error)) {
-    return absl::InvalidArgumentError(absl::StrFormat("cannot open '%s': it is a directory", path));
-  }
-  errno = 0;
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    return absl::NotFoundError(absl::StrFormat(
-        "cannot open '%s': %s", path, errno != 0 ? ErrnoMessage(errno) : "cannot be opened"));
-  }
-  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) return absl::DataLossError(absl::StrFormat("cannot read '%s'", path));
-  return bytes;
-}
 
 // 17 significant digits: enough to read back the same double; +inf is "inf".
 void AppendValue(std::string& out, double value) {
@@ -320,11 +279,11 @@ absl::Status WriteField(const std::string& path, std::span<const double> values,
   if (!format.ok()) return format.status();
   switch (*format) {
     case FieldFormat::kText:
-      return WriteBytes(path, EncodeText(values));
+      return WriteFileBytes(path, EncodeText(values));
     case FieldFormat::kCsv:
-      return WriteBytes(path, EncodeCsv(values));
+      return WriteFileBytes(path, EncodeCsv(values));
     case FieldFormat::kNpy:
-      return WriteBytes(path, EncodeNpy(values));
+      return WriteFileBytes(path, EncodeNpy(values));
     case FieldFormat::kPly:
       if (mesh == nullptr) {
         return absl::InvalidArgumentError(
@@ -335,7 +294,7 @@ absl::Status WriteField(const std::string& path, std::span<const double> values,
             "cannot write '%s': the field has %d values but the mesh has %d vertices", path,
             values.size(), mesh->num_vertices()));
       }
-      return WriteBytes(path, EncodePly(values, *mesh));
+      return WriteFileBytes(path, EncodePly(values, *mesh));
   }
   return absl::InternalError("unknown field format");
 }
@@ -344,7 +303,7 @@ absl::Status WriteMask(const std::string& path, std::span<const std::uint8_t> ma
   std::string out;
   out.reserve(2 * mask.size());
   for (std::uint8_t m : mask) out += m != 0 ? "1\n" : "0\n";
-  return WriteBytes(path, out);
+  return WriteFileBytes(path, out);
 }
 
 absl::StatusOr<std::vector<double>> ReadField(const std::string& path) {
@@ -354,7 +313,7 @@ absl::StatusOr<std::vector<double>> ReadField(const std::string& path) {
         "'%s': cannot read field format %s; readable formats are .txt and .npy", path,
         ext.empty() ? std::string("(no extension)") : absl::StrCat("'", ext, "'")));
   }
-  absl::StatusOr<std::string> bytes = ReadBytes(path);
+  absl::StatusOr<std::string> bytes = ReadFileBytes(path);
   if (!bytes.ok()) return bytes.status();
   if (ext == ".txt") return DecodeText(path, *bytes);
   return DecodeNpy(path, *bytes);

@@ -19,6 +19,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
+#include "core/file_bytes.h"
 #include "core/status_macros.h"
 
 // NOTE: the readers below are our own rather than OpenMesh's. OpenMesh 9.0's readers hand
@@ -986,10 +987,6 @@ std::string EncodeBinaryStl(const TriangleMesh& mesh) {
   return out;
 }
 
-std::string ErrnoMessage(int error) {
-  return std::error_code(error, std::generic_category()).message();
-}
-
 }  // namespace
 
 bool IsSupportedMeshFormat(std::string_view format) {
@@ -1001,33 +998,9 @@ absl::StatusOr<TriangleMesh> LoadMesh(const std::string& path) {
   const std::optional<MeshFormat> format = MeshFormatFromName(extension);
   if (!format) return UnsupportedFormat(absl::StrCat("cannot load '", path, "'"), extension);
 
-  std::error_code fs_error;
-  if (std::filesystem::is_directory(path, fs_error)) {
-    return absl::InvalidArgumentError(absl::StrFormat("cannot open '%s': it is a directory", path));
-  }
-  errno = 0;
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    const int error = errno;
-    const std::string reason = error != 0 ? ErrnoMessage(error) : "cannot be opened";
-    if (error == EACCES || error == EPERM) {
-      return absl::PermissionDeniedError(absl::StrFormat("cannot open '%s': %s", path, reason));
-    }
-    return absl::NotFoundError(absl::StrFormat("cannot open '%s': %s", path, reason));
-  }
-  std::string bytes;
-  in.seekg(0, std::ios::end);
-  const std::streamoff size = in.tellg();
-  in.seekg(0, std::ios::beg);
-  if (size > 0) {
-    bytes.resize(static_cast<std::size_t>(size));
-    in.read(bytes.data(), size);
-  }
-  if (size < 0 || (size > 0 && !in)) {
-    return absl::DataLossError(absl::StrFormat("cannot read '%s': %s", path,
-                                               errno != 0 ? ErrnoMessage(errno) : "read failed"));
-  }
-  return ParseAndBuild(bytes, *format, absl::StrCat("'", path, "'"));
+  absl::StatusOr<std::string> bytes = ReadFileBytes(path);
+  if (!bytes.ok()) return bytes.status();
+  return ParseAndBuild(*bytes, *format, absl::StrCat("'", path, "'"));
 }
 
 absl::StatusOr<TriangleMesh> LoadMeshFromBytes(std::string_view bytes, std::string_view format) {
@@ -1055,25 +1028,7 @@ absl::Status WriteMesh(const TriangleMesh& mesh, const std::string& path) {
       bytes = EncodeBinaryStl(mesh);
       break;
   }
-  errno = 0;
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) {
-    const int error = errno;
-    const std::string message = absl::StrFormat(
-        "cannot write '%s': %s", path, error != 0 ? ErrnoMessage(error) : "cannot be opened");
-    if (error == ENOENT || error == ENOTDIR) return absl::NotFoundError(message);
-    if (error == EACCES || error == EPERM || error == EROFS) {
-      return absl::PermissionDeniedError(message);
-    }
-    return absl::DataLossError(message);
-  }
-  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-  out.close();
-  if (!out) {
-    return absl::DataLossError(absl::StrFormat("cannot write '%s': %s", path,
-                                               errno != 0 ? ErrnoMessage(errno) : "write failed"));
-  }
-  return absl::OkStatus();
+  return WriteFileBytes(path, bytes);
 }
 
 }  // namespace geodesic
