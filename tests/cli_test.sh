@@ -64,8 +64,12 @@ check "punch without --keep: usage error" \
   expect_status 2 punch "$MESH" --holes 2 --radius 0.05 --output "$T/h.off" --map "$T/h.map"
 check "punch --holes 0: usage error" \
   expect_status 2 punch "$MESH" --holes 0 --radius 0.05 --keep 0 --output "$T/h.off" --map "$T/h.map"
-check "--server in a build without remote commands: usage error" \
+# A mesh file where `--server ... info` wants a mesh id: a build with remote commands rejects the
+# argument before connecting, a build without them rejects --server; both are usage errors.
+check "--server info MESHFILE: usage error (not a mesh id, or no remote commands)" \
   expect_status 2 --server localhost:1 info "$MESH"
+check "--server info MESHFILE: stderr says why" \
+  grep -qE "is not a mesh id|has no remote commands" "$T/err"
 
 # --- failures (exit 1) ---
 check "missing mesh file: failure" expect_status 1 info "$T/does-not-exist.obj"

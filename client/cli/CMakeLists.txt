@@ -12,6 +12,7 @@ target_link_libraries(geodesic_mesh_renderer
 
 add_executable(geodesic
   arguments.cpp
+  command_helpers.cpp
   commands.cpp
   local_commands.cpp
   main.cpp

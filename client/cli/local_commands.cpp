@@ -1,8 +1,6 @@
 // The commands that work on local files: info, compute, punch.
 #include <algorithm>
-#include <array>
 #include <chrono>
-#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
@@ -18,8 +16,8 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
-#include "absl/strings/str_split.h"
 #include "client/cli/arguments.h"
+#include "client/cli/command_helpers.h"
 #include "client/cli/commands.h"
 #include "client/cli/progress.h"
 #include "client/cli/render_command.h"
@@ -33,22 +31,6 @@
 
 namespace geodesic::cli {
 namespace {
-
-using Clock = std::chrono::steady_clock;
-
-double MillisecondsSince(Clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-}
-
-// Parses the command line; returns an exit status when the command must stop here (help shown
-// or a usage error reported), nothing when it should run.
-std::optional<int> ParseOrExit(ArgumentParser& parser, absl::string_view command,
-                               std::span<const std::string> args) {
-  absl::StatusOr<ArgumentParser::Outcome> outcome = parser.Parse(args);
-  if (!outcome.ok()) return ReportUsageError(command, outcome.status(), parser.UsageLine());
-  if (*outcome == ArgumentParser::Outcome::kHelpRequested) return kExitSuccess;
-  return std::nullopt;
-}
 
 absl::StatusOr<TriangleMesh> LoadWithProgress(const std::string& path) {
   ProgressLine progress(absl::StrCat("loading mesh ", path));
@@ -64,42 +46,6 @@ std::string LowerCaseExtension(const std::string& path) {
 // ------------------------------------------------------------------------------------- info --
 
 constexpr absl::string_view kInfo = "geodesic info";
-
-// A JSON string literal.
-std::string JsonString(absl::string_view text) {
-  std::string out = "\"";
-  for (const char c : text) {
-    switch (c) {
-      case '"':
-        out += "\\\"";
-        break;
-      case '\\':
-        out += "\\\\";
-        break;
-      case '\n':
-        out += "\\n";
-        break;
-      case '\t':
-        out += "\\t";
-        break;
-      case '\r':
-        out += "\\r";
-        break;
-      default:
-        if (static_cast<unsigned char>(c) < 0x20) {
-          absl::StrAppendFormat(&out, "\\u%04x", static_cast<int>(c));
-        } else {
-          out += c;
-        }
-    }
-  }
-  return out + "\"";
-}
-
-// A JSON number with full precision; JSON has no infinity or NaN, so those become null.
-std::string JsonNumber(double value) {
-  return std::isfinite(value) ? absl::StrFormat("%.17g", value) : "null";
-}
 
 std::string JsonVec3(const Vec3& v) {
   return absl::StrCat("[", JsonNumber(v.x), ", ", JsonNumber(v.y), ", ", JsonNumber(v.z), "]");
@@ -196,50 +142,9 @@ int RunInfo(const GlobalOptions&, std::span<const std::string> args) {
 
 constexpr absl::string_view kCompute = "geodesic compute";
 
-// "F:b0,b1,b2" -> a face point (validated against the mesh later).
-absl::StatusOr<SurfacePoint> ParseFacePoint(absl::string_view text) {
-  const std::vector<absl::string_view> face_and_weights = absl::StrSplit(text, ':');
-  const absl::Status syntax = absl::InvalidArgumentError(
-      absl::StrCat("'", text,
-                   "' is not FACE:B0,B1,B2 (a face index and three barycentric "
-                   "coordinates)"));
-  if (face_and_weights.size() != 2) return syntax;
-  absl::StatusOr<std::uint64_t> face = ParseUint64(face_and_weights[0]);
-  const std::vector<absl::string_view> weights = absl::StrSplit(face_and_weights[1], ',');
-  if (!face.ok() || weights.size() != 3) return syntax;
-  std::array<double, 3> barycentric;
-  for (int k = 0; k < 3; ++k) {
-    absl::StatusOr<double> w = ParseDouble(weights[k]);
-    if (!w.ok()) return syntax;
-    barycentric[k] = *w;
-  }
-  if (*face > kInvalidIndex - 1) {
-    return absl::InvalidArgumentError(absl::StrCat("face ", *face, " is out of range"));
-  }
-  return SurfacePoint::InFace(static_cast<FaceId>(*face), barycentric);
-}
-
-std::string DescribeSources(const std::vector<std::uint64_t>& vertices,
-                            const std::vector<std::string>& face_points) {
-  constexpr std::size_t kListed = 8;
-  std::vector<std::string> parts;
-  for (std::uint64_t v : vertices) parts.push_back(absl::StrCat("vertex ", v));
-  for (const std::string& p : face_points) parts.push_back(absl::StrCat("face point ", p));
-  const std::size_t total = parts.size();
-  if (total > kListed) {
-    parts.resize(kListed);
-    parts.push_back(absl::StrCat("... ", total - kListed, " more"));
-  }
-  return absl::StrCat(total, " (", absl::StrJoin(parts, ", "), ")");
-}
-
 int RunCompute(const GlobalOptions&, std::span<const std::string> args) {
-  std::string mesh_path, method_name, output_path, shadow_path;
-  std::vector<std::uint64_t> source_vertices;
-  std::vector<std::string> face_point_texts;
-  std::vector<SurfacePoint> sources;
-  double lambda = 0.5;
-  double max_distance = kInfinity;
+  std::string mesh_path;
+  ComputeFlags flags;
 
   ArgumentParser parser(
       std::string(kCompute),
@@ -259,72 +164,27 @@ int RunCompute(const GlobalOptions&, std::span<const std::string> args) {
       "value came through a restart at a boundary vertex), all zeros on a closed mesh.\n"
       "At least one source is needed (--source or --source-point).");
   parser.AddPositional("MESH", "mesh file (.obj, .off, .ply or .stl)", &mesh_path);
-  parser.AddFlag(
-      "--source", "V", "source vertex index",
-      [&](absl::string_view text) {
-        absl::StatusOr<std::uint64_t> v = ParseUint64(text);
-        if (!v.ok()) return v.status();
-        source_vertices.push_back(*v);
-        return absl::OkStatus();
-      },
-      /*required=*/false, /*repeatable=*/true);
-  parser.AddFlag(
-      "--source-point", "F:b0,b1,b2", "source inside face F with barycentric coordinates b0,b1,b2",
-      [&](absl::string_view text) {
-        absl::StatusOr<SurfacePoint> point = ParseFacePoint(text);
-        if (!point.ok()) return point.status();
-        face_point_texts.emplace_back(text);
-        sources.push_back(*point);
-        return absl::OkStatus();
-      },
-      /*required=*/false, /*repeatable=*/true);
-  parser.AddString("--method", "fmm|open-boundary", "distance method", &method_name,
-                   /*required=*/true);
-  parser.AddDouble("--lambda", "L",
-                   "open-boundary: weight of the reference field in the queue priority, in [0, 1] "
-                   "(default 0.5; ignored by fmm)",
-                   &lambda);
-  parser.AddDouble("--max-distance", "D",
-                   "stop marching beyond this distance; farther vertices are 'inf' (default: no "
-                   "limit)",
-                   &max_distance);
-  parser.AddString("--output", "FILE", "distance output (.txt, .csv, .npy or .ply)", &output_path,
-                   /*required=*/true);
-  parser.AddString("--shadow-output", "FILE", "shadow mask output, one 0/1 per line", &shadow_path);
+  AddComputeFlags(parser, flags);
   if (std::optional<int> exit = ParseOrExit(parser, kCompute, args)) return *exit;
 
   // Everything that can be checked without the mesh is a usage error.
   auto usage = [&](std::string message) {
     return ReportUsageError(kCompute, absl::InvalidArgumentError(message), parser.UsageLine());
   };
-  DistanceMethod method;
-  if (method_name == "fmm") {
-    method = DistanceMethod::kFastMarching;
-  } else if (method_name == "open-boundary") {
-    method = DistanceMethod::kOpenBoundary;
-  } else {
-    return usage(absl::StrCat("bad value for --method: '", method_name,
-                              "' is not 'fmm' or 'open-boundary'"));
-  }
-  if (source_vertices.empty() && sources.empty()) {
-    return usage("no source given: use --source V or --source-point F:b0,b1,b2");
-  }
-  if (!(lambda >= 0 && lambda <= 1)) {
-    return usage(absl::StrCat("bad value for --lambda: ", lambda, " is not in [0, 1]"));
-  }
-  if (!(max_distance > 0)) {
-    return usage(absl::StrCat("bad value for --max-distance: ", max_distance, " is not positive"));
-  }
-  if (absl::StatusOr<FieldFormat> format = FieldFormatFromPath(output_path); !format.ok()) {
-    return usage(absl::StrCat("bad value for --output: ", format.status().message()));
-  }
+  absl::StatusOr<DistanceMethod> checked = CheckComputeFlags(flags);
+  if (!checked.ok()) return usage(std::string(checked.status().message()));
+  const DistanceMethod method = *checked;
+  const double lambda = flags.lambda;
+  const double max_distance = flags.max_distance;
 
   const Clock::time_point start = Clock::now();
   absl::StatusOr<TriangleMesh> loaded = LoadWithProgress(mesh_path);
   if (!loaded.ok()) return ReportFailure(kCompute, loaded.status());
   const double load_ms = MillisecondsSince(start);
 
-  for (std::uint64_t v : source_vertices) {
+  // Face points first, then vertices.
+  std::vector<SurfacePoint> sources = flags.face_points;
+  for (std::uint64_t v : flags.source_vertices) {
     if (v >= loaded->num_vertices()) {
       return ReportFailure(kCompute,
                            absl::InvalidArgumentError(absl::StrFormat(
@@ -387,48 +247,33 @@ int RunCompute(const GlobalOptions&, std::span<const std::string> args) {
   }
 
   {
-    ProgressLine progress(absl::StrCat("writing ", output_path));
-    if (absl::Status status = WriteField(output_path, result.distance, &mesh); !status.ok()) {
+    ProgressLine progress(absl::StrCat("writing ", flags.output_path));
+    if (absl::Status status = WriteField(flags.output_path, result.distance, &mesh); !status.ok()) {
       return ReportFailure(kCompute, status);
     }
-    if (!shadow_path.empty()) {
-      if (absl::Status status = WriteMask(shadow_path, result.shadow); !status.ok()) {
+    if (!flags.shadow_path.empty()) {
+      if (absl::Status status = WriteMask(flags.shadow_path, result.shadow); !status.ok()) {
         return ReportFailure(kCompute, status);
       }
     }
   }
 
-  double max_finite = 0;
-  for (double d : result.distance) {
-    if (std::isfinite(d)) max_finite = std::max(max_finite, d);
-  }
-  std::string summary;
-  if (method == DistanceMethod::kFastMarching) {
-    absl::StrAppend(&summary, "method: fmm\n");
-  } else {
-    absl::StrAppendFormat(&summary, "method: open-boundary (lambda %g)\n", lambda);
-  }
-  absl::StrAppendFormat(&summary, "mesh: %s (%d vertices, %d faces)\n", mesh_path,
-                        mesh.num_vertices(), mesh.num_faces());
-  absl::StrAppendFormat(&summary, "sources: %s\n",
-                        DescribeSources(source_vertices, face_point_texts));
-  absl::StrAppendFormat(&summary, "time: load %.1f ms, prepare %.1f ms, fmm %.1f ms", load_ms,
-                        prepare_ms, reference_ms);
+  std::string time_line = absl::StrFormat("time: load %.1f ms, prepare %.1f ms, fmm %.1f ms",
+                                          load_ms, prepare_ms, reference_ms);
   if (method == DistanceMethod::kOpenBoundary) {
-    absl::StrAppendFormat(&summary, ", open-boundary %.1f ms", open_ms);
+    absl::StrAppendFormat(&time_line, ", open-boundary %.1f ms", open_ms);
   }
-  absl::StrAppend(&summary, "\n");
-  absl::StrAppendFormat(&summary, "max finite distance: %.9g\n", max_finite);
-  absl::StrAppendFormat(&summary, "unreached: %d\n", result.unreached_count);
-  if (method == DistanceMethod::kFastMarching) {
-    absl::StrAppendFormat(&summary, "shadow: %d vertices (boundary shadow of the fmm field)\n",
-                          result.shadow_count);
-  } else {
-    absl::StrAppendFormat(&summary, "shadow: %d vertices, corrected: %d\n", result.shadow_count,
-                          result.corrected_count);
-  }
-  absl::StrAppendFormat(&summary, "output: %s\n", output_path);
-  if (!shadow_path.empty()) absl::StrAppendFormat(&summary, "shadow output: %s\n", shadow_path);
+  const std::string summary = FormatComputeSummary({.method = method,
+                                                    .lambda = lambda,
+                                                    .mesh = mesh_path,
+                                                    .num_vertices = mesh.num_vertices(),
+                                                    .num_faces = mesh.num_faces(),
+                                                    .time_line = time_line,
+                                                    .distance = result.distance,
+                                                    .unreached_count = result.unreached_count,
+                                                    .shadow_count = result.shadow_count,
+                                                    .corrected_count = result.corrected_count},
+                                                   flags);
   std::cout << summary;
   return kExitSuccess;
 }

@@ -1,10 +1,6 @@
 // The commands that run on a geodesic server (geodesic --server ADDR ...): upload, info, list,
 // delete, health, compute. Flags and output formats follow the local commands; `compute`
 // writes exactly the values a local `geodesic compute` of the same request writes.
-#include <algorithm>
-#include <array>
-#include <chrono>
-#include <cmath>
 #include <cstdint>
 #include <iostream>
 #include <memory>
@@ -15,10 +11,9 @@
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
-#include "absl/strings/str_join.h"
-#include "absl/strings/str_split.h"
 #include "absl/time/time.h"
 #include "client/cli/arguments.h"
+#include "client/cli/command_helpers.h"
 #include "client/cli/commands.h"
 #include "client/cli/progress.h"
 #include "client/geodesic_client.h"
@@ -31,21 +26,8 @@ namespace geodesic::cli {
 namespace {
 
 using client::GeodesicClient;
-using Clock = std::chrono::steady_clock;
 
 constexpr double kDefaultTimeoutSeconds = 300;
-
-double MillisecondsSince(Clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-}
-
-std::optional<int> ParseOrExit(ArgumentParser& parser, absl::string_view command,
-                               std::span<const std::string> args) {
-  absl::StatusOr<ArgumentParser::Outcome> outcome = parser.Parse(args);
-  if (!outcome.ok()) return ReportUsageError(command, outcome.status(), parser.UsageLine());
-  if (*outcome == ArgumentParser::Outcome::kHelpRequested) return kExitSuccess;
-  return std::nullopt;
-}
 
 void AddTimeoutFlag(ArgumentParser& parser, double* seconds) {
   parser.AddDouble("--timeout", "S",
@@ -83,34 +65,6 @@ int ReportRemoteFailure(absl::string_view command, const GlobalOptions& global,
                               absl::StrCat("server ", *global.server, ": ", status.message())));
   }
   return ReportFailure(command, status);
-}
-
-std::string JsonString(absl::string_view text) {
-  std::string out = "\"";
-  for (const char c : text) {
-    switch (c) {
-      case '"':
-        out += "\\\"";
-        break;
-      case '\\':
-        out += "\\\\";
-        break;
-      case '\n':
-        out += "\\n";
-        break;
-      default:
-        if (static_cast<unsigned char>(c) < 0x20) {
-          absl::StrAppendFormat(&out, "\\u%04x", static_cast<int>(c));
-        } else {
-          out += c;
-        }
-    }
-  }
-  return out + "\"";
-}
-
-std::string JsonNumber(double value) {
-  return std::isfinite(value) ? absl::StrFormat("%.17g", value) : "null";
 }
 
 std::string JsonVec3(const v1::Vec3& v) {
@@ -349,48 +303,9 @@ int RunHealth(const GlobalOptions& global, std::span<const std::string> args) {
 
 constexpr absl::string_view kCompute = "geodesic compute";
 
-// "F:b0,b1,b2" -> a face point (checked against the mesh by the server), as the local command.
-absl::StatusOr<SurfacePoint> ParseFacePoint(absl::string_view text) {
-  const std::vector<absl::string_view> face_and_weights = absl::StrSplit(text, ':');
-  const absl::Status syntax = absl::InvalidArgumentError(absl::StrCat(
-      "'", text, "' is not FACE:B0,B1,B2 (a face index and three barycentric coordinates)"));
-  if (face_and_weights.size() != 2) return syntax;
-  absl::StatusOr<std::uint64_t> face = ParseUint64(face_and_weights[0]);
-  const std::vector<absl::string_view> weights = absl::StrSplit(face_and_weights[1], ',');
-  if (!face.ok() || weights.size() != 3) return syntax;
-  std::array<double, 3> barycentric;
-  for (int k = 0; k < 3; ++k) {
-    absl::StatusOr<double> w = ParseDouble(weights[k]);
-    if (!w.ok()) return syntax;
-    barycentric[k] = *w;
-  }
-  if (*face > kInvalidIndex - 1) {
-    return absl::InvalidArgumentError(absl::StrCat("face ", *face, " is out of range"));
-  }
-  return SurfacePoint::InFace(static_cast<FaceId>(*face), barycentric);
-}
-
-std::string DescribeSources(const std::vector<std::uint64_t>& vertices,
-                            const std::vector<std::string>& face_points) {
-  constexpr std::size_t kListed = 8;
-  std::vector<std::string> parts;
-  for (std::uint64_t v : vertices) parts.push_back(absl::StrCat("vertex ", v));
-  for (const std::string& p : face_points) parts.push_back(absl::StrCat("face point ", p));
-  const std::size_t total = parts.size();
-  if (total > kListed) {
-    parts.resize(kListed);
-    parts.push_back(absl::StrCat("... ", total - kListed, " more"));
-  }
-  return absl::StrCat(total, " (", absl::StrJoin(parts, ", "), ")");
-}
-
 int RunCompute(const GlobalOptions& global, std::span<const std::string> args) {
-  std::string mesh_id, method_name, output_path, shadow_path;
-  std::vector<std::uint64_t> source_vertices;
-  std::vector<std::string> face_point_texts;
-  std::vector<SurfacePoint> face_points;
-  double lambda = 0.5;
-  double max_distance = kInfinity;
+  std::string mesh_id;
+  ComputeFlags flags;
   double timeout = kDefaultTimeoutSeconds;
 
   ArgumentParser parser(
@@ -406,38 +321,7 @@ int RunCompute(const GlobalOptions& global, std::span<const std::string> args) {
       "the same sources does not march it again; the summary says whether it did.\n"
       "--shadow-output writes one 0/1 per vertex, as the local command.");
   parser.AddString("--mesh-id", "ID", "mesh id (printed by upload)", &mesh_id, /*required=*/true);
-  parser.AddFlag(
-      "--source", "V", "source vertex index",
-      [&](absl::string_view text) {
-        absl::StatusOr<std::uint64_t> v = ParseUint64(text);
-        if (!v.ok()) return v.status();
-        source_vertices.push_back(*v);
-        return absl::OkStatus();
-      },
-      /*required=*/false, /*repeatable=*/true);
-  parser.AddFlag(
-      "--source-point", "F:b0,b1,b2", "source inside face F with barycentric coordinates b0,b1,b2",
-      [&](absl::string_view text) {
-        absl::StatusOr<SurfacePoint> point = ParseFacePoint(text);
-        if (!point.ok()) return point.status();
-        face_point_texts.emplace_back(text);
-        face_points.push_back(*point);
-        return absl::OkStatus();
-      },
-      /*required=*/false, /*repeatable=*/true);
-  parser.AddString("--method", "fmm|open-boundary", "distance method", &method_name,
-                   /*required=*/true);
-  parser.AddDouble("--lambda", "L",
-                   "open-boundary: weight of the reference field in the queue priority, in [0, 1] "
-                   "(default 0.5; ignored by fmm)",
-                   &lambda);
-  parser.AddDouble("--max-distance", "D",
-                   "stop marching beyond this distance; farther vertices are 'inf' (default: no "
-                   "limit)",
-                   &max_distance);
-  parser.AddString("--output", "FILE", "distance output (.txt, .csv, .npy or .ply)", &output_path,
-                   /*required=*/true);
-  parser.AddString("--shadow-output", "FILE", "shadow mask output, one 0/1 per line", &shadow_path);
+  AddComputeFlags(parser, flags);
   AddTimeoutFlag(parser, &timeout);
   if (std::optional<int> exit = ParseOrExit(parser, kCompute, args)) return *exit;
 
@@ -447,35 +331,18 @@ int RunCompute(const GlobalOptions& global, std::span<const std::string> args) {
   if (absl::Status status = CheckMeshIdArgument("--mesh-id", mesh_id); !status.ok()) {
     return usage(std::string(status.message()));
   }
-  DistanceMethod method;
-  if (method_name == "fmm") {
-    method = DistanceMethod::kFastMarching;
-  } else if (method_name == "open-boundary") {
-    method = DistanceMethod::kOpenBoundary;
-  } else {
-    return usage(absl::StrCat("bad value for --method: '", method_name,
-                              "' is not 'fmm' or 'open-boundary'"));
-  }
-  if (source_vertices.empty() && face_points.empty()) {
-    return usage("no source given: use --source V or --source-point F:b0,b1,b2");
-  }
-  if (!(lambda >= 0 && lambda <= 1)) {
-    return usage(absl::StrCat("bad value for --lambda: ", lambda, " is not in [0, 1]"));
-  }
-  if (!(max_distance > 0)) {
-    return usage(absl::StrCat("bad value for --max-distance: ", max_distance, " is not positive"));
-  }
-  absl::StatusOr<FieldFormat> format = FieldFormatFromPath(output_path);
-  if (!format.ok()) {
-    return usage(absl::StrCat("bad value for --output: ", format.status().message()));
-  }
+  absl::StatusOr<DistanceMethod> checked = CheckComputeFlags(flags);
+  if (!checked.ok()) return usage(std::string(checked.status().message()));
+  const DistanceMethod method = *checked;
+  const bool write_ply =
+      FieldFormatFromPath(flags.output_path).value_or(FieldFormat::kText) == FieldFormat::kPly;
   absl::StatusOr<std::unique_ptr<GeodesicClient>> connected = MakeClient(global, timeout);
   if (!connected.ok()) return usage(std::string(connected.status().message()));
   GeodesicClient& client = **connected;
 
   absl::StatusOr<v1::MeshInfo> info = client.GetMeshInfo(mesh_id);
   if (!info.ok()) return ReportRemoteFailure(kCompute, global, info.status());
-  for (std::uint64_t v : source_vertices) {
+  for (std::uint64_t v : flags.source_vertices) {
     if (v >= info->num_vertices()) {
       return ReportFailure(kCompute,
                            absl::InvalidArgumentError(absl::StrFormat(
@@ -488,11 +355,11 @@ int RunCompute(const GlobalOptions& global, std::span<const std::string> args) {
   client::RemoteDistanceRequest request;
   request.mesh_id = mesh_id;
   request.method = method;
-  request.lambda = lambda;
-  request.max_distance = max_distance;
-  request.return_shadow = !shadow_path.empty();
-  request.sources = face_points;
-  for (std::uint64_t v : source_vertices) {
+  request.lambda = flags.lambda;
+  request.max_distance = flags.max_distance;
+  request.return_shadow = !flags.shadow_path.empty();
+  request.sources = flags.face_points;
+  for (std::uint64_t v : flags.source_vertices) {
     request.sources.push_back(SurfacePoint::AtVertex(static_cast<VertexId>(v)));
   }
 
@@ -506,56 +373,40 @@ int RunCompute(const GlobalOptions& global, std::span<const std::string> args) {
   const double round_trip_ms = MillisecondsSince(start);
 
   {
-    ProgressLine progress(absl::StrCat("writing ", output_path));
+    ProgressLine progress(absl::StrCat("writing ", flags.output_path));
     std::optional<TriangleMesh> mesh;
-    if (*format == FieldFormat::kPly) {
+    if (write_ply) {
       absl::StatusOr<TriangleMesh> fetched = client.GetMeshGeometry(mesh_id);
       if (!fetched.ok()) return ReportRemoteFailure(kCompute, global, fetched.status());
       mesh = *std::move(fetched);
     }
     if (absl::Status status =
-            WriteField(output_path, result->distance, mesh.has_value() ? &*mesh : nullptr);
+            WriteField(flags.output_path, result->distance, mesh.has_value() ? &*mesh : nullptr);
         !status.ok()) {
       return ReportFailure(kCompute, status);
     }
-    if (!shadow_path.empty()) {
-      if (absl::Status status = WriteMask(shadow_path, result->shadow); !status.ok()) {
+    if (!flags.shadow_path.empty()) {
+      if (absl::Status status = WriteMask(flags.shadow_path, result->shadow); !status.ok()) {
         return ReportFailure(kCompute, status);
       }
     }
   }
 
-  double max_finite = 0;
-  for (double d : result->distance) {
-    if (std::isfinite(d)) max_finite = std::max(max_finite, d);
-  }
-  std::string summary;
-  if (method == DistanceMethod::kFastMarching) {
-    absl::StrAppend(&summary, "method: fmm\n");
-  } else {
-    absl::StrAppendFormat(&summary, "method: open-boundary (lambda %g)\n", lambda);
-  }
-  absl::StrAppendFormat(&summary, "mesh: %s (%d vertices, %d faces)\n", mesh_id,
-                        info->num_vertices(), info->num_faces());
-  absl::StrAppendFormat(&summary, "sources: %s\n",
-                        DescribeSources(source_vertices, face_point_texts));
-  absl::StrAppendFormat(&summary,
-                        "time: server compute %.1f ms (reference field %s), queue %.1f ms, "
-                        "round trip %.1f ms\n",
-                        result->compute_ms,
-                        result->reference_cache_hit ? "from the server's cache" : "computed",
-                        result->queue_ms, round_trip_ms);
-  absl::StrAppendFormat(&summary, "max finite distance: %.9g\n", max_finite);
-  absl::StrAppendFormat(&summary, "unreached: %d\n", result->unreached_count);
-  if (method == DistanceMethod::kFastMarching) {
-    absl::StrAppendFormat(&summary, "shadow: %d vertices (boundary shadow of the fmm field)\n",
-                          result->shadow_count);
-  } else {
-    absl::StrAppendFormat(&summary, "shadow: %d vertices, corrected: %d\n", result->shadow_count,
-                          result->corrected_count);
-  }
-  absl::StrAppendFormat(&summary, "output: %s\n", output_path);
-  if (!shadow_path.empty()) absl::StrAppendFormat(&summary, "shadow output: %s\n", shadow_path);
+  const std::string summary = FormatComputeSummary(
+      {.method = method,
+       .lambda = flags.lambda,
+       .mesh = mesh_id,
+       .num_vertices = info->num_vertices(),
+       .num_faces = info->num_faces(),
+       .time_line = absl::StrFormat(
+           "time: server compute %.1f ms (reference field %s), queue %.1f ms, round trip %.1f ms",
+           result->compute_ms, result->reference_cache_hit ? "from the server's cache" : "computed",
+           result->queue_ms, round_trip_ms),
+       .distance = result->distance,
+       .unreached_count = result->unreached_count,
+       .shadow_count = result->shadow_count,
+       .corrected_count = result->corrected_count},
+      flags);
   std::cout << summary;
   return kExitSuccess;
 }

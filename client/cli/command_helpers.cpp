@@ -1,0 +1,193 @@
+#include "client/cli/command_helpers.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
+#include "absl/strings/str_split.h"
+#include "client/cli/commands.h"
+#include "core/field_io.h"
+
+namespace geodesic::cli {
+
+double MillisecondsSince(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+std::optional<int> ParseOrExit(ArgumentParser& parser, absl::string_view command,
+                               std::span<const std::string> args) {
+  absl::StatusOr<ArgumentParser::Outcome> outcome = parser.Parse(args);
+  if (!outcome.ok()) return ReportUsageError(command, outcome.status(), parser.UsageLine());
+  if (*outcome == ArgumentParser::Outcome::kHelpRequested) return kExitSuccess;
+  return std::nullopt;
+}
+
+std::string JsonString(absl::string_view text) {
+  std::string out = "\"";
+  for (const char c : text) {
+    switch (c) {
+      case '"':
+        out += "\\\"";
+        break;
+      case '\\':
+        out += "\\\\";
+        break;
+      case '\n':
+        out += "\\n";
+        break;
+      case '\t':
+        out += "\\t";
+        break;
+      case '\r':
+        out += "\\r";
+        break;
+      default:
+        if (static_cast<unsigned char>(c) < 0x20) {
+          absl::StrAppendFormat(&out, "\\u%04x", static_cast<int>(c));
+        } else {
+          out += c;
+        }
+    }
+  }
+  return out + "\"";
+}
+
+std::string JsonNumber(double value) {
+  return std::isfinite(value) ? absl::StrFormat("%.17g", value) : "null";
+}
+
+absl::StatusOr<SurfacePoint> ParseFacePoint(absl::string_view text) {
+  const std::vector<absl::string_view> face_and_weights = absl::StrSplit(text, ':');
+  const absl::Status syntax = absl::InvalidArgumentError(absl::StrCat(
+      "'", text, "' is not FACE:B0,B1,B2 (a face index and three barycentric coordinates)"));
+  if (face_and_weights.size() != 2) return syntax;
+  absl::StatusOr<std::uint64_t> face = ParseUint64(face_and_weights[0]);
+  const std::vector<absl::string_view> weights = absl::StrSplit(face_and_weights[1], ',');
+  if (!face.ok() || weights.size() != 3) return syntax;
+  std::array<double, 3> barycentric;
+  for (int k = 0; k < 3; ++k) {
+    absl::StatusOr<double> w = ParseDouble(weights[k]);
+    if (!w.ok()) return syntax;
+    barycentric[k] = *w;
+  }
+  if (*face > kInvalidIndex - 1) {
+    return absl::InvalidArgumentError(absl::StrCat("face ", *face, " is out of range"));
+  }
+  return SurfacePoint::InFace(static_cast<FaceId>(*face), barycentric);
+}
+
+void AddComputeFlags(ArgumentParser& parser, ComputeFlags& flags) {
+  parser.AddFlag(
+      "--source", "V", "source vertex index",
+      [&flags](absl::string_view text) {
+        absl::StatusOr<std::uint64_t> v = ParseUint64(text);
+        if (!v.ok()) return v.status();
+        flags.source_vertices.push_back(*v);
+        return absl::OkStatus();
+      },
+      /*required=*/false, /*repeatable=*/true);
+  parser.AddFlag(
+      "--source-point", "F:b0,b1,b2", "source inside face F with barycentric coordinates b0,b1,b2",
+      [&flags](absl::string_view text) {
+        absl::StatusOr<SurfacePoint> point = ParseFacePoint(text);
+        if (!point.ok()) return point.status();
+        flags.face_point_texts.emplace_back(text);
+        flags.face_points.push_back(*point);
+        return absl::OkStatus();
+      },
+      /*required=*/false, /*repeatable=*/true);
+  parser.AddString("--method", "fmm|open-boundary", "distance method", &flags.method_name,
+                   /*required=*/true);
+  parser.AddDouble("--lambda", "L",
+                   "open-boundary: weight of the reference field in the queue priority, in [0, 1] "
+                   "(default 0.5; ignored by fmm)",
+                   &flags.lambda);
+  parser.AddDouble("--max-distance", "D",
+                   "stop marching beyond this distance; farther vertices are 'inf' (default: no "
+                   "limit)",
+                   &flags.max_distance);
+  parser.AddString("--output", "FILE", "distance output (.txt, .csv, .npy or .ply)",
+                   &flags.output_path, /*required=*/true);
+  parser.AddString("--shadow-output", "FILE", "shadow mask output, one 0/1 per line",
+                   &flags.shadow_path);
+}
+
+absl::StatusOr<DistanceMethod> CheckComputeFlags(const ComputeFlags& flags) {
+  DistanceMethod method;
+  if (flags.method_name == "fmm") {
+    method = DistanceMethod::kFastMarching;
+  } else if (flags.method_name == "open-boundary") {
+    method = DistanceMethod::kOpenBoundary;
+  } else {
+    return absl::InvalidArgumentError(absl::StrCat("bad value for --method: '", flags.method_name,
+                                                   "' is not 'fmm' or 'open-boundary'"));
+  }
+  if (flags.source_vertices.empty() && flags.face_points.empty()) {
+    return absl::InvalidArgumentError(
+        "no source given: use --source V or --source-point F:b0,b1,b2");
+  }
+  if (!(flags.lambda >= 0 && flags.lambda <= 1)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("bad value for --lambda: ", flags.lambda, " is not in [0, 1]"));
+  }
+  if (!(flags.max_distance > 0)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("bad value for --max-distance: ", flags.max_distance, " is not positive"));
+  }
+  if (absl::StatusOr<FieldFormat> format = FieldFormatFromPath(flags.output_path); !format.ok()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("bad value for --output: ", format.status().message()));
+  }
+  return method;
+}
+
+std::string DescribeSources(const std::vector<std::uint64_t>& vertices,
+                            const std::vector<std::string>& face_points) {
+  constexpr std::size_t kListed = 8;
+  std::vector<std::string> parts;
+  for (std::uint64_t v : vertices) parts.push_back(absl::StrCat("vertex ", v));
+  for (const std::string& p : face_points) parts.push_back(absl::StrCat("face point ", p));
+  const std::size_t total = parts.size();
+  if (total > kListed) {
+    parts.resize(kListed);
+    parts.push_back(absl::StrCat("... ", total - kListed, " more"));
+  }
+  return absl::StrCat(total, " (", absl::StrJoin(parts, ", "), ")");
+}
+
+std::string FormatComputeSummary(const ComputeSummary& s, const ComputeFlags& flags) {
+  double max_finite = 0;
+  for (double d : s.distance) {
+    if (std::isfinite(d)) max_finite = std::max(max_finite, d);
+  }
+  std::string out;
+  if (s.method == DistanceMethod::kFastMarching) {
+    absl::StrAppend(&out, "method: fmm\n");
+  } else {
+    absl::StrAppendFormat(&out, "method: open-boundary (lambda %g)\n", s.lambda);
+  }
+  absl::StrAppendFormat(&out, "mesh: %s (%d vertices, %d faces)\n", s.mesh, s.num_vertices,
+                        s.num_faces);
+  absl::StrAppendFormat(&out, "sources: %s\n",
+                        DescribeSources(flags.source_vertices, flags.face_point_texts));
+  absl::StrAppend(&out, s.time_line, "\n");
+  absl::StrAppendFormat(&out, "max finite distance: %.9g\n", max_finite);
+  absl::StrAppendFormat(&out, "unreached: %d\n", s.unreached_count);
+  if (s.method == DistanceMethod::kFastMarching) {
+    absl::StrAppendFormat(&out, "shadow: %d vertices (boundary shadow of the fmm field)\n",
+                          s.shadow_count);
+  } else {
+    absl::StrAppendFormat(&out, "shadow: %d vertices, corrected: %d\n", s.shadow_count,
+                          s.corrected_count);
+  }
+  absl::StrAppendFormat(&out, "output: %s\n", flags.output_path);
+  if (!flags.shadow_path.empty()) {
+    absl::StrAppendFormat(&out, "shadow output: %s\n", flags.shadow_path);
+  }
+  return out;
+}
+
+}  // namespace geodesic::cli
