@@ -371,9 +371,38 @@ class UploadMeshReactor final : public grpc::ServerReadReactor<v1::MeshChunk> {
 };
 
 // ---------------------------------------------------------------------------------------------
+// A server-streaming reactor that sends chunk_ repeatedly and remembers how the call ended, for
+// its request log line.
+
+template <typename Chunk>
+class StreamingWriteReactor : public grpc::ServerWriteReactor<Chunk> {
+ protected:
+  // Sends chunk_; after the last one the call finishes with OK.
+  void WriteChunk(bool last) {
+    if (last) {
+      status_ = absl::OkStatus();
+      finished_ = true;
+      this->StartWriteAndFinish(&chunk_, grpc::WriteOptions(), grpc::Status::OK);
+    } else {
+      this->StartWrite(&chunk_);
+    }
+  }
+
+  void FinishWith(const absl::Status& status) {
+    status_ = status;
+    finished_ = true;
+    this->Finish(ToGrpcStatus(status));
+  }
+
+  Chunk chunk_;
+  bool finished_ = false;
+  absl::Status status_;
+};
+
+// ---------------------------------------------------------------------------------------------
 // ComputeDistance
 
-class ComputeDistanceReactor final : public grpc::ServerWriteReactor<v1::DistanceChunk> {
+class ComputeDistanceReactor final : public StreamingWriteReactor<v1::DistanceChunk> {
  public:
   ComputeDistanceReactor(State& state, grpc::CallbackServerContext* context,
                          const v1::DistanceRequest& request)
@@ -438,19 +467,7 @@ class ComputeDistanceReactor final : public grpc::ServerWriteReactor<v1::Distanc
   void WriteNext() {
     next_offset_ = FillDistanceChunk(*outcome_, request_.params, queue_ms_, next_offset_,
                                      request_.values_per_chunk, &chunk_);
-    if (next_offset_ == outcome_->distance().size()) {
-      status_ = absl::OkStatus();
-      finished_ = true;
-      StartWriteAndFinish(&chunk_, grpc::WriteOptions(), grpc::Status::OK);
-    } else {
-      StartWrite(&chunk_);
-    }
-  }
-
-  void FinishWith(const absl::Status& status) {
-    status_ = status;
-    finished_ = true;
-    Finish(ToGrpcStatus(status));
+    WriteChunk(next_offset_ == outcome_->distance().size());
   }
 
   State& state_;
@@ -464,16 +481,13 @@ class ComputeDistanceReactor final : public grpc::ServerWriteReactor<v1::Distanc
   std::optional<DistanceOutcome> outcome_;
   double queue_ms_ = 0;
   std::size_t next_offset_ = 0;
-  v1::DistanceChunk chunk_;
-  bool finished_ = false;
-  absl::Status status_;
 };
 
 // ---------------------------------------------------------------------------------------------
 // GetMeshGeometry: copying out of the immutable mesh is cheap, so it streams from gRPC's
 // threads without the worker pool.
 
-class MeshGeometryReactor final : public grpc::ServerWriteReactor<v1::MeshChunk> {
+class MeshGeometryReactor final : public StreamingWriteReactor<v1::MeshChunk> {
  public:
   MeshGeometryReactor(State& state, grpc::CallbackServerContext* context,
                       const v1::GetMeshInfoRequest& request)
@@ -537,19 +551,7 @@ class MeshGeometryReactor final : public grpc::ServerWriteReactor<v1::MeshChunk>
                   (end - next_face_) * sizeof(Triangle));
       next_face_ = end;
     }
-    if (next_vertex_ == mesh.num_vertices() && next_face_ == mesh.num_faces()) {
-      status_ = absl::OkStatus();
-      finished_ = true;
-      StartWriteAndFinish(&chunk_, grpc::WriteOptions(), grpc::Status::OK);
-    } else {
-      StartWrite(&chunk_);
-    }
-  }
-
-  void FinishWith(const absl::Status& status) {
-    status_ = status;
-    finished_ = true;
-    Finish(ToGrpcStatus(status));
+    WriteChunk(next_vertex_ == mesh.num_vertices() && next_face_ == mesh.num_faces());
   }
 
   State& state_;
@@ -557,12 +559,9 @@ class MeshGeometryReactor final : public grpc::ServerWriteReactor<v1::MeshChunk>
   const Clock::time_point start_ = Clock::now();
   std::string mesh_id_;
   std::shared_ptr<const CachedMesh> mesh_;
-  v1::MeshChunk chunk_;
   bool header_sent_ = false;
   std::size_t next_vertex_ = 0;
   std::size_t next_face_ = 0;
-  bool finished_ = false;
-  absl::Status status_;
 };
 
 // ---------------------------------------------------------------------------------------------
