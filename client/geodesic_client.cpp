@@ -3,13 +3,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cstring>
-#include <fstream>
-#include <iterator>
 #include <optional>
 #include <utility>
 
 #include "absl/strings/ascii.h"
 #include "absl/strings/str_cat.h"
+#include "core/file_bytes.h"
 #include "core/mesh_io.h"
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "grpcpp/grpcpp.h"
@@ -257,47 +256,44 @@ absl::StatusOr<v1::MeshInfo> GeodesicClient::UploadMeshFile(const std::string& p
     return absl::InvalidArgumentError(absl::StrCat("cannot tell the mesh format of \"", path,
                                                    "\" (expected .obj, .off, .ply or .stl)"));
   }
-  std::ifstream file(path, std::ios::binary);
-  if (!file) return absl::NotFoundError(absl::StrCat("cannot open mesh file \"", path, "\""));
-  std::string bytes((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
-  if (file.bad()) return absl::DataLossError(absl::StrCat("error reading \"", path, "\""));
-  return UploadMeshBytes(bytes, format, name, call);
+  absl::StatusOr<std::string> bytes = ReadFileBytes(path);
+  if (!bytes.ok()) return bytes.status();
+  return UploadMeshBytes(*bytes, format, name, call);
 }
 
-absl::StatusOr<v1::MeshInfo> GeodesicClient::GetMeshInfo(const std::string& mesh_id,
-                                                         const CallOptions& call) {
+template <typename Request, typename Response>
+absl::StatusOr<Response> GeodesicClient::Unary(grpc::Status (v1::GeodesicService::Stub::*method)(
+                                                   grpc::ClientContext*, const Request&, Response*),
+                                               const Request& request, const CallOptions& call,
+                                               const std::string& mesh_id) {
   grpc::ClientContext context;
   Prepare(&context, call, mesh_id);
   internal::CancellerScope canceller_scope(call.canceller, &context);
-  v1::GetMeshInfoRequest request;
-  request.set_mesh_id(mesh_id);
-  v1::MeshInfo info;
-  const grpc::Status status = stub_->GetMeshInfo(&context, request, &info);
-  if (!status.ok()) return FromGrpcStatus(status);
-  return info;
-}
-
-absl::StatusOr<v1::ListMeshesResponse> GeodesicClient::ListMeshes(const CallOptions& call) {
-  grpc::ClientContext context;
-  Prepare(&context, call);
-  internal::CancellerScope canceller_scope(call.canceller, &context);
-  v1::ListMeshesResponse response;
-  const grpc::Status status = stub_->ListMeshes(&context, v1::ListMeshesRequest(), &response);
+  Response response;
+  const grpc::Status status = (stub_.get()->*method)(&context, request, &response);
   if (!status.ok()) return FromGrpcStatus(status);
   return response;
 }
 
+absl::StatusOr<v1::MeshInfo> GeodesicClient::GetMeshInfo(const std::string& mesh_id,
+                                                         const CallOptions& call) {
+  v1::GetMeshInfoRequest request;
+  request.set_mesh_id(mesh_id);
+  return Unary(&v1::GeodesicService::Stub::GetMeshInfo, request, call, mesh_id);
+}
+
+absl::StatusOr<v1::ListMeshesResponse> GeodesicClient::ListMeshes(const CallOptions& call) {
+  return Unary(&v1::GeodesicService::Stub::ListMeshes, v1::ListMeshesRequest(), call);
+}
+
 absl::StatusOr<std::uint64_t> GeodesicClient::DeleteMesh(const std::string& mesh_id,
                                                          const CallOptions& call) {
-  grpc::ClientContext context;
-  Prepare(&context, call, mesh_id);
-  internal::CancellerScope canceller_scope(call.canceller, &context);
   v1::DeleteMeshRequest request;
   request.set_mesh_id(mesh_id);
-  v1::DeleteMeshResponse response;
-  const grpc::Status status = stub_->DeleteMesh(&context, request, &response);
-  if (!status.ok()) return FromGrpcStatus(status);
-  return response.freed_bytes();
+  absl::StatusOr<v1::DeleteMeshResponse> response =
+      Unary(&v1::GeodesicService::Stub::DeleteMesh, request, call, mesh_id);
+  if (!response.ok()) return response.status();
+  return response->freed_bytes();
 }
 
 absl::StatusOr<TriangleMesh> GeodesicClient::GetMeshGeometry(const std::string& mesh_id,

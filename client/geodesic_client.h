@@ -167,6 +167,12 @@ class GeodesicClient {
   // Sets the deadline, and the routing metadata when `mesh_id` is not empty.
   void Prepare(grpc::ClientContext* context, const CallOptions& call,
                const std::string& mesh_id = "") const;
+  // One unary call with the deadline, routing metadata and canceller of `call`.
+  template <typename Request, typename Response>
+  absl::StatusOr<Response> Unary(grpc::Status (v1::GeodesicService::Stub::*method)(
+                                     grpc::ClientContext*, const Request&, Response*),
+                                 const Request& request, const CallOptions& call,
+                                 const std::string& mesh_id = "");
   absl::StatusOr<v1::MeshInfo> Upload(const v1::MeshUploadHeader& header,
                                       std::span<const Vec3> positions,
                                       std::span<const Triangle> triangles, std::string_view bytes,
