@@ -693,22 +693,25 @@ class Harness {
     return summary;
   }
 
-  Table LambdaTable() const {
-    std::vector<std::string> names;
+  // Mean E_hole(open) per mesh and over all configurations, and the median ratio to E_hole(fmm),
+  // for each lambda of the sweep; NAN where no configuration ran.
+  struct LambdaStats {
+    std::vector<std::string> meshes;
+    std::vector<std::vector<double>> mesh_mean;  // [lambda][mesh]
+    std::vector<double> all_mean, median_ratio;  // [lambda]
+  };
+  LambdaStats SweepStats() const {
+    LambdaStats stats;
     for (const Row& r : rows_) {
-      if (std::find(names.begin(), names.end(), r.mesh) == names.end()) names.push_back(r.mesh);
+      if (std::find(stats.meshes.begin(), stats.meshes.end(), r.mesh) == stats.meshes.end()) {
+        stats.meshes.push_back(r.mesh);
+      }
     }
-    std::vector<std::string> header = {"lambda"};
-    for (const std::string& n : names) header.push_back(n + " E_hole %");
-    header.push_back("all: mean E_hole %");
-    header.push_back("all: median ratio");
-    Table table(header);
     for (std::size_t l = 0; l < o_.lambda_sweep.size(); ++l) {
-      std::vector<std::string> cells = {absl::StrFormat("%.2f", o_.lambda_sweep[l])};
       double total = 0;
       std::size_t count = 0;
-      std::vector<double> ratios;
-      for (const std::string& n : names) {
+      std::vector<double> ratios, means;
+      for (const std::string& n : stats.meshes) {
         double sum = 0;
         std::size_t k = 0;
         for (const Row& r : rows_) {
@@ -717,12 +720,30 @@ class Harness {
           ++k;
           ratios.push_back(r.e_hole_fmm > 0 ? r.sweep[l] / r.e_hole_fmm : NAN);
         }
-        cells.push_back(k > 0 ? PercentSignificant(sum / static_cast<double>(k)) : "-");
+        means.push_back(k > 0 ? sum / static_cast<double>(k) : NAN);
         total += sum;
         count += k;
       }
-      cells.push_back(count > 0 ? PercentSignificant(total / static_cast<double>(count)) : "-");
-      cells.push_back(Fixed(Median(ratios), 3));
+      stats.mesh_mean.push_back(std::move(means));
+      stats.all_mean.push_back(count > 0 ? total / static_cast<double>(count) : NAN);
+      stats.median_ratio.push_back(Median(ratios));
+    }
+    return stats;
+  }
+
+  Table LambdaTable() const {
+    const LambdaStats stats = SweepStats();
+    std::vector<std::string> header = {"lambda"};
+    for (const std::string& n : stats.meshes) header.push_back(n + " E_hole %");
+    header.push_back("all: mean E_hole %");
+    header.push_back("all: median ratio");
+    Table table(header);
+    auto percent = [](double mean) { return std::isnan(mean) ? "-" : PercentSignificant(mean); };
+    for (std::size_t l = 0; l < o_.lambda_sweep.size(); ++l) {
+      std::vector<std::string> cells = {absl::StrFormat("%.2f", o_.lambda_sweep[l])};
+      for (double mean : stats.mesh_mean[l]) cells.push_back(percent(mean));
+      cells.push_back(percent(stats.all_mean[l]));
+      cells.push_back(Fixed(stats.median_ratio[l], 3));
       table.AddRow(std::move(cells));
     }
     return table;
@@ -747,29 +768,13 @@ class Harness {
   }
 
   bool WriteLambdaCsv() const {
-    std::vector<std::string> names;
-    for (const Row& r : rows_) {
-      if (std::find(names.begin(), names.end(), r.mesh) == names.end()) names.push_back(r.mesh);
-    }
+    const LambdaStats stats = SweepStats();
     std::ofstream out(o_.lambda_csv_path);
-    out << "lambda," << absl::StrJoin(names, ",") << ",all\n";
+    out << "lambda," << absl::StrJoin(stats.meshes, ",") << ",all\n";
     for (std::size_t l = 0; l < o_.lambda_sweep.size(); ++l) {
       out << absl::StrFormat("%.4f", o_.lambda_sweep[l]);
-      double total = 0;
-      std::size_t count = 0;
-      for (const std::string& n : names) {
-        double sum = 0;
-        std::size_t k = 0;
-        for (const Row& r : rows_) {
-          if (r.mesh != n || !r.error.empty() || l >= r.sweep.size()) continue;
-          sum += r.sweep[l];
-          ++k;
-        }
-        out << absl::StrFormat(",%.9g", k > 0 ? 100 * sum / static_cast<double>(k) : NAN);
-        total += sum;
-        count += k;
-      }
-      out << absl::StrFormat(",%.9g\n", count > 0 ? 100 * total / static_cast<double>(count) : NAN);
+      for (double mean : stats.mesh_mean[l]) out << absl::StrFormat(",%.9g", 100 * mean);
+      out << absl::StrFormat(",%.9g\n", 100 * stats.all_mean[l]);
     }
     return static_cast<bool>(out);
   }
