@@ -903,11 +903,13 @@ void AppendLittleEndian(std::string& out, T value) {
   out.append(reinterpret_cast<const char*>(bytes), sizeof(T));
 }
 
-std::string EncodeObj(const TriangleMesh& mesh) {
-  std::string out;
-  out.reserve(40 * mesh.num_vertices() + 24 * mesh.num_faces());
+// The text formats' element lines: "PREFIX x y z" and "PREFIX i j k" with indices from
+// `first_index` (OBJ counts from 1, OFF from 0).
+void AppendTextElements(std::string& out, const TriangleMesh& mesh, std::string_view vertex_prefix,
+                        std::string_view face_prefix, std::uint64_t first_index) {
+  out.reserve(out.size() + 40 * mesh.num_vertices() + 24 * mesh.num_faces());
   for (const Vec3& p : mesh.positions()) {
-    out += "v ";
+    out += vertex_prefix;
     AppendNumber(out, p.x);
     out += ' ';
     AppendNumber(out, p.y);
@@ -916,35 +918,24 @@ std::string EncodeObj(const TriangleMesh& mesh) {
     out += '\n';
   }
   for (const Triangle& t : mesh.triangles()) {
-    out += 'f';
+    out += face_prefix;
     for (VertexId v : t) {
       out += ' ';
-      AppendNumber(out, std::uint64_t{v} + 1);
+      AppendNumber(out, std::uint64_t{v} + first_index);
     }
     out += '\n';
   }
+}
+
+std::string EncodeObj(const TriangleMesh& mesh) {
+  std::string out;
+  AppendTextElements(out, mesh, "v ", "f", 1);
   return out;
 }
 
 std::string EncodeOff(const TriangleMesh& mesh) {
   std::string out = absl::StrFormat("OFF\n%d %d 0\n", mesh.num_vertices(), mesh.num_faces());
-  out.reserve(40 * mesh.num_vertices() + 24 * mesh.num_faces());
-  for (const Vec3& p : mesh.positions()) {
-    AppendNumber(out, p.x);
-    out += ' ';
-    AppendNumber(out, p.y);
-    out += ' ';
-    AppendNumber(out, p.z);
-    out += '\n';
-  }
-  for (const Triangle& t : mesh.triangles()) {
-    out += '3';
-    for (VertexId v : t) {
-      out += ' ';
-      AppendNumber(out, std::uint64_t{v});
-    }
-    out += '\n';
-  }
+  AppendTextElements(out, mesh, "", "3", 0);
   return out;
 }
 
