@@ -43,6 +43,9 @@ if(GEODESIC_BUILD_SERVICE)
                     LIBS geodesic::server geodesic::client)
   geodesic_add_test(service_scale_test service_scale_test.cpp
                     LIBS geodesic::server geodesic::client)
+  # docs/reliability.md, "Bad input": one test per row of the table.
+  geodesic_add_test(service_bad_input_test service_bad_input_test.cpp
+                    LIBS geodesic::server geodesic::client)
   # The executables end to end: remote CLI commands, identical files, SIGTERM drain.
   add_test(NAME service_cli_test
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/service_cli_test.sh $<TARGET_FILE:geodesic>
