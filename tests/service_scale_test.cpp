@@ -1,9 +1,11 @@
 // The service at scale: a mesh of more than a million vertices uploads and streams back, eight
-// concurrent clients get correct results, and cancelled or timed-out queries stop promptly.
+// concurrent clients x 200 mixed queries get correct results, and cancelled or timed-out
+// queries stop promptly.
 #include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <memory>
+#include <random>
 #include <string>
 #include <thread>
 #include <vector>
@@ -61,58 +63,107 @@ TEST(ServiceScaleTest, AMillionVertexMeshUploadsAndStreamsBack) {
   EXPECT_TRUE(BitwiseEqual(remote->distance, LocalCompute(*local, request).distance));
 }
 
-TEST(ServiceScaleTest, EightConcurrentClientsGetCorrectResults) {
+// A random query on `mesh`: either method, lambda in [0, 1], one to four sources that are
+// vertices or face points. A third of the queries reuse one of a few fixed source sets, so
+// reference fields are served from the cache as well as computed.
+RemoteDistanceRequest RandomRequest(const std::string& mesh_id, const TriangleMesh& mesh,
+                                    std::mt19937& rng) {
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  RemoteDistanceRequest request;
+  request.mesh_id = mesh_id;
+  request.method = unit(rng) < 0.5 ? DistanceMethod::kFastMarching : DistanceMethod::kOpenBoundary;
+  request.lambda = unit(rng);
+  if (unit(rng) < 1.0 / 3) {
+    const int set = static_cast<int>(rng() % 5);
+    request.sources = {SurfacePoint::AtVertex(static_cast<VertexId>(set * 97)),
+                       SurfacePoint::InFace(static_cast<FaceId>(set * 131), {0.2, 0.3, 0.5})};
+    return request;
+  }
+  const int num_sources = 1 + static_cast<int>(rng() % 4);
+  for (int k = 0; k < num_sources; ++k) {
+    if (unit(rng) < 0.5) {
+      request.sources.push_back(
+          SurfacePoint::AtVertex(static_cast<VertexId>(rng() % mesh.num_vertices())));
+    } else {
+      const double b0 = unit(rng);
+      const double b1 = unit(rng) * (1 - b0);
+      request.sources.push_back(SurfacePoint::InFace(static_cast<FaceId>(rng() % mesh.num_faces()),
+                                                     {b0, b1, 1 - b0 - b1}));
+    }
+  }
+  return request;
+}
+
+// 8 clients x 200 random queries (ComputeDistance, and every tenth a BatchCompute of three) on
+// a small mesh with holes: no errors, and every field equals the local computation bit for bit.
+TEST(ServiceScaleTest, EightClientsTimesTwoHundredMixedQueriesAreAllCorrect) {
   ServerOptions options;
   options.workers = 2;
   std::unique_ptr<GeodesicServer> server = StartTestServer(options);
   ASSERT_NE(server, nullptr);
-  std::shared_ptr<const PreparedMesh> local = PreparedMesh::Create(MakeHoledGrid(100));
+  std::shared_ptr<const PreparedMesh> local = PreparedMesh::Create(MakeHoledGrid(40));
   std::string mesh_id;
   {
     absl::StatusOr<v1::MeshInfo> info = ConnectTo(*server)->UploadMesh(local->mesh());
     ASSERT_TRUE(info.ok()) << info.status();
+    ASSERT_EQ(info->boundary_loops_size(), 3);
     mesh_id = info->mesh_id();
   }
 
   constexpr int kClients = 8;
-  constexpr int kRequestsPerClient = 4;
-  std::vector<RemoteDistanceRequest> requests;
-  std::vector<std::vector<double>> expected;
-  for (int i = 0; i < kClients * kRequestsPerClient; ++i) {
-    RemoteDistanceRequest request;
-    request.mesh_id = mesh_id;
-    request.method = i % 3 == 0 ? DistanceMethod::kFastMarching : DistanceMethod::kOpenBoundary;
-    request.lambda = 0.2 * (i % 5);
-    // A few sources repeat across clients, so some requests share cached reference fields.
-    request.sources = {SurfacePoint::AtVertex(static_cast<VertexId>((i % 11) * 731 % 9000))};
-    requests.push_back(request);
-    expected.push_back(LocalCompute(*local, request).distance);
-  }
-
-  std::atomic<int> correct{0};
+  constexpr int kQueriesPerClient = 200;
+  constexpr int kBatchSize = 3;
+  std::atomic<int> correct{0};  // fields equal to the local ones
+  std::atomic<std::uint64_t> computations{0};
   std::vector<std::string> failures(kClients);
+  const Clock::time_point start = Clock::now();
   std::vector<std::thread> threads;
   for (int c = 0; c < kClients; ++c) {
     threads.emplace_back([&, c] {
+      std::mt19937 rng(1000 + c);
       std::unique_ptr<GeodesicClient> client = ConnectTo(*server);  // its own channel
-      for (int k = 0; k < kRequestsPerClient; ++k) {
-        const int i = c * kRequestsPerClient + k;
-        absl::StatusOr<RemoteDistanceResult> result = client->ComputeDistance(requests[i]);
+      const auto check = [&](int q, const absl::StatusOr<RemoteDistanceResult>& result,
+                             const RemoteDistanceRequest& request) {
         if (!result.ok()) {
-          failures[c] += std::string(result.status().message()) + "; ";
-        } else if (!BitwiseEqual(result->distance, expected[i])) {
-          failures[c] += "request " + std::to_string(i) + " differs; ";
+          failures[c] += "query " + std::to_string(q) + ": " + result.status().ToString() + "; ";
+        } else if (!BitwiseEqual(result->distance, LocalCompute(*local, request).distance)) {
+          failures[c] += "query " + std::to_string(q) + " differs; ";
         } else {
           ++correct;
+        }
+      };
+      for (int q = 0; q < kQueriesPerClient; ++q) {
+        if (q % 10 == 9) {
+          std::vector<RemoteDistanceRequest> batch;
+          for (int k = 0; k < kBatchSize; ++k) {
+            batch.push_back(RandomRequest(mesh_id, local->mesh(), rng));
+          }
+          auto results = client->BatchCompute(batch);
+          computations += kBatchSize;
+          if (!results.ok()) {
+            failures[c] += "batch " + std::to_string(q) + ": " + results.status().ToString();
+            continue;
+          }
+          for (int k = 0; k < kBatchSize; ++k) check(q, (*results)[k], batch[k]);
+        } else {
+          const RemoteDistanceRequest request = RandomRequest(mesh_id, local->mesh(), rng);
+          check(q, client->ComputeDistance(request), request);
+          ++computations;
         }
       }
     });
   }
   for (std::thread& t : threads) t.join();
+  std::printf("%d queries from %d clients in %.2f s\n", kClients * kQueriesPerClient, kClients,
+              SecondsSince(start));
   for (int c = 0; c < kClients; ++c) EXPECT_EQ(failures[c], "") << "client " << c;
-  EXPECT_EQ(correct.load(), kClients * kRequestsPerClient);
-  EXPECT_EQ(server->stats().computes, static_cast<std::uint64_t>(kClients * kRequestsPerClient));
+  // Every field correct: 180 single queries and 20 batches of three per client.
+  constexpr int kFields = kClients * (kQueriesPerClient / 10 * (9 + kBatchSize));
+  EXPECT_EQ(computations.load(), static_cast<std::uint64_t>(kFields));
+  EXPECT_EQ(correct.load(), kFields);
+  EXPECT_EQ(server->stats().computes, computations.load());
   EXPECT_GT(server->stats().reference_cache.hits, 0u);
+  EXPECT_EQ(server->tasks_in_flight(), 0u);
 }
 
 // A query on a large mesh is stopped by the client (cancel) and by its deadline; the worker
