@@ -1,6 +1,8 @@
 // The service at scale: a mesh of more than a million vertices uploads and streams back, eight
 // concurrent clients x 200 mixed queries get correct results, and cancelled or timed-out
 // queries stop promptly.
+#include <malloc.h>
+
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -190,6 +192,12 @@ class ServiceStopTest : public ::testing::Test {
     ASSERT_GT(full_ms_, 200) << "the mesh is too small to observe a prompt stop";
   }
 
+  // Bytes the process holds from malloc (every arena, mmapped chunks included).
+  static std::size_t HeapBytesInUse() {
+    const struct mallinfo2 info = mallinfo2();
+    return info.uordblks + info.hblkhd;
+  }
+
   // Milliseconds from `since` until no task is queued or running on the workers.
   double MillisecondsUntilIdle(Clock::time_point since) {
     while (server_->tasks_in_flight() != 0) {
@@ -204,25 +212,48 @@ class ServiceStopTest : public ::testing::Test {
   double full_ms_ = 0;
 };
 
-TEST_F(ServiceStopTest, ACancelledQueryStopsPromptly) {
-  request_.sources = {SurfacePoint::AtVertex(1)};
-  client::CallCanceller canceller;
-  client::CallOptions call;
-  call.canceller = &canceller;
-  Clock::time_point cancelled_at;
-  std::thread cancel_soon([&] {
-    while (server_->tasks_in_flight() == 0) std::this_thread::yield();
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));  // well into the march
-    cancelled_at = Clock::now();
-    canceller.Cancel();
-  });
-  const absl::Status status = client_->ComputeDistance(request_, call).status();
-  cancel_soon.join();
-  EXPECT_EQ(status.code(), absl::StatusCode::kCancelled) << status;
-  const double stop_ms = MillisecondsUntilIdle(cancelled_at);
-  std::printf("worker free %.1f ms after the cancel (full run %.0f ms)\n", stop_ms, full_ms_);
-  EXPECT_LT(stop_ms, full_ms_ / 4);
-  EXPECT_EQ(server_->stats().reference_cache.entries, 1u);  // nothing partial was cached
+// Cancelled at several points of the march (early in the reference FMM, and later in the
+// open-boundary re-march), the worker is idle within 50 ms of the cancel, and the heap bytes the
+// march allocated are freed: the process's heap returns to its level before the query, up to
+// what the reference cache legitimately kept (a reference field completed before the cancel).
+TEST_F(ServiceStopTest, ACancelledQueryStopsWithin50msAndFreesItsWorkspace) {
+  constexpr double kStopBoundMs = 50;
+  VertexId source = 10;
+  for (double fraction : {0.01, 0.3, 0.5, 0.7}) {
+    SCOPED_TRACE(::testing::Message() << "cancel at " << fraction << " of the full run");
+    request_.sources = {SurfacePoint::AtVertex(source++)};  // not in the reference cache
+    const std::size_t heap_before = HeapBytesInUse();
+    const std::size_t reference_bytes_before = server_->stats().reference_cache.bytes_used;
+    client::CallCanceller canceller;
+    client::CallOptions call;
+    call.canceller = &canceller;
+    Clock::time_point cancelled_at;
+    std::size_t heap_at_cancel = 0;
+    std::thread cancel_later([&] {
+      while (server_->tasks_in_flight() == 0) std::this_thread::yield();
+      std::this_thread::sleep_for(
+          std::chrono::microseconds(static_cast<int>(1000 * fraction * full_ms_)));
+      heap_at_cancel = HeapBytesInUse();
+      cancelled_at = Clock::now();
+      canceller.Cancel();
+    });
+    const absl::Status status = client_->ComputeDistance(request_, call).status();
+    cancel_later.join();
+    EXPECT_EQ(status.code(), absl::StatusCode::kCancelled) << status;
+    const double stop_ms = MillisecondsUntilIdle(cancelled_at);
+    const std::size_t reference_kept =
+        server_->stats().reference_cache.bytes_used - reference_bytes_before;
+    const std::ptrdiff_t heap_left = static_cast<std::ptrdiff_t>(HeapBytesInUse()) -
+                                     static_cast<std::ptrdiff_t>(heap_before + reference_kept);
+    std::printf(
+        "cancel at %.0f%%: worker free %.1f ms after the cancel (full run %.0f ms); heap +%.1f MB "
+        "at the cancel, %+.2f MB left after it (reference cache kept %.1f MB)\n",
+        100 * fraction, stop_ms, full_ms_, (heap_at_cancel - heap_before) / 1e6, heap_left / 1e6,
+        reference_kept / 1e6);
+    EXPECT_LT(stop_ms, kStopBoundMs);
+    EXPECT_GT(heap_at_cancel, heap_before + (std::size_t{4} << 20)) << "the march's workspace";
+    EXPECT_LT(heap_left, std::ptrdiff_t{1} << 20) << "the march's workspace was not freed";
+  }
 }
 
 TEST_F(ServiceStopTest, AnExpiredDeadlineStopsTheQuery) {
@@ -235,7 +266,7 @@ TEST_F(ServiceStopTest, AnExpiredDeadlineStopsTheQuery) {
   const double idle_ms = MillisecondsUntilIdle(start);
   std::printf("worker free %.1f ms after the call started, deadline 30 ms (full run %.0f ms)\n",
               idle_ms, full_ms_);
-  EXPECT_LT(idle_ms, 30 + full_ms_ / 4);
+  EXPECT_LT(idle_ms, 30 + 50);
 }
 
 }  // namespace
