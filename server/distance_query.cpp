@@ -57,6 +57,7 @@ std::span<const std::uint8_t> DistanceOutcome::shadow() const {
 }
 
 absl::StatusOr<DistanceOutcome> RunDistanceQuery(const CachedMesh& mesh,
+                                                 const MeshCache& mesh_cache,
                                                  ReferenceFieldCache& reference_cache,
                                                  const DistanceParams& params,
                                                  const CancelCallback& cancel) {
@@ -82,6 +83,10 @@ absl::StatusOr<DistanceOutcome> RunDistanceQuery(const CachedMesh& mesh,
     if (!field.ok()) return field.status();
     outcome.reference = std::make_shared<const DistanceField>(*std::move(field));
     reference_cache.Insert(key, outcome.reference);
+    // DeleteMesh (and eviction) erase the mesh, then its fields. Checking after the insert
+    // covers every interleaving: either the erase of the fields comes later and removes this
+    // one, or the mesh is already gone here and this query removes it.
+    if (!mesh_cache.Contains(mesh.id)) reference_cache.EraseMesh(mesh.id);
   }
 
   if (params.method == DistanceMethod::kFastMarching) {

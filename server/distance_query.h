@@ -60,8 +60,11 @@ struct DistanceOutcome {
   bool keep_shadow = false;
 };
 
-// Runs the query. `cancel` is polled by the marches (see core/cancellation.h).
+// Runs the query. `cancel` is polled by the marches (see core/cancellation.h). A reference field
+// it computes goes into `reference_cache` only while `mesh_cache` still holds the mesh, so a
+// query that outlives a DeleteMesh or an eviction leaves no field of the gone mesh behind.
 absl::StatusOr<DistanceOutcome> RunDistanceQuery(const CachedMesh& mesh,
+                                                 const MeshCache& mesh_cache,
                                                  ReferenceFieldCache& reference_cache,
                                                  const DistanceParams& params,
                                                  const CancelCallback& cancel);

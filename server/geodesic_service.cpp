@@ -455,8 +455,9 @@ class ComputeDistanceReactor final : public StreamingWriteReactor<v1::DistanceCh
     queue_ms_ = MillisecondsSince(start_);
     if (cancellation_.ShouldStop()) return FinishWith(cancellation_.StopStatus());
     state_.computes.fetch_add(1, std::memory_order_relaxed);
-    absl::StatusOr<DistanceOutcome> outcome = RunDistanceQuery(
-        *request_.mesh, state_.references, request_.params, cancellation_.AsCallback());
+    absl::StatusOr<DistanceOutcome> outcome =
+        RunDistanceQuery(*request_.mesh, state_.meshes, state_.references, request_.params,
+                         cancellation_.AsCallback());
     // The outcome owns (or shares) its values; the mesh is no longer needed and may be evicted.
     request_.mesh.reset();
     if (!outcome.ok()) return FinishWith(cancellation_.Translate(outcome.status()));
@@ -650,8 +651,9 @@ class BatchComputeReactor final : public grpc::ServerWriteReactor<v1::BatchCompu
       item.status = cancellation_.StopStatus();
     } else {
       state_.computes.fetch_add(1, std::memory_order_relaxed);
-      absl::StatusOr<DistanceOutcome> outcome = RunDistanceQuery(
-          *item.request.mesh, state_.references, item.request.params, cancellation_.AsCallback());
+      absl::StatusOr<DistanceOutcome> outcome =
+          RunDistanceQuery(*item.request.mesh, state_.meshes, state_.references,
+                           item.request.params, cancellation_.AsCallback());
       item.request.mesh.reset();
       if (outcome.ok()) {
         item.outcome = *std::move(outcome);

@@ -71,6 +71,11 @@ std::shared_ptr<const CachedMesh> MeshCache::Find(const std::string& id) {
   return *it->second;
 }
 
+bool MeshCache::Contains(const std::string& id) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return index_.contains(id);
+}
+
 std::optional<std::size_t> MeshCache::Erase(const std::string& id) {
   std::lock_guard<std::mutex> lock(mutex_);
   auto it = index_.find(id);

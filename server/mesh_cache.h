@@ -46,6 +46,8 @@ class MeshCache {
 
   // The entry, marked most recently used; nullptr when absent.
   std::shared_ptr<const CachedMesh> Find(const std::string& id);
+  // Whether the id is stored, without touching its recency.
+  bool Contains(const std::string& id) const;
   // Removes the entry; requests holding it finish normally. Returns the bytes it accounted for,
   // or nullopt when absent.
   std::optional<std::size_t> Erase(const std::string& id);

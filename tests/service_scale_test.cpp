@@ -269,5 +269,46 @@ TEST_F(ServiceStopTest, AnExpiredDeadlineStopsTheQuery) {
   EXPECT_LT(idle_ms, 30 + 50);
 }
 
+// A mesh deleted while a query on it runs: the query completes with the correct field, the mesh
+// is gone for every later call, the cache stops counting its bytes at once, and its memory is
+// released when the query ends (nothing, not even a reference field, keeps it alive).
+TEST_F(ServiceStopTest, DeletingAMeshDuringAQueryLetsTheQueryFinishThenFreesTheMesh) {
+  std::shared_ptr<const PreparedMesh> local = PreparedMesh::Create(MakeHoledGrid(700));
+  request_.method = DistanceMethod::kFastMarching;
+  request_.sources = {SurfacePoint::AtVertex(20)};  // not in the reference cache
+  const std::vector<double> expected = LocalCompute(*local, request_).distance;
+  const std::size_t mesh_bytes = server_->stats().mesh_cache_bytes;
+  ASSERT_GT(mesh_bytes, std::size_t{50} << 20);
+  const std::size_t heap_before = HeapBytesInUse();
+
+  absl::StatusOr<RemoteDistanceResult> result;
+  std::thread query([&] { result = client_->ComputeDistance(request_); });
+  while (server_->tasks_in_flight() == 0) std::this_thread::yield();
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));  // well into the march
+  ASSERT_EQ(server_->tasks_in_flight(), 1u) << "the query ended before the delete";
+  absl::StatusOr<std::uint64_t> freed = client_->DeleteMesh(request_.mesh_id);
+  ASSERT_TRUE(freed.ok()) << freed.status();
+  EXPECT_EQ(*freed, mesh_bytes);
+  EXPECT_EQ(server_->stats().mesh_cache_bytes, 0u);
+  EXPECT_EQ(client_->GetMeshInfo(request_.mesh_id).status().code(), absl::StatusCode::kNotFound);
+  RemoteDistanceRequest another = request_;
+  another.sources = {SurfacePoint::AtVertex(21)};
+  EXPECT_EQ(client_->ComputeDistance(another).status().code(), absl::StatusCode::kNotFound);
+  const bool still_running = server_->tasks_in_flight() == 1;
+  query.join();
+
+  ASSERT_TRUE(result.ok()) << result.status();
+  EXPECT_TRUE(still_running) << "the query ended before the NOT_FOUND checks";
+  EXPECT_TRUE(BitwiseEqual(result->distance, expected));
+  result = absl::UnknownError("released");  // drop the received field
+  MillisecondsUntilIdle(Clock::now());
+  EXPECT_EQ(server_->stats().reference_cache.entries, 0u)
+      << "a field of the deleted mesh is cached";
+  const std::size_t heap_after = HeapBytesInUse();
+  std::printf("mesh %.1f MB; heap %.1f MB before the query, %.1f MB after it ended\n",
+              mesh_bytes / 1e6, heap_before / 1e6, heap_after / 1e6);
+  EXPECT_LT(heap_after + mesh_bytes * 9 / 10, heap_before) << "the mesh's memory was not released";
+}
+
 }  // namespace
 }  // namespace geodesic::service
