@@ -46,6 +46,13 @@ if(GEODESIC_BUILD_SERVICE)
   # docs/reliability.md, "Bad input": one test per row of the table.
   geodesic_add_test(service_bad_input_test service_bad_input_test.cpp
                     LIBS geodesic::server geodesic::client)
+  # docs/reliability.md, "Load and faults": the geodesic-server executable as a child process
+  # (resident memory under small budgets, SIGTERM under load).
+  geodesic_add_test(service_process_test service_process_test.cpp
+                    LIBS geodesic::server geodesic::client)
+  target_compile_definitions(service_process_test
+                             PRIVATE GEODESIC_SERVER="$<TARGET_FILE:geodesic-server>")
+  add_dependencies(service_process_test geodesic-server)
   # The executables end to end: remote CLI commands, identical files, SIGTERM drain.
   add_test(NAME service_cli_test
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/service_cli_test.sh $<TARGET_FILE:geodesic>

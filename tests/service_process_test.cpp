@@ -1,0 +1,296 @@
+// The geodesic-server executable as a separate process (fork/exec), for what only a real process
+// shows: its resident memory under small cache budgets, and SIGTERM while clients are running
+// queries.
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/types.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "client/geodesic_client.h"
+#include "core/prepared_mesh.h"
+#include "gtest/gtest.h"
+#include "tests/analytic_meshes.h"
+#include "tests/service_test_fixture.h"
+
+namespace geodesic::service {
+namespace {
+
+using client::GeodesicClient;
+using client::RemoteDistanceRequest;
+using client::RemoteDistanceResult;
+using test_support::BitwiseEqual;
+using test_support::LocalCompute;
+using test_support::MakeHoledGrid;
+using Clock = std::chrono::steady_clock;
+
+std::string ReadFile(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+// geodesic-server started with `args` (plus --listen 127.0.0.1:0), its stderr in a file.
+class ServerProcess {
+ public:
+  static std::unique_ptr<ServerProcess> Start(const std::vector<std::string>& args) {
+    auto process = std::unique_ptr<ServerProcess>(new ServerProcess);
+    process->log_path_ =
+        absl::StrCat(::testing::TempDir(), "/geodesic_server_", getpid(), "_", next_id_++, ".log");
+    std::vector<std::string> argv_strings = {GEODESIC_SERVER, "--listen", "127.0.0.1:0"};
+    argv_strings.insert(argv_strings.end(), args.begin(), args.end());
+    std::vector<char*> argv;
+    for (std::string& s : argv_strings) argv.push_back(s.data());
+    argv.push_back(nullptr);
+    const pid_t pid = fork();
+    if (pid == 0) {
+      // Only async-signal-safe calls between fork and exec.
+      const int log = open(process->log_path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      if (log >= 0) dup2(log, STDERR_FILENO);
+      execv(argv[0], argv.data());
+      _exit(127);
+    }
+    process->pid_ = pid;
+    const std::string marker = "event=listening address=";
+    for (int i = 0; i < 400; ++i) {
+      const std::string log = process->Log();
+      if (const std::size_t at = log.find(marker); at != std::string::npos) {
+        const std::size_t begin = at + marker.size();
+        process->address_ = log.substr(begin, log.find_first_of(" \n", begin) - begin);
+        return process;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(25));
+    }
+    ADD_FAILURE() << "geodesic-server did not report its address; log:\n" << process->Log();
+    return nullptr;
+  }
+
+  ~ServerProcess() {
+    if (pid_ > 0) {
+      kill(pid_, SIGKILL);
+      waitpid(pid_, nullptr, 0);
+    }
+  }
+
+  const std::string& address() const { return address_; }
+  std::string Log() const { return ReadFile(log_path_); }
+
+  // A field of /proc/PID/status in bytes ("VmRSS", "VmHWM").
+  std::size_t StatusBytes(const std::string& field) const {
+    std::ifstream status(absl::StrCat("/proc/", pid_, "/status"));
+    std::string line;
+    while (std::getline(status, line)) {
+      if (line.rfind(field + ":", 0) == 0) {
+        return std::stoull(line.substr(field.size() + 1)) * 1024;  // reported in kB
+      }
+    }
+    ADD_FAILURE() << "no " << field << " in /proc/" << pid_ << "/status";
+    return 0;
+  }
+
+  void Signal(int signal_number) { kill(pid_, signal_number); }
+
+  // Waits up to `timeout` for the process to exit; its exit status, or -1 when it did not exit
+  // normally in time.
+  int WaitForExit(std::chrono::milliseconds timeout) {
+    const Clock::time_point end = Clock::now() + timeout;
+    while (Clock::now() < end) {
+      int status = 0;
+      if (waitpid(pid_, &status, WNOHANG) == pid_) {
+        pid_ = 0;
+        return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    return -1;
+  }
+
+ private:
+  ServerProcess() = default;
+  static inline int next_id_ = 0;
+  pid_t pid_ = 0;
+  std::string log_path_;
+  std::string address_;
+};
+
+double MiB(std::size_t bytes) { return bytes / 1048576.0; }
+
+// The holed grid moved by `shift` along z: the same size, a different content id.
+TriangleMesh ShiftedHoledGrid(int n, double shift) {
+  const TriangleMesh base = MakeHoledGrid(n);
+  std::vector<Vec3> positions(base.positions().begin(), base.positions().end());
+  for (Vec3& p : positions) p.z += shift;
+  absl::StatusOr<TriangleMesh> mesh =
+      TriangleMesh::Create(std::move(positions),
+                           std::vector<Triangle>(base.triangles().begin(), base.triangles().end()));
+  EXPECT_TRUE(mesh.ok()) << mesh.status();
+  return *std::move(mesh);
+}
+
+// Meshes uploaded well past the mesh cache budget and queries well past the reference cache
+// budget: the server's resident memory stays under the budgets plus a stated allowance over the
+// idle server, and the cache evicts (only what fits is listed; early meshes are NOT_FOUND).
+TEST(ServiceProcessTest, ResidentMemoryStaysUnderTheCacheBudgets) {
+  constexpr std::size_t kCacheBytes = 24 << 20;
+  constexpr std::size_t kReferenceCacheBytes = 8 << 20;
+  constexpr int kMeshes = 16;
+  constexpr int kGridSize = 150;  // ~21K vertices, ~4 MB per prepared mesh
+  std::unique_ptr<ServerProcess> server = ServerProcess::Start(
+      {"--workers", "2", "--quiet", "--cache-bytes", std::to_string(kCacheBytes),
+       "--reference-cache-bytes", std::to_string(kReferenceCacheBytes)});
+  ASSERT_NE(server, nullptr);
+  std::unique_ptr<GeodesicClient> client = GeodesicClient::Connect(server->address());
+  ASSERT_TRUE(client->CheckHealth().ok());
+  const std::size_t idle_rss = server->StatusBytes("VmRSS");
+
+  std::vector<std::string> ids;
+  std::size_t mesh_bytes = 0;
+  std::size_t max_rss = idle_rss;
+  for (int i = 0; i < kMeshes; ++i) {
+    absl::StatusOr<v1::MeshInfo> info = client->UploadMesh(ShiftedHoledGrid(kGridSize, i));
+    ASSERT_TRUE(info.ok()) << "mesh " << i << ": " << info.status();
+    ids.push_back(info->mesh_id());
+    mesh_bytes = std::max<std::size_t>(mesh_bytes, info->memory_bytes());
+    // Queries on the newest mesh, each a new reference field (~0.2 MB) for the reference cache.
+    for (VertexId source = 0; source < 8; ++source) {
+      RemoteDistanceRequest request;
+      request.mesh_id = info->mesh_id();
+      request.method = source % 2 ? DistanceMethod::kOpenBoundary : DistanceMethod::kFastMarching;
+      request.sources = {SurfacePoint::AtVertex(source * 1000)};
+      absl::StatusOr<RemoteDistanceResult> result = client->ComputeDistance(request);
+      ASSERT_TRUE(result.ok()) << result.status();
+    }
+    max_rss = std::max(max_rss, server->StatusBytes("VmRSS"));
+  }
+  const std::size_t peak_rss = server->StatusBytes("VmHWM");
+
+  // The allowance over the idle server and the two budgets: the transient of one upload per
+  // worker (received arrays, the mesh being validated and prepared: about twice the prepared
+  // size) and the workspace of one march per worker, plus 16 MiB of allocator slack.
+  const std::size_t allowance = 2 * (2 * mesh_bytes + mesh_bytes) + (std::size_t{16} << 20);
+  const std::size_t bound = idle_rss + kCacheBytes + kReferenceCacheBytes + allowance;
+  std::printf(
+      "idle RSS %.1f MiB; %d meshes of %.1f MiB into a %.0f MiB cache; RSS max sampled %.1f MiB, "
+      "peak (VmHWM) %.1f MiB; bound %.1f MiB (allowance %.1f MiB)\n",
+      MiB(idle_rss), kMeshes, MiB(mesh_bytes), MiB(kCacheBytes), MiB(max_rss), MiB(peak_rss),
+      MiB(bound), MiB(allowance));
+  EXPECT_GT(kMeshes * mesh_bytes, 2 * kCacheBytes) << "the uploads do not exceed the budget";
+  EXPECT_LT(peak_rss, bound);
+
+  absl::StatusOr<v1::ListMeshesResponse> list = client->ListMeshes();
+  ASSERT_TRUE(list.ok()) << list.status();
+  EXPECT_LE(list->cache_bytes_used(), kCacheBytes);
+  EXPECT_EQ(static_cast<std::size_t>(list->meshes_size()), kCacheBytes / mesh_bytes);
+  EXPECT_EQ(list->meshes(0).mesh_id(), ids.back());  // most recently used first
+  for (int i = 0; i < kMeshes / 2; ++i) {
+    EXPECT_EQ(client->GetMeshInfo(ids[i]).status().code(), absl::StatusCode::kNotFound) << i;
+  }
+  // The reference cache evicted too: the newest mesh's first field is no longer cached.
+  RemoteDistanceRequest first;
+  first.mesh_id = ids.back();
+  first.method = DistanceMethod::kFastMarching;
+  first.sources = {SurfacePoint::AtVertex(0)};
+  absl::StatusOr<RemoteDistanceResult> again = client->ComputeDistance(first);
+  ASSERT_TRUE(again.ok()) << again.status();
+  first.sources = {SurfacePoint::AtVertex(7000)};
+  absl::StatusOr<RemoteDistanceResult> recent = client->ComputeDistance(first);
+  ASSERT_TRUE(recent.ok()) << recent.status();
+  EXPECT_TRUE(recent->reference_cache_hit) << "the most recent field should still be cached";
+}
+
+// SIGTERM while clients run queries: the running calls finish with correct results within the
+// drain period, calls made after the signal are UNAVAILABLE, and the process exits 0.
+TEST(ServiceProcessTest, SigtermUnderLoadDrainsRunningCallsAndRefusesNewOnes) {
+  constexpr int kDrainSeconds = 20;
+  constexpr int kClients = 4;
+  std::unique_ptr<ServerProcess> server =
+      ServerProcess::Start({"--workers", "2", "--drain-seconds", std::to_string(kDrainSeconds)});
+  ASSERT_NE(server, nullptr);
+  std::shared_ptr<const PreparedMesh> local = PreparedMesh::Create(MakeHoledGrid(300));
+  std::string mesh_id;
+  {
+    absl::StatusOr<v1::MeshInfo> info =
+        GeodesicClient::Connect(server->address())->UploadMesh(local->mesh());
+    ASSERT_TRUE(info.ok()) << info.status();
+    mesh_id = info->mesh_id();
+  }
+  std::vector<RemoteDistanceRequest> requests(kClients);
+  std::vector<std::vector<double>> expected(kClients);
+  for (int c = 0; c < kClients; ++c) {
+    requests[c].mesh_id = mesh_id;
+    requests[c].method = DistanceMethod::kOpenBoundary;
+    requests[c].lambda = 0.25 * c;
+    requests[c].sources = {SurfacePoint::AtVertex(static_cast<VertexId>(1000 * c + 5)),
+                           SurfacePoint::InFace(static_cast<FaceId>(700 * c), {0.3, 0.3, 0.4})};
+    expected[c] = LocalCompute(*local, requests[c]).distance;
+  }
+
+  // Each client sends its query; the server's two workers run two at a time, so the later ones
+  // are still queued or running when the signal arrives.
+  std::vector<absl::StatusOr<RemoteDistanceResult>> results(kClients,
+                                                            absl::UnknownError("not run"));
+  std::vector<Clock::time_point> finished_at(kClients);
+  std::vector<std::thread> threads;
+  std::atomic<int> started{0};
+  for (int c = 0; c < kClients; ++c) {
+    threads.emplace_back([&, c] {
+      std::unique_ptr<GeodesicClient> client = GeodesicClient::Connect(server->address());
+      ASSERT_TRUE(client->CheckHealth().ok());  // connected before the query is sent
+      ++started;
+      results[c] = client->ComputeDistance(requests[c]);
+      finished_at[c] = Clock::now();
+    });
+  }
+  while (started.load() < kClients) std::this_thread::yield();
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));  // the queries reach the server
+  const Clock::time_point signalled_at = Clock::now();
+  server->Signal(SIGTERM);
+  // Once the server has logged the signal, new calls are refused.
+  for (int i = 0; i < 400 && server->Log().find("event=shutdown") == std::string::npos; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  client::ClientOptions short_timeout;
+  short_timeout.timeout = absl::Seconds(5);
+  std::unique_ptr<GeodesicClient> late = GeodesicClient::Connect(server->address(), short_timeout);
+  RemoteDistanceRequest late_request = requests[0];
+  late_request.sources = {SurfacePoint::AtVertex(3)};
+  const absl::Status late_status = late->ComputeDistance(late_request).status();
+  const Clock::time_point late_at = Clock::now();
+
+  for (std::thread& t : threads) t.join();
+  const int exit_status = server->WaitForExit(std::chrono::seconds(kDrainSeconds + 10));
+  const double exit_s = std::chrono::duration<double>(Clock::now() - signalled_at).count();
+
+  EXPECT_EQ(late_status.code(), absl::StatusCode::kUnavailable) << late_status;
+  int finished_after_signal = 0;
+  for (int c = 0; c < kClients; ++c) {
+    ASSERT_TRUE(results[c].ok()) << "client " << c << ": " << results[c].status();
+    EXPECT_TRUE(BitwiseEqual(results[c]->distance, expected[c])) << "client " << c;
+    if (finished_at[c] > late_at) ++finished_after_signal;
+  }
+  std::printf("%d of %d queries finished after the refused late call; exit %.2f s after SIGTERM\n",
+              finished_after_signal, kClients, exit_s);
+  EXPECT_GE(finished_after_signal, 1) << "no query was running through the drain";
+  EXPECT_EQ(exit_status, 0);
+  EXPECT_LT(exit_s, kDrainSeconds);
+  const std::string log = server->Log();
+  EXPECT_NE(log.find("event=shutdown signal=SIGTERM"), std::string::npos) << log;
+  EXPECT_NE(log.find("event=stopped"), std::string::npos) << log;
+}
+
+}  // namespace
+}  // namespace geodesic::service
