@@ -107,6 +107,42 @@ check "every remote command has --help" \
   bash -c 'for c in upload info list delete health compute; do "$0" --server "$1" $c --help | grep -q usage || exit 1; done' \
   "$G" "$ADDR"
 
+# Bad input through the CLI (docs/reliability.md, "Bad input"): exit 1 with the reason for what
+# the server or the file rejects, exit 2 for usage errors, and the server is still serving.
+expect_reason() {  # expect_reason STATUS "stderr substring" args...
+  local want=$1 reason=$2
+  shift 2
+  expect_status "$want" "$@" || return 1
+  grep -qF -- "$reason" "$T/err" || { echo "  stderr lacks '$reason': $(tail -1 "$T/err")"; return 1; }
+}
+: >"$T/empty.obj"
+check "uploading an empty file exits 1" \
+  expect_reason 1 "the file is empty" --server "$ADDR" upload "$T/empty.obj"
+printf 'this is not an off file\n' >"$T/garbage.off"
+check "uploading a garbage file exits 1" \
+  expect_reason 1 "line 1: expected 'OFF'" --server "$ADDR" upload "$T/garbage.off"
+printf 'ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty double x\nproperty double y\nproperty double z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n\0\0' \
+  >"$T/truncated.ply"
+check "uploading a truncated binary PLY exits 1" \
+  expect_reason 1 "the data ends inside element 'vertex'" --server "$ADDR" upload "$T/truncated.ply"
+printf 'v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 3 2 1\n' >"$T/duplicate.obj"
+check "uploading a mesh with a duplicate face exits 1" \
+  expect_reason 1 "duplicates face 0" --server "$ADDR" upload "$T/duplicate.obj"
+check "zero sources is a usage error (exit 2)" \
+  expect_reason 2 "no source given" --server "$ADDR" compute --mesh-id "$ID" --method fmm \
+  --output "$T/x.txt"
+check "lambda NaN is a usage error (exit 2)" \
+  expect_reason 2 "'nan' is not a number" --server "$ADDR" compute --mesh-id "$ID" --source 0 \
+  --method open-boundary --lambda nan --output "$T/x.txt"
+check "barycentric coordinates not summing to 1 exit 1" \
+  expect_reason 1 "not 1" --server "$ADDR" compute --mesh-id "$ID" --source-point 0:0.5,0.6,0.1 \
+  --method fmm --output "$T/x.txt"
+check "an unknown mesh id exits 1" \
+  expect_reason 1 "no mesh with id $(printf 'a%.0s' $(seq 32))" --server "$ADDR" compute \
+  --mesh-id "$(printf 'a%.0s' $(seq 32))" --source 0 --method fmm --output "$T/x.txt"
+check "the server is still serving after the bad input" \
+  bash -c '[ "$("$0" --server "$1" health)" = SERVING ]' "$G" "$ADDR"
+
 check "delete exits 0" expect_status 0 --server "$ADDR" delete "$ID"
 check "info of a deleted mesh exits 1 naming the id" \
   bash -c '! "$0" --server "$1" info "$2" 2>"$3/err" && grep -q "$2" "$3/err"' "$G" "$ADDR" "$ID" "$T"
