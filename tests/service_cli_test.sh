@@ -128,6 +128,21 @@ check "uploading a truncated binary PLY exits 1" \
 printf 'v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 3 2 1\n' >"$T/duplicate.obj"
 check "uploading a mesh with a duplicate face exits 1" \
   expect_reason 1 "duplicates face 0" --server "$ADDR" upload "$T/duplicate.obj"
+printf 'v 0 0 0\nv 1 nan 0\nv 0 1 0\nf 1 2 3\n' >"$T/nan.obj"
+check "uploading a mesh with a NaN coordinate exits 1" \
+  expect_reason 1 "vertex 1 has a non-finite coordinate" --server "$ADDR" upload "$T/nan.obj"
+printf 'v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n' >"$T/range.obj"
+check "uploading a face index out of range exits 1" \
+  expect_reason 1 "references vertex" --server "$ADDR" upload "$T/range.obj"
+check "a negative source is a usage error (exit 2)" \
+  expect_reason 2 "'-1' is not a non-negative integer" --server "$ADDR" compute --mesh-id "$ID" \
+  --source -1 --method fmm --output "$T/x.txt"
+check "lambda below 0 is a usage error (exit 2)" \
+  expect_reason 2 "-0.5 is not in [0, 1]" --server "$ADDR" compute --mesh-id "$ID" --source 0 \
+  --method open-boundary --lambda -0.5 --output "$T/x.txt"
+check "duplicate sources are fine (exit 0)" \
+  expect_status 0 --server "$ADDR" compute --mesh-id "$ID" --source 0 --source 0 --method fmm \
+  --output "$T/x.txt"
 check "zero sources is a usage error (exit 2)" \
   expect_reason 2 "no source given" --server "$ADDR" compute --mesh-id "$ID" --method fmm \
   --output "$T/x.txt"
