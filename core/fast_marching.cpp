@@ -78,7 +78,7 @@ absl::StatusOr<DistanceField> FastMarchingSolver::Compute(
       if (front.distance(v) < chord) front.SetAccepted(v, chord);
     }
     front.Accept(v);
-    if ((++accepted & 4095) == 0 && options.cancel && options.cancel()) {
+    if ((++accepted & (kCancelPollInterval - 1)) == 0 && options.cancel && options.cancel()) {
       return absl::CancelledError("distance computation cancelled");
     }
     front.RelaxNeighbours(v, [&](VertexId target, const Candidate& candidate) {

@@ -138,8 +138,12 @@ absl::StatusOr<OpenBoundaryField> OpenBoundarySolver::Compute(
     }
   };
 
-  // Seed the shadow from its border and from every known rim vertex.
+  // Seed the shadow from its border and from every known rim vertex. This scans the whole mesh
+  // (and bridges every rim vertex outside the shadow), so it polls too.
   for (VertexId v = 0; v < nv; ++v) {
+    if ((v & (kCancelPollInterval - 1)) == 0 && options.cancel && options.cancel()) {
+      return absl::CancelledError("distance computation cancelled");
+    }
     if (shadow[v] || !std::isfinite(reference_distance[v])) continue;
     bool borders_shadow = false;
     for (HalfedgeId corner : mesh.vertex_corners(v)) {
@@ -155,7 +159,7 @@ absl::StatusOr<OpenBoundaryField> OpenBoundarySolver::Compute(
     const VertexId v = front.PopNext();
     if (v == kInvalidIndex) break;
     front.Accept(v);
-    if ((++pops & 4095) == 0 && options.cancel && options.cancel()) {
+    if ((++pops & (kCancelPollInterval - 1)) == 0 && options.cancel && options.cancel()) {
       return absl::CancelledError("distance computation cancelled");
     }
     if (pops > max_pops) break;  // label correction did not settle; keep what is known

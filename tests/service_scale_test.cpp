@@ -198,6 +198,19 @@ class ServiceStopTest : public ::testing::Test {
     return info.uordblks + info.hblkhd;
   }
 
+  // HeapBytesInUse once it has stopped moving: a call's reactor (with its last chunk) is
+  // destroyed on a gRPC thread shortly after the client has the call's status.
+  static std::size_t SettledHeapBytesInUse() {
+    std::size_t previous = HeapBytesInUse();
+    for (int i = 0; i < 100; ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+      const std::size_t now = HeapBytesInUse();
+      if (std::max(now, previous) - std::min(now, previous) < (std::size_t{64} << 10)) return now;
+      previous = now;
+    }
+    return previous;
+  }
+
   // Milliseconds from `since` until no task is queued or running on the workers.
   double MillisecondsUntilIdle(Clock::time_point since) {
     while (server_->tasks_in_flight() != 0) {
@@ -212,17 +225,30 @@ class ServiceStopTest : public ::testing::Test {
   double full_ms_ = 0;
 };
 
-// Cancelled at several points of the march (early in the reference FMM, and later in the
-// open-boundary re-march), the worker is idle within 50 ms of the cancel, and the heap bytes the
-// march allocated are freed: the process's heap returns to its level before the query, up to
-// what the reference cache legitimately kept (a reference field completed before the cancel).
+// Cancelled at four points of the march (twice in the reference FMM, twice in the open-boundary
+// re-march), the worker is idle within 50 ms of the cancel, and the heap bytes the march
+// allocated are freed: the process's heap returns to its level before the query, up to what the
+// reference cache legitimately kept (a reference field completed before the cancel).
 TEST_F(ServiceStopTest, ACancelledQueryStopsWithin50msAndFreesItsWorkspace) {
   constexpr double kStopBoundMs = 50;
+  // The re-march holds the reference field, its own field, the chord bound and its front: about
+  // twice the reference FMM's workspace (measured 22 MB against 11 MB on this mesh). Crossing
+  // this level tells the test the re-march has begun, whatever the machine's speed.
+  constexpr std::size_t kReMarchHeapBytes = std::size_t{16} << 20;
+  struct CancelPoint {
+    const char* where;
+    bool in_re_march;   // wait for the re-march to begin first
+    double delay_frac;  // then wait this fraction of a full run
+  };
+  const CancelPoint points[] = {{"at the start of the reference FMM", false, 0.01},
+                                {"inside the reference FMM", false, 0.15},
+                                {"at the start of the re-march", true, 0.02},
+                                {"inside the re-march", true, 0.15}};
   VertexId source = 10;
-  for (double fraction : {0.01, 0.3, 0.5, 0.7}) {
-    SCOPED_TRACE(::testing::Message() << "cancel at " << fraction << " of the full run");
+  for (const CancelPoint& point : points) {
+    SCOPED_TRACE(point.where);
     request_.sources = {SurfacePoint::AtVertex(source++)};  // not in the reference cache
-    const std::size_t heap_before = HeapBytesInUse();
+    const std::size_t heap_before = SettledHeapBytesInUse();
     const std::size_t reference_bytes_before = server_->stats().reference_cache.bytes_used;
     client::CallCanceller canceller;
     client::CallOptions call;
@@ -231,8 +257,12 @@ TEST_F(ServiceStopTest, ACancelledQueryStopsWithin50msAndFreesItsWorkspace) {
     std::size_t heap_at_cancel = 0;
     std::thread cancel_later([&] {
       while (server_->tasks_in_flight() == 0) std::this_thread::yield();
+      while (point.in_re_march && server_->tasks_in_flight() != 0 &&
+             HeapBytesInUse() < heap_before + kReMarchHeapBytes) {
+        std::this_thread::sleep_for(std::chrono::microseconds(100));
+      }
       std::this_thread::sleep_for(
-          std::chrono::microseconds(static_cast<int>(1000 * fraction * full_ms_)));
+          std::chrono::microseconds(static_cast<int>(1000 * point.delay_frac * full_ms_)));
       heap_at_cancel = HeapBytesInUse();
       cancelled_at = Clock::now();
       canceller.Cancel();
@@ -243,15 +273,17 @@ TEST_F(ServiceStopTest, ACancelledQueryStopsWithin50msAndFreesItsWorkspace) {
     const double stop_ms = MillisecondsUntilIdle(cancelled_at);
     const std::size_t reference_kept =
         server_->stats().reference_cache.bytes_used - reference_bytes_before;
-    const std::ptrdiff_t heap_left = static_cast<std::ptrdiff_t>(HeapBytesInUse()) -
+    const std::ptrdiff_t heap_left = static_cast<std::ptrdiff_t>(SettledHeapBytesInUse()) -
                                      static_cast<std::ptrdiff_t>(heap_before + reference_kept);
     std::printf(
-        "cancel at %.0f%%: worker free %.1f ms after the cancel (full run %.0f ms); heap +%.1f MB "
-        "at the cancel, %+.2f MB left after it (reference cache kept %.1f MB)\n",
-        100 * fraction, stop_ms, full_ms_, (heap_at_cancel - heap_before) / 1e6, heap_left / 1e6,
-        reference_kept / 1e6);
+        "cancel %s: worker free %.1f ms after the cancel (full run %.0f ms); heap +%.1f MB at "
+        "the cancel, %+.2f MB left after it (reference cache kept %.1f MB)\n",
+        point.where, stop_ms, full_ms_,
+        (static_cast<double>(heap_at_cancel) - static_cast<double>(heap_before)) / 1e6,
+        heap_left / 1e6, reference_kept / 1e6);
     EXPECT_LT(stop_ms, kStopBoundMs);
     EXPECT_GT(heap_at_cancel, heap_before + (std::size_t{4} << 20)) << "the march's workspace";
+    if (point.in_re_march) EXPECT_GT(heap_at_cancel, heap_before + kReMarchHeapBytes);
     EXPECT_LT(heap_left, std::ptrdiff_t{1} << 20) << "the march's workspace was not freed";
   }
 }
