@@ -171,6 +171,8 @@ std::vector<BadInputRow> Rows() {
   // ---- uploads ----
   rows.push_back(
       {"EmptyFile", StatusCode::kInvalidArgument, "empty", [] { return UploadBytes("", "obj"); }});
+  rows.push_back({"UnsupportedFormat", StatusCode::kInvalidArgument,
+                  "unsupported mesh format \"3ds\"", [] { return UploadBytes("solid x", "3ds"); }});
   rows.push_back({"EmptyArrays", StatusCode::kInvalidArgument, "mesh has no vertices",
                   [] { return Upload({}, {}); }});
   rows.push_back({"GarbageFile", StatusCode::kInvalidArgument, "line 1",
@@ -357,14 +359,25 @@ std::vector<BadInputRow> Rows() {
                   }});
   rows.push_back({"ZeroSources", StatusCode::kInvalidArgument, "no sources given",
                   [] { return Query(table->Request({})); }});
-  for (const auto& [name, lambda] : std::vector<std::pair<std::string, double>>{
-           {"LambdaNegative", -0.1}, {"LambdaAboveOne", 1.5}, {"LambdaNan", kNaN}}) {
-    rows.push_back({name, StatusCode::kInvalidArgument, "lambda must lie in [0, 1]", [lambda] {
-                      RemoteDistanceRequest request = table->Request({SurfacePoint::AtVertex(0)});
-                      request.lambda = lambda;
-                      return Query(request);
-                    }});
+  for (DistanceMethod method : {DistanceMethod::kOpenBoundary, DistanceMethod::kFastMarching}) {
+    const std::string suffix = method == DistanceMethod::kFastMarching ? "Fmm" : "";
+    for (const auto& [name, lambda] : std::vector<std::pair<std::string, double>>{
+             {"LambdaNegative", -0.1}, {"LambdaAboveOne", 1.5}, {"LambdaNan", kNaN}}) {
+      rows.push_back({name + suffix, StatusCode::kInvalidArgument, "lambda must lie in [0, 1]",
+                      [lambda, method] {
+                        RemoteDistanceRequest request = table->Request({SurfacePoint::AtVertex(0)});
+                        request.lambda = lambda;
+                        request.method = method;
+                        return Query(request);
+                      }});
+    }
   }
+  rows.push_back({"MaxDistanceNotPositive", StatusCode::kInvalidArgument,
+                  "max_distance must be positive, got -1", [] {
+                    RemoteDistanceRequest request = table->Request({SurfacePoint::AtVertex(0)});
+                    request.max_distance = -1;
+                    return Query(request);
+                  }});
   rows.push_back({"UnknownMeshId", StatusCode::kNotFound, "no mesh with id", [] {
                     RemoteDistanceRequest request = table->Request({SurfacePoint::AtVertex(0)});
                     request.mesh_id = std::string(32, 'a');

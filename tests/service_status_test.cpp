@@ -1,5 +1,6 @@
 // Every status code the service promises, each produced by a real request, with the message
-// naming the offender. Nothing partial is stored after a failed upload.
+// naming the offender. Nothing partial is stored after a failed upload. Bad meshes, sources and
+// parameters are in the bad-input table (service_bad_input_test.cpp).
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -64,65 +65,14 @@ class ServiceStatusTest : public ::testing::Test {
 
 // ------------------------------------------------------------------------- INVALID_ARGUMENT --
 
-TEST_F(ServiceStatusTest, LambdaOutsideTheUnitIntervalOrNanIsInvalid) {
-  for (double lambda : {-0.1, 1.5, std::numeric_limits<double>::quiet_NaN()}) {
-    for (DistanceMethod method : {DistanceMethod::kOpenBoundary, DistanceMethod::kFastMarching}) {
-      RemoteDistanceRequest request = Request({SurfacePoint::AtVertex(0)});
-      request.lambda = lambda;
-      request.method = method;
-      const absl::Status status = Compute(request);
-      EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument) << lambda << ": " << status;
-      EXPECT_THAT(std::string(status.message()), HasSubstr("lambda must lie in [0, 1]"));
-    }
-  }
-}
-
-TEST_F(ServiceStatusTest, BadSourcesAreInvalid) {
-  const absl::Status out_of_range = Compute(Request({SurfacePoint::AtVertex(100000)}));
-  EXPECT_EQ(out_of_range.code(), absl::StatusCode::kInvalidArgument);
-  EXPECT_THAT(std::string(out_of_range.message()), HasSubstr("100000"));
-
-  const absl::Status bad_face = Compute(Request({SurfacePoint::InFace(3, {0.5, 0.6, 0.1})}));
-  EXPECT_EQ(bad_face.code(), absl::StatusCode::kInvalidArgument) << bad_face;
-
-  const absl::Status none = Compute(Request({}));
-  EXPECT_EQ(none.code(), absl::StatusCode::kInvalidArgument);
-  EXPECT_THAT(std::string(none.message()), HasSubstr("no sources"));
-
-  RemoteDistanceRequest bad_limit = Request({SurfacePoint::AtVertex(0)});
-  bad_limit.max_distance = -1;
-  EXPECT_EQ(Compute(bad_limit).code(), absl::StatusCode::kInvalidArgument);
-}
+// Bad lambdas, sources, max_distance and meshes are rows of the bad-input table
+// (service_bad_input_test.cpp), which also checks the server's state after each.
 
 TEST_F(ServiceStatusTest, MalformedMeshIdsAreInvalid) {
   EXPECT_EQ(client_->GetMeshInfo("").status().code(), absl::StatusCode::kInvalidArgument);
   const absl::Status status = client_->GetMeshInfo("not-an-id").status();
   EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
   EXPECT_THAT(std::string(status.message()), HasSubstr("not-an-id"));
-}
-
-TEST_F(ServiceStatusTest, MalformedMeshesAreInvalidWithTheValidatorsMessageAndNotStored) {
-  // A face referencing a vertex that does not exist.
-  const std::vector<Vec3> positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
-  const std::vector<Triangle> triangles = {{0, 1, 7}};
-  const absl::Status bad_index = client_->UploadMesh(positions, triangles).status();
-  EXPECT_EQ(bad_index.code(), absl::StatusCode::kInvalidArgument);
-  EXPECT_THAT(std::string(bad_index.message()), HasSubstr("face 0"));
-
-  const std::vector<Vec3> with_nan = {
-      {0, 0, 0}, {1, std::numeric_limits<double>::quiet_NaN(), 0}, {0, 1, 0}};
-  const absl::Status nan = client_->UploadMesh(with_nan, std::vector<Triangle>{{0, 1, 2}}).status();
-  EXPECT_EQ(nan.code(), absl::StatusCode::kInvalidArgument);
-  EXPECT_THAT(std::string(nan.message()), HasSubstr("vertex 1"));
-
-  const absl::Status garbage = client_->UploadMeshBytes("this is not an off file", "off").status();
-  EXPECT_EQ(garbage.code(), absl::StatusCode::kInvalidArgument) << garbage;
-
-  const absl::Status format = client_->UploadMeshBytes("solid x", "3ds").status();
-  EXPECT_EQ(format.code(), absl::StatusCode::kInvalidArgument);
-  EXPECT_THAT(std::string(format.message()), HasSubstr("3ds"));
-
-  EXPECT_EQ(StoredMeshes(), 1u);  // only the fixture's mesh
 }
 
 TEST_F(ServiceStatusTest, UploadStreamsThatBreakTheProtocolAreInvalid) {
