@@ -33,7 +33,7 @@ struct FastMarchingOptions {
   bool unfold_obtuse_corners = true;
   // Vertices farther than this are not computed and report +inf. Must be > 0 (NaN rejected).
   double max_distance = kInfinity;
-  // Checked every few thousand accepted vertices; see cancellation.h.
+  // Checked every kCancelPollInterval accepted vertices; see cancellation.h.
   CancelCallback cancel;
 };
 

@@ -2,8 +2,8 @@
 //
 // Handlers run on gRPC's threads and only parse, look up and stream; every mesh build and every
 // march is handed to the WorkerPool, and the reactor is finished from the worker task. Client
-// cancellation and deadlines flip a flag that the marches poll, so they stop within a few
-// thousand vertex acceptances.
+// cancellation and deadlines flip a flag that the marches poll every kCancelPollInterval steps
+// (core/cancellation.h), so they stop within a few milliseconds.
 #pragma once
 
 #include <atomic>
