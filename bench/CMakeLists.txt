@@ -1,4 +1,5 @@
-# Benchmarks: accuracy harness, update-rule accuracy, solver speed, ground-truth check.
+# Benchmarks: accuracy harness, update-rule accuracy, solver speed, ground-truth check, the
+# paper's Table 1 (time, measured RAM and error per method).
 # scripts/run-benchmarks.sh builds and runs them and writes docs/benchmarks.md.
 #
 # CGAL (exact polyhedral geodesics, the E_exact ground truth) is optional: without it the
@@ -13,7 +14,8 @@ find_package(Threads REQUIRED)
 set(GEODESIC_BENCH_CACHE_DIR "${CMAKE_BINARY_DIR}/exact-geodesics-cache" CACHE PATH
     "Directory for cached exact geodesic fields used by the benchmarks")
 
-add_library(geodesic_bench_common STATIC bench_common.cpp)
+# process_memory: a child process measured from outside (time, sampled and peak RSS).
+add_library(geodesic_bench_common STATIC bench_common.cpp process_memory.cpp)
 target_link_libraries(geodesic_bench_common PUBLIC geodesic::core)
 target_compile_definitions(geodesic_bench_common
   PRIVATE GEODESIC_BENCH_CACHE_DIR="${GEODESIC_BENCH_CACHE_DIR}")
@@ -38,8 +40,14 @@ if(CGAL_FOUND)
   add_executable(update_rule_accuracy update_rule_accuracy.cpp)
   target_link_libraries(update_rule_accuracy PRIVATE geodesic_bench_common geodesic_exact_geodesics)
   geodesic_bench_warnings(update_rule_accuracy)
+
+  # The paper's Table 1: exact, plain FMM and open-boundary FMM on holed meshes, each in a
+  # measured child process.
+  add_executable(paper_table paper_table.cpp)
+  target_link_libraries(paper_table PRIVATE geodesic_bench_common geodesic_exact_geodesics)
+  geodesic_bench_warnings(paper_table)
 else()
-  message(STATUS "CGAL not found: skipping exact_reference_check and update_rule_accuracy; "
+  message(STATUS "CGAL not found: skipping exact_reference_check, update_rule_accuracy and paper_table; "
                  "accuracy_harness builds without --exact (scripts/install-deps.sh --bench)")
 endif()
 

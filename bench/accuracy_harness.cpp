@@ -20,7 +20,6 @@
 #include <iostream>
 #include <map>
 #include <memory>
-#include <optional>
 #include <sstream>
 #include <string>
 #include <utility>
@@ -96,8 +95,6 @@ struct Options {
 // Salts that decorrelate the per-seed draws of the hole count and the radius.
 constexpr std::uint64_t kHolesSalt = 0x40125A17ull;
 constexpr std::uint64_t kRadiusSalt = 0x7AD105ull;
-// A seed whose source cannot be kept clear of the holes tries another source (same seed).
-constexpr int kSourceAttempts = 4;
 
 struct Row {
   std::string mesh;
@@ -408,27 +405,15 @@ class Harness {
 
   template <typename SourceDataFn>
   void RunConfiguration(const TriangleMesh& mesh, SourceDataFn& source_data, Row& row) {
-    std::optional<PunchedMesh> punched;
-    std::string last_error;
-    for (int attempt = 0; attempt < kSourceAttempts && !punched; ++attempt) {
-      HolePunchOptions punch;
-      punch.num_holes = row.holes;
-      punch.radius_fraction = row.radius;
-      punch.seed = row.seed;
-      row.source = SourceFromSeed(mesh, row.seed, attempt);
-      row.attempt = attempt;
-      punch.keep_vertex = row.source;
-      absl::StatusOr<PunchedMesh> result = PunchHoles(mesh, punch);
-      if (result.ok()) {
-        punched = *std::move(result);
-      } else {
-        last_error = std::string(result.status().message());
-      }
-    }
-    if (!punched) {
-      row.error = "punching failed: " + last_error;
+    absl::StatusOr<HoledConfiguration> holed_config =
+        PunchHolesForSeed(mesh, row.seed, row.holes, row.radius);
+    if (!holed_config.ok()) {
+      row.error = std::string(holed_config.status().message());
       return;
     }
+    row.source = holed_config->source;
+    row.attempt = holed_config->attempt;
+    PunchedMesh* punched = &holed_config->punched;
     absl::StatusOr<const SourceData*> data = source_data(row.source);
     if (!data.ok()) {
       row.error = std::string(data.status().message());

@@ -84,6 +84,23 @@ VertexId SourceFromSeed(const TriangleMesh& mesh, std::uint64_t seed, int attemp
   return 0;
 }
 
+absl::StatusOr<HoledConfiguration> PunchHolesForSeed(const TriangleMesh& mesh, std::uint64_t seed,
+                                                     int num_holes, double radius_fraction) {
+  std::string last_error;
+  for (int attempt = 0; attempt < kHoledSourceAttempts; ++attempt) {
+    HolePunchOptions punch;
+    punch.num_holes = num_holes;
+    punch.radius_fraction = radius_fraction;
+    punch.seed = seed;
+    const VertexId source = SourceFromSeed(mesh, seed, attempt);
+    punch.keep_vertex = source;
+    absl::StatusOr<PunchedMesh> result = PunchHoles(mesh, punch);
+    if (result.ok()) return HoledConfiguration{*std::move(result), source, attempt};
+    last_error = std::string(result.status().message());
+  }
+  return absl::FailedPreconditionError("punching failed: " + last_error);
+}
+
 std::vector<double> ValueSpec::ForSeed(std::uint64_t seed, std::uint64_t salt) const {
   if (!is_range) return values;
   const double u = UnitFromHash(SplitMix64(seed) ^ salt);

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "core/hole_punching.h"
 #include "core/triangle_mesh.h"
 
 namespace geodesic::bench {
@@ -41,6 +42,20 @@ double UnitFromHash(std::uint64_t x);
 // SplitMix64(seed, attempt). Every program uses this, so exact fields cached by one are reused by
 // the others. `attempt` > 0 gives alternatives when a seed's first choice cannot be used.
 VertexId SourceFromSeed(const TriangleMesh& mesh, std::uint64_t seed, int attempt = 0);
+
+// A holed mesh of a benchmark configuration: `num_holes` holes of radius `radius_fraction` x
+// sqrt(area) punched from `seed`, kept clear of the seed's source vertex.
+struct HoledConfiguration {
+  PunchedMesh punched;  // kept_vertex is the source on the holed mesh
+  VertexId source = 0;  // the source in the closed mesh
+  int attempt = 0;      // the SourceFromSeed attempt that could be kept clear of the holes
+};
+
+// When the holes cannot avoid the seed's first source, the next SourceFromSeed attempts are
+// tried (up to kHoledSourceAttempts), so every program holes a seed the same way.
+inline constexpr int kHoledSourceAttempts = 4;
+absl::StatusOr<HoledConfiguration> PunchHolesForSeed(const TriangleMesh& mesh, std::uint64_t seed,
+                                                     int num_holes, double radius_fraction);
 
 // A command-line value: a single number "3", a list "1,3,5" (every value is run) or a range
 // "1:5" / "0.03-0.12" (each seed draws one value in it).

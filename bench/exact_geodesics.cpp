@@ -197,18 +197,25 @@ absl::StatusOr<ExactField> ExactGeodesics::FromVertex(VertexId source) {
   field.distance = RunShortestPath(cgal_->path, mesh_, source);
   field.compute_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  if (!cache_path.empty()) {
-    std::error_code ec;
-    std::filesystem::create_directories(cache_dir_, ec);
-    if (ec) {
-      return absl::InternalError(
-          absl::StrFormat("cannot create cache directory %s: %s", cache_dir_, ec.message()));
-    }
-    if (absl::Status s = WriteCache(cache_path, mesh_hash_, source, field.distance); !s.ok()) {
-      return s;
-    }
-  }
+  if (absl::Status s = Store(source, field.distance); !s.ok()) return s;
   return field;
+}
+
+absl::Status ExactGeodesics::Store(VertexId source, const std::vector<double>& distance) const {
+  if (distance.size() != mesh_.num_vertices() || source >= mesh_.num_vertices()) {
+    return absl::InvalidArgumentError(
+        absl::StrFormat("exact field for vertex %u has %u values; the mesh has %u vertices", source,
+                        distance.size(), mesh_.num_vertices()));
+  }
+  const std::string cache_path = CachePath(source);
+  if (cache_path.empty()) return absl::OkStatus();
+  std::error_code ec;
+  std::filesystem::create_directories(cache_dir_, ec);
+  if (ec) {
+    return absl::InternalError(
+        absl::StrFormat("cannot create cache directory %s: %s", cache_dir_, ec.message()));
+  }
+  return WriteCache(cache_path, mesh_hash_, source, distance);
 }
 
 absl::Status PrefillExactCache(const TriangleMesh& mesh, const std::string& cache_dir,

@@ -48,6 +48,11 @@ class ExactGeodesics {
 
   absl::StatusOr<ExactField> FromVertex(VertexId source);
 
+  // Caches a field computed elsewhere (ComputeExactGeodesics for `source` on this mesh, e.g. in a
+  // measured child process), so FromVertex reads it instead of recomputing. Does nothing when
+  // caching is disabled; InvalidArgument when the field does not have one value per vertex.
+  absl::Status Store(VertexId source, const std::vector<double>& distance) const;
+
   // Where the field for `source` is (or would be) cached; empty when caching is disabled.
   std::string CachePath(VertexId source) const;
 
