@@ -61,6 +61,13 @@ if(GEODESIC_BUILD_BENCHMARKS)
   if(CGAL_FOUND)
     geodesic_add_test(exact_geodesics_test exact_geodesics_test.cpp LIBS geodesic_exact_geodesics)
   endif()
+  # The measured child process of the Table 1 benchmark (bench/process_memory.h).
+  add_executable(process_memory_test_child process_memory_test_child.cpp)
+  target_link_libraries(process_memory_test_child PRIVATE geodesic_bench_common)
+  geodesic_add_test(process_memory_test process_memory_test.cpp LIBS geodesic_bench_common)
+  add_dependencies(process_memory_test process_memory_test_child)
+  target_compile_definitions(process_memory_test
+    PRIVATE PROCESS_MEMORY_TEST_CHILD="$<TARGET_FILE:process_memory_test_child>")
 endif()
 geodesic_add_test(concurrency_test concurrency_test.cpp LIBS TBB::tbb)
 geodesic_add_test(openmesh_crosscheck_test openmesh_crosscheck_test.cpp LIBS OpenMeshCore)

@@ -1,0 +1,53 @@
+#!/usr/bin/env bash
+# Regenerates all evaluation output from a clean checkout, with one command:
+#   1. scripts/run-benchmarks.sh: the measured part of docs/benchmarks.md (every table, the
+#      paper's Table 1 included) and docs/images/lambda-sweep.png;
+#   2. scripts/make-figures.sh: docs/images/fig*.png and docs/figures.md,
+# both with the same build directory and meshes.
+#
+#   scripts/reproduce-evaluation.sh [--quick] [--build-dir DIR] [--meshes DIR] [--jobs N]
+#
+#   --quick        only run-benchmarks.sh --quick (bunny and camel, a few minutes): results in
+#                  BUILD/bench-results/, docs/ untouched, no figures (they are always written to
+#                  docs/)
+#   --build-dir    build directory (default: build-bench in the repository)
+#   --meshes       folder of closed meshes (default: /work/shared/meshes)
+#   --jobs N       threads for the build and for exact fields not cached yet (default: nproc)
+#
+# A full run takes about 25 minutes on 2 busy cores with an empty exact-field cache (most of it
+# in CGAL) and about 15 with a warm one; the step times are in docs/benchmarks.md.
+set -euo pipefail
+
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+build="$root/build-bench"
+meshes="/work/shared/meshes"
+jobs="$(nproc)"
+quick=0
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --quick) quick=1 ;;
+    --build-dir) build="$(realpath -m "$2")"; shift ;;
+    --meshes) meshes="$(realpath -m "$2")"; shift ;;
+    --jobs) jobs="$2"; shift ;;
+    -h|--help) sed -n '2,/^set -euo/p' "$0" | sed '$d' | sed 's/^# \{0,1\}//'; exit 0 ;;
+    *) echo "reproduce-evaluation: unknown argument $1 (see --help)" >&2; exit 2 ;;
+  esac
+  shift
+done
+
+start=$SECONDS
+args=(--build-dir "$build" --meshes "$meshes" --jobs "$jobs")
+if [ "$quick" -eq 1 ]; then
+  "$root/scripts/run-benchmarks.sh" --quick "${args[@]}"
+  echo "reproduce-evaluation: quick run done in $((SECONDS - start)) s; docs/ untouched" >&2
+  exit 0
+fi
+"$root/scripts/run-benchmarks.sh" "${args[@]}"
+bench_seconds=$((SECONDS - start))
+# make-figures.sh builds its two programs in the same (already configured) build directory; it
+# runs from the repository root and prints BUILD_DIR in docs/figures.md, hence a relative path.
+BUILD_DIR="$(realpath -m --relative-to="$root" "$build")" MESHES="$meshes" \
+  "$root/scripts/make-figures.sh"
+echo "reproduce-evaluation: done in $((SECONDS - start)) s (benchmarks $bench_seconds s," \
+  "figures $((SECONDS - start - bench_seconds)) s): docs/benchmarks.md, docs/figures.md," \
+  "docs/images/" >&2
