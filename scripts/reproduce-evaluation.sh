@@ -14,8 +14,8 @@
 #   --meshes       folder of closed meshes (default: /work/shared/meshes)
 #   --jobs N       threads for the build and for exact fields not cached yet (default: nproc)
 #
-# A full run takes about 25 minutes on 2 busy cores with an empty exact-field cache (most of it
-# in CGAL) and about 15 with a warm one; the step times are in docs/benchmarks.md.
+# A full run took 25 minutes on 2 shared cores (load average about 9) with the exact-field cache
+# partly filled; the step times are in docs/benchmarks.md.
 set -euo pipefail
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"

@@ -167,7 +167,10 @@ section="$out/section.md"
   echo "plain FMM, and open-boundary FMM timed as the paper does, reference (the plain FMM field)"
   echo "+ correction (the rest of the open-boundary solve). E_exact is the paper's E_avg: the"
   echo "mean relative error against exact distance on the closed mesh, over the vertices of the"
-  echo "holed mesh. The machine is shared (see above): compare times within this run."
+  echo "holed mesh. E_exact of the two FMM columns includes plain FMM's own error on the closed"
+  echo "mesh (E_exact fmm(M) in the second table), which exact distance does not have. The machine"
+  echo "is shared (see above): compare times within this run; fmm ms and the reference part of"
+  echo "open ms are the same computation timed in two children, so their difference shows the noise."
   echo
   echo "\`${step_command[table1]}\` (${step_seconds[table1]} s)"
   echo
