@@ -6,7 +6,7 @@ if(GEODESIC_BUILD_SERVICE)
   target_compile_options(geodesic_client PRIVATE -Wall -Wextra)
   target_link_libraries(geodesic_client
     PUBLIC geodesic::core geodesic::proto gRPC::grpc++ absl::time
-    PRIVATE geodesic::proto_conversions geodesic::mesh_id)
+    PRIVATE geodesic::proto_conversions geodesic::mesh_id geodesic::security)
 endif()
 
 add_subdirectory(cli)

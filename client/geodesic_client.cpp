@@ -13,7 +13,9 @@
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "grpcpp/grpcpp.h"
 #include "proto/conversions.h"
+#include "server/auth_token.h"
 #include "server/mesh_id.h"
+#include "server/tls_files.h"
 
 namespace geodesic::client {
 namespace {
@@ -138,8 +140,31 @@ std::unique_ptr<GeodesicClient> GeodesicClient::Connect(const std::string& addre
                                                         const ClientOptions& options) {
   grpc::ChannelArguments args;
   args.SetMaxReceiveMessageSize(options.max_receive_message_bytes);
-  return std::make_unique<GeodesicClient>(
-      grpc::CreateCustomChannel(address, grpc::InsecureChannelCredentials(), args), options);
+  std::shared_ptr<grpc::ChannelCredentials> credentials;
+  if (options.use_tls) {
+    grpc::SslCredentialsOptions ssl;
+    ssl.pem_root_certs = options.tls_ca_pem;
+    credentials = grpc::SslCredentials(ssl);
+  } else {
+    credentials = grpc::InsecureChannelCredentials();
+  }
+  return std::make_unique<GeodesicClient>(grpc::CreateCustomChannel(address, credentials, args),
+                                          options);
+}
+
+absl::Status UseTlsCaFile(const std::string& path, ClientOptions* options) {
+  absl::StatusOr<std::string> pem = service::ReadPemCertificates(path);
+  if (!pem.ok()) return pem.status();
+  options->use_tls = true;
+  options->tls_ca_pem = *std::move(pem);
+  return absl::OkStatus();
+}
+
+absl::Status UseAuthTokenFile(const std::string& path, ClientOptions* options) {
+  absl::StatusOr<std::string> token = service::ReadAuthTokenFile(path);
+  if (!token.ok()) return token.status();
+  options->auth_token = *std::move(token);
+  return absl::OkStatus();
 }
 
 GeodesicClient::GeodesicClient(std::shared_ptr<grpc::Channel> channel, const ClientOptions& options)
@@ -153,6 +178,10 @@ void GeodesicClient::Prepare(grpc::ClientContext* context, const CallOptions& ca
       call.timeout > absl::ZeroDuration() ? call.timeout : options_.timeout;
   context->set_deadline(std::chrono::system_clock::now() + absl::ToChronoMilliseconds(timeout));
   if (!mesh_id.empty()) context->AddMetadata(kMeshIdMetadataKey, mesh_id);
+  if (!options_.auth_token.empty()) {
+    context->AddMetadata(service::kAuthorizationMetadataKey,
+                         service::BearerAuthorizationValue(options_.auth_token));
+  }
 }
 
 absl::StatusOr<v1::MeshInfo> GeodesicClient::Upload(const v1::MeshUploadHeader& header,

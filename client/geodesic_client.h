@@ -52,7 +52,22 @@ struct ClientOptions {
   std::size_t upload_chunk_bytes = std::size_t{1} << 20;
   // Largest message the client accepts.
   int max_receive_message_bytes = 64 << 20;
+  // TLS: when true the channel is TLS, verifying the server against `tls_ca_pem` (PEM roots;
+  // empty: the system's roots). The server's certificate must name the host of the address
+  // (for "127.0.0.1:port" an IP subjectAltName). See UseTlsCaFile.
+  bool use_tls = false;
+  std::string tls_ca_pem;
+  // When not empty, every call carries "authorization: Bearer <auth_token>" (servers started
+  // with --auth-token-file require it). See UseAuthTokenFile.
+  std::string auth_token;
 };
+
+// Sets `options` to TLS with the CA certificate(s) in the PEM file; InvalidArgument naming the
+// file when it holds no certificate, the file's error when it cannot be read.
+absl::Status UseTlsCaFile(const std::string& path, ClientOptions* options);
+// Sets the bearer token from a token file (its contents without surrounding whitespace), the
+// same format the server reads; errors name the file, never the token.
+absl::Status UseAuthTokenFile(const std::string& path, ClientOptions* options);
 
 namespace internal {
 class CancellerScope;
@@ -113,8 +128,9 @@ std::string_view ServingStatusName(ServingStatus status);  // "SERVING", "NOT_SE
 
 class GeodesicClient {
  public:
-  // A client on a plaintext channel to "host:port". Connecting happens on the first call, so
-  // an unreachable server shows up as UNAVAILABLE from that call.
+  // A client on a channel to "host:port", plaintext or TLS as `options` say. Connecting
+  // happens on the first call, so an unreachable server (or a failed TLS handshake) shows up as
+  // UNAVAILABLE from that call.
   static std::unique_ptr<GeodesicClient> Connect(const std::string& address,
                                                  const ClientOptions& options = {});
   GeodesicClient(std::shared_ptr<grpc::Channel> channel, const ClientOptions& options);

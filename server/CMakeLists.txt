@@ -10,11 +10,20 @@ add_library(geodesic::mesh_id ALIAS geodesic_mesh_id)
 target_compile_options(geodesic_mesh_id PRIVATE -Wall -Wextra)
 target_link_libraries(geodesic_mesh_id PUBLIC geodesic::core PRIVATE PkgConfig::XXHASH)
 
+# TLS files and bearer tokens: the server checks them, the client library and CLI send them.
+find_package(OpenSSL REQUIRED)
+add_library(geodesic_security STATIC auth_token.cpp tls_files.cpp)
+add_library(geodesic::security ALIAS geodesic_security)
+target_compile_options(geodesic_security PRIVATE -Wall -Wextra)
+target_link_libraries(geodesic_security PUBLIC geodesic::core
+  PRIVATE OpenSSL::SSL OpenSSL::Crypto)
+
 add_library(geodesic_server_lib STATIC
   distance_query.cpp
   geodesic_server.cpp
   geodesic_service.cpp
   mesh_cache.cpp
+  mesh_store.cpp
   reference_cache.cpp
   request_log.cpp
   worker_pool.cpp
@@ -23,8 +32,8 @@ add_library(geodesic::server ALIAS geodesic_server_lib)
 target_compile_options(geodesic_server_lib PRIVATE -Wall -Wextra)
 target_link_libraries(geodesic_server_lib
   PUBLIC geodesic::proto_conversions geodesic::core gRPC::grpc++ TBB::tbb absl::time
-  PUBLIC geodesic::mesh_id
-  PRIVATE gRPC::grpc++_reflection)
+  PUBLIC geodesic::mesh_id geodesic::security
+  PRIVATE gRPC::grpc++_reflection PkgConfig::XXHASH)
 
 add_executable(geodesic-server main.cpp)
 target_link_libraries(geodesic-server PRIVATE geodesic::server)

@@ -8,6 +8,9 @@
 #include "grpcpp/ext/proto_server_reflection_plugin.h"
 #include "grpcpp/grpcpp.h"
 #include "grpcpp/health_check_service_interface.h"
+#include "grpcpp/security/server_credentials.h"
+#include "server/auth_token.h"
+#include "server/tls_files.h"
 
 namespace geodesic::service {
 namespace {
@@ -21,6 +24,24 @@ bool SplitHostPort(const std::string& address, std::string* host, std::string* p
   *host = address.substr(0, colon);
   *port = address.substr(colon + 1);
   return true;
+}
+
+// Plaintext without TLS files; TLS with the certificate and key, checked before use.
+absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> MakeServerCredentials(
+    const ServerOptions& options) {
+  if (options.tls_cert_file.empty() && options.tls_key_file.empty()) {
+    return grpc::InsecureServerCredentials();
+  }
+  if (options.tls_cert_file.empty() || options.tls_key_file.empty()) {
+    return absl::InvalidArgumentError(
+        "TLS needs both a certificate and a private key (--tls-cert FILE --tls-key FILE)");
+  }
+  absl::StatusOr<PemKeyCertPair> pair =
+      ReadPemKeyCertPair(options.tls_cert_file, options.tls_key_file);
+  if (!pair.ok()) return pair.status();
+  grpc::SslServerCredentialsOptions ssl;
+  ssl.pem_key_cert_pairs.push_back({pair->private_key, pair->certificate_chain});
+  return grpc::SslServerCredentials(ssl);
 }
 
 }  // namespace
@@ -44,15 +65,45 @@ absl::StatusOr<std::unique_ptr<GeodesicServer>> GeodesicServer::Start(
   if (options.workers < 0) {
     return absl::InvalidArgumentError(absl::StrCat("workers must be >= 0, got ", options.workers));
   }
+  if (options.max_receive_message_bytes <= 0) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "max_receive_message_bytes must be positive, got ", options.max_receive_message_bytes));
+  }
   std::unique_ptr<GeodesicServer> server(new GeodesicServer());
   server->options_ = options;
+  ServiceConfig service_config = options.service;
+  if (!options.auth_token_file.empty()) {
+    absl::StatusOr<std::string> token = ReadAuthTokenFile(options.auth_token_file);
+    if (!token.ok()) return token.status();
+    service_config.auth_token = *std::move(token);
+  }
+  absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> credentials =
+      MakeServerCredentials(options);
+  if (!credentials.ok()) return credentials.status();
+  server->uses_tls_ = !options.tls_cert_file.empty();
+  if (!options.store_directory.empty()) {
+    absl::StatusOr<std::unique_ptr<MeshStore>> store = MeshStore::Open(options.store_directory);
+    if (!store.ok()) return store.status();
+    server->store_ = *std::move(store);
+  }
+
   const int workers = options.workers > 0
                           ? options.workers
                           : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
   server->log_ = std::make_unique<RequestLog>(options.log);
   server->pool_ = std::make_unique<WorkerPool>(workers);
-  server->service_ = std::make_unique<GeodesicServiceImpl>(options.service, server->pool_.get(),
-                                                           server->log_.get());
+  server->service_ = std::make_unique<GeodesicServiceImpl>(
+      service_config, server->pool_.get(), server->log_.get(), server->store_.get());
+  if (server->store_ != nullptr) {
+    RequestLog events(options.event_log);
+    server->store_report_ = server->service_->LoadStore(&events);
+    events.Write(RequestLog::Line("event", "store_loaded")
+                     .Add("store", options.store_directory)
+                     .Add("meshes", server->store_report_.loaded)
+                     .Add("skipped", server->store_report_.skipped)
+                     .Add("temp_files_removed", server->store_report_.temp_files_removed)
+                     .Add("ms", server->store_report_.ms));
+  }
 
   // Both are process-wide switches read when a server is built. Without the reflection call
   // the linker drops the plugin (--as-needed) and reflection silently disappears.
@@ -60,8 +111,7 @@ absl::StatusOr<std::unique_ptr<GeodesicServer>> GeodesicServer::Start(
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
 
   grpc::ServerBuilder builder;
-  builder.AddListeningPort(options.listen_address, grpc::InsecureServerCredentials(),
-                           &server->port_);
+  builder.AddListeningPort(options.listen_address, *credentials, &server->port_);
   builder.RegisterService(server->service_.get());
   builder.SetMaxReceiveMessageSize(options.max_receive_message_bytes);
   server->server_ = builder.BuildAndStart();

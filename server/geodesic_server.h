@@ -25,20 +25,33 @@ struct ServerOptions {
   // Compute threads (TBB arena size). 0 means one per hardware thread.
   int workers = 0;
   ServiceConfig service;
-  // Largest message the server accepts. Uploads and results are chunked well below gRPC's
-  // default 4 MiB, so this only matters for a request with very many sources.
-  int max_receive_message_bytes = 64 << 20;
+  // Largest message the server accepts (--max-message-bytes); a bigger one fails with
+  // RESOURCE_EXHAUSTED. Uploads and results are chunked at about 1 MiB, so this only matters for
+  // a request with very many sources (about 30 bytes each).
+  int max_receive_message_bytes = 16 << 20;
   // On Shutdown: how long running calls may take to finish before they are cancelled.
   absl::Duration drain_timeout = absl::Seconds(30);
   // Where the per-request lines go; nullptr turns them off.
   std::ostream* log = nullptr;
+  // Where start-up events go (meshes loaded from the store, files skipped); nullptr: nowhere.
+  std::ostream* event_log = nullptr;
+
+  // --store DIR: the durable mesh store (server/mesh_store.h); empty keeps meshes in memory only.
+  // Start loads every mesh in it before serving.
+  std::string store_directory;
+  // --tls-cert / --tls-key: PEM files; both or neither. Without them the port is plaintext.
+  std::string tls_cert_file;
+  std::string tls_key_file;
+  // --auth-token-file: when set, its token (server/auth_token.h) replaces service.auth_token.
+  std::string auth_token_file;
 };
 
 class GeodesicServer {
  public:
-  // Binds, starts serving and reports SERVING on the health service (overall and for
-  // "geodesic.v1.GeodesicService"). Unavailable when the address cannot be bound;
-  // InvalidArgument for bad options.
+  // Loads the store, binds, starts serving and reports SERVING on the health service (overall
+  // and for "geodesic.v1.GeodesicService"). Unavailable when the address cannot be bound;
+  // InvalidArgument for bad options or unusable TLS or token files; FailedPrecondition for a
+  // store directory that cannot be used.
   static absl::StatusOr<std::unique_ptr<GeodesicServer>> Start(const ServerOptions& options);
 
   // Shuts down (see Shutdown) if still running.
@@ -60,6 +73,9 @@ class GeodesicServer {
   void Wait();
 
   ServiceStats stats() const { return service_->stats(); }
+  // What Start found in the store (all zero without one).
+  const StoreLoadReport& store_report() const { return store_report_; }
+  bool uses_tls() const { return uses_tls_; }
   // Worker tasks queued or running (uploads being prepared, distance computations).
   std::size_t tasks_in_flight() const { return pool_->in_flight(); }
 
@@ -68,6 +84,9 @@ class GeodesicServer {
 
   ServerOptions options_;
   std::unique_ptr<RequestLog> log_;
+  std::unique_ptr<MeshStore> store_;
+  StoreLoadReport store_report_;
+  bool uses_tls_ = false;
   std::unique_ptr<WorkerPool> pool_;
   std::unique_ptr<GeodesicServiceImpl> service_;
   std::unique_ptr<grpc::Server> server_;

@@ -8,6 +8,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <string>
 #include <utility>
 #include <vector>
@@ -16,6 +17,7 @@
 #include "core/mesh_io.h"
 #include "core/prepared_mesh.h"
 #include "proto/conversions.h"
+#include "server/auth_token.h"
 #include "server/distance_query.h"
 #include "server/mesh_id.h"
 
@@ -59,20 +61,54 @@ class CallCancellation {
   std::atomic<bool> cancelled_{false};
 };
 
-absl::StatusOr<std::shared_ptr<const CachedMesh>> LookupMesh(State& state,
-                                                             const std::string& mesh_id) {
+absl::Status CheckMeshId(const std::string& mesh_id) {
   if (mesh_id.empty()) return absl::InvalidArgumentError("mesh_id is empty");
   if (!IsWellFormedMeshId(mesh_id)) {
     return absl::InvalidArgumentError(
         absl::StrCat("mesh_id \"", mesh_id.substr(0, 64),
                      "\" is malformed (expected 32 lower-case hex digits)"));
   }
-  std::shared_ptr<const CachedMesh> mesh = state.meshes.Find(mesh_id);
-  if (mesh == nullptr) {
-    return absl::NotFoundError(absl::StrCat(
-        "no mesh with id ", mesh_id, " (never uploaded, deleted, or evicted from the cache)"));
+  return absl::OkStatus();
+}
+
+// Puts a prepared mesh in the memory cache (dropping the reference fields of the meshes it
+// evicts) and records it in the store's catalogue.
+absl::StatusOr<MeshCache::InsertResult> CachePrepared(State& state, const std::string& id,
+                                                      const std::string& name,
+                                                      std::shared_ptr<const PreparedMesh> mesh) {
+  absl::StatusOr<MeshCache::InsertResult> inserted = state.meshes.Insert(id, name, std::move(mesh));
+  if (!inserted.ok()) return inserted.status();
+  for (const std::string& evicted : inserted->evicted_ids) state.references.EraseMesh(evicted);
+  if (state.store != nullptr) state.store->RecordInfo(inserted->entry->info);
+  return inserted;
+}
+
+// A mesh evicted from memory comes back from the store on its next use. This runs on the
+// calling (gRPC) thread: the one call that finds the mesh evicted pays its preparation.
+absl::StatusOr<std::shared_ptr<const CachedMesh>> ReloadFromStore(State& state,
+                                                                  const std::string& mesh_id) {
+  absl::StatusOr<StoredMesh> stored = state.store->Read(mesh_id);
+  if (!stored.ok()) {
+    return absl::DataLossError(absl::StrCat(
+        "mesh ", mesh_id, " is in the store but cannot be read back: ", stored.status().message()));
   }
-  return mesh;
+  absl::StatusOr<MeshCache::InsertResult> inserted =
+      CachePrepared(state, mesh_id, stored->name, PreparedMesh::Create(std::move(stored->mesh)));
+  if (!inserted.ok()) return inserted.status();
+  state.store_reloads.fetch_add(1, std::memory_order_relaxed);
+  return inserted->entry;
+}
+
+absl::StatusOr<std::shared_ptr<const CachedMesh>> LookupMesh(State& state,
+                                                             const std::string& mesh_id) {
+  if (absl::Status status = CheckMeshId(mesh_id); !status.ok()) return status;
+  if (std::shared_ptr<const CachedMesh> mesh = state.meshes.Find(mesh_id)) return mesh;
+  if (state.store != nullptr && state.store->Contains(mesh_id))
+    return ReloadFromStore(state, mesh_id);
+  return absl::NotFoundError(absl::StrCat(
+      "no mesh with id ", mesh_id,
+      state.store != nullptr ? " (never uploaded, or deleted)"
+                             : " (never uploaded, deleted, or evicted from the cache)"));
 }
 
 // A DistanceRequest checked and converted; everything that can be decided without the mesh
@@ -186,9 +222,11 @@ class UploadMeshReactor final : public grpc::ServerReadReactor<v1::MeshChunk> {
     line.Add("receive_ms", receive_ms_);
     line.Add("validate_ms", validate_ms_);
     line.Add("prepare_ms", prepare_ms_);
+    if (state_.store != nullptr) line.Add("store_ms", store_ms_);
     line.Add("ms", MillisecondsSince(start_));
     line.Status(status_);
     state_.log->Write(line);
+    state_.active_uploads.fetch_sub(1, std::memory_order_relaxed);
     delete this;
   }
 
@@ -307,10 +345,27 @@ class UploadMeshReactor final : public grpc::ServerReadReactor<v1::MeshChunk> {
     phase = Clock::now();
     std::shared_ptr<const PreparedMesh> prepared = PreparedMesh::Create(*std::move(mesh));
     prepare_ms_ = MillisecondsSince(phase);
+    // Durable before acknowledged: the file is on disk before the mesh can be used or the
+    // client hears OK.
+    bool newly_stored = false;
+    if (state_.store != nullptr) {
+      phase = Clock::now();
+      absl::StatusOr<bool> written =
+          state_.store->Write(mesh_id_, header_->name(), prepared->mesh());
+      store_ms_ = MillisecondsSince(phase);
+      if (!written.ok()) {
+        return FinishWith(absl::UnavailableError(
+            absl::StrCat("the mesh could not be stored durably: ", written.status().message())));
+      }
+      newly_stored = *written;
+    }
     absl::StatusOr<MeshCache::InsertResult> inserted =
-        state_.meshes.Insert(mesh_id_, header_->name(), std::move(prepared));
-    if (!inserted.ok()) return FinishWith(inserted.status());
-    for (const std::string& evicted : inserted->evicted_ids) state_.references.EraseMesh(evicted);
+        CachePrepared(state_, mesh_id_, header_->name(), std::move(prepared));
+    if (!inserted.ok()) {
+      // Not acknowledged, so not kept; a file that was there before stays (it was acknowledged).
+      if (newly_stored) (void)state_.store->Remove(mesh_id_);
+      return FinishWith(inserted.status());
+    }
     *response_ = inserted->entry->info;
     response_->set_already_stored(!inserted->inserted);
     state_.uploads.fetch_add(1, std::memory_order_relaxed);
@@ -366,6 +421,7 @@ class UploadMeshReactor final : public grpc::ServerReadReactor<v1::MeshChunk> {
   double receive_ms_ = 0;   // until the last chunk arrived
   double validate_ms_ = 0;  // parsing / TriangleMesh::Create
   double prepare_ms_ = 0;   // PreparedMesh::Create (analysis, stencils, hole models)
+  double store_ms_ = 0;     // the durable write (--store)
   std::string mesh_id_;
   absl::Status status_;
 };
@@ -747,6 +803,45 @@ class BatchComputeReactor final : public grpc::ServerWriteReactor<v1::BatchCompu
 };
 
 // ---------------------------------------------------------------------------------------------
+// Admission: the checks every call passes before its handler does any work.
+
+// OK when the server needs no token or the call carries the right one. The token is compared
+// in constant time and never copied into a message or a log line.
+absl::Status Authenticate(const State& state, const grpc::CallbackServerContext* context) {
+  if (state.config.auth_token.empty()) return absl::OkStatus();
+  const auto& metadata = context->client_metadata();
+  const auto it = metadata.find(kAuthorizationMetadataKey);
+  std::optional<std::string_view> authorization;
+  if (it != metadata.end()) authorization = std::string_view(it->second.data(), it->second.size());
+  return CheckBearerAuthorization(authorization, state.config.auth_token);
+}
+
+// A streaming call refused before its handler ran: finishes at once and logs one line.
+template <typename Reactor>
+class RefusedCall final : public Reactor {
+ public:
+  RefusedCall(State& state, grpc::CallbackServerContext* context, std::string_view rpc,
+              const absl::Status& status)
+      : state_(state), context_(context), rpc_(rpc), status_(status) {
+    this->Finish(ToGrpcStatus(status));
+  }
+
+  void OnDone() override {
+    RequestLog::Line line("rpc", rpc_);
+    line.Add("peer", context_->peer());
+    line.Status(status_);
+    state_.log->Write(line);
+    delete this;
+  }
+
+ private:
+  State& state_;
+  grpc::CallbackServerContext* const context_;
+  const std::string rpc_;
+  const absl::Status status_;
+};
+
+// ---------------------------------------------------------------------------------------------
 // Unary calls: quick lookups answered on the gRPC thread.
 
 void FinishUnary(State& state, grpc::CallbackServerContext* context, std::string_view rpc,
@@ -763,12 +858,58 @@ void FinishUnary(State& state, grpc::CallbackServerContext* context, std::string
 }  // namespace
 
 GeodesicServiceImpl::GeodesicServiceImpl(const ServiceConfig& config, WorkerPool* pool,
-                                         RequestLog* log)
-    : state_{config, pool, log, MeshCache(config.cache_bytes),
-             ReferenceFieldCache(config.reference_cache_bytes)} {}
+                                         RequestLog* log, MeshStore* store)
+    : state_{config,
+             pool,
+             log,
+             MeshCache(config.cache_bytes),
+             ReferenceFieldCache(config.reference_cache_bytes),
+             store} {}
+
+StoreLoadReport GeodesicServiceImpl::LoadStore(RequestLog* events) {
+  StoreLoadReport report;
+  if (state_.store == nullptr) return report;
+  const Clock::time_point start = Clock::now();
+  report.temp_files_removed = state_.store->temp_files_removed();
+  state_.store->LoadAll(
+      [&](StoredMesh stored) {
+        absl::StatusOr<MeshCache::InsertResult> inserted = CachePrepared(
+            state_, stored.id, stored.name, PreparedMesh::Create(std::move(stored.mesh)));
+        if (!inserted.ok()) {
+          ++report.skipped;
+          events->Write(RequestLog::Line("event", "store_skip")
+                            .Add("file", absl::StrCat(stored.id, MeshStore::kSuffix))
+                            .Add("reason", std::string(inserted.status().message())));
+          return;
+        }
+        ++report.loaded;
+      },
+      [&](const SkippedStoreFile& skipped) {
+        ++report.skipped;
+        events->Write(RequestLog::Line("event", "store_skip")
+                          .Add("file", skipped.file)
+                          .Add("reason", skipped.reason));
+      });
+  report.ms = MillisecondsSince(start);
+  return report;
+}
 
 grpc::ServerReadReactor<v1::MeshChunk>* GeodesicServiceImpl::UploadMesh(
     grpc::CallbackServerContext* context, v1::MeshInfo* response) {
+  using Refused = RefusedCall<grpc::ServerReadReactor<v1::MeshChunk>>;
+  if (absl::Status status = Authenticate(state_, context); !status.ok()) {
+    return new Refused(state_, context, "UploadMesh", status);
+  }
+  // Counted here and released in the reactor's OnDone, so the limit covers receiving and
+  // preparing alike.
+  const std::size_t limit = state_.config.limits.max_concurrent_uploads;
+  if (state_.active_uploads.fetch_add(1, std::memory_order_relaxed) >= limit) {
+    state_.active_uploads.fetch_sub(1, std::memory_order_relaxed);
+    return new Refused(state_, context, "UploadMesh",
+                       absl::ResourceExhaustedError(absl::StrCat(
+                           "the server is receiving its limit of ", limit,
+                           " concurrent uploads (--max-concurrent-uploads); retry later")));
+  }
   return new UploadMeshReactor(state_, context, response);
 }
 
@@ -777,6 +918,10 @@ grpc::ServerUnaryReactor* GeodesicServiceImpl::GetMeshInfo(grpc::CallbackServerC
                                                            v1::MeshInfo* response) {
   const Clock::time_point start = Clock::now();
   grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+  if (absl::Status status = Authenticate(state_, context); !status.ok()) {
+    FinishUnary(state_, context, "GetMeshInfo", "", start, status);
+    return reactor;
+  }
   absl::StatusOr<std::shared_ptr<const CachedMesh>> mesh = LookupMesh(state_, request->mesh_id());
   if (mesh.ok()) *response = (*mesh)->info;
   FinishUnary(state_, context, "GetMeshInfo", request->mesh_id(), start, mesh.status());
@@ -788,8 +933,21 @@ grpc::ServerUnaryReactor* GeodesicServiceImpl::ListMeshes(grpc::CallbackServerCo
                                                           v1::ListMeshesResponse* response) {
   const Clock::time_point start = Clock::now();
   grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+  if (absl::Status status = Authenticate(state_, context); !status.ok()) {
+    FinishUnary(state_, context, "ListMeshes", "", start, status);
+    return reactor;
+  }
+  std::set<std::string> listed;
   for (const std::shared_ptr<const CachedMesh>& entry : state_.meshes.List()) {
     *response->add_meshes() = entry->info;
+    listed.insert(entry->id);
+  }
+  // Meshes evicted from memory but kept in the store are still available: listed after the
+  // cached ones, in id order.
+  if (state_.store != nullptr) {
+    for (const v1::MeshInfo& info : state_.store->Infos()) {
+      if (!listed.contains(info.mesh_id())) *response->add_meshes() = info;
+    }
   }
   response->set_cache_bytes_used(state_.meshes.bytes_used());
   response->set_cache_bytes_budget(state_.meshes.budget_bytes());
@@ -802,16 +960,28 @@ grpc::ServerUnaryReactor* GeodesicServiceImpl::DeleteMesh(grpc::CallbackServerCo
                                                           v1::DeleteMeshResponse* response) {
   const Clock::time_point start = Clock::now();
   grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
-  absl::Status status;
-  absl::StatusOr<std::shared_ptr<const CachedMesh>> mesh = LookupMesh(state_, request->mesh_id());
-  if (!mesh.ok()) {
-    status = mesh.status();
-  } else if (std::optional<std::size_t> freed = state_.meshes.Erase(request->mesh_id())) {
+  if (absl::Status status = Authenticate(state_, context); !status.ok()) {
+    FinishUnary(state_, context, "DeleteMesh", "", start, status);
+    return reactor;
+  }
+  absl::Status status = CheckMeshId(request->mesh_id());
+  if (status.ok()) {
+    const std::optional<std::size_t> freed = state_.meshes.Erase(request->mesh_id());
     state_.references.EraseMesh(request->mesh_id());
-    response->set_freed_bytes(*freed);
-  } else {
-    // Deleted by a concurrent call between the lookup and the erase.
-    status = absl::NotFoundError(absl::StrCat("no mesh with id ", request->mesh_id()));
+    bool removed_file = false;
+    if (state_.store != nullptr) {
+      absl::StatusOr<bool> removed = state_.store->Remove(request->mesh_id());
+      if (!removed.ok()) {
+        status = absl::InternalError(
+            absl::StrCat("the mesh's file could not be removed: ", removed.status().message()));
+      } else {
+        removed_file = *removed;
+      }
+    }
+    if (status.ok() && !freed.has_value() && !removed_file) {
+      status = absl::NotFoundError(absl::StrCat("no mesh with id ", request->mesh_id()));
+    }
+    if (status.ok()) response->set_freed_bytes(freed.value_or(0));
   }
   FinishUnary(state_, context, "DeleteMesh", request->mesh_id(), start, status);
   return reactor;
@@ -819,22 +989,35 @@ grpc::ServerUnaryReactor* GeodesicServiceImpl::DeleteMesh(grpc::CallbackServerCo
 
 grpc::ServerWriteReactor<v1::MeshChunk>* GeodesicServiceImpl::GetMeshGeometry(
     grpc::CallbackServerContext* context, const v1::GetMeshInfoRequest* request) {
+  if (absl::Status status = Authenticate(state_, context); !status.ok()) {
+    return new RefusedCall<grpc::ServerWriteReactor<v1::MeshChunk>>(state_, context,
+                                                                    "GetMeshGeometry", status);
+  }
   return new MeshGeometryReactor(state_, context, *request);
 }
 
 grpc::ServerWriteReactor<v1::DistanceChunk>* GeodesicServiceImpl::ComputeDistance(
     grpc::CallbackServerContext* context, const v1::DistanceRequest* request) {
+  if (absl::Status status = Authenticate(state_, context); !status.ok()) {
+    return new RefusedCall<grpc::ServerWriteReactor<v1::DistanceChunk>>(state_, context,
+                                                                        "ComputeDistance", status);
+  }
   return new ComputeDistanceReactor(state_, context, *request);
 }
 
 grpc::ServerWriteReactor<v1::BatchComputeChunk>* GeodesicServiceImpl::BatchCompute(
     grpc::CallbackServerContext* context, const v1::BatchComputeRequest* request) {
+  if (absl::Status status = Authenticate(state_, context); !status.ok()) {
+    return new RefusedCall<grpc::ServerWriteReactor<v1::BatchComputeChunk>>(state_, context,
+                                                                            "BatchCompute", status);
+  }
   return new BatchComputeReactor(state_, context, *request);
 }
 
 ServiceStats GeodesicServiceImpl::stats() const {
   ServiceStats stats;
   stats.uploads = state_.uploads.load();
+  stats.store_reloads = state_.store_reloads.load();
   stats.computes = state_.computes.load();
   stats.meshes = state_.meshes.size();
   stats.mesh_cache_bytes = state_.meshes.bytes_used();

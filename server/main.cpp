@@ -2,12 +2,16 @@
 //
 //   geodesic-server [--listen HOST:PORT] [--workers N] [--cache-bytes B]
 //                   [--reference-cache-bytes B] [--drain-seconds S] [--quiet]
+//                   [--store DIR] [--tls-cert FILE --tls-key FILE] [--auth-token-file FILE]
+//                   [--max-vertices N] [--max-faces N] [--max-sources N]
+//                   [--max-concurrent-uploads N] [--max-message-bytes B]
 //
 // Per-request log lines go to stderr. On SIGTERM/SIGINT the health service turns NOT_SERVING,
 // running calls get --drain-seconds to finish, and the process exits with status 0.
 #include <pthread.h>
 #include <signal.h>
 
+#include <cstdint>
 #include <cstdlib>
 #include <iostream>
 #include <limits>
@@ -30,10 +34,15 @@ namespace {
 using geodesic::service::GeodesicServer;
 using geodesic::service::RequestLog;
 using geodesic::service::ServerOptions;
+using geodesic::service::ServiceLimits;
 
 constexpr char kUsage[] =
     "usage: geodesic-server [--listen HOST:PORT] [--workers N] [--cache-bytes B]\n"
-    "                       [--reference-cache-bytes B] [--drain-seconds S] [--quiet]\n";
+    "                       [--reference-cache-bytes B] [--drain-seconds S] [--quiet]\n"
+    "                       [--store DIR] [--tls-cert FILE --tls-key FILE]\n"
+    "                       [--auth-token-file FILE] [--max-vertices N] [--max-faces N]\n"
+    "                       [--max-sources N] [--max-concurrent-uploads N]\n"
+    "                       [--max-message-bytes B]\n";
 
 constexpr char kHelp[] =
     "Serves geodesic distance queries over gRPC (geodesic.v1.GeodesicService, grpc.health.v1,\n"
@@ -46,7 +55,29 @@ constexpr char kHelp[] =
     "  --reference-cache-bytes B    reference-field cache budget (default 1G)\n"
     "  --drain-seconds S            on SIGTERM/SIGINT, time running calls get to finish\n"
     "                               (default 30)\n"
-    "  --quiet                      no per-request log lines\n";
+    "  --quiet                      no per-request log lines\n"
+    "\n"
+    "persistence:\n"
+    "  --store DIR                  keep every uploaded mesh in DIR (created if absent): written\n"
+    "                               and fsynced before the upload is acknowledged, reloaded on\n"
+    "                               start (damaged files are skipped with a log line), removed\n"
+    "                               by delete; a mesh evicted from memory is read back on use\n"
+    "\n"
+    "security (default: plaintext, no authentication, loopback only):\n"
+    "  --tls-cert FILE              PEM certificate chain; serve TLS (needs --tls-key)\n"
+    "  --tls-key FILE               PEM private key of --tls-cert\n"
+    "  --auth-token-file FILE       require 'authorization: Bearer <token>' on every\n"
+    "                               GeodesicService call; the token is FILE's contents without\n"
+    "                               surrounding whitespace (health and reflection stay open)\n"
+    "\n"
+    "limits (a request over one fails with RESOURCE_EXHAUSTED naming the limit):\n"
+    "  --max-vertices N             vertices per uploaded mesh (default 10000000)\n"
+    "  --max-faces N                faces per uploaded mesh (default 20000000)\n"
+    "  --max-sources N              sources per distance request (default 100000)\n"
+    "  --max-concurrent-uploads N   uploads received at once; one more is refused at once\n"
+    "                               (default 4)\n"
+    "  --max-message-bytes B        largest request message (default 16M, at least 2M: uploads\n"
+    "                               arrive in 1 MiB chunks)\n";
 
 // "123", "64K", "512M", "4G", "1T" (binary multiples; an optional trailing "B" or "iB").
 absl::StatusOr<std::size_t> ParseByteSize(const std::string& text) {
@@ -85,6 +116,9 @@ absl::StatusOr<std::size_t> ParseByteSize(const std::string& text) {
   return value * multiplier;
 }
 
+// Clients send uploads in 1 MiB chunks; a smaller limit would refuse every large upload.
+constexpr std::size_t kMinMessageBytes = std::size_t{2} << 20;
+
 struct Flags {
   ServerOptions options;
   bool quiet = false;
@@ -94,6 +128,7 @@ struct Flags {
 absl::StatusOr<Flags> ParseFlags(int argc, char** argv) {
   Flags flags;
   flags.options.log = &std::cerr;
+  flags.options.event_log = &std::cerr;
   for (int i = 1; i < argc; ++i) {
     std::string arg = argv[i];
     std::string value;
@@ -133,6 +168,43 @@ absl::StatusOr<Flags> ParseFlags(int argc, char** argv) {
         return absl::InvalidArgumentError(absl::StrCat(arg, ": ", bytes.status().message()));
       (arg == "--cache-bytes" ? flags.options.service.cache_bytes
                               : flags.options.service.reference_cache_bytes) = *bytes;
+    } else if (arg == "--store" || arg == "--tls-cert" || arg == "--tls-key" ||
+               arg == "--auth-token-file") {
+      absl::StatusOr<std::string> v = take_value();
+      if (!v.ok()) return v.status();
+      if (v->empty())
+        return absl::InvalidArgumentError(absl::StrCat(arg, " needs a non-empty value"));
+      std::string& field = arg == "--store"      ? flags.options.store_directory
+                           : arg == "--tls-cert" ? flags.options.tls_cert_file
+                           : arg == "--tls-key"  ? flags.options.tls_key_file
+                                                 : flags.options.auth_token_file;
+      field = *v;
+    } else if (arg == "--max-vertices" || arg == "--max-faces" || arg == "--max-sources" ||
+               arg == "--max-concurrent-uploads") {
+      absl::StatusOr<std::string> v = take_value();
+      if (!v.ok()) return v.status();
+      // Vertex indices are 32-bit, so no count limit needs to go past 2^32.
+      std::uint64_t count = 0;
+      if (!absl::SimpleAtoi(*v, &count) || count < 1 || count > (std::uint64_t{1} << 32)) {
+        return absl::InvalidArgumentError(
+            absl::StrCat(arg, ": \"", *v, "\" is not a count in 1..4294967296"));
+      }
+      ServiceLimits& limits = flags.options.service.limits;
+      if (arg == "--max-vertices") limits.max_mesh_vertices = count;
+      if (arg == "--max-faces") limits.max_mesh_faces = count;
+      if (arg == "--max-sources") limits.max_sources = count;
+      if (arg == "--max-concurrent-uploads") limits.max_concurrent_uploads = count;
+    } else if (arg == "--max-message-bytes") {
+      absl::StatusOr<std::string> v = take_value();
+      if (!v.ok()) return v.status();
+      absl::StatusOr<std::size_t> bytes = ParseByteSize(*v);
+      if (!bytes.ok() || *bytes < kMinMessageBytes ||
+          *bytes > static_cast<std::size_t>(std::numeric_limits<int>::max())) {
+        return absl::InvalidArgumentError(
+            absl::StrCat(arg, ": \"", *v,
+                         "\" is not a byte count in 2M..2G-1 (uploads arrive in 1 MiB chunks)"));
+      }
+      flags.options.max_receive_message_bytes = static_cast<int>(*bytes);
     } else if (arg == "--drain-seconds") {
       absl::StatusOr<std::string> v = take_value();
       if (!v.ok()) return v.status();
@@ -181,7 +253,12 @@ int main(int argc, char** argv) {
                    .Add("address", (*server)->address())
                    .Add("workers", static_cast<std::size_t>((*server)->workers()))
                    .Add("cache_bytes", flags->options.service.cache_bytes)
-                   .Add("reference_cache_bytes", flags->options.service.reference_cache_bytes));
+                   .Add("reference_cache_bytes", flags->options.service.reference_cache_bytes)
+                   .Add("tls", (*server)->uses_tls())
+                   .Add("auth", !flags->options.auth_token_file.empty())
+                   .Add("store", std::string_view(flags->options.store_directory.empty()
+                                                      ? "none"
+                                                      : flags->options.store_directory)));
 
   std::thread signal_thread([&] {
     int signal_number = 0;

@@ -1,9 +1,10 @@
 // The `geodesic` command table.
 //
-// main.cpp parses the global options (`--server ADDR`, `--help`), then looks the command name up
-// in LocalCommands() or, when --server was given, in RemoteCommands(), and runs it with the
-// remaining arguments. A new command is a function with the CommandFunction signature plus one
-// row in a table; each table lives in its own file (local_commands.cpp, remote_commands.cpp).
+// main.cpp parses the global options (`--server ADDR`, `--tls-ca`, `--auth-token-file`, `--help`),
+// then looks the command name up in LocalCommands() or, when --server was given, in
+// RemoteCommands(), and runs it with the remaining arguments. A new command is a function with the
+// CommandFunction signature plus one row in a table; each table lives in its own file
+// (local_commands.cpp, remote_commands.cpp).
 #pragma once
 
 #include <optional>
@@ -24,6 +25,10 @@ inline constexpr int kExitUsage = 2;    // unknown flag, missing required flag, 
 struct GlobalOptions {
   // `--server ADDR`: run the command against a geodesic server; absent: run locally.
   std::optional<std::string> server;
+  // `--tls-ca FILE`: connect with TLS, trusting the PEM CA certificate(s) in FILE.
+  std::optional<std::string> tls_ca_file;
+  // `--auth-token-file FILE`: send the token in FILE as "authorization: Bearer <token>".
+  std::optional<std::string> auth_token_file;
 };
 
 // `args` are the arguments after the command name. Returns the process exit status; the

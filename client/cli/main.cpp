@@ -5,6 +5,7 @@
 // Global options come before the command; everything after it belongs to the command.
 #include <algorithm>
 #include <iostream>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -29,7 +30,8 @@ void PrintTopLevelHelp() {
   std::size_t width = 0;
   for (const Command& c : LocalCommands()) width = std::max(width, c.name.size());
   for (const Command& c : RemoteCommands()) width = std::max(width, c.name.size());
-  std::cout << "usage: geodesic [--server ADDR] COMMAND [ARGS...]\n"
+  std::cout << "usage: geodesic [--server ADDR [--tls-ca FILE] [--auth-token-file FILE]] COMMAND "
+               "[ARGS...]\n"
                "\n"
                "Geodesic distance on triangle meshes, including distance that propagates across\n"
                "holes (open-boundary fast marching).\n"
@@ -42,9 +44,13 @@ void PrintTopLevelHelp() {
   }
   std::cout << "\n"
                "global options:\n"
-               "  --server ADDR  run the command on the geodesic server at ADDR (host:port);\n"
-               "                 without it, commands run locally\n"
-               "  --help         show this help and exit\n"
+               "  --server ADDR             run the command on the geodesic server at ADDR\n"
+               "                            (host:port); without it, commands run locally\n"
+               "  --tls-ca FILE             with --server: connect with TLS, trusting the PEM CA\n"
+               "                            certificate(s) in FILE\n"
+               "  --auth-token-file FILE    with --server: send the token in FILE (its contents\n"
+               "                            without surrounding whitespace) as a bearer token\n"
+               "  --help                    show this help and exit\n"
                "\n"
                "Run 'geodesic COMMAND --help' for a command's arguments.\n"
                "Exit status: 0 on success, 1 when the work failed (unreadable mesh, source not on\n"
@@ -58,8 +64,21 @@ const Command* FindCommand(std::span<const Command> commands, absl::string_view 
   return nullptr;
 }
 
+// The options given before the command, each taking one value.
+struct GlobalFlag {
+  absl::string_view name;
+  absl::string_view value_name;
+  std::optional<std::string> GlobalOptions::*field;
+};
+constexpr GlobalFlag kGlobalFlags[] = {
+    {"--server", "ADDR", &GlobalOptions::server},
+    {"--tls-ca", "FILE", &GlobalOptions::tls_ca_file},
+    {"--auth-token-file", "FILE", &GlobalOptions::auth_token_file},
+};
+
 int UsageError(const std::string& message) {
-  std::cerr << "usage: geodesic [--server ADDR] COMMAND [ARGS...]\n"
+  std::cerr << "usage: geodesic [--server ADDR [--tls-ca FILE] [--auth-token-file FILE]] COMMAND "
+               "[ARGS...]\n"
             << kProgram << ": " << message << " (see 'geodesic --help')\n";
   return kExitUsage;
 }
@@ -73,23 +92,34 @@ int Run(const std::vector<std::string>& args) {
       PrintTopLevelHelp();
       return kExitSuccess;
     }
-    if (arg == "--server" || arg.starts_with("--server=")) {
-      if (global.server) return UsageError("--server given more than once");
-      std::string address;
-      if (arg == "--server") {
-        if (i + 1 >= args.size()) return UsageError("flag --server needs a value (ADDR)");
-        address = args[++i];
+    bool matched = false;
+    for (const GlobalFlag& flag : kGlobalFlags) {
+      const std::string name(flag.name);
+      if (arg != name && !arg.starts_with(name + "=")) continue;
+      matched = true;
+      std::optional<std::string>& field = global.*flag.field;
+      if (field) return UsageError(absl::StrCat(name, " given more than once"));
+      std::string value;
+      if (arg == name) {
+        if (i + 1 >= args.size()) {
+          return UsageError(absl::StrCat("flag ", name, " needs a value (", flag.value_name, ")"));
+        }
+        value = args[++i];
       } else {
-        address = arg.substr(absl::string_view("--server=").size());
+        value = arg.substr(name.size() + 1);
       }
-      if (address.empty()) return UsageError("flag --server needs a non-empty address");
-      global.server = std::move(address);
-      continue;
+      if (value.empty()) return UsageError(absl::StrCat("flag ", name, " needs a non-empty value"));
+      field = std::move(value);
+      break;
     }
+    if (matched) continue;
     if (arg.starts_with("-")) return UsageError(absl::StrCat("unknown global option ", arg));
     break;  // the command name
   }
   if (i == args.size()) return UsageError("no command given");
+  if (!global.server && (global.tls_ca_file || global.auth_token_file)) {
+    return UsageError("--tls-ca and --auth-token-file need --server ADDR");
+  }
 
   const std::string& name = args[i];
   const std::span<const std::string> command_args(args.data() + i + 1, args.size() - i - 1);

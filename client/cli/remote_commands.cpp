@@ -35,7 +35,8 @@ void AddTimeoutFlag(ArgumentParser& parser, double* seconds) {
                    seconds);
 }
 
-// The client for --server, or a usage error for a bad timeout.
+// The client for --server (TLS and token as the global options say), or a usage error for a
+// bad timeout or an unusable --tls-ca / --auth-token-file.
 absl::StatusOr<std::unique_ptr<GeodesicClient>> MakeClient(const GlobalOptions& global,
                                                            double timeout_seconds) {
   if (!(timeout_seconds > 0) || timeout_seconds > 1e7) {
@@ -44,6 +45,18 @@ absl::StatusOr<std::unique_ptr<GeodesicClient>> MakeClient(const GlobalOptions& 
   }
   client::ClientOptions options;
   options.timeout = absl::Seconds(timeout_seconds);
+  if (global.tls_ca_file) {
+    if (absl::Status status = client::UseTlsCaFile(*global.tls_ca_file, &options); !status.ok()) {
+      return absl::InvalidArgumentError(absl::StrCat("bad value for --tls-ca: ", status.message()));
+    }
+  }
+  if (global.auth_token_file) {
+    if (absl::Status status = client::UseAuthTokenFile(*global.auth_token_file, &options);
+        !status.ok()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("bad value for --auth-token-file: ", status.message()));
+    }
+  }
   return GeodesicClient::Connect(*global.server, options);
 }
 

@@ -1,0 +1,101 @@
+// The durable record of the uploaded meshes (geodesic-server --store DIR): one file per mesh,
+// named after its content id, written with write-to-temp, fsync, rename, fsync-directory so that
+// an acknowledged upload survives a crash or power loss, and a crash mid-write leaves either the
+// old state or the new one, never a partial file under a final name.
+//
+// File format (version 1, all integers little-endian), "<mesh id>.mesh":
+//   offset  size  field
+//   0       8     magic "GEOMESH\0"
+//   8       4     format version (1)
+//   12      4     name length N in bytes
+//   16      8     vertex count V
+//   24      8     face count F
+//   32      N     name (UTF-8, as uploaded)
+//   32+N    24V   positions: x, y, z as IEEE-754 doubles per vertex
+//   ...     12F   triangles: three uint32 vertex indices per face
+//   end-8   8     XXH3-64 of every byte before it
+// A reader checks the size implied by the header before reading, then the checksum, then that
+// the arrays hash to the id in the file name and form a valid TriangleMesh.
+#pragma once
+
+#include <cstddef>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "core/triangle_mesh.h"
+#include "geodesic/v1/geodesic.pb.h"
+
+namespace geodesic::service {
+
+// One mesh read back from the store, validated.
+struct StoredMesh {
+  std::string id;
+  std::string name;
+  TriangleMesh mesh;
+};
+
+// A file of the store directory that was not loaded, and why.
+struct SkippedStoreFile {
+  std::string file;  // the file name inside the directory
+  std::string reason;
+};
+
+class MeshStore {
+ public:
+  // File name suffix of a stored mesh, and prefix of the temporary files writes go through.
+  static constexpr char kSuffix[] = ".mesh";
+  static constexpr char kTempPrefix[] = ".tmp-";
+
+  // Uses `directory`, creating it (and its parents) when absent. Removes the temporary files a
+  // crash mid-write left behind. FailedPrecondition when it is not a writable directory.
+  static absl::StatusOr<std::unique_ptr<MeshStore>> Open(const std::string& directory);
+
+  // Writes the mesh durably under `id` (replacing a file of the same id) and returns when the
+  // file and its directory entry are on disk. Returns true when no file of that id existed.
+  absl::StatusOr<bool> Write(const std::string& id, const std::string& name,
+                             const TriangleMesh& mesh);
+  // Removes the mesh's file durably; false when there was none.
+  absl::StatusOr<bool> Remove(const std::string& id);
+  // Reads and validates one mesh. NotFound when absent, DataLoss for a damaged file.
+  absl::StatusOr<StoredMesh> Read(const std::string& id) const;
+
+  // Reads every file of the directory: each valid mesh goes to `on_mesh`, every other file
+  // (damaged, truncated, foreign, misnamed) to `on_skip`. Never fails as a whole.
+  void LoadAll(const std::function<void(StoredMesh)>& on_mesh,
+               const std::function<void(const SkippedStoreFile&)>& on_skip) const;
+
+  // The catalogue of what the store holds, for listing meshes that are not in memory: the
+  // server records each mesh's info when it stores or loads it.
+  void RecordInfo(const v1::MeshInfo& info);
+  bool Contains(const std::string& id) const;
+  std::vector<v1::MeshInfo> Infos() const;
+
+  const std::string& directory() const { return directory_; }
+  // The temporary files Open removed.
+  std::size_t temp_files_removed() const { return temp_files_removed_; }
+
+ private:
+  explicit MeshStore(std::string directory) : directory_(std::move(directory)) {}
+  std::string PathOf(const std::string& id) const;
+  absl::StatusOr<StoredMesh> ReadFile(const std::string& file_name,
+                                      const std::string& expected_id) const;
+
+  const std::string directory_;
+  std::size_t temp_files_removed_ = 0;
+  mutable std::mutex mutex_;  // guards infos_
+  std::map<std::string, v1::MeshInfo> infos_;
+};
+
+// The serialized form of a mesh (the file format above); exposed for tests that damage files.
+std::string EncodeStoredMesh(const std::string& name, const TriangleMesh& mesh);
+// Decodes and validates bytes of that form against `expected_id`; DataLoss naming the problem.
+absl::StatusOr<StoredMesh> DecodeStoredMesh(std::string_view bytes, const std::string& expected_id);
+
+}  // namespace geodesic::service
