@@ -368,6 +368,9 @@ class UploadMeshReactor final : public grpc::ServerReadReactor<v1::MeshChunk> {
     }
     *response_ = inserted->entry->info;
     response_->set_already_stored(!inserted->inserted);
+    // Let go of the entry before the client hears OK: its next call may need the entry to be
+    // evictable (a worker still holding it would pin it in the cache).
+    inserted->entry.reset();
     state_.uploads.fetch_add(1, std::memory_order_relaxed);
     FinishWith(absl::OkStatus());
   }
@@ -1018,6 +1021,7 @@ ServiceStats GeodesicServiceImpl::stats() const {
   ServiceStats stats;
   stats.uploads = state_.uploads.load();
   stats.store_reloads = state_.store_reloads.load();
+  stats.active_uploads = state_.active_uploads.load();
   stats.computes = state_.computes.load();
   stats.meshes = state_.meshes.size();
   stats.mesh_cache_bytes = state_.meshes.bytes_used();

@@ -59,6 +59,7 @@ struct StoreLoadReport {
 struct ServiceStats {
   std::uint64_t uploads = 0;
   std::uint64_t store_reloads = 0;  // meshes read back from the store after an eviction
+  std::size_t active_uploads = 0;   // uploads being received or prepared now
   std::uint64_t computes = 0;       // distance computations run (batch items included)
   std::size_t meshes = 0;
   std::size_t mesh_cache_bytes = 0;

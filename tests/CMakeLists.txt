@@ -43,11 +43,28 @@ if(GEODESIC_BUILD_SERVICE)
                     LIBS geodesic::server geodesic::client)
   geodesic_add_test(service_scale_test service_scale_test.cpp
                     LIBS geodesic::server geodesic::client)
+  geodesic_add_test(service_store_test service_store_test.cpp
+                    LIBS geodesic::server geodesic::client)
+  geodesic_add_test(service_security_test service_security_test.cpp
+                    LIBS geodesic::server geodesic::client)
+  geodesic_add_test(service_limits_test service_limits_test.cpp
+                    LIBS geodesic::server geodesic::client)
   # The executables end to end: remote CLI commands, identical files, SIGTERM drain.
   add_test(NAME service_cli_test
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/service_cli_test.sh $<TARGET_FILE:geodesic>
             $<TARGET_FILE:geodesic-server> ${PROJECT_SOURCE_DIR}/data/max_planck.obj)
   set_tests_properties(service_cli_test PROPERTIES TIMEOUT 120)
+  # --store through the executables: uploads acknowledged before a kill -9 are all there after
+  # a restart; limit flags reach the service.
+  add_test(NAME service_store_cli_test
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/service_store_cli_test.sh $<TARGET_FILE:geodesic>
+            $<TARGET_FILE:geodesic-server> ${PROJECT_SOURCE_DIR}/data/max_planck.obj)
+  set_tests_properties(service_store_cli_test PROPERTIES TIMEOUT 120)
+  # TLS and bearer tokens through the executables (certificates made with openssl at test time).
+  add_test(NAME service_security_cli_test
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/service_security_cli_test.sh $<TARGET_FILE:geodesic>
+            $<TARGET_FILE:geodesic-server> ${PROJECT_SOURCE_DIR}/data/max_planck.obj)
+  set_tests_properties(service_security_cli_test PROPERTIES TIMEOUT 120)
   # The container's runtime stage installs every shared library the two binaries load.
   add_test(NAME service_runtime_deps_test
     COMMAND bash ${PROJECT_SOURCE_DIR}/docker/check-runtime-deps.sh

@@ -3,7 +3,10 @@
 // result must equal bit for bit.
 #pragma once
 
+#include <stdlib.h>
+
 #include <cstring>
+#include <filesystem>
 #include <memory>
 #include <span>
 #include <string>
@@ -27,6 +30,29 @@ inline std::unique_ptr<GeodesicServer> StartTestServer(ServerOptions options = {
   EXPECT_GT((*server)->port(), 0);
   return *std::move(server);
 }
+
+// A fresh directory under the system's temporary directory, removed with everything in it when
+// the object goes out of scope.
+class TemporaryDirectory {
+ public:
+  TemporaryDirectory() {
+    std::string pattern = (std::filesystem::temp_directory_path() / "geodesic-test-XXXXXX").string();
+    EXPECT_NE(::mkdtemp(pattern.data()), nullptr);
+    path_ = pattern;
+  }
+  ~TemporaryDirectory() {
+    std::error_code ignored;
+    std::filesystem::remove_all(path_, ignored);
+  }
+  TemporaryDirectory(const TemporaryDirectory&) = delete;
+  TemporaryDirectory& operator=(const TemporaryDirectory&) = delete;
+
+  const std::string& path() const { return path_; }
+  std::string operator/(const std::string& name) const { return path_ + "/" + name; }
+
+ private:
+  std::string path_;
+};
 
 inline std::unique_ptr<client::GeodesicClient> ConnectTo(const GeodesicServer& server,
                                                          client::ClientOptions options = {}) {

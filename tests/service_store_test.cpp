@@ -1,0 +1,305 @@
+// The durable mesh store (--store): meshes survive a restart with identical answers, damaged or
+// foreign files are skipped with one log line each while the rest loads, deletes remove files,
+// a mesh evicted from memory comes back from the store, and crash leftovers are cleaned up.
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "client/geodesic_client.h"
+#include "core/file_bytes.h"
+#include "core/prepared_mesh.h"
+#include "gmock/gmock.h"
+#include "gtest/gtest.h"
+#include "server/geodesic_server.h"
+#include "server/mesh_id.h"
+#include "server/mesh_store.h"
+#include "tests/analytic_meshes.h"
+#include "tests/service_test_fixture.h"
+
+namespace geodesic::service {
+namespace {
+
+using client::RemoteDistanceRequest;
+using test_support::BitwiseEqual;
+using test_support::ConnectTo;
+using test_support::MakeHoledGrid;
+using test_support::StartTestServer;
+using test_support::TemporaryDirectory;
+using ::testing::HasSubstr;
+
+std::string FileOf(const std::string& id) { return id + MeshStore::kSuffix; }
+
+// Lines of `log` that contain `needle`.
+std::vector<std::string> LinesWith(const std::string& log, const std::string& needle) {
+  std::vector<std::string> lines;
+  std::istringstream in(log);
+  for (std::string line; std::getline(in, line);) {
+    if (line.find(needle) != std::string::npos) lines.push_back(line);
+  }
+  return lines;
+}
+
+void WriteBytes(const std::string& path, const std::string& bytes) {
+  ASSERT_TRUE(WriteFileBytes(path, bytes).ok()) << path;
+}
+
+class ServiceStoreTest : public ::testing::Test {
+ protected:
+  std::unique_ptr<GeodesicServer> StartOnStore(std::size_t cache_bytes = std::size_t{1} << 30) {
+    ServerOptions options;
+    options.store_directory = store_.path();
+    options.service.cache_bytes = cache_bytes;
+    events_.str("");
+    options.event_log = &events_;
+    return StartTestServer(options);
+  }
+
+  static RemoteDistanceRequest Request(const std::string& id, DistanceMethod method) {
+    RemoteDistanceRequest request;
+    request.mesh_id = id;
+    request.method = method;
+    request.sources = {SurfacePoint::AtVertex(0), SurfacePoint::InFace(7, {0.2, 0.3, 0.5})};
+    request.lambda = 0.4;
+    return request;
+  }
+
+  TemporaryDirectory store_;
+  std::ostringstream events_;
+};
+
+TEST_F(ServiceStoreTest, MeshesSurviveARestartWithIdenticalInfoAndResults) {
+  const TriangleMesh holed = MakeHoledGrid(24);
+  const TriangleMesh sphere = analytic::MakeIcosphere(2);
+  std::string holed_id, sphere_id;
+  v1::MeshInfo holed_info;
+  std::vector<std::vector<double>> before;
+  {
+    std::unique_ptr<GeodesicServer> server = StartOnStore();
+    ASSERT_NE(server, nullptr);
+    std::unique_ptr<client::GeodesicClient> client = ConnectTo(*server);
+    absl::StatusOr<v1::MeshInfo> a = client->UploadMesh(holed, "holed grid");
+    absl::StatusOr<v1::MeshInfo> b = client->UploadMesh(sphere, "sphere");
+    ASSERT_TRUE(a.ok() && b.ok()) << a.status() << b.status();
+    holed_id = a->mesh_id();
+    sphere_id = b->mesh_id();
+    holed_info = *a;
+    // Acknowledged means on disk under its final name.
+    EXPECT_TRUE(std::filesystem::exists(store_ / FileOf(holed_id)));
+    EXPECT_TRUE(std::filesystem::exists(store_ / FileOf(sphere_id)));
+    for (DistanceMethod method : {DistanceMethod::kOpenBoundary, DistanceMethod::kFastMarching}) {
+      absl::StatusOr<client::RemoteDistanceResult> r =
+          client->ComputeDistance(Request(holed_id, method));
+      ASSERT_TRUE(r.ok()) << r.status();
+      before.push_back(r->distance);
+    }
+    server->Shutdown();
+  }
+
+  std::unique_ptr<GeodesicServer> server = StartOnStore();
+  ASSERT_NE(server, nullptr);
+  EXPECT_EQ(server->store_report().loaded, 2u);
+  EXPECT_EQ(server->store_report().skipped, 0u);
+  std::unique_ptr<client::GeodesicClient> client = ConnectTo(*server);
+  absl::StatusOr<v1::ListMeshesResponse> list = client->ListMeshes();
+  ASSERT_TRUE(list.ok()) << list.status();
+  std::vector<std::string> ids;
+  for (const v1::MeshInfo& info : list->meshes()) ids.push_back(info.mesh_id());
+  EXPECT_THAT(ids, ::testing::UnorderedElementsAre(holed_id, sphere_id));
+
+  absl::StatusOr<v1::MeshInfo> info = client->GetMeshInfo(holed_id);
+  ASSERT_TRUE(info.ok()) << info.status();
+  holed_info.set_already_stored(false);
+  EXPECT_EQ(info->SerializeAsString(), holed_info.SerializeAsString())
+      << "reloaded: " << info->DebugString() << "\nuploaded: " << holed_info.DebugString();
+  EXPECT_EQ(info->name(), "holed grid");
+  EXPECT_EQ(info->boundary_loops_size(), 3);
+
+  int i = 0;
+  for (DistanceMethod method : {DistanceMethod::kOpenBoundary, DistanceMethod::kFastMarching}) {
+    absl::StatusOr<client::RemoteDistanceResult> r =
+        client->ComputeDistance(Request(holed_id, method));
+    ASSERT_TRUE(r.ok()) << r.status();
+    EXPECT_TRUE(BitwiseEqual(r->distance, before[i++]));
+  }
+  // A re-upload after the restart is recognised as stored.
+  absl::StatusOr<v1::MeshInfo> again = client->UploadMesh(sphere, "sphere");
+  ASSERT_TRUE(again.ok()) << again.status();
+  EXPECT_TRUE(again->already_stored());
+}
+
+TEST_F(ServiceStoreTest, DamagedAndForeignFilesAreSkippedWithOneLineEachAndTheRestLoads) {
+  const TriangleMesh good = MakeHoledGrid(16);
+  const TriangleMesh other = analytic::MakeGrid(6, 6, 1.0);
+  const std::string good_id = ComputeMeshId(good);
+  const std::string other_id = ComputeMeshId(other);
+  const std::string good_bytes = EncodeStoredMesh("good", good);
+  const std::string other_bytes = EncodeStoredMesh("other", other);
+  WriteBytes(store_ / FileOf(good_id), good_bytes);
+
+  // Truncated: the header's counts no longer match the size.
+  const std::string truncated_id(32, 'a');
+  WriteBytes(store_ / FileOf(truncated_id), other_bytes.substr(0, other_bytes.size() / 2));
+  // One flipped bit in the positions: only the checksum can tell.
+  const std::string flipped_id(32, 'b');
+  std::string flipped = other_bytes;
+  flipped[flipped.size() / 2] ^= 0x10;
+  WriteBytes(store_ / FileOf(flipped_id), flipped);
+  // Garbage with the right name.
+  const std::string garbage_id(32, 'c');
+  WriteBytes(store_ / FileOf(garbage_id), std::string(4096, '\x5a'));
+  // A valid file under another mesh's id.
+  const std::string misnamed_id(32, 'd');
+  WriteBytes(store_ / FileOf(misnamed_id), other_bytes);
+  // A file from a future format version.
+  const std::string version_id(32, 'e');
+  std::string future = other_bytes;
+  future[8] = 9;
+  WriteBytes(store_ / FileOf(version_id), future);
+  // Foreign files: not named like a stored mesh, and an empty one with the right name.
+  WriteBytes(store_ / "notes.txt", "not a mesh\n");
+  const std::string empty_id(32, 'f');
+  WriteBytes(store_ / FileOf(empty_id), "");
+
+  std::unique_ptr<GeodesicServer> server = StartOnStore();
+  ASSERT_NE(server, nullptr) << "a damaged store must not stop the server";
+  EXPECT_EQ(server->store_report().loaded, 1u);
+  EXPECT_EQ(server->store_report().skipped, 7u);
+  const std::string log = events_.str();
+  const auto skip_line = [&](const std::string& file) {
+    std::vector<std::string> lines = LinesWith(log, "file=" + file + " ");
+    EXPECT_EQ(lines.size(), 1u) << file << " in:\n" << log;
+    return lines.empty() ? std::string() : lines.front();
+  };
+  EXPECT_THAT(skip_line(FileOf(truncated_id)), HasSubstr("truncated"));
+  EXPECT_THAT(skip_line(FileOf(flipped_id)), HasSubstr("checksum mismatch"));
+  EXPECT_THAT(skip_line(FileOf(garbage_id)), HasSubstr("wrong magic"));
+  EXPECT_THAT(skip_line(FileOf(misnamed_id)), HasSubstr("does not match the file name"));
+  EXPECT_THAT(skip_line(FileOf(version_id)), HasSubstr("format version 9"));
+  EXPECT_THAT(skip_line("notes.txt"), HasSubstr("not a stored mesh"));
+  EXPECT_THAT(skip_line(FileOf(empty_id)), HasSubstr("truncated"));
+  EXPECT_EQ(LinesWith(log, "event=store_skip").size(), 7u) << log;
+  EXPECT_EQ(LinesWith(log, FileOf(good_id)).size(), 0u) << log;
+
+  std::unique_ptr<client::GeodesicClient> client = ConnectTo(*server);
+  absl::StatusOr<v1::ListMeshesResponse> list = client->ListMeshes();
+  ASSERT_TRUE(list.ok()) << list.status();
+  ASSERT_EQ(list->meshes_size(), 1);
+  EXPECT_EQ(list->meshes(0).mesh_id(), good_id);
+  EXPECT_EQ(list->meshes(0).name(), "good");
+  EXPECT_TRUE(client->ComputeDistance(Request(good_id, DistanceMethod::kOpenBoundary)).ok());
+  // Damaged files are left for inspection, not deleted.
+  EXPECT_TRUE(std::filesystem::exists(store_ / FileOf(flipped_id)));
+  EXPECT_EQ(client->CheckHealth().value_or(client::ServingStatus::kUnknown),
+            client::ServingStatus::kServing);
+}
+
+TEST_F(ServiceStoreTest, EveryBitFlipOfAStoredFileIsDetected) {
+  const TriangleMesh mesh = analytic::MakeGrid(3, 3, 1.0);
+  const std::string id = ComputeMeshId(mesh);
+  const std::string bytes = EncodeStoredMesh("grid", mesh);
+  ASSERT_TRUE(DecodeStoredMesh(bytes, id).ok());
+  for (std::size_t i = 0; i < bytes.size(); ++i) {
+    for (int bit = 0; bit < 8; ++bit) {
+      std::string damaged = bytes;
+      damaged[i] ^= static_cast<char>(1 << bit);
+      const absl::StatusOr<StoredMesh> decoded = DecodeStoredMesh(damaged, id);
+      ASSERT_FALSE(decoded.ok()) << "byte " << i << " bit " << bit;
+      EXPECT_EQ(decoded.status().code(), absl::StatusCode::kDataLoss);
+    }
+  }
+  for (std::size_t size = 0; size < bytes.size(); ++size) {
+    EXPECT_FALSE(DecodeStoredMesh(bytes.substr(0, size), id).ok()) << size;
+  }
+}
+
+TEST_F(ServiceStoreTest, DeleteRemovesTheFileAndTheMeshStaysGoneAfterARestart) {
+  std::string id;
+  {
+    std::unique_ptr<GeodesicServer> server = StartOnStore();
+    ASSERT_NE(server, nullptr);
+    std::unique_ptr<client::GeodesicClient> client = ConnectTo(*server);
+    absl::StatusOr<v1::MeshInfo> info = client->UploadMesh(MakeHoledGrid(12));
+    ASSERT_TRUE(info.ok()) << info.status();
+    id = info->mesh_id();
+    ASSERT_TRUE(std::filesystem::exists(store_ / FileOf(id)));
+    ASSERT_TRUE(client->DeleteMesh(id).ok());
+    EXPECT_FALSE(std::filesystem::exists(store_ / FileOf(id)));
+    EXPECT_EQ(client->DeleteMesh(id).status().code(), absl::StatusCode::kNotFound);
+  }
+  std::unique_ptr<GeodesicServer> server = StartOnStore();
+  ASSERT_NE(server, nullptr);
+  EXPECT_EQ(server->store_report().loaded, 0u);
+  EXPECT_EQ(ConnectTo(*server)->GetMeshInfo(id).status().code(), absl::StatusCode::kNotFound);
+}
+
+TEST_F(ServiceStoreTest, AMeshEvictedFromMemoryIsReadBackFromTheStoreOnItsNextUse) {
+  const TriangleMesh first = MakeHoledGrid(30);
+  const TriangleMesh second = MakeHoledGrid(31);
+  const std::size_t first_bytes = PreparedMesh::Create(MakeHoledGrid(30))->memory_bytes();
+  const std::size_t second_bytes = PreparedMesh::Create(MakeHoledGrid(31))->memory_bytes();
+  // Room for either mesh, not for both (with slack: the server's accounting of a mesh built
+  // from uploaded arrays differs from a local one by a few percent of vector capacity).
+  const std::size_t larger = std::max(first_bytes, second_bytes);
+  const std::size_t smaller = std::min(first_bytes, second_bytes);
+  std::unique_ptr<GeodesicServer> server = StartOnStore(larger + smaller / 2);
+  ASSERT_NE(server, nullptr);
+  std::unique_ptr<client::GeodesicClient> client = ConnectTo(*server);
+  absl::StatusOr<v1::MeshInfo> a = client->UploadMesh(first, "first");
+  ASSERT_TRUE(a.ok()) << a.status();
+  absl::StatusOr<client::RemoteDistanceResult> before =
+      client->ComputeDistance(Request(a->mesh_id(), DistanceMethod::kOpenBoundary));
+  ASSERT_TRUE(before.ok()) << before.status();
+  absl::StatusOr<v1::MeshInfo> b = client->UploadMesh(second, "second");
+  ASSERT_TRUE(b.ok()) << b.status();
+  ASSERT_EQ(server->stats().meshes, 1u) << "the first mesh should have been evicted";
+
+  // Both are still listed: one in memory, one in the store only.
+  absl::StatusOr<v1::ListMeshesResponse> list = client->ListMeshes();
+  ASSERT_TRUE(list.ok());
+  EXPECT_EQ(list->meshes_size(), 2);
+
+  absl::StatusOr<client::RemoteDistanceResult> after =
+      client->ComputeDistance(Request(a->mesh_id(), DistanceMethod::kOpenBoundary));
+  ASSERT_TRUE(after.ok()) << after.status();
+  EXPECT_TRUE(BitwiseEqual(after->distance, before->distance));
+  EXPECT_EQ(server->stats().store_reloads, 1u);
+  absl::StatusOr<v1::MeshInfo> info = client->GetMeshInfo(a->mesh_id());
+  ASSERT_TRUE(info.ok());
+  EXPECT_EQ(info->name(), "first");
+}
+
+TEST_F(ServiceStoreTest, TemporaryFilesOfAnInterruptedWriteAreRemovedOnStart) {
+  const TriangleMesh mesh = MakeHoledGrid(10);
+  const std::string id = ComputeMeshId(mesh);
+  const std::string bytes = EncodeStoredMesh("kept", mesh);
+  WriteBytes(store_ / FileOf(id), bytes);
+  const std::string temp = store_ / (std::string(MeshStore::kTempPrefix) + id + "-123-0");
+  WriteBytes(temp, bytes.substr(0, bytes.size() / 3));  // a write cut short by a crash
+
+  std::unique_ptr<GeodesicServer> server = StartOnStore();
+  ASSERT_NE(server, nullptr);
+  EXPECT_FALSE(std::filesystem::exists(temp));
+  EXPECT_EQ(server->store_report().temp_files_removed, 1u);
+  EXPECT_EQ(server->store_report().loaded, 1u);
+  EXPECT_EQ(server->store_report().skipped, 0u);
+  EXPECT_THAT(events_.str(), HasSubstr("temp_files_removed=1"));
+}
+
+TEST_F(ServiceStoreTest, AStorePathThatIsAFileIsAClearStartError) {
+  const std::string file = store_ / "plain-file";
+  WriteBytes(file, "x");
+  ServerOptions options;
+  options.listen_address = "127.0.0.1:0";
+  options.store_directory = file;
+  absl::StatusOr<std::unique_ptr<GeodesicServer>> server = GeodesicServer::Start(options);
+  ASSERT_FALSE(server.ok());
+  EXPECT_EQ(server.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(std::string(server.status().message()), HasSubstr(file));
+}
+
+}  // namespace
+}  // namespace geodesic::service
