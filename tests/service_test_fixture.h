@@ -36,7 +36,8 @@ inline std::unique_ptr<GeodesicServer> StartTestServer(ServerOptions options = {
 class TemporaryDirectory {
  public:
   TemporaryDirectory() {
-    std::string pattern = (std::filesystem::temp_directory_path() / "geodesic-test-XXXXXX").string();
+    std::string pattern =
+        (std::filesystem::temp_directory_path() / "geodesic-test-XXXXXX").string();
     EXPECT_NE(::mkdtemp(pattern.data()), nullptr);
     path_ = pattern;
   }
