@@ -126,7 +126,7 @@ absl::StatusOr<ParsedDistanceRequest> ParseDistanceRequest(State& state,
   if (static_cast<std::size_t>(request.sources_size()) > limits.max_sources) {
     return absl::ResourceExhaustedError(absl::StrCat("request has ", request.sources_size(),
                                                      " sources; the server accepts at most ",
-                                                     limits.max_sources));
+                                                     limits.max_sources, " (--max-sources)"));
   }
   absl::StatusOr<std::vector<SurfacePoint>> sources = SourcesFromProto(request.sources());
   if (!sources.ok()) return sources.status();
@@ -243,15 +243,9 @@ class UploadMeshReactor final : public grpc::ServerReadReactor<v1::MeshChunk> {
       header_ = chunk.header();
       if (header_->has_raw()) {
         const v1::RawMeshLayout& raw = header_->raw();
-        if (raw.num_vertices() > limits.max_mesh_vertices) {
-          return absl::ResourceExhaustedError(absl::StrCat("mesh declares ", raw.num_vertices(),
-                                                           " vertices; the server accepts at most ",
-                                                           limits.max_mesh_vertices));
-        }
-        if (raw.num_faces() > limits.max_mesh_faces) {
-          return absl::ResourceExhaustedError(absl::StrCat("mesh declares ", raw.num_faces(),
-                                                           " faces; the server accepts at most ",
-                                                           limits.max_mesh_faces));
+        if (absl::Status status = CheckMeshSize(raw.num_vertices(), raw.num_faces());
+            !status.ok()) {
+          return status;
         }
         positions_.reserve(3 * raw.num_vertices());
         triangles_.reserve(3 * raw.num_faces());
@@ -303,6 +297,21 @@ class UploadMeshReactor final : public grpc::ServerReadReactor<v1::MeshChunk> {
     return absl::OkStatus();
   }
 
+  absl::Status CheckMeshSize(std::uint64_t num_vertices, std::uint64_t num_faces) const {
+    const ServiceLimits& limits = state_.config.limits;
+    if (num_vertices > limits.max_mesh_vertices) {
+      return absl::ResourceExhaustedError(
+          absl::StrCat("mesh has ", num_vertices, " vertices; the server accepts at most ",
+                       limits.max_mesh_vertices, " (--max-vertices)"));
+    }
+    if (num_faces > limits.max_mesh_faces) {
+      return absl::ResourceExhaustedError(absl::StrCat("mesh has ", num_faces,
+                                                       " faces; the server accepts at most ",
+                                                       limits.max_mesh_faces, " (--max-faces)"));
+    }
+    return absl::OkStatus();
+  }
+
   absl::Status CheckComplete() const {
     if (!header_.has_value()) return absl::InvalidArgumentError("empty upload: no header received");
     if (header_->has_raw()) {
@@ -339,6 +348,11 @@ class UploadMeshReactor final : public grpc::ServerReadReactor<v1::MeshChunk> {
     validate_ms_ = MillisecondsSince(phase);
     if (!mesh.ok()) return FinishWith(mesh.status());
     num_vertices_ = mesh->num_vertices();
+    // A file's counts are known only now; raw uploads were checked against their header.
+    if (absl::Status status = CheckMeshSize(mesh->num_vertices(), mesh->num_faces());
+        !status.ok()) {
+      return FinishWith(status);
+    }
     mesh_id_ = ComputeMeshId(*mesh);
     if (FinishIfStored()) return;
     if (cancellation_.ShouldStop()) return FinishWith(cancellation_.StopStatus());

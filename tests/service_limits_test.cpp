@@ -1,0 +1,173 @@
+// The request limits (--max-vertices, --max-faces, --max-sources, --max-concurrent-uploads,
+// --max-message-bytes): a request over one fails with RESOURCE_EXHAUSTED naming the limit, and
+// the server goes on serving (health SERVING, the next request within the limits succeeds).
+#include <chrono>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "client/geodesic_client.h"
+#include "gmock/gmock.h"
+#include "grpcpp/grpcpp.h"
+#include "gtest/gtest.h"
+#include "server/geodesic_server.h"
+#include "tests/analytic_meshes.h"
+#include "tests/service_test_fixture.h"
+
+namespace geodesic::service {
+namespace {
+
+using client::GeodesicClient;
+using client::RemoteDistanceRequest;
+using test_support::ConnectTo;
+using test_support::StartTestServer;
+using ::testing::HasSubstr;
+
+class ServiceLimitsTest : public ::testing::Test {
+ protected:
+  void Start(const ServerOptions& options) {
+    server_ = StartTestServer(options);
+    ASSERT_NE(server_, nullptr);
+    client_ = ConnectTo(*server_);
+  }
+
+  // The server still serves: health is SERVING and a small upload and query succeed.
+  void ExpectStillServing() {
+    EXPECT_EQ(client_->CheckHealth().value_or(client::ServingStatus::kUnknown),
+              client::ServingStatus::kServing);
+    absl::StatusOr<v1::MeshInfo> info = client_->UploadMesh(analytic::MakeGrid(3, 3, 1.0));
+    ASSERT_TRUE(info.ok()) << info.status();
+    RemoteDistanceRequest request;
+    request.mesh_id = info->mesh_id();
+    request.sources = {SurfacePoint::AtVertex(0)};
+    EXPECT_TRUE(client_->ComputeDistance(request).ok());
+  }
+
+  static void ExpectExhausted(const absl::Status& status, const std::string& message) {
+    EXPECT_EQ(status.code(), absl::StatusCode::kResourceExhausted) << status;
+    EXPECT_THAT(std::string(status.message()), HasSubstr(message));
+  }
+
+  std::unique_ptr<GeodesicServer> server_;
+  std::unique_ptr<GeodesicClient> client_;
+};
+
+TEST_F(ServiceLimitsTest, AMeshWithTooManyVerticesIsRefusedAsArraysAndAsAFile) {
+  ServerOptions options;
+  options.service.limits.max_mesh_vertices = 50;
+  Start(options);
+  const TriangleMesh big = analytic::MakeGrid(7, 7, 1.0);  // 64 vertices
+  ExpectExhausted(client_->UploadMesh(big).status(), "64 vertices; the server accepts at most 50");
+  std::string obj;
+  for (const Vec3& p : big.positions()) absl::StrAppend(&obj, "v ", p.x, " ", p.y, " ", p.z, "\n");
+  for (const Triangle& t : big.triangles()) {
+    absl::StrAppend(&obj, "f ", t[0] + 1, " ", t[1] + 1, " ", t[2] + 1, "\n");
+  }
+  ExpectExhausted(client_->UploadMeshBytes(obj, "obj").status(),
+                  "64 vertices; the server accepts at most 50 (--max-vertices)");
+  EXPECT_EQ(server_->stats().meshes, 0u);
+  ExpectStillServing();
+}
+
+TEST_F(ServiceLimitsTest, AMeshWithTooManyFacesIsRefused) {
+  ServerOptions options;
+  options.service.limits.max_mesh_faces = 40;
+  Start(options);
+  const TriangleMesh big = analytic::MakeGrid(5, 5, 1.0);  // 50 faces
+  ExpectExhausted(client_->UploadMesh(big).status(),
+                  "50 faces; the server accepts at most 40 (--max-faces)");
+  ExpectStillServing();
+}
+
+TEST_F(ServiceLimitsTest, ARequestWithTooManySourcesIsRefused) {
+  ServerOptions options;
+  options.service.limits.max_sources = 3;
+  Start(options);
+  absl::StatusOr<v1::MeshInfo> info = client_->UploadMesh(analytic::MakeGrid(4, 4, 1.0));
+  ASSERT_TRUE(info.ok()) << info.status();
+  RemoteDistanceRequest request;
+  request.mesh_id = info->mesh_id();
+  for (VertexId v = 0; v < 4; ++v) request.sources.push_back(SurfacePoint::AtVertex(v));
+  ExpectExhausted(client_->ComputeDistance(request).status(),
+                  "4 sources; the server accepts at most 3 (--max-sources)");
+  request.sources.pop_back();
+  EXPECT_TRUE(client_->ComputeDistance(request).ok());
+  ExpectStillServing();
+}
+
+TEST_F(ServiceLimitsTest, AnUploadBeyondTheConcurrentLimitIsRefusedAtOnce) {
+  ServerOptions options;
+  options.service.limits.max_concurrent_uploads = 2;
+  Start(options);
+  // Two uploads that sent their header and wait, holding their slots.
+  std::unique_ptr<v1::GeodesicService::Stub> stub = v1::GeodesicService::NewStub(
+      grpc::CreateChannel(server_->address(), grpc::InsecureChannelCredentials()));
+  struct HeldUpload {
+    grpc::ClientContext context;
+    v1::MeshInfo info;
+    std::unique_ptr<grpc::ClientWriter<v1::MeshChunk>> writer;
+  };
+  std::vector<std::unique_ptr<HeldUpload>> held;
+  for (int i = 0; i < 2; ++i) {
+    auto upload = std::make_unique<HeldUpload>();
+    upload->writer = stub->UploadMesh(&upload->context, &upload->info);
+    v1::MeshChunk header;
+    header.mutable_header()->mutable_raw()->set_num_vertices(3);
+    header.mutable_header()->mutable_raw()->set_num_faces(1);
+    ASSERT_TRUE(upload->writer->Write(header));
+    held.push_back(std::move(upload));
+  }
+  const auto wait_for_active = [&](std::size_t n) {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    while (server_->stats().active_uploads != n && std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    return server_->stats().active_uploads;
+  };
+  ASSERT_EQ(wait_for_active(2), 2u);
+
+  const auto start = std::chrono::steady_clock::now();
+  const absl::Status refused = client_->UploadMesh(analytic::MakeGrid(3, 3, 1.0)).status();
+  const double refused_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  ExpectExhausted(refused, "limit of 2 concurrent uploads (--max-concurrent-uploads)");
+  EXPECT_LT(refused_seconds, 5.0) << "refused at once, not queued";
+  EXPECT_EQ(client_->CheckHealth().value_or(client::ServingStatus::kUnknown),
+            client::ServingStatus::kServing);
+
+  // Finishing the held uploads frees their slots.
+  for (const std::unique_ptr<HeldUpload>& upload : held) {
+    v1::MeshChunk data;
+    for (double c : {0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0}) data.add_positions(c);
+    for (std::uint32_t i : {0u, 1u, 2u}) data.add_triangles(i);
+    ASSERT_TRUE(upload->writer->Write(data));
+    upload->writer->WritesDone();
+    const grpc::Status status = upload->writer->Finish();
+    EXPECT_TRUE(status.ok()) << status.error_message();
+  }
+  ASSERT_EQ(wait_for_active(0), 0u);
+  ExpectStillServing();
+}
+
+TEST_F(ServiceLimitsTest, AMessageOverTheLimitIsRefused) {
+  ServerOptions options;
+  options.max_receive_message_bytes = 2 << 20;
+  options.service.limits.max_sources = 1'000'000;  // so that the message limit is what trips
+  Start(options);
+  absl::StatusOr<v1::MeshInfo> info = client_->UploadMesh(analytic::MakeGrid(4, 4, 1.0));
+  ASSERT_TRUE(info.ok()) << info.status();
+  RemoteDistanceRequest request;
+  request.mesh_id = info->mesh_id();
+  // About 30 bytes per face point: some 3 MB of request.
+  request.sources.assign(100'000, SurfacePoint::InFace(0, {0.2, 0.3, 0.5}));
+  const absl::Status status = client_->ComputeDistance(request).status();
+  EXPECT_EQ(status.code(), absl::StatusCode::kResourceExhausted) << status;
+  EXPECT_THAT(std::string(status.message()), HasSubstr("larger than max"));
+  EXPECT_THAT(std::string(status.message()), HasSubstr(std::to_string(2 << 20)));
+  ExpectStillServing();
+}
+
+}  // namespace
+}  // namespace geodesic::service
