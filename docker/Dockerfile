@@ -12,9 +12,21 @@
 #   docker build -f docker/Dockerfile -t geodesic .          # from the repository root
 #   docker run --rm -p 127.0.0.1:50051:50051 geodesic
 #   docker run --rm -p 127.0.0.1:50051:50051 geodesic --workers 4 --cache-bytes 8G
+#   docker run --rm -p 127.0.0.1:50051:50051 -v geodesic-meshes:/var/lib/geodesic geodesic
 #
 # The server listens on 0.0.0.0:50051 inside the container; arguments after the image name
-# replace CMD (worker count, cache budgets, drain time; see `geodesic-server --help`).
+# replace CMD (worker count, cache budgets, drain time, limits; see `geodesic-server --help`).
+#
+# Persistence: CMD keeps the uploaded meshes in /var/lib/geodesic (--store), a volume; mount a
+# named volume or a host directory there so meshes survive a new container. A CMD given on
+# the command line replaces the default one: repeat --store /var/lib/geodesic in it.
+#
+# TLS and tokens: mount the PEM files and a token file read-only (e.g. as compose secrets under
+# /run/secrets) and add --tls-cert /run/secrets/tls.crt --tls-key /run/secrets/tls.key
+# --auth-token-file /run/secrets/geodesic-token to the arguments. Outside loopback, run with
+# both. The HEALTHCHECK needs neither (health stays open) but must then speak TLS:
+# `geodesic --server 127.0.0.1:50051 --tls-ca /run/secrets/tls.crt health` (the certificate
+# must name 127.0.0.1).
 
 FROM debian:bookworm-slim AS build
 WORKDIR /src
@@ -35,7 +47,9 @@ FROM debian:bookworm-slim AS runtime
 COPY scripts/install-deps.sh /tmp/install-deps.sh
 RUN /tmp/install-deps.sh --runtime && rm -rf /var/lib/apt/lists/* /tmp/install-deps.sh
 COPY --from=build /src/build/server/geodesic-server /src/build/client/cli/geodesic /usr/local/bin/
-RUN useradd --system --uid 10001 --no-create-home --shell /usr/sbin/nologin geodesic
+RUN useradd --system --uid 10001 --no-create-home --shell /usr/sbin/nologin geodesic && \
+    mkdir -p /var/lib/geodesic && chown geodesic /var/lib/geodesic
+VOLUME /var/lib/geodesic
 USER geodesic
 EXPOSE 50051
 # `geodesic health` exits 0 only while the server reports SERVING; during a graceful shutdown
@@ -46,4 +60,5 @@ HEALTHCHECK --interval=10s --timeout=5s --start-period=5s --retries=3 \
 # at least that long to stop (docker stop --time, compose stop_grace_period).
 STOPSIGNAL SIGTERM
 ENTRYPOINT ["geodesic-server", "--listen", "0.0.0.0:50051"]
-CMD ["--workers", "2", "--cache-bytes", "4G", "--reference-cache-bytes", "1G", "--drain-seconds", "20"]
+CMD ["--workers", "2", "--cache-bytes", "4G", "--reference-cache-bytes", "1G", "--drain-seconds", "20", \
+     "--store", "/var/lib/geodesic"]

@@ -11,7 +11,10 @@ x-geodesic-server: &server
     dockerfile: docker/Dockerfile
   image: geodesic:latest
   command: ["--workers", "2", "--cache-bytes", "4G", "--reference-cache-bytes", "1G",
-            "--drain-seconds", "20"]
+            "--drain-seconds", "20", "--store", "/var/lib/geodesic"]
+  # For TLS and tokens add "--tls-cert", "/run/secrets/tls.crt", "--tls-key",
+  # "/run/secrets/tls.key", "--auth-token-file", "/run/secrets/geodesic-token" to the command
+  # and list those files under a top-level `secrets:` (docs/service.md, "Security").
   # Longer than --drain-seconds, so a stop drains instead of being killed.
   stop_grace_period: 30s
   restart: unless-stopped
@@ -21,6 +24,9 @@ services:
     <<: *server
     ports:
       - "127.0.0.1:50051:50051"
+    # The durable mesh store: uploads survive restarts and new containers.
+    volumes:
+      - meshes:/var/lib/geodesic
 
   replica-a:
     <<: *server
@@ -43,3 +49,6 @@ services:
       replica-a: {condition: service_healthy}
       replica-b: {condition: service_healthy}
       replica-c: {condition: service_healthy}
+
+volumes:
+  meshes:

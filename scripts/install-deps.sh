@@ -10,11 +10,12 @@ set -euo pipefail
 build_packages=(
   build-essential cmake ninja-build pkg-config python3 libpng-dev
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler grpc-proto
-  libabsl-dev libopenmesh-dev libtbb-dev libxxhash-dev
+  libabsl-dev libopenmesh-dev libtbb-dev libxxhash-dev libssl-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  openssl
 )
 bench_packages=(libcgal-dev libgmp-dev libmpfr-dev gnuplot-nox)
-runtime_packages=(libgrpc++1.51 libprotobuf32 libabsl20220623 libopenmesh1 libtbb12 libxxhash0 libpng16-16)
+runtime_packages=(libgrpc++1.51 libprotobuf32 libabsl20220623 libopenmesh1 libtbb12 libxxhash0 libpng16-16 libssl3)
 
 packages=("${build_packages[@]}")
 case "${1:-}" in
