@@ -22,7 +22,7 @@ namespace geodesic::service {
 
 // Request limits; exceeding one is RESOURCE_EXHAUSTED with the limit in the message. The
 // defaults keep one request within a few GiB of server memory (a prepared 10M-vertex mesh
-// takes about 3 GiB) and are raised by the geodesic-server flags of the same names.
+// takes about 3.3 GiB) and are raised by the geodesic-server flags of the same names.
 struct ServiceLimits {
   std::uint64_t max_mesh_vertices = 10'000'000;           // --max-vertices
   std::uint64_t max_mesh_faces = 20'000'000;              // --max-faces

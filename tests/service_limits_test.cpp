@@ -164,7 +164,7 @@ TEST_F(ServiceLimitsTest, AMessageOverTheLimitIsRefused) {
   request.sources.assign(100'000, SurfacePoint::InFace(0, {0.2, 0.3, 0.5}));
   const absl::Status status = client_->ComputeDistance(request).status();
   EXPECT_EQ(status.code(), absl::StatusCode::kResourceExhausted) << status;
-  EXPECT_THAT(std::string(status.message()), HasSubstr("larger than max"));
+  EXPECT_THAT(std::string(status.message()), HasSubstr("larger than max")) << status;
   EXPECT_THAT(std::string(status.message()), HasSubstr(std::to_string(2 << 20)));
   ExpectStillServing();
 }
