@@ -88,6 +88,9 @@ absl::StatusOr<MeshCache::InsertResult> CachePrepared(State& state, const std::s
 absl::StatusOr<std::shared_ptr<const CachedMesh>> ReloadFromStore(State& state,
                                                                   const std::string& mesh_id) {
   absl::StatusOr<StoredMesh> stored = state.store->Read(mesh_id);
+  if (!stored.ok() && stored.status().code() == absl::StatusCode::kNotFound) {
+    return absl::NotFoundError(absl::StrCat("no mesh with id ", mesh_id, " (deleted)"));
+  }
   if (!stored.ok()) {
     return absl::DataLossError(absl::StrCat(
         "mesh ", mesh_id, " is in the store but cannot be read back: ", stored.status().message()));
@@ -389,13 +392,20 @@ class UploadMeshReactor final : public grpc::ServerReadReactor<v1::MeshChunk> {
     FinishWith(absl::OkStatus());
   }
 
-  // Answers with the stored entry when mesh_id_ is stored already.
+  // Answers with the stored entry when mesh_id_ is stored already: in memory, or in the store
+  // after an eviction (then it is read back, which is cheaper than writing it again).
   bool FinishIfStored() {
     std::shared_ptr<const CachedMesh> stored = state_.meshes.Find(mesh_id_);
+    if (stored == nullptr && state_.store != nullptr && state_.store->Contains(mesh_id_)) {
+      absl::StatusOr<std::shared_ptr<const CachedMesh>> reloaded =
+          ReloadFromStore(state_, mesh_id_);
+      if (reloaded.ok()) stored = *std::move(reloaded);  // otherwise: stored anew below
+    }
     if (stored == nullptr) return false;
     num_vertices_ = stored->info.num_vertices();
     *response_ = stored->info;
     response_->set_already_stored(true);
+    stored.reset();  // evictable before the client hears OK
     FinishWith(absl::OkStatus());
     return true;
   }

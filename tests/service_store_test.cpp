@@ -270,6 +270,13 @@ TEST_F(ServiceStoreTest, AMeshEvictedFromMemoryIsReadBackFromTheStoreOnItsNextUs
   absl::StatusOr<v1::MeshInfo> info = client->GetMeshInfo(a->mesh_id());
   ASSERT_TRUE(info.ok());
   EXPECT_EQ(info->name(), "first");
+
+  // Re-uploading the mesh that is now on disk only reads it back: it was stored already.
+  ASSERT_EQ(server->stats().meshes, 1u);
+  absl::StatusOr<v1::MeshInfo> again = client->UploadMesh(second, "second");
+  ASSERT_TRUE(again.ok()) << again.status();
+  EXPECT_TRUE(again->already_stored());
+  EXPECT_EQ(server->stats().store_reloads, 2u);
 }
 
 TEST_F(ServiceStoreTest, TemporaryFilesOfAnInterruptedWriteAreRemovedOnStart) {
