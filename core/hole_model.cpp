@@ -16,6 +16,8 @@ constexpr double kMinTotalTurning = 0.5 * kPi;
 // Crossing a loop costs O(n^2) offers; loops longer than this (the outer border of a large scan
 // rather than a hole) are not crossed.
 constexpr std::size_t kMaxCrossedLoopVertices = 4096;
+// Loops up to this size keep a table of the default model's crossing distances (n^2 doubles).
+constexpr std::size_t kMaxTabulatedLoopVertices = 1024;
 // Below this |total curvature| the intrinsic patch is flat.
 constexpr double kFlatCurvature = 1e-6;
 
@@ -97,6 +99,19 @@ HoleModel::HoleModel(const TriangleMesh& mesh, const BoundaryLoop& loop)
     cap_radius_ = perimeter / (2 * kPi * std::sqrt(cosh_b * cosh_b - 1));
   }
   usable_ = true;
+
+  if (n <= kMaxTabulatedLoopVertices) {
+    conservative_table_.resize(n * n);
+    for (std::size_t i = 0; i < n; ++i) {
+      for (std::size_t j = 0; j < n; ++j)
+        conservative_table_[i * n + j] = ConservativeDistance(i, j);
+    }
+  }
+}
+
+std::size_t HoleModel::PositionOf(VertexId v) const {
+  return static_cast<std::size_t>(std::find(vertices_.begin(), vertices_.end(), v) -
+                                  vertices_.begin());
 }
 
 double HoleModel::PatchDistance(std::size_t i, std::size_t j, PatchModel model) const {
@@ -111,9 +126,14 @@ double HoleModel::PatchDistance(std::size_t i, std::size_t j, PatchModel model) 
     case PatchModel::kTangentHinge:
       return TangentHingeDistance(i, j);
     case PatchModel::kConservative:
-      return std::max(IntrinsicCapDistance(i, j), TangentHingeDistance(i, j));
+      if (!conservative_table_.empty()) return conservative_table_[i * vertices_.size() + j];
+      return ConservativeDistance(i, j);
   }
   return std::numeric_limits<double>::infinity();
+}
+
+double HoleModel::ConservativeDistance(std::size_t i, std::size_t j) const {
+  return std::max(IntrinsicCapDistance(i, j), TangentHingeDistance(i, j));
 }
 
 double HoleModel::IntrinsicCapDistance(std::size_t i, std::size_t j) const {
@@ -165,7 +185,8 @@ double HoleModel::TangentHingeDistance(std::size_t i, std::size_t j) const {
 std::size_t HoleModel::memory_bytes() const {
   return sizeof(*this) + vertices_.capacity() * sizeof(VertexId) +
          (layout_x_.capacity() + layout_y_.capacity()) * sizeof(double) +
-         (positions_.capacity() + normals_.capacity()) * sizeof(Vec3);
+         (positions_.capacity() + normals_.capacity()) * sizeof(Vec3) +
+         conservative_table_.capacity() * sizeof(double);
 }
 
 }  // namespace geodesic

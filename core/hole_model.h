@@ -45,8 +45,12 @@ class HoleModel {
   // 2 pi minus the rim's total turning: the total Gaussian curvature of the missing patch.
   double total_curvature() const { return total_curvature_; }
 
-  // Estimated distance across the missing patch between loop positions i and j.
+  // Estimated distance across the missing patch between loop positions i and j. The default
+  // model's values are tabulated at construction for loops of up to 1024 vertices (8 MiB), so
+  // a query pays a lookup where it would evaluate several inverse trigonometric functions.
   double PatchDistance(std::size_t i, std::size_t j, PatchModel model) const;
+  // The loop position of a vertex of this loop.
+  std::size_t PositionOf(VertexId v) const;
 
   std::size_t memory_bytes() const;
 
@@ -54,12 +58,15 @@ class HoleModel {
   double IntrinsicCapDistance(std::size_t i, std::size_t j) const;
   double NormalArcDistance(std::size_t i, std::size_t j) const;
   double TangentHingeDistance(std::size_t i, std::size_t j) const;
+  double ConservativeDistance(std::size_t i, std::size_t j) const;
 
   std::vector<VertexId> vertices_;
   std::vector<double> layout_x_, layout_y_;  // planar layout of the loop (intrinsic model)
   std::vector<Vec3> positions_, normals_;    // embedding at the loop (extrinsic model)
   double total_curvature_ = 0;
   double cap_radius_ = 0;  // radius of curvature of the cap; 0 for a flat patch
+  // ConservativeDistance(i, j) at [i * n + j], or empty for loops too long to tabulate.
+  std::vector<double> conservative_table_;
   bool usable_ = false;
 };
 

@@ -130,8 +130,7 @@ absl::StatusOr<OpenBoundaryField> OpenBoundarySolver::Compute(
     if (!hole.usable()) return;
     if (std::abs(hole.total_curvature()) > options.max_patch_curvature) return;
     const std::vector<VertexId>& rim = hole.vertices();
-    const std::size_t i =
-        static_cast<std::size_t>(std::find(rim.begin(), rim.end(), v) - rim.begin());
+    const std::size_t i = hole.PositionOf(v);
     const double dv = front.distance(v);
     for (std::size_t j = 0; j < rim.size(); ++j) {
       if (j != i) guarded_offer(rim[j], dv + hole.PatchDistance(i, j, options.patch_model));

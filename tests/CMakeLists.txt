@@ -17,6 +17,7 @@ endfunction()
 # --- core ---
 geodesic_add_test(fast_marching_test fast_marching_test.cpp)
 geodesic_add_test(open_boundary_test open_boundary_test.cpp)
+geodesic_add_test(hole_model_test hole_model_test.cpp)
 geodesic_add_test(hole_punching_test hole_punching_test.cpp)
 geodesic_add_test(triangle_mesh_test triangle_mesh_test.cpp)
 geodesic_add_test(mesh_io_test mesh_io_test.cpp)

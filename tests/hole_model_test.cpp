@@ -1,0 +1,79 @@
+#include "core/hole_model.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/boundary_analysis.h"
+#include "gtest/gtest.h"
+#include "tests/analytic_meshes.h"
+
+namespace geodesic {
+namespace {
+
+// A round hole of angular radius 0.4 on the unit icosphere.
+analytic::SubMesh SphereWithOneHole(int subdivisions) {
+  const TriangleMesh sphere = analytic::MakeIcosphere(subdivisions);
+  const Vec3 centre{0.0, 0.6, 0.8};
+  absl::StatusOr<analytic::SubMesh> holed = analytic::RemoveFacesWhere(sphere, [&](const Vec3& c) {
+    return std::acos(std::clamp(Dot(c, centre) / Norm(c), -1.0, 1.0)) < 0.4;
+  });
+  EXPECT_TRUE(holed.ok()) << holed.status();
+  return *std::move(holed);
+}
+
+TEST(HoleModelTest, TabulatedDefaultModelEqualsItsDefinitionBitForBit) {
+  const analytic::SubMesh holed = SphereWithOneHole(5);
+  const MeshAnalysis analysis = AnalyzeMesh(holed.mesh);
+  ASSERT_EQ(analysis.boundary_loops.size(), 1u);
+  const HoleModel hole(holed.mesh, analysis.boundary_loops[0]);
+  ASSERT_TRUE(hole.usable());
+  const std::size_t n = hole.vertices().size();
+  ASSERT_GT(n, 20u);
+  for (std::size_t i = 0; i < n; ++i) {
+    EXPECT_EQ(hole.PositionOf(hole.vertices()[i]), i);
+    for (std::size_t j = 0; j < n; ++j) {
+      const double conservative = hole.PatchDistance(i, j, PatchModel::kConservative);
+      const double defined = std::max(hole.PatchDistance(i, j, PatchModel::kIntrinsicCap),
+                                      hole.PatchDistance(i, j, PatchModel::kTangentHinge));
+      ASSERT_EQ(conservative, defined) << i << ", " << j;
+      // No path across the patch is shorter than the straight line.
+      const double chord = Distance(holed.mesh.position(hole.vertices()[i]),
+                                    holed.mesh.position(hole.vertices()[j]));
+      ASSERT_GE(conservative, chord * (1 - 1e-12)) << i << ", " << j;
+    }
+  }
+  // The table is part of the model's memory (n^2 doubles).
+  EXPECT_GE(hole.memory_bytes(), n * n * sizeof(double));
+}
+
+TEST(HoleModelTest, CrossingTheCapOfASphereIsCloseToTheGreatCircle) {
+  // Antipodal rim points of a cap of angular radius 0.4 on the unit sphere are 0.8 apart along
+  // the great circle through the cap's centre.
+  const analytic::SubMesh holed = SphereWithOneHole(6);
+  const MeshAnalysis analysis = AnalyzeMesh(holed.mesh);
+  ASSERT_EQ(analysis.boundary_loops.size(), 1u);
+  const HoleModel hole(holed.mesh, analysis.boundary_loops[0]);
+  ASSERT_TRUE(hole.usable());
+  const std::size_t n = hole.vertices().size();
+  double widest = 0;
+  std::size_t wi = 0, wj = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = 0; j < n; ++j) {
+      const double d = Distance(holed.mesh.position(hole.vertices()[i]),
+                                holed.mesh.position(hole.vertices()[j]));
+      if (d > widest) widest = d, wi = i, wj = j;
+    }
+  }
+  // The mesh's rim is a jagged polygon near angle 0.4; the arc it spans is 2 asin(chord / 2).
+  const double great_circle = 2 * std::asin(widest / 2);
+  EXPECT_NEAR(hole.PatchDistance(wi, wj, PatchModel::kNormalArc), great_circle,
+              0.02 * great_circle);
+  // The default model is conservative: never below the arc, and above the truth here by the
+  // cap's intrinsic estimate of a jagged rim (measured 6.1 % over on this mesh).
+  const double conservative = hole.PatchDistance(wi, wj, PatchModel::kConservative);
+  EXPECT_GE(conservative, hole.PatchDistance(wi, wj, PatchModel::kNormalArc));
+  EXPECT_LT(conservative, 1.1 * great_circle);
+}
+
+}  // namespace
+}  // namespace geodesic
