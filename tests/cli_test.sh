@@ -5,32 +5,7 @@ set -uo pipefail
 
 G=${1:?usage: cli_test.sh PATH/TO/geodesic MESH}
 MESH=${2:?usage: cli_test.sh PATH/TO/geodesic MESH}
-T=$(mktemp -d)
-trap 'rm -rf "$T"' EXIT
-passed=0
-failed=0
-
-check() {  # check "description" command...
-  local what=$1
-  shift
-  if "$@"; then
-    passed=$((passed + 1))
-  else
-    failed=$((failed + 1))
-    echo "FAIL: $what"
-  fi
-}
-# Runs the CLI and checks its exit status; output in $T/out, errors in $T/err.
-expect_status() {  # expect_status STATUS args...
-  local want=$1
-  shift
-  "$G" "$@" >"$T/out" 2>"$T/err"
-  local got=$?
-  if [ "$got" -ne "$want" ]; then
-    echo "  geodesic $* exited $got, expected $want; stderr: $(tail -1 "$T/err")"
-    return 1
-  fi
-}
+source "$(dirname "${BASH_SOURCE[0]}")/cli_test_lib.sh"
 lines() { grep -c '' "$1"; }
 
 # --- help and usage errors ---
@@ -183,5 +158,4 @@ for a, b in zip(f, o):
 assert set(shadow) <= {0, 1} and sum(shadow) > 0
 PY
 
-echo "cli_test: $passed passed, $failed failed"
-[ "$failed" -eq 0 ]
+finish cli_test

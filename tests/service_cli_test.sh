@@ -8,50 +8,14 @@ set -uo pipefail
 G=${1:?usage: service_cli_test.sh GEODESIC GEODESIC_SERVER MESH}
 S=${2:?usage: service_cli_test.sh GEODESIC GEODESIC_SERVER MESH}
 MESH=${3:?usage: service_cli_test.sh GEODESIC GEODESIC_SERVER MESH}
-T=$(mktemp -d)
-SERVER_PID=
-cleanup() {
-  [ -n "$SERVER_PID" ] && kill -KILL "$SERVER_PID" 2>/dev/null
-  rm -rf "$T"
-}
-trap cleanup EXIT
-passed=0
-failed=0
-check() {  # check "description" command...
-  local what=$1
-  shift
-  if "$@"; then
-    passed=$((passed + 1))
-  else
-    failed=$((failed + 1))
-    echo "FAIL: $what"
-  fi
-}
-expect_status() {  # expect_status STATUS args...; output in $T/out, errors in $T/err
-  local want=$1
-  shift
-  "$G" "$@" >"$T/out" 2>"$T/err"
-  local got=$?
-  if [ "$got" -ne "$want" ]; then
-    echo "  geodesic $* exited $got, expected $want; stderr: $(tail -1 "$T/err")"
-    return 1
-  fi
-}
+source "$(dirname "${BASH_SOURCE[0]}")/cli_test_lib.sh"
 
 # A holed copy of the mesh, so open-boundary has work to do.
 "$G" punch "$MESH" --holes 2 --radius 0.08 --seed 3 --keep 0 --output "$T/holed.obj" \
   --map "$T/holed.map" >"$T/punch.out" || { echo "FAIL: punch"; exit 1; }
 HOLED=$T/holed.obj
 
-"$S" --listen 127.0.0.1:0 --workers 2 2>"$T/server.log" &
-SERVER_PID=$!
-ADDR=
-for _ in $(seq 100); do
-  ADDR=$(grep -o 'event=listening address=[^ ]*' "$T/server.log" | cut -d= -f3)
-  [ -n "$ADDR" ] && break
-  sleep 0.05
-done
-[ -n "$ADDR" ] || { echo "FAIL: server did not start"; cat "$T/server.log"; exit 1; }
+start_server "$T/server.log"
 
 check "health is SERVING with exit 0" \
   bash -c 'out=$("$0" --server "$1" health) && [ "$out" = SERVING ]' "$G" "$ADDR"
@@ -174,5 +138,4 @@ check "health fails (exit 1) once the server is gone" \
   expect_status 1 --server "$ADDR" health --timeout 2
 check "an unreachable server is reported on stderr" grep -q "server $ADDR" "$T/err"
 
-echo "service_cli_test: $passed passed, $failed failed"
-[ "$failed" -eq 0 ]
+finish service_cli_test

@@ -8,25 +8,7 @@ set -uo pipefail
 G=${1:?usage: service_security_cli_test.sh GEODESIC GEODESIC_SERVER MESH}
 S=${2:?usage: service_security_cli_test.sh GEODESIC GEODESIC_SERVER MESH}
 MESH=${3:?usage: service_security_cli_test.sh GEODESIC GEODESIC_SERVER MESH}
-T=$(mktemp -d)
-SERVER_PID=
-cleanup() {
-  [ -n "$SERVER_PID" ] && kill -KILL "$SERVER_PID" 2>/dev/null
-  rm -rf "$T"
-}
-trap cleanup EXIT
-passed=0
-failed=0
-check() {  # check "description" command...
-  local what=$1
-  shift
-  if "$@"; then
-    passed=$((passed + 1))
-  else
-    failed=$((failed + 1))
-    echo "FAIL: $what"
-  fi
-}
+source "$(dirname "${BASH_SOURCE[0]}")/cli_test_lib.sh"
 make_cert() {  # make_cert NAME
   openssl req -x509 -newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes -days 2 \
     -subj /CN=localhost -addext subjectAltName=DNS:localhost,IP:127.0.0.1 \
@@ -38,16 +20,8 @@ TOKEN=tok-5d1e0c93b7a24f68
 printf '%s\n' "$TOKEN" >"$T/token"
 printf 'not-the-token\n' >"$T/wrong"
 
-"$S" --listen 127.0.0.1:0 --workers 2 --tls-cert "$T/server.crt" --tls-key "$T/server.key" \
-  --auth-token-file "$T/token" 2>"$T/server.log" &
-SERVER_PID=$!
-ADDR=
-for _ in $(seq 200); do
-  ADDR=$(grep -o 'event=listening address=[^ ]*' "$T/server.log" | cut -d= -f3)
-  [ -n "$ADDR" ] && break
-  sleep 0.05
-done
-[ -n "$ADDR" ] || { echo "FAIL: server did not start"; cat "$T/server.log"; exit 1; }
+start_server "$T/server.log" --tls-cert "$T/server.crt" --tls-key "$T/server.key" \
+  --auth-token-file "$T/token"
 check "the listening line says tls=true auth=true" grep -q "tls=true auth=true" "$T/server.log"
 
 SECURE=(--server "$ADDR" --tls-ca "$T/server.crt" --auth-token-file "$T/token")
@@ -87,5 +61,4 @@ check "a key that does not match the certificate stops the start (exit 1)" \
 check "--tls-cert without --tls-key stops the start (exit 1)" \
   bash -c '"$0" --listen 127.0.0.1:0 --tls-cert "$1/server.crt" 2>/dev/null; [ $? -eq 1 ]' "$S" "$T"
 
-echo "service_security_cli_test: $passed passed, $failed failed"
-[ "$failed" -eq 0 ]
+finish service_security_cli_test

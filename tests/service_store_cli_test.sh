@@ -8,40 +8,7 @@ set -uo pipefail
 G=${1:?usage: service_store_cli_test.sh GEODESIC GEODESIC_SERVER MESH}
 S=${2:?usage: service_store_cli_test.sh GEODESIC GEODESIC_SERVER MESH}
 MESH=${3:?usage: service_store_cli_test.sh GEODESIC GEODESIC_SERVER MESH}
-T=$(mktemp -d)
-SERVER_PID=
-cleanup() {
-  [ -n "$SERVER_PID" ] && kill -KILL "$SERVER_PID" 2>/dev/null
-  rm -rf "$T"
-}
-trap cleanup EXIT
-passed=0
-failed=0
-check() {  # check "description" command...
-  local what=$1
-  shift
-  if "$@"; then
-    passed=$((passed + 1))
-  else
-    failed=$((failed + 1))
-    echo "FAIL: $what"
-  fi
-}
-start_server() {  # start_server LOG ARGS...: sets SERVER_PID and ADDR
-  local log=$1
-  shift
-  "$S" --listen 127.0.0.1:0 --workers 2 "$@" 2>"$log" &
-  SERVER_PID=$!
-  ADDR=
-  for _ in $(seq 200); do
-    ADDR=$(grep -o 'event=listening address=[^ ]*' "$log" | cut -d= -f3)
-    [ -n "$ADDR" ] && return 0
-    sleep 0.05
-  done
-  echo "FAIL: server did not start"
-  cat "$log"
-  exit 1
-}
+source "$(dirname "${BASH_SOURCE[0]}")/cli_test_lib.sh"
 
 N=5
 for i in $(seq $N); do
@@ -100,5 +67,4 @@ check "--max-concurrent-uploads 0 is a usage error (exit 2)" \
 check "a store path that is a file stops the start with exit 1 naming it" \
   bash -c 'touch "$1/file"; "$0" --listen 127.0.0.1:0 --store "$1/file" 2>"$1/err"; [ $? -eq 1 ] && grep -q "$1/file" "$1/err"' "$S" "$T"
 
-echo "service_store_cli_test: $passed passed, $failed failed"
-[ "$failed" -eq 0 ]
+finish service_store_cli_test
