@@ -21,11 +21,16 @@ analytic::SubMesh SphereWithOneHole(int subdivisions) {
   return *std::move(holed);
 }
 
+// The model of the mesh's one boundary loop (the model keeps no reference to the mesh).
+HoleModel OnlyHoleOf(const TriangleMesh& mesh) {
+  const MeshAnalysis analysis = AnalyzeMesh(mesh);
+  EXPECT_EQ(analysis.boundary_loops.size(), 1u);
+  return HoleModel(mesh, analysis.boundary_loops.at(0));
+}
+
 TEST(HoleModelTest, TabulatedDefaultModelEqualsItsDefinitionBitForBit) {
   const analytic::SubMesh holed = SphereWithOneHole(5);
-  const MeshAnalysis analysis = AnalyzeMesh(holed.mesh);
-  ASSERT_EQ(analysis.boundary_loops.size(), 1u);
-  const HoleModel hole(holed.mesh, analysis.boundary_loops[0]);
+  const HoleModel hole = OnlyHoleOf(holed.mesh);
   ASSERT_TRUE(hole.usable());
   const std::size_t n = hole.vertices().size();
   ASSERT_GT(n, 20u);
@@ -50,9 +55,7 @@ TEST(HoleModelTest, CrossingTheCapOfASphereIsCloseToTheGreatCircle) {
   // Antipodal rim points of a cap of angular radius 0.4 on the unit sphere are 0.8 apart along
   // the great circle through the cap's centre.
   const analytic::SubMesh holed = SphereWithOneHole(6);
-  const MeshAnalysis analysis = AnalyzeMesh(holed.mesh);
-  ASSERT_EQ(analysis.boundary_loops.size(), 1u);
-  const HoleModel hole(holed.mesh, analysis.boundary_loops[0]);
+  const HoleModel hole = OnlyHoleOf(holed.mesh);
   ASSERT_TRUE(hole.usable());
   const std::size_t n = hole.vertices().size();
   double widest = 0;
