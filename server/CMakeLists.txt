@@ -10,6 +10,12 @@ add_library(geodesic::mesh_id ALIAS geodesic_mesh_id)
 target_compile_options(geodesic_mesh_id PRIVATE -Wall -Wextra)
 target_link_libraries(geodesic_mesh_id PUBLIC geodesic::core PRIVATE PkgConfig::XXHASH)
 
+# UploadMesh's stream assembly, without transport (the fuzzers link it alone).
+add_library(geodesic_mesh_upload STATIC mesh_upload.cpp)
+add_library(geodesic::mesh_upload ALIAS geodesic_mesh_upload)
+target_compile_options(geodesic_mesh_upload PRIVATE -Wall -Wextra)
+target_link_libraries(geodesic_mesh_upload PUBLIC geodesic::proto geodesic::core)
+
 add_library(geodesic_server_lib STATIC
   distance_query.cpp
   geodesic_server.cpp
@@ -24,6 +30,7 @@ target_compile_options(geodesic_server_lib PRIVATE -Wall -Wextra)
 target_link_libraries(geodesic_server_lib
   PUBLIC geodesic::proto_conversions geodesic::core gRPC::grpc++ TBB::tbb absl::time
   PUBLIC geodesic::mesh_id
+  PRIVATE geodesic::mesh_upload
   PRIVATE gRPC::grpc++_reflection)
 
 add_executable(geodesic-server main.cpp)

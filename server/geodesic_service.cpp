@@ -18,6 +18,7 @@
 #include "proto/conversions.h"
 #include "server/distance_query.h"
 #include "server/mesh_id.h"
+#include "server/mesh_upload.h"
 
 namespace geodesic::service {
 namespace {
@@ -153,7 +154,13 @@ std::size_t FillDistanceChunk(const DistanceOutcome& outcome, const DistancePara
 class UploadMeshReactor final : public grpc::ServerReadReactor<v1::MeshChunk> {
  public:
   UploadMeshReactor(State& state, grpc::CallbackServerContext* context, v1::MeshInfo* response)
-      : state_(state), context_(context), response_(response), cancellation_(context) {
+      : state_(state),
+        context_(context),
+        response_(response),
+        cancellation_(context),
+        upload_(UploadLimits{.max_mesh_vertices = state.config.limits.max_mesh_vertices,
+                             .max_mesh_faces = state.config.limits.max_mesh_faces,
+                             .max_file_bytes = state.config.limits.max_file_bytes}) {
     StartRead(&chunk_);
   }
 
@@ -161,12 +168,12 @@ class UploadMeshReactor final : public grpc::ServerReadReactor<v1::MeshChunk> {
     if (!ok) {
       // End of the client's stream (or a broken call: then OnCancel has fired).
       if (cancellation_.ShouldStop()) return FinishWith(cancellation_.StopStatus());
-      if (absl::Status status = CheckComplete(); !status.ok()) return FinishWith(status);
+      if (absl::Status status = upload_.CheckComplete(); !status.ok()) return FinishWith(status);
       receive_ms_ = MillisecondsSince(start_);
       state_.pool->Submit([this] { Build(); });
       return;
     }
-    if (absl::Status status = Absorb(chunk_); !status.ok()) return FinishWith(status);
+    if (absl::Status status = upload_.Absorb(chunk_); !status.ok()) return FinishWith(status);
     StartRead(&chunk_);
   }
 
@@ -176,12 +183,12 @@ class UploadMeshReactor final : public grpc::ServerReadReactor<v1::MeshChunk> {
     RequestLog::Line line("rpc", "UploadMesh");
     line.Add("peer", context_->peer());
     if (!mesh_id_.empty()) line.Add("mesh", mesh_id_);
-    if (header_.has_value()) {
-      line.Add("kind", std::string_view(header_->has_file() ? "file" : "raw"));
-      if (!header_->name().empty()) line.Add("name", header_->name());
+    if (const std::optional<v1::MeshUploadHeader>& header = upload_.header(); header.has_value()) {
+      line.Add("kind", std::string_view(header->has_file() ? "file" : "raw"));
+      if (!header->name().empty()) line.Add("name", header->name());
     }
     line.Add("vertices", num_vertices_);
-    line.Add("bytes_received", bytes_received_);
+    line.Add("bytes_received", upload_.bytes_received());
     line.Add("already_stored", response_->already_stored());
     line.Add("receive_ms", receive_ms_);
     line.Add("validate_ms", validate_ms_);
@@ -193,111 +200,16 @@ class UploadMeshReactor final : public grpc::ServerReadReactor<v1::MeshChunk> {
   }
 
  private:
-  absl::Status Absorb(const v1::MeshChunk& chunk) {
-    const ServiceLimits& limits = state_.config.limits;
-    bytes_received_ += chunk.ByteSizeLong();
-    if (!header_.has_value()) {
-      if (!chunk.has_header() ||
-          chunk.header().source_case() == v1::MeshUploadHeader::SOURCE_NOT_SET) {
-        return absl::InvalidArgumentError(
-            "the first upload message must carry a header with a raw or file layout");
-      }
-      header_ = chunk.header();
-      if (header_->has_raw()) {
-        const v1::RawMeshLayout& raw = header_->raw();
-        if (raw.num_vertices() > limits.max_mesh_vertices) {
-          return absl::ResourceExhaustedError(absl::StrCat("mesh declares ", raw.num_vertices(),
-                                                           " vertices; the server accepts at most ",
-                                                           limits.max_mesh_vertices));
-        }
-        if (raw.num_faces() > limits.max_mesh_faces) {
-          return absl::ResourceExhaustedError(absl::StrCat("mesh declares ", raw.num_faces(),
-                                                           " faces; the server accepts at most ",
-                                                           limits.max_mesh_faces));
-        }
-        positions_.reserve(3 * raw.num_vertices());
-        triangles_.reserve(3 * raw.num_faces());
-      } else {
-        const v1::MeshFileLayout& file = header_->file();
-        if (!IsSupportedMeshFormat(file.format())) {
-          return absl::InvalidArgumentError(absl::StrCat("unsupported mesh format \"",
-                                                         file.format().substr(0, 32),
-                                                         "\" (expected obj, off, ply or stl)"));
-        }
-        if (file.size_bytes() > limits.max_file_bytes) {
-          return absl::ResourceExhaustedError(absl::StrCat("mesh file declares ", file.size_bytes(),
-                                                           " bytes; the server accepts at most ",
-                                                           limits.max_file_bytes));
-        }
-        file_bytes_.reserve(file.size_bytes());
-      }
-    }
-    if (header_->has_raw()) {
-      if (!chunk.file_bytes().empty()) {
-        return absl::InvalidArgumentError("file_bytes sent in an upload declared as raw arrays");
-      }
-      const v1::RawMeshLayout& raw = header_->raw();
-      if (positions_.size() + chunk.positions_size() > 3 * raw.num_vertices()) {
-        return absl::InvalidArgumentError(absl::StrCat(
-            "upload sent more coordinates than the declared ", raw.num_vertices(), " vertices"));
-      }
-      if (triangles_.size() + chunk.triangles_size() > 3 * raw.num_faces()) {
-        return absl::InvalidArgumentError(absl::StrCat(
-            "upload sent more face indices than the declared ", raw.num_faces(), " faces"));
-      }
-      positions_.insert(positions_.end(), chunk.positions().begin(), chunk.positions().end());
-      triangles_.insert(triangles_.end(), chunk.triangles().begin(), chunk.triangles().end());
-    } else {
-      if (chunk.positions_size() > 0 || chunk.triangles_size() > 0) {
-        return absl::InvalidArgumentError("raw arrays sent in an upload declared as a file");
-      }
-      const std::uint64_t declared = header_->file().size_bytes();
-      const std::uint64_t limit = declared > 0 ? declared : limits.max_file_bytes;
-      if (file_bytes_.size() + chunk.file_bytes().size() > limit) {
-        return declared > 0 ? absl::InvalidArgumentError(absl::StrCat(
-                                  "upload sent more than the declared ", declared, " file bytes"))
-                            : absl::ResourceExhaustedError(
-                                  absl::StrCat("mesh file exceeds the server's limit of ",
-                                               limits.max_file_bytes, " bytes"));
-      }
-      file_bytes_.append(chunk.file_bytes());
-    }
-    return absl::OkStatus();
-  }
-
-  absl::Status CheckComplete() const {
-    if (!header_.has_value()) return absl::InvalidArgumentError("empty upload: no header received");
-    if (header_->has_raw()) {
-      const v1::RawMeshLayout& raw = header_->raw();
-      if (positions_.size() != 3 * raw.num_vertices()) {
-        return absl::InvalidArgumentError(
-            absl::StrCat("upload ended after ", positions_.size(), " coordinates; the declared ",
-                         raw.num_vertices(), " vertices need ", 3 * raw.num_vertices()));
-      }
-      if (triangles_.size() != 3 * raw.num_faces()) {
-        return absl::InvalidArgumentError(
-            absl::StrCat("upload ended after ", triangles_.size(), " face indices; the declared ",
-                         raw.num_faces(), " faces need ", 3 * raw.num_faces()));
-      }
-    } else if (header_->file().size_bytes() > 0 &&
-               file_bytes_.size() != header_->file().size_bytes()) {
-      return absl::InvalidArgumentError(absl::StrCat("upload ended after ", file_bytes_.size(),
-                                                     " of the declared ",
-                                                     header_->file().size_bytes(), " file bytes"));
-    }
-    return absl::OkStatus();
-  }
-
   // On a worker: validate, hash, deduplicate, prepare and store.
   void Build() {
-    if (header_->has_raw()) {
+    if (upload_.is_raw()) {
       // Raw arrays are the canonical arrays already: a mesh stored under their id is this
       // mesh, validated before, so a re-upload skips validation and preparation.
-      mesh_id_ = ComputeMeshIdOfArrays(positions_, triangles_);
+      mesh_id_ = ComputeMeshIdOfArrays(upload_.raw_coordinates(), upload_.raw_triangles());
       if (FinishIfStored()) return;
     }
     Clock::time_point phase = Clock::now();
-    absl::StatusOr<TriangleMesh> mesh = MakeMesh();
+    absl::StatusOr<TriangleMesh> mesh = upload_.BuildMesh();
     validate_ms_ = MillisecondsSince(phase);
     if (!mesh.ok()) return FinishWith(mesh.status());
     num_vertices_ = mesh->num_vertices();
@@ -308,7 +220,7 @@ class UploadMeshReactor final : public grpc::ServerReadReactor<v1::MeshChunk> {
     std::shared_ptr<const PreparedMesh> prepared = PreparedMesh::Create(*std::move(mesh));
     prepare_ms_ = MillisecondsSince(phase);
     absl::StatusOr<MeshCache::InsertResult> inserted =
-        state_.meshes.Insert(mesh_id_, header_->name(), std::move(prepared));
+        state_.meshes.Insert(mesh_id_, upload_.header()->name(), std::move(prepared));
     if (!inserted.ok()) return FinishWith(inserted.status());
     for (const std::string& evicted : inserted->evicted_ids) state_.references.EraseMesh(evicted);
     *response_ = inserted->entry->info;
@@ -328,23 +240,6 @@ class UploadMeshReactor final : public grpc::ServerReadReactor<v1::MeshChunk> {
     return true;
   }
 
-  absl::StatusOr<TriangleMesh> MakeMesh() {
-    if (header_->has_file()) {
-      std::string bytes = std::move(file_bytes_);
-      return LoadMeshFromBytes(bytes, header_->file().format());
-    }
-    static_assert(sizeof(Vec3) == 3 * sizeof(double) && sizeof(Triangle) == 3 * sizeof(VertexId));
-    std::vector<Vec3> positions(positions_.size() / 3);
-    for (std::size_t v = 0; v < positions.size(); ++v) {
-      positions[v] = {positions_[3 * v], positions_[3 * v + 1], positions_[3 * v + 2]};
-    }
-    std::vector<double>().swap(positions_);
-    std::vector<Triangle> triangles(triangles_.size() / 3);
-    std::memcpy(triangles.data(), triangles_.data(), triangles_.size() * sizeof(VertexId));
-    std::vector<VertexId>().swap(triangles_);
-    return TriangleMesh::Create(std::move(positions), std::move(triangles));
-  }
-
   void FinishWith(const absl::Status& status) {
     status_ = status;
     Finish(ToGrpcStatus(status));
@@ -357,11 +252,7 @@ class UploadMeshReactor final : public grpc::ServerReadReactor<v1::MeshChunk> {
   const Clock::time_point start_ = Clock::now();
 
   v1::MeshChunk chunk_;
-  std::optional<v1::MeshUploadHeader> header_;
-  std::vector<double> positions_;
-  std::vector<VertexId> triangles_;
-  std::string file_bytes_;
-  std::size_t bytes_received_ = 0;
+  MeshUploadAssembler upload_;
   std::size_t num_vertices_ = 0;
   double receive_ms_ = 0;   // until the last chunk arrived
   double validate_ms_ = 0;  // parsing / TriangleMesh::Create

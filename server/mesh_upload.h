@@ -1,0 +1,77 @@
+// Assembling an UploadMesh stream (a header, then raw arrays or file bytes) into a mesh.
+//
+// Transport-free: the UploadMesh reactor feeds each received MeshChunk to Absorb() and, at the
+// end of the client's stream, calls CheckComplete() and BuildMesh(). Keeping the rules here,
+// away from gRPC, lets tests and fuzzers drive the exact code the server runs.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "core/triangle_mesh.h"
+#include "geodesic/v1/geodesic.pb.h"
+
+namespace geodesic::service {
+
+// What one upload may declare. Exceeding a limit is RESOURCE_EXHAUSTED.
+struct UploadLimits {
+  std::uint64_t max_mesh_vertices = 100'000'000;
+  std::uint64_t max_mesh_faces = 200'000'000;
+  std::uint64_t max_file_bytes = std::uint64_t{4} << 30;  // 4 GiB
+};
+
+class MeshUploadAssembler {
+ public:
+  // Buffers are reserved up front for at most this many bytes per array, whatever the header
+  // declares: a header is a few bytes, so trusting its sizes would let one small message make
+  // the server allocate gigabytes. Larger uploads grow their buffers as data arrives.
+  static constexpr std::size_t kMaxReserveBytes = std::size_t{16} << 20;  // 16 MiB
+
+  explicit MeshUploadAssembler(UploadLimits limits) : limits_(limits) {}
+
+  // Appends one message of the stream. The first must carry a header with a raw or file layout;
+  // later headers are ignored. Errors: INVALID_ARGUMENT (no header, data of the other kind,
+  // more data than declared, unsupported format), RESOURCE_EXHAUSTED (a declared size over the
+  // limits, or an undeclared file size growing past max_file_bytes). After an error the
+  // assembler must not be fed again.
+  absl::Status Absorb(const v1::MeshChunk& chunk);
+
+  // At the end of the stream: the header arrived and the data matches the declared sizes.
+  absl::Status CheckComplete() const;
+
+  // Parses (file) or validates (raw arrays) the received data; see LoadMeshFromBytes and
+  // TriangleMesh::Create for the errors. Releases the buffers: call once, after CheckComplete().
+  absl::StatusOr<TriangleMesh> BuildMesh();
+
+  const std::optional<v1::MeshUploadHeader>& header() const { return header_; }
+  bool is_raw() const { return header_.has_value() && header_->has_raw(); }
+  // The raw arrays received so far (x, y, z per vertex; three indices per face).
+  std::span<const double> raw_coordinates() const { return coordinates_; }
+  std::span<const VertexId> raw_triangles() const { return indices_; }
+  // Serialized size of every message absorbed.
+  std::size_t bytes_received() const { return bytes_received_; }
+  // Bytes of buffer capacity currently held (for memory accounting and its tests).
+  std::size_t buffer_capacity_bytes() const;
+
+ private:
+  absl::Status AbsorbHeader(const v1::MeshChunk& chunk);
+
+  const UploadLimits limits_;
+  std::optional<v1::MeshUploadHeader> header_;
+  std::vector<double> coordinates_;
+  std::vector<VertexId> indices_;
+  std::string file_bytes_;
+  std::size_t bytes_received_ = 0;
+};
+
+// The whole stream at once: Absorb each chunk, CheckComplete, BuildMesh.
+absl::StatusOr<TriangleMesh> AssembleUploadedMesh(std::span<const v1::MeshChunk> chunks,
+                                                  const UploadLimits& limits);
+
+}  // namespace geodesic::service
