@@ -1000,26 +1000,35 @@ absl::StatusOr<TriangleMesh> LoadMeshFromBytes(std::string_view bytes, std::stri
   return ParseAndBuild(bytes, *parsed_format, "the mesh data");
 }
 
+namespace {
+
+std::string Encode(const TriangleMesh& mesh, MeshFormat format) {
+  switch (format) {
+    case MeshFormat::kObj:
+      return EncodeObj(mesh);
+    case MeshFormat::kOff:
+      return EncodeOff(mesh);
+    case MeshFormat::kPly:
+      return EncodePly(mesh);
+    case MeshFormat::kStl:
+      return EncodeBinaryStl(mesh);
+  }
+  return "";
+}
+
+}  // namespace
+
 absl::Status WriteMesh(const TriangleMesh& mesh, const std::string& path) {
   const std::string extension = ExtensionOf(path);
   const std::optional<MeshFormat> format = MeshFormatFromName(extension);
   if (!format) return UnsupportedFormat(absl::StrCat("cannot write '", path, "'"), extension);
-  std::string bytes;
-  switch (*format) {
-    case MeshFormat::kObj:
-      bytes = EncodeObj(mesh);
-      break;
-    case MeshFormat::kOff:
-      bytes = EncodeOff(mesh);
-      break;
-    case MeshFormat::kPly:
-      bytes = EncodePly(mesh);
-      break;
-    case MeshFormat::kStl:
-      bytes = EncodeBinaryStl(mesh);
-      break;
-  }
-  return WriteFileBytes(path, bytes);
+  return WriteFileBytes(path, Encode(mesh, *format));
+}
+
+absl::StatusOr<std::string> EncodeMesh(const TriangleMesh& mesh, std::string_view format) {
+  const std::optional<MeshFormat> parsed_format = MeshFormatFromName(format);
+  if (!parsed_format) return UnsupportedFormat("cannot encode the mesh", format);
+  return Encode(mesh, *parsed_format);
 }
 
 }  // namespace geodesic

@@ -35,4 +35,7 @@ absl::StatusOr<TriangleMesh> LoadMeshFromBytes(std::string_view bytes, std::stri
 // rounds positions, drops isolated vertices and numbers vertices by first appearance.
 absl::Status WriteMesh(const TriangleMesh& mesh, const std::string& path);
 
+// The bytes WriteMesh writes for a format given explicitly ("obj", "off", "ply", "stl").
+absl::StatusOr<std::string> EncodeMesh(const TriangleMesh& mesh, std::string_view format);
+
 }  // namespace geodesic
