@@ -12,6 +12,44 @@ endif()
 option(GEODESIC_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(GEODESIC_BUILD_BENCHMARKS "Build the benchmarks under bench/" ON)
 option(GEODESIC_BUILD_SERVICE "Build the gRPC service, client library and remote CLI commands" ON)
+option(GEODESIC_BUILD_FUZZERS "Build the libFuzzer targets under tests/fuzz (requires clang)" OFF)
+set(GEODESIC_SANITIZE "" CACHE STRING
+    "Sanitizers for every target of the project: address,undefined | thread | empty for none")
+set_property(CACHE GEODESIC_SANITIZE PROPERTY STRINGS "" "address,undefined" "thread")
+
+# Sanitizers instrument everything the project compiles and links (not the system libraries),
+# so they are the one place where flags are set for all targets.
+if(GEODESIC_SANITIZE STREQUAL "address,undefined" OR GEODESIC_SANITIZE STREQUAL "thread")
+  # -fno-sanitize-recover: undefined behaviour stops the test instead of scrolling past.
+  add_compile_options(-fsanitize=${GEODESIC_SANITIZE} -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=${GEODESIC_SANITIZE})
+elseif(NOT GEODESIC_SANITIZE STREQUAL "")
+  message(FATAL_ERROR "GEODESIC_SANITIZE is \"${GEODESIC_SANITIZE}\"; expected "
+                      "\"address,undefined\", \"thread\" or empty")
+endif()
+
+if(GEODESIC_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "GEODESIC_BUILD_FUZZERS needs clang for libFuzzer, but the C++ compiler "
+                        "is ${CMAKE_CXX_COMPILER_ID} (${CMAKE_CXX_COMPILER}); configure a separate "
+                        "build directory with -DCMAKE_CXX_COMPILER=clang++-14")
+  endif()
+  include(CheckCXXSourceCompiles)
+  set(CMAKE_REQUIRED_LINK_OPTIONS -fsanitize=fuzzer)
+  check_cxx_source_compiles([[
+    #include <cstddef>
+    #include <cstdint>
+    extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t*, std::size_t) { return 0; }
+  ]] GEODESIC_HAVE_LIBFUZZER)
+  unset(CMAKE_REQUIRED_LINK_OPTIONS)
+  if(NOT GEODESIC_HAVE_LIBFUZZER)
+    message(FATAL_ERROR "clang cannot link with -fsanitize=fuzzer: install the libFuzzer "
+                        "runtime (Debian package libclang-rt-14-dev, scripts/install-deps.sh)")
+  endif()
+  # Coverage feedback for libFuzzer in every library the targets call into.
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 
 find_package(absl CONFIG REQUIRED)
 find_package(OpenMesh CONFIG REQUIRED)
@@ -28,6 +66,10 @@ if(GEODESIC_BUILD_TESTS)
   enable_testing()
   find_package(GTest CONFIG REQUIRED)
   add_subdirectory(tests)
+endif()
+if(GEODESIC_BUILD_FUZZERS OR GEODESIC_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests/fuzz)
 endif()
 if(GEODESIC_BUILD_BENCHMARKS)
   add_subdirectory(bench)

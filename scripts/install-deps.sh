@@ -12,6 +12,7 @@ build_packages=(
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler grpc-proto
   libabsl-dev libopenmesh-dev libtbb-dev libxxhash-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  clang-14 libclang-rt-14-dev  # the libFuzzer targets and their smoke test (tests/fuzz)
 )
 bench_packages=(libcgal-dev libgmp-dev libmpfr-dev gnuplot-nox)
 runtime_packages=(libgrpc++1.51 libprotobuf32 libabsl20220623 libopenmesh1 libtbb12 libxxhash0 libpng16-16)

@@ -1,6 +1,20 @@
 # Unit, property and known-answer tests, run by ctest.
 include(GoogleTest)
 
+# Sanitizer builds run several times slower; the explicit test timeouts scale with them.
+if(GEODESIC_SANITIZE)
+  set(GEODESIC_TEST_TIMEOUT_SCALE 4)
+else()
+  set(GEODESIC_TEST_TIMEOUT_SCALE 1)
+endif()
+# geodesic_timeout(<var> <seconds>): the timeout for this build.
+function(geodesic_timeout var seconds)
+  math(EXPR _scaled "${seconds} * ${GEODESIC_TEST_TIMEOUT_SCALE}")
+  set(${var} ${_scaled} PARENT_SCOPE)
+endfunction()
+geodesic_timeout(GEODESIC_TIMEOUT_120 120)
+geodesic_timeout(GEODESIC_TIMEOUT_300 300)
+
 # Meshes generated in code (plane, sphere, cylinder, with holes) shared by the tests.
 add_library(geodesic_test_support STATIC analytic_meshes.cpp)
 target_link_libraries(geodesic_test_support PUBLIC geodesic::core)
@@ -29,7 +43,7 @@ geodesic_add_test(error_metrics_test error_metrics_test.cpp)
 add_test(NAME cli_test
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:geodesic>
           ${PROJECT_SOURCE_DIR}/data/max_planck.obj)
-set_tests_properties(cli_test PROPERTIES TIMEOUT 300)
+set_tests_properties(cli_test PROPERTIES TIMEOUT ${GEODESIC_TIMEOUT_300})
 # `geodesic render` and its rasterizer; the PNG is decoded with libpng.
 geodesic_add_test(render_test render_test.cpp LIBS geodesic_mesh_renderer)
 target_compile_definitions(render_test PRIVATE GEODESIC_CLI="$<TARGET_FILE:geodesic>")
@@ -37,6 +51,7 @@ add_dependencies(render_test geodesic)
 
 # --- service: a real server on 127.0.0.1 with an ephemeral port ---
 if(GEODESIC_BUILD_SERVICE)
+  geodesic_add_test(mesh_upload_test mesh_upload_test.cpp LIBS geodesic::mesh_upload)
   geodesic_add_test(service_components_test service_components_test.cpp LIBS geodesic::server)
   geodesic_add_test(service_api_test service_api_test.cpp LIBS geodesic::server geodesic::client)
   geodesic_add_test(service_status_test service_status_test.cpp
@@ -47,12 +62,12 @@ if(GEODESIC_BUILD_SERVICE)
   add_test(NAME service_cli_test
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/service_cli_test.sh $<TARGET_FILE:geodesic>
             $<TARGET_FILE:geodesic-server> ${PROJECT_SOURCE_DIR}/data/max_planck.obj)
-  set_tests_properties(service_cli_test PROPERTIES TIMEOUT 120)
+  set_tests_properties(service_cli_test PROPERTIES TIMEOUT ${GEODESIC_TIMEOUT_120})
   # The container's runtime stage installs every shared library the two binaries load.
   add_test(NAME service_runtime_deps_test
     COMMAND bash ${PROJECT_SOURCE_DIR}/docker/check-runtime-deps.sh
             $<TARGET_FILE:geodesic-server> $<TARGET_FILE:geodesic>)
-  set_tests_properties(service_runtime_deps_test PROPERTIES TIMEOUT 120)
+  set_tests_properties(service_runtime_deps_test PROPERTIES TIMEOUT ${GEODESIC_TIMEOUT_120})
 endif()
 
 # --- benchmark ground truth: exact geodesics (CGAL), only when the benchmarks have it ---
