@@ -10,11 +10,18 @@
 
 #include "absl/status/statusor.h"
 #include "core/mesh_io.h"
+#include "google/protobuf/stubs/logging.h"
 #include "server/mesh_upload.h"
 #include "tests/fuzz/mesh_invariants.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace geodesic;
+  // Invalid UTF-8 in string fields is an ordinary parse failure here; do not log each one.
+  static const bool kQuietProtobuf = [] {
+    google::protobuf::SetLogHandler(nullptr);
+    return true;
+  }();
+  (void)kQuietProtobuf;
   std::vector<v1::MeshChunk> chunks;
   std::size_t pos = 0;
   while (size - pos >= 2) {
