@@ -29,9 +29,10 @@ case "$mode" in
     sanitize=thread
     # The tests where threads meet: the TBB-parallel solvers, and the server's reactors, worker
     # pool and caches under concurrent clients (service_cli_test runs the real executables).
-    ctest_select=(-R '^(Concurrency|Service|service_cli_test$)')
+    # (The test suites of those executables, by name.)
+    ctest_select=(-R '^((Concurrency|ServiceApi|ServiceStatus|ServiceScale|ServiceStop|MeshCache|MeshId|ReferenceFieldCache|ReferenceKey|WorkerPool|MeshUpload)Test\.|service_cli_test$)')
     targets=(concurrency_test service_components_test service_api_test service_status_test
-             service_scale_test geodesic geodesic-server)
+             service_scale_test mesh_upload_test geodesic geodesic-server)
     ;;
   *) echo "usage: $0 address|thread [ctest args...]" >&2; exit 2 ;;
 esac
