@@ -7,6 +7,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 FUZZ_BUILD_DIR=${FUZZ_BUILD_DIR:-build-fuzz}
+# shellcheck disable=SC2054  # "address,undefined" is one value
 args=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++-14
       -DGEODESIC_BUILD_FUZZERS=ON -DGEODESIC_SANITIZE=address,undefined
       -DGEODESIC_BUILD_TESTS=OFF -DGEODESIC_BUILD_BENCHMARKS=OFF)

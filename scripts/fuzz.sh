@@ -65,7 +65,7 @@ for target in "${targets[@]}"; do
   files=$(find "$out/$target" "tests/fuzz/corpus/$target" -type f | wc -l)
   result=ok
   if compgen -G "$out/$target-*" >/dev/null; then
-    result="FOUND: $(ls "$out/$target"-* | tr '\n' ' ')"
+    result="FOUND: $(echo "$out/$target"-*)"
     status=1
   elif ! grep -q '^Done ' "$log"; then
     result="did not finish (see $log)"
