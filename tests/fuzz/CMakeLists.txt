@@ -40,14 +40,15 @@ if(GEODESIC_BUILD_FUZZERS)
     target_link_options(${target}_fuzzer PRIVATE -fsanitize=fuzzer)
     add_dependencies(geodesic_fuzzers ${target}_fuzzer)
 
-    # New inputs go to a scratch directory (listed first); the kept corpus is only read.
+    # New inputs go to a scratch directory (listed first, emptied for each run); the kept corpus
+    # is only read.
     set(_scratch "${CMAKE_CURRENT_BINARY_DIR}/smoke/${target}")
     set(_dict_args "")
     if(target MATCHES "^mesh_(obj|off|ply|stl)$")
       set(_dict_args "-dict=${CMAKE_CURRENT_SOURCE_DIR}/${CMAKE_MATCH_1}.dict")
     endif()
     add_test(NAME fuzz_smoke_${target}
-      COMMAND bash -c "mkdir -p \"$1\" && exec \"$@\"" _ ${_scratch}
+      COMMAND bash -c "rm -rf \"$1\" && mkdir -p \"$1\" && shift && exec \"$@\"" _ ${_scratch}
               $<TARGET_FILE:${target}_fuzzer>
               -max_total_time=${GEODESIC_FUZZ_SMOKE_SECONDS} -timeout=10 -rss_limit_mb=2048
               -print_final_stats=1 ${_dict_args}
