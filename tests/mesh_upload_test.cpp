@@ -119,7 +119,7 @@ TEST(MeshUploadTest, DeclaredSizesOverTheLimitsAreResourceExhausted) {
 }
 
 // Regression: the buffers used to be reserved for the declared sizes, so one header of a few
-// bytes declaring 100 million vertices and 200 million faces made the server allocate ~4.8 GB
+// bytes declaring 100 million vertices and 200 million faces made the server request ~4.8 GB
 // before any data arrived. The mesh_upload fuzz target checks the same bound on every input.
 TEST(MeshUploadTest, AHeaderAloneDoesNotReserveTheDeclaredSizes) {
   const UploadLimits limits;  // the server's defaults
