@@ -4,6 +4,7 @@
 #include <bit>
 #include <cerrno>
 #include <charconv>
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
@@ -607,8 +608,9 @@ absl::Status ParsePly(std::string_view data, PolygonSoup& soup) {
         }
         double length_value = 0;
         if (!reader.Read(property.count_type, length_value)) return read_failed();
-        if (!(length_value >= 0) ||
-            length_value != static_cast<double>(static_cast<std::int64_t>(length_value))) {
+        // Range first: converting a double beyond int64's range (an ASCII "1e30") is undefined.
+        if (!(length_value >= 0 && length_value < 0x1p63) ||
+            length_value != std::trunc(length_value)) {
           return absl::InvalidArgumentError(
               absl::StrFormat("element '%s' record %d: invalid list length %g", element.name,
                               record, length_value));

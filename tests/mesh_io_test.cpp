@@ -390,6 +390,21 @@ TEST_F(MeshIoTest, PlyFaceIndexOutOfRangeIsAnError) {
   EXPECT_THAT(MessageOf(mesh), AllOf(HasSubstr("face 0"), HasSubstr("vertex 3")));
 }
 
+// Regression (found by the mesh_ply fuzz target under UBSan): an ASCII list length beyond
+// int64's range was converted to an integer before being checked, which is undefined.
+TEST_F(MeshIoTest, AsciiPlyListLengthBeyondAnyIntegerIsAnError) {
+  for (const std::string length : {"1e30", "3.5e29", "9223372036854775808", "-1", "2.5", "nan"}) {
+    const std::string ply =
+        "ply\nformat ascii 1.0\nelement vertex 3\nproperty double x\nproperty double y\n"
+        "property double z\nelement face 1\nproperty list uchar int vertex_indices\n"
+        "end_header\n0 0 0\n1 0 0\n0 1 0\n" +
+        length + " 0 1 2\n";
+    absl::StatusOr<TriangleMesh> mesh = LoadMeshFromBytes(ply, "ply");
+    EXPECT_EQ(mesh.status().code(), absl::StatusCode::kInvalidArgument) << length;
+    EXPECT_THAT(MessageOf(mesh), HasSubstr("invalid list length")) << length;
+  }
+}
+
 TEST_F(MeshIoTest, TruncatedBinaryStlIsAnError) {
   const std::string path = PathOf("sphere.stl");
   ASSERT_TRUE(WriteMesh(analytic::MakeIcosphere(0), path).ok());
