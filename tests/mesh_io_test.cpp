@@ -405,6 +405,23 @@ TEST_F(MeshIoTest, AsciiPlyListLengthBeyondAnyIntegerIsAnError) {
   }
 }
 
+// Regression (a timeout found by the mesh_ply fuzz target): an element without properties
+// declaring 10^15 records made the reader loop 10^15 times over nothing.
+TEST_F(MeshIoTest, PlyElementWithoutPropertiesAndAHugeCountIsSkipped) {
+  for (const std::string format : {"ascii", "binary_little_endian"}) {
+    std::string ply = "ply\nformat " + format +
+                      " 1.0\nelement marker 2147483646666666\nelement vertex 3\n"
+                      "property uchar x\nproperty uchar y\nproperty uchar z\nelement face 1\n"
+                      "property list uchar uchar vertex_indices\nend_header\n";
+    ply += format == "ascii" ? std::string("0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n")
+                             : std::string("\0\0\0\1\0\0\0\1\0\3\0\1\2", 13);
+    absl::StatusOr<TriangleMesh> mesh = LoadMeshFromBytes(ply, "ply");
+    ASSERT_TRUE(mesh.ok()) << format << ": " << mesh.status();
+    EXPECT_EQ(mesh->num_vertices(), 3u);
+    EXPECT_EQ(mesh->num_faces(), 1u);
+  }
+}
+
 TEST_F(MeshIoTest, TruncatedBinaryStlIsAnError) {
   const std::string path = PathOf("sphere.stl");
   ASSERT_TRUE(WriteMesh(analytic::MakeIcosphere(0), path).ok());
