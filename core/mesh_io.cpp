@@ -578,7 +578,7 @@ absl::Status ParsePly(std::string_view data, PolygonSoup& soup) {
           element.name, element.count, element.count * min_record, reader.remaining_bytes()));
     }
     // Records without properties hold no bytes: skip them rather than count to a header's
-    // 10^15 (a 250-byte file used to keep a thread busy for hours).
+    // 10^15 (a 250-byte file used to keep a thread busy practically forever).
     if (element.properties.empty()) continue;
     const bool is_vertex = &element == vertex_element;
     const bool is_face = &element == face_element;
