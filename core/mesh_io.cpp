@@ -4,6 +4,7 @@
 #include <bit>
 #include <cerrno>
 #include <charconv>
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
@@ -576,6 +577,9 @@ absl::Status ParsePly(std::string_view data, PolygonSoup& soup) {
           "the data ends inside element '%s': %d records need at least %d bytes, %d remain",
           element.name, element.count, element.count * min_record, reader.remaining_bytes()));
     }
+    // Records without properties hold no bytes: skip them rather than count to a header's
+    // 10^15 (a 250-byte file used to keep a thread busy practically forever).
+    if (element.properties.empty()) continue;
     const bool is_vertex = &element == vertex_element;
     const bool is_face = &element == face_element;
     if (is_vertex) ReserveAtMost(soup.positions, element.count, possible);
@@ -607,8 +611,9 @@ absl::Status ParsePly(std::string_view data, PolygonSoup& soup) {
         }
         double length_value = 0;
         if (!reader.Read(property.count_type, length_value)) return read_failed();
-        if (!(length_value >= 0) ||
-            length_value != static_cast<double>(static_cast<std::int64_t>(length_value))) {
+        // Range first: converting a double beyond int64's range (an ASCII "1e30") is undefined.
+        if (!(length_value >= 0 && length_value < 0x1p63) ||
+            length_value != std::trunc(length_value)) {
           return absl::InvalidArgumentError(
               absl::StrFormat("element '%s' record %d: invalid list length %g", element.name,
                               record, length_value));
@@ -1000,26 +1005,35 @@ absl::StatusOr<TriangleMesh> LoadMeshFromBytes(std::string_view bytes, std::stri
   return ParseAndBuild(bytes, *parsed_format, "the mesh data");
 }
 
+namespace {
+
+std::string Encode(const TriangleMesh& mesh, MeshFormat format) {
+  switch (format) {
+    case MeshFormat::kObj:
+      return EncodeObj(mesh);
+    case MeshFormat::kOff:
+      return EncodeOff(mesh);
+    case MeshFormat::kPly:
+      return EncodePly(mesh);
+    case MeshFormat::kStl:
+      return EncodeBinaryStl(mesh);
+  }
+  return "";
+}
+
+}  // namespace
+
 absl::Status WriteMesh(const TriangleMesh& mesh, const std::string& path) {
   const std::string extension = ExtensionOf(path);
   const std::optional<MeshFormat> format = MeshFormatFromName(extension);
   if (!format) return UnsupportedFormat(absl::StrCat("cannot write '", path, "'"), extension);
-  std::string bytes;
-  switch (*format) {
-    case MeshFormat::kObj:
-      bytes = EncodeObj(mesh);
-      break;
-    case MeshFormat::kOff:
-      bytes = EncodeOff(mesh);
-      break;
-    case MeshFormat::kPly:
-      bytes = EncodePly(mesh);
-      break;
-    case MeshFormat::kStl:
-      bytes = EncodeBinaryStl(mesh);
-      break;
-  }
-  return WriteFileBytes(path, bytes);
+  return WriteFileBytes(path, Encode(mesh, *format));
+}
+
+absl::StatusOr<std::string> EncodeMesh(const TriangleMesh& mesh, std::string_view format) {
+  const std::optional<MeshFormat> parsed_format = MeshFormatFromName(format);
+  if (!parsed_format) return UnsupportedFormat("cannot encode the mesh", format);
+  return Encode(mesh, *parsed_format);
 }
 
 }  // namespace geodesic

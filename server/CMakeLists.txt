@@ -17,6 +17,11 @@ add_library(geodesic::security ALIAS geodesic_security)
 target_compile_options(geodesic_security PRIVATE -Wall -Wextra)
 target_link_libraries(geodesic_security PUBLIC geodesic::core
   PRIVATE OpenSSL::SSL OpenSSL::Crypto)
+# UploadMesh's stream assembly, without transport (the fuzzers link it alone).
+add_library(geodesic_mesh_upload STATIC mesh_upload.cpp)
+add_library(geodesic::mesh_upload ALIAS geodesic_mesh_upload)
+target_compile_options(geodesic_mesh_upload PRIVATE -Wall -Wextra)
+target_link_libraries(geodesic_mesh_upload PUBLIC geodesic::proto geodesic::core)
 
 add_library(geodesic_server_lib STATIC
   distance_query.cpp
@@ -33,7 +38,7 @@ target_compile_options(geodesic_server_lib PRIVATE -Wall -Wextra)
 target_link_libraries(geodesic_server_lib
   PUBLIC geodesic::proto_conversions geodesic::core gRPC::grpc++ TBB::tbb absl::time
   PUBLIC geodesic::mesh_id geodesic::security
-  PRIVATE gRPC::grpc++_reflection PkgConfig::XXHASH)
+  PRIVATE geodesic::mesh_upload gRPC::grpc++_reflection PkgConfig::XXHASH)
 
 add_executable(geodesic-server main.cpp)
 target_link_libraries(geodesic-server PRIVATE geodesic::server)
