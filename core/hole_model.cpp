@@ -100,13 +100,19 @@ HoleModel::HoleModel(const TriangleMesh& mesh, const BoundaryLoop& loop)
   }
   usable_ = true;
 
-  if (n <= kMaxTabulatedLoopVertices) {
+  tabulated_ = n <= kMaxTabulatedLoopVertices;
+}
+
+void HoleModel::FillTable() const {
+  if (!tabulated_) return;
+  std::call_once(table_filled_, [this] {
+    const std::size_t n = vertices_.size();
     conservative_table_.resize(n * n);
     for (std::size_t i = 0; i < n; ++i) {
       for (std::size_t j = 0; j < n; ++j)
         conservative_table_[i * n + j] = ConservativeDistance(i, j);
     }
-  }
+  });
 }
 
 std::size_t HoleModel::PositionOf(VertexId v) const {
@@ -126,8 +132,9 @@ double HoleModel::PatchDistance(std::size_t i, std::size_t j, PatchModel model) 
     case PatchModel::kTangentHinge:
       return TangentHingeDistance(i, j);
     case PatchModel::kConservative:
-      if (!conservative_table_.empty()) return conservative_table_[i * vertices_.size() + j];
-      return ConservativeDistance(i, j);
+      if (!tabulated_) return ConservativeDistance(i, j);
+      FillTable();
+      return conservative_table_[i * vertices_.size() + j];
   }
   return std::numeric_limits<double>::infinity();
 }
@@ -186,7 +193,7 @@ std::size_t HoleModel::memory_bytes() const {
   return sizeof(*this) + vertices_.capacity() * sizeof(VertexId) +
          (layout_x_.capacity() + layout_y_.capacity()) * sizeof(double) +
          (positions_.capacity() + normals_.capacity()) * sizeof(Vec3) +
-         conservative_table_.capacity() * sizeof(double);
+         (tabulated_ ? vertices_.size() * vertices_.size() * sizeof(double) : 0);
 }
 
 }  // namespace geodesic

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstddef>
+#include <mutex>
 #include <vector>
 
 #include "core/boundary_analysis.h"
@@ -36,6 +37,8 @@ enum class PatchModel {
 class HoleModel {
  public:
   HoleModel(const TriangleMesh& mesh, const BoundaryLoop& loop);
+  HoleModel(const HoleModel&) = delete;
+  HoleModel& operator=(const HoleModel&) = delete;
 
   // False when the loop does not bound a disk-like hole (e.g. one of the two rims of a cut
   // through a tube, whose turning angles sum to about 0), or when it has more than 4096
@@ -46,12 +49,16 @@ class HoleModel {
   double total_curvature() const { return total_curvature_; }
 
   // Estimated distance across the missing patch between loop positions i and j. The default
-  // model's values are tabulated at construction for loops of up to 1024 vertices (8 MiB), so
-  // a query pays a lookup where it would evaluate several inverse trigonometric functions.
+  // model's values are tabulated for loops of up to 1024 vertices (8 MiB), so a query pays a
+  // lookup where it would evaluate several inverse trigonometric functions. The table is filled
+  // by FillTable or else by the first query that needs it (thread-safe either way).
   double PatchDistance(std::size_t i, std::size_t j, PatchModel model) const;
+  // Fills the default model's table now (once; later calls return at once).
+  void FillTable() const;
   // The loop position of a vertex of this loop.
   std::size_t PositionOf(VertexId v) const;
 
+  // Includes the table of the default model at its full size, filled or not yet.
   std::size_t memory_bytes() const;
 
  private:
@@ -65,8 +72,11 @@ class HoleModel {
   std::vector<Vec3> positions_, normals_;    // embedding at the loop (extrinsic model)
   double total_curvature_ = 0;
   double cap_radius_ = 0;  // radius of curvature of the cap; 0 for a flat patch
-  // ConservativeDistance(i, j) at [i * n + j], or empty for loops too long to tabulate.
-  std::vector<double> conservative_table_;
+  // ConservativeDistance(i, j) at [i * n + j]; filled once, on first use, for loops short
+  // enough to tabulate (tabulated_).
+  bool tabulated_ = false;
+  mutable std::once_flag table_filled_;
+  mutable std::vector<double> conservative_table_;
   bool usable_ = false;
 };
 

@@ -20,9 +20,14 @@ constexpr std::size_t kMaxPopsPerShadowVertex = 16;
 
 OpenBoundarySolver::OpenBoundarySolver(const FastMarchingSolver& fmm, const MeshAnalysis& analysis)
     : fmm_(fmm), analysis_(analysis) {
-  holes_.reserve(analysis.boundary_loops.size());
+  // Loops the default options cross get their crossing table now, while the mesh is prepared,
+  // rather than in the first query; the others only if a query crosses them.
+  const OpenBoundaryOptions defaults;
   for (const BoundaryLoop& loop : analysis.boundary_loops) {
-    holes_.emplace_back(fmm.mesh(), loop);
+    const HoleModel& hole = holes_.emplace_back(fmm.mesh(), loop);
+    if (hole.usable() && std::abs(hole.total_curvature()) <= defaults.max_patch_curvature) {
+      hole.FillTable();
+    }
   }
 }
 

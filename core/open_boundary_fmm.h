@@ -14,6 +14,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <deque>
 #include <span>
 #include <vector>
 
@@ -72,12 +73,12 @@ class OpenBoundarySolver {
 
   std::size_t memory_bytes() const;
 
-  const std::vector<HoleModel>& hole_models() const { return holes_; }
+  const std::deque<HoleModel>& hole_models() const { return holes_; }
 
  private:
   const FastMarchingSolver& fmm_;
   const MeshAnalysis& analysis_;
-  std::vector<HoleModel> holes_;
+  std::deque<HoleModel> holes_;  // not movable (each fills its table once, on first use)
 };
 
 }  // namespace geodesic
