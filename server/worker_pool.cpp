@@ -4,44 +4,49 @@
 #include <thread>
 #include <utility>
 
-#if defined(__SANITIZE_THREAD__)
-#define GEODESIC_TSAN_ANNOTATIONS 1
-#elif defined(__has_feature)
-#if __has_feature(thread_sanitizer)
-#define GEODESIC_TSAN_ANNOTATIONS 1
-#endif
-#endif
-#ifdef GEODESIC_TSAN_ANNOTATIONS
-extern "C" void __tsan_acquire(void* address);
-extern "C" void __tsan_release(void* address);
-#endif
+#include "server/tsan_annotations.h"
 
 namespace geodesic::service {
 namespace {
 
-// A submitted task on its way to a TBB worker. TBB's task queue orders the submitting thread's
-// writes before the worker's reads, but inside libtbb, which ThreadSanitizer does not see (the
-// Debian build is not instrumented), so every task would be reported as a race. Under TSan each
-// copy of the job announces its own address once constructed and the worker acquires it before
-// reading anything: the same happens-before edge, stated to TSan. Nothing otherwise.
-class Handoff {
+// What TBB carries for one submitted task: only the pool. The task itself waits in the pool's
+// own queue (guarded by its mutex, which TSan sees), so TBB's task object holds no data of the
+// caller's.
+//
+// That object (tbb::detail::d1::enqueue_task, holding a copy of this class) is still written
+// by the submitting thread, constructed inside enqueue, and read by a TBB worker, in memory of
+// TBB's small-object allocator that a later enqueue reuses. TBB orders both hand-overs inside
+// libtbb, which ThreadSanitizer does not see (the Debian build is not instrumented), so they
+// are stated to TSan:
+//  - TBB runs a task only after enqueue has published it: the copy TBB holds releases its own
+//    address once constructed, and the worker acquires it before reading anything;
+//  - TBB hands the memory out again only after the task has returned and been destroyed: the
+//    held copy's destructor (run inside enqueue_task's, after TBB's last read of the object
+//    but for the trivial base destructor) releases the pool's task-memory token, and Submit
+//    acquires it before enqueue constructs the next object. One token per pool, not per
+//    block (the next block's address is not known before TBB constructs into it), so the edge
+//    is wider than TBB's: a task's end happens-before every later Submit of the same pool.
+// Nothing is emitted outside a TSan build.
+class RunNext {
  public:
-  Handoff() { Publish(); }
-  Handoff(const Handoff&) { Publish(); }
-  Handoff& operator=(const Handoff&) = delete;
-  // On the worker, before the task's captures are read.
-  void Receive() const {
-#ifdef GEODESIC_TSAN_ANNOTATIONS
-    __tsan_acquire(const_cast<Handoff*>(this));
-#endif
+  explicit RunNext(WorkerPool* pool) : pool_(pool), held_by_tbb_(false) {}
+  RunNext(const RunNext& other) : pool_(other.pool_), held_by_tbb_(true) {
+    GEODESIC_TSAN_RELEASE(this);
+  }
+  RunNext& operator=(const RunNext&) = delete;
+  ~RunNext() {
+    if (held_by_tbb_) GEODESIC_TSAN_RELEASE(pool_->task_memory_token());
+  }
+
+  void operator()() const {
+    GEODESIC_TSAN_ACQUIRE(this);
+    pool_->RunOne();
   }
 
  private:
-  void Publish() {
-#ifdef GEODESIC_TSAN_ANNOTATIONS
-    __tsan_release(this);
-#endif
-  }
+  WorkerPool* const pool_;
+  // Only the copy inside TBB's task object, not Submit's temporary, announces its end.
+  const bool held_by_tbb_;
 };
 
 }  // namespace
@@ -61,20 +66,28 @@ WorkerPool::~WorkerPool() { WaitIdle(); }
 void WorkerPool::Submit(std::function<void()> task) {
   {
     std::lock_guard<std::mutex> lock(mutex_);
+    queue_.push_back(std::move(task));
     ++in_flight_;
   }
-  // The handoff is captured last: gcc and clang construct captures in order.
-  arena_.enqueue([this, task = std::move(task), handoff = Handoff()] {
-    handoff.Receive();
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      ++running_;
-    }
-    task();
+  GEODESIC_TSAN_ACQUIRE(task_memory_token());
+  arena_.enqueue(RunNext(this));
+}
+
+void WorkerPool::RunOne() {
+  std::function<void()> task;
+  {
     std::lock_guard<std::mutex> lock(mutex_);
-    --running_;
-    if (--in_flight_ == 0) idle_.notify_all();
-  });
+    // One TBB task per submitted task, so the queue is never empty here; tasks leave it in
+    // submission order whichever TBB task runs first.
+    task = std::move(queue_.front());
+    queue_.pop_front();
+    ++running_;
+  }
+  task();
+  task = nullptr;  // the captures are released before the task counts as finished
+  std::lock_guard<std::mutex> lock(mutex_);
+  --running_;
+  if (--in_flight_ == 0) idle_.notify_all();
 }
 
 void WorkerPool::WaitIdle() {

@@ -4,6 +4,7 @@
 
 #include <condition_variable>
 #include <cstddef>
+#include <deque>
 #include <functional>
 #include <memory>
 #include <mutex>
@@ -36,6 +37,12 @@ class WorkerPool {
   // Tasks currently running.
   std::size_t running() const;
 
+  // For the TBB task that carries a submission (worker_pool.cpp): runs the oldest queued task.
+  void RunOne();
+  // The address that orders, for ThreadSanitizer only, TBB's reuse of its task objects'
+  // memory (see worker_pool.cpp).
+  void* task_memory_token() { return &task_memory_token_; }
+
  private:
   const int num_threads_;
   // TBB's default worker count is the core count minus one; this lifts the limit so the arena
@@ -46,6 +53,9 @@ class WorkerPool {
   std::condition_variable idle_;
   std::size_t in_flight_ = 0;
   std::size_t running_ = 0;
+  // Submitted tasks not yet started, oldest first.
+  std::deque<std::function<void()>> queue_;
+  char task_memory_token_ = 0;
 };
 
 }  // namespace geodesic::service

@@ -112,5 +112,5 @@ if(GEODESIC_BUILD_BENCHMARKS)
   target_compile_definitions(process_memory_test
     PRIVATE PROCESS_MEMORY_TEST_CHILD="$<TARGET_FILE:process_memory_test_child>")
 endif()
-geodesic_add_test(concurrency_test concurrency_test.cpp LIBS TBB::tbb)
+geodesic_add_test(concurrency_test concurrency_test.cpp)
 geodesic_add_test(openmesh_crosscheck_test openmesh_crosscheck_test.cpp LIBS OpenMeshCore)

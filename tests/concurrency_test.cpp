@@ -1,9 +1,12 @@
 // Many queries at once on one shared mesh give exactly the results of running them one by one.
-#include <tbb/global_control.h>
-#include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
-
+//
+// The threads are plain std::threads, joined before the results are compared: ThreadSanitizer
+// sees their start and join, so under `scripts/sanitize.sh thread` any report here is about the
+// shared PreparedMesh itself. (A TBB parallel_for would hand the work over inside Debian's
+// uninstrumented libtbb, which TSan cannot see, and report that hand-over instead.)
 #include <atomic>
+#include <thread>
+#include <vector>
 
 #include "core/hole_punching.h"
 #include "core/mesh_io.h"
@@ -52,23 +55,32 @@ TEST(ConcurrencyTest, EightConcurrentQueriesOnOneMeshEqualTheSerialResults) {
   std::vector<DistanceResult> serial;
   for (const Query& q : queries) serial.push_back(run(q));
 
-  // Eight worker threads, each query run several times so that they overlap.
+  // Eight threads of four queries each, every query run by four threads at once, all on the
+  // one mesh.
+  constexpr int kThreads = 8;
   constexpr int kRepeats = 4;
-  std::vector<DistanceResult> concurrent(queries.size() * kRepeats);
+  const std::size_t per_thread = queries.size() * kRepeats / kThreads;
+  std::vector<DistanceResult> concurrent(per_thread * kThreads);
   std::atomic<int> running{0}, most_running{0};
-  // Allow eight threads even on a machine with fewer cores.
-  tbb::global_control allow_eight(tbb::global_control::max_allowed_parallelism, 8);
-  tbb::task_arena arena(8);
-  arena.execute([&] {
-    tbb::parallel_for(std::size_t{0}, concurrent.size(), [&](std::size_t i) {
-      const int now = ++running;
-      int seen = most_running.load();
-      while (now > seen && !most_running.compare_exchange_weak(seen, now)) {
+  std::atomic<int> started{0};
+  std::vector<std::thread> threads;
+  for (int t = 0; t < kThreads; ++t) {
+    threads.emplace_back([&, t] {
+      // Start together, so the overlap does not depend on how fast threads are created.
+      ++started;
+      while (started.load() < kThreads) std::this_thread::yield();
+      for (std::size_t k = 0; k < per_thread; ++k) {
+        const std::size_t i = static_cast<std::size_t>(t) * per_thread + k;
+        const int now = ++running;
+        int seen = most_running.load();
+        while (now > seen && !most_running.compare_exchange_weak(seen, now)) {
+        }
+        concurrent[i] = run(queries[i % queries.size()]);
+        --running;
       }
-      concurrent[i] = run(queries[i % queries.size()]);
-      --running;
     });
-  });
+  }
+  for (std::thread& thread : threads) thread.join();
   EXPECT_GE(most_running.load(), 4);  // the queries really overlapped
   for (std::size_t i = 0; i < concurrent.size(); ++i) {
     const DistanceResult& expected = serial[i % queries.size()];
