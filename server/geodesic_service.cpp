@@ -21,12 +21,31 @@
 #include "server/distance_query.h"
 #include "server/mesh_id.h"
 #include "server/mesh_upload.h"
+#include "server/tsan_annotations.h"
 
 namespace geodesic::service {
 namespace {
 
 using State = GeodesicServiceImpl::State;
 using Clock = std::chrono::steady_clock;
+
+// ThreadSanitizer and the callback API. gRPC runs a reactor's reactions on its own threads and
+// our workers call into the reactor from theirs; gRPC orders the two, but inside libgrpc, which
+// TSan does not see (Debian's build is not instrumented). Each reactor states those orderings
+// with its own address as the token (server/tsan_annotations.h; nothing outside a TSan build):
+//  - BeforeHandingToGrpc(this) just before StartRead, StartWrite, StartWriteAndFinish or
+//    Finish: gRPC reports a read or write through OnReadDone / OnWriteDone only after the
+//    StartRead / StartWrite that began it, and calls OnDone only after Finish;
+//  - AfterGrpcCallsBack(this) first thing in OnReadDone, OnWriteDone and OnDone;
+//  - BeforeHandingToGrpc(this) at the end of OnCancel: gRPC calls OnDone only after every other
+//    reaction of the call, OnCancel included, has returned ("OnDone is called when all
+//    operations associated with the RPC have completed and all other reactions have been
+//    called"). OnCancel itself acquires nothing: it may run at any time, concurrently with
+//    the other reactions and our workers, and touches only an atomic.
+// The serialization of a message passed to StartWrite happens inside that call on the calling
+// thread, so its reads of the message are ordered by the same release.
+void BeforeHandingToGrpc(const void* reactor) { GEODESIC_TSAN_RELEASE(reactor); }
+void AfterGrpcCallsBack(const void* reactor) { GEODESIC_TSAN_ACQUIRE(reactor); }
 
 double MillisecondsSince(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
@@ -200,10 +219,12 @@ class UploadMeshReactor final : public grpc::ServerReadReactor<v1::MeshChunk> {
         upload_(UploadLimits{.max_mesh_vertices = state.config.limits.max_mesh_vertices,
                              .max_mesh_faces = state.config.limits.max_mesh_faces,
                              .max_file_bytes = state.config.limits.max_file_bytes}) {
+    BeforeHandingToGrpc(this);
     StartRead(&chunk_);
   }
 
   void OnReadDone(bool ok) override {
+    AfterGrpcCallsBack(this);
     if (!ok) {
       // End of the client's stream (or a broken call: then OnCancel has fired).
       if (cancellation_.ShouldStop()) return FinishWith(cancellation_.StopStatus());
@@ -213,12 +234,17 @@ class UploadMeshReactor final : public grpc::ServerReadReactor<v1::MeshChunk> {
       return;
     }
     if (absl::Status status = upload_.Absorb(chunk_); !status.ok()) return FinishWith(status);
+    BeforeHandingToGrpc(this);
     StartRead(&chunk_);
   }
 
-  void OnCancel() override { cancellation_.Cancel(); }
+  void OnCancel() override {
+    cancellation_.Cancel();
+    BeforeHandingToGrpc(this);
+  }
 
   void OnDone() override {
+    AfterGrpcCallsBack(this);
     RequestLog::Line line("rpc", "UploadMesh");
     line.Add("peer", context_->peer());
     if (!mesh_id_.empty()) line.Add("mesh", mesh_id_);
@@ -316,6 +342,7 @@ class UploadMeshReactor final : public grpc::ServerReadReactor<v1::MeshChunk> {
 
   void FinishWith(const absl::Status& status) {
     status_ = status;
+    BeforeHandingToGrpc(this);
     Finish(ToGrpcStatus(status));
   }
 
@@ -348,8 +375,10 @@ class StreamingWriteReactor : public grpc::ServerWriteReactor<Chunk> {
     if (last) {
       status_ = absl::OkStatus();
       finished_ = true;
+      BeforeHandingToGrpc(this);
       this->StartWriteAndFinish(&chunk_, grpc::WriteOptions(), grpc::Status::OK);
     } else {
+      BeforeHandingToGrpc(this);
       this->StartWrite(&chunk_);
     }
   }
@@ -357,6 +386,7 @@ class StreamingWriteReactor : public grpc::ServerWriteReactor<Chunk> {
   void FinishWith(const absl::Status& status) {
     status_ = status;
     finished_ = true;
+    BeforeHandingToGrpc(this);
     this->Finish(ToGrpcStatus(status));
   }
 
@@ -385,6 +415,7 @@ class ComputeDistanceReactor final : public StreamingWriteReactor<v1::DistanceCh
   }
 
   void OnWriteDone(bool ok) override {
+    AfterGrpcCallsBack(this);
     if (finished_) return;
     if (!ok) {
       // The stream broke: the client went away or the call was cancelled.
@@ -396,9 +427,13 @@ class ComputeDistanceReactor final : public StreamingWriteReactor<v1::DistanceCh
     WriteNext();
   }
 
-  void OnCancel() override { cancellation_.Cancel(); }
+  void OnCancel() override {
+    cancellation_.Cancel();
+    BeforeHandingToGrpc(this);
+  }
 
   void OnDone() override {
+    AfterGrpcCallsBack(this);
     RequestLog::Line line("rpc", "ComputeDistance");
     line.Add("peer", context_->peer());
     line.Add("mesh", mesh_id_);
@@ -469,12 +504,14 @@ class MeshGeometryReactor final : public StreamingWriteReactor<v1::MeshChunk> {
   }
 
   void OnWriteDone(bool ok) override {
+    AfterGrpcCallsBack(this);
     if (finished_) return;
     if (!ok) return FinishWith(absl::CancelledError("the client stopped reading the stream"));
     WriteNext();
   }
 
   void OnDone() override {
+    AfterGrpcCallsBack(this);
     RequestLog::Line line("rpc", "GetMeshGeometry");
     line.Add("peer", context_->peer());
     line.Add("mesh", mesh_id_);
@@ -574,6 +611,7 @@ class BatchComputeReactor final : public grpc::ServerWriteReactor<v1::BatchCompu
   }
 
   void OnWriteDone(bool ok) override {
+    AfterGrpcCallsBack(this);
     {
       std::lock_guard<std::mutex> lock(mutex_);
       writing_ = false;
@@ -587,9 +625,13 @@ class BatchComputeReactor final : public grpc::ServerWriteReactor<v1::BatchCompu
     Pump();
   }
 
-  void OnCancel() override { cancellation_.Cancel(); }
+  void OnCancel() override {
+    cancellation_.Cancel();
+    BeforeHandingToGrpc(this);
+  }
 
   void OnDone() override {
+    AfterGrpcCallsBack(this);
     RequestLog::Line line("rpc", "BatchCompute");
     line.Add("peer", context_->peer());
     line.Add("requests", num_requests_);
@@ -661,6 +703,8 @@ class BatchComputeReactor final : public grpc::ServerWriteReactor<v1::BatchCompu
         status_ = finish_status;
       }
     }
+    if (action == Action::kNone) return;
+    BeforeHandingToGrpc(this);
     if (action == Action::kWrite) StartWrite(&chunk_);
     if (action == Action::kFinish) Finish(ToGrpcStatus(finish_status));
   }
@@ -692,6 +736,7 @@ class BatchComputeReactor final : public grpc::ServerWriteReactor<v1::BatchCompu
   void FinishNow(const absl::Status& status) {
     finished_ = true;
     status_ = status;
+    BeforeHandingToGrpc(this);
     Finish(ToGrpcStatus(status));
   }
 
@@ -735,10 +780,12 @@ class RefusedCall final : public Reactor {
   RefusedCall(State& state, grpc::CallbackServerContext* context, std::string_view rpc,
               const absl::Status& status)
       : state_(state), context_(context), rpc_(rpc), status_(status) {
+    BeforeHandingToGrpc(this);
     this->Finish(ToGrpcStatus(status));
   }
 
   void OnDone() override {
+    AfterGrpcCallsBack(this);
     RequestLog::Line line("rpc", rpc_);
     line.Add("peer", context_->peer());
     line.Status(status_);

@@ -26,6 +26,7 @@ extern "C" void __tsan_release(void* address);
 #define GEODESIC_TSAN_ACQUIRE(address) \
   __tsan_acquire(const_cast<void*>(static_cast<const volatile void*>(address)))
 #else
-#define GEODESIC_TSAN_RELEASE(address) static_cast<void>(0)
-#define GEODESIC_TSAN_ACQUIRE(address) static_cast<void>(0)
+// The address is still evaluated (it has no side effects), so a token used only here is used.
+#define GEODESIC_TSAN_RELEASE(address) static_cast<void>(address)
+#define GEODESIC_TSAN_ACQUIRE(address) static_cast<void>(address)
 #endif

@@ -22,11 +22,15 @@ namespace {
 //    address once constructed, and the worker acquires it before reading anything;
 //  - TBB hands the memory out again only after the task has returned and been destroyed: the
 //    held copy's destructor (run inside enqueue_task's, after TBB's last read of the object
-//    but for the trivial base destructor) releases the pool's task-memory token, and Submit
-//    acquires it before enqueue constructs the next object. One token per pool, not per
-//    block (the next block's address is not known before TBB constructs into it), so the edge
-//    is wider than TBB's: a task's end happens-before every later Submit of the same pool.
+//    but for the trivial base destructor) releases a task-memory token, and Submit acquires
+//    it before enqueue constructs the next object. One token for the process, not one per
+//    block (the next block's address is not known before TBB constructs into it) nor per pool
+//    (TBB's small-object allocator is shared by all arenas), so the edge is wider than TBB's:
+//    a task's end happens-before every later Submit.
 // Nothing is emitted outside a TSan build.
+// Only its address is used.
+char task_memory_token = 0;
+
 class RunNext {
  public:
   explicit RunNext(WorkerPool* pool) : pool_(pool), held_by_tbb_(false) {}
@@ -35,7 +39,7 @@ class RunNext {
   }
   RunNext& operator=(const RunNext&) = delete;
   ~RunNext() {
-    if (held_by_tbb_) GEODESIC_TSAN_RELEASE(pool_->task_memory_token());
+    if (held_by_tbb_) GEODESIC_TSAN_RELEASE(&task_memory_token);
   }
 
   void operator()() const {
@@ -69,7 +73,7 @@ void WorkerPool::Submit(std::function<void()> task) {
     queue_.push_back(std::move(task));
     ++in_flight_;
   }
-  GEODESIC_TSAN_ACQUIRE(task_memory_token());
+  GEODESIC_TSAN_ACQUIRE(&task_memory_token);
   arena_.enqueue(RunNext(this));
 }
 

@@ -39,9 +39,6 @@ class WorkerPool {
 
   // For the TBB task that carries a submission (worker_pool.cpp): runs the oldest queued task.
   void RunOne();
-  // The address that orders, for ThreadSanitizer only, TBB's reuse of its task objects'
-  // memory (see worker_pool.cpp).
-  void* task_memory_token() { return &task_memory_token_; }
 
  private:
   const int num_threads_;
@@ -55,7 +52,6 @@ class WorkerPool {
   std::size_t running_ = 0;
   // Submitted tasks not yet started, oldest first.
   std::deque<std::function<void()>> queue_;
-  char task_memory_token_ = 0;
 };
 
 }  // namespace geodesic::service
