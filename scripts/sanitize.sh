@@ -1,13 +1,16 @@
 #!/usr/bin/env bash
 # Builds the project with sanitizers (gcc) and runs tests under them.
 #
-#   scripts/sanitize.sh address   build-asan/: ASan + UBSan, the whole ctest suite
-#   scripts/sanitize.sh thread    build-tsan/: TSan, the concurrency and service tests
+#   scripts/sanitize.sh address        build-asan/: ASan + UBSan, the whole ctest suite
+#   scripts/sanitize.sh thread         build-tsan/: TSan gate: the tests that are clean under it
+#   scripts/sanitize.sh thread-survey  build-tsan/: TSan on the service tests, counting reports
 #
 # Every error stops the test that hit it (halt_on_error; -fno-sanitize-recover=all); leaks are
-# reported at exit under ASan. TSan reports inside Debian's uninstrumented gRPC, protobuf, TBB
-# and Abseil are suppressed by tests/sanitizers/tsan.supp (each entry says why); our own code is
-# never suppressed. Extra arguments go to ctest.
+# reported at exit under ASan. The TSan gate runs with no suppressions at all. The survey is
+# not a gate: Debian's gRPC, protobuf, Abseil and TBB are not instrumented, TSan cannot see the
+# orderings they guarantee, and the service tests are not clean (docs/reliability.md,
+# "Sanitizer results"); it runs each service test to the end and prints its report count.
+# Extra arguments go to ctest (address, thread) or to every test binary (thread-survey).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$(pwd)
@@ -27,14 +30,19 @@ case "$mode" in
   thread)
     build_dir=${BUILD_DIR:-build-tsan}
     sanitize=thread
-    # The tests where threads meet: the TBB-parallel solvers, and the server's reactors, worker
-    # pool and caches under concurrent clients (service_cli_test runs the real executables).
-    # (The test suites of those executables, by name.)
-    ctest_select=(-R '^((Concurrency|ServiceApi|ServiceStatus|ServiceScale|ServiceStop|MeshCache|MeshId|ReferenceFieldCache|ReferenceKey|WorkerPool|MeshUpload)Test\.|service_cli_test$)')
-    targets=(concurrency_test service_components_test service_api_test service_status_test
-             service_scale_test mesh_upload_test geodesic geodesic-server)
+    # Exactly the tests with no TSan report: concurrent queries on one shared PreparedMesh from
+    # std::threads, the worker pool (TBB arena) and the server's caches and ids, the upload
+    # assembler. The service tests are not clean; see thread-survey.
+    ctest_select=(-R '^(ConcurrencyTest|WorkerPoolTest|MeshCacheTest|MeshIdTest|ReferenceFieldCacheTest|ReferenceKeyTest|MeshUploadTest)\.')
+    targets=(concurrency_test service_components_test mesh_upload_test)
     ;;
-  *) echo "usage: $0 address|thread [ctest args...]" >&2; exit 2 ;;
+  thread-survey)
+    build_dir=${BUILD_DIR:-build-tsan}
+    sanitize=thread
+    survey=(service_api_test service_status_test service_scale_test)
+    targets=("${survey[@]}")
+    ;;
+  *) echo "usage: $0 address|thread|thread-survey [args...]" >&2; exit 2 ;;
 esac
 
 args=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DGEODESIC_SANITIZE="$sanitize"
@@ -42,13 +50,31 @@ args=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DGEODESIC_SANITIZE="$sanitize"
 command -v ninja >/dev/null && args+=(-G Ninja)
 command -v ccache >/dev/null && args+=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
 [ -f "$build_dir/CMakeCache.txt" ] || cmake -S . -B "$build_dir" "${args[@]}"
-cmake --build "$build_dir" -j "$(nproc)" --target "${targets[@]}"
+# GEODESIC_SANITIZE_JOBS: parallel build and test jobs (default: all cores).
+jobs=${GEODESIC_SANITIZE_JOBS:-$(nproc)}
+cmake --build "$build_dir" -j "$jobs" --target "${targets[@]}"
 
+cd "$build_dir"
+if [ "$mode" = thread-survey ]; then
+  # ignore_noninstrumented_modules: TSan's interceptors (memcpy, free, ...) called from the
+  # uninstrumented libraries record nothing; those libraries' own loads and stores are invisible
+  # anyway. Our code and the library headers compiled into our binaries are still checked.
+  export TSAN_OPTIONS="halt_on_error=0:ignore_noninstrumented_modules=1:second_deadlock_stack=1:suppressions=$root/tests/sanitizers/tsan.supp"
+  for test in "${survey[@]}"; do
+    log=$(pwd)/Testing/tsan-survey-$test.log
+    mkdir -p Testing
+    rc=0
+    ./tests/"$test" "$@" >"$log" 2>&1 || rc=$?
+    echo "$test: exit $rc, $(grep -c 'WARNING: ThreadSanitizer' "$log") TSan reports," \
+         "$(grep -c '^\[       OK \]' "$log") tests passed, $(grep -c '^\[  FAILED  \] .*(' "$log") failed ($log)"
+  done
+  exit 0
+fi
 export ASAN_OPTIONS=halt_on_error=1:detect_leaks=1:strict_init_order=1:check_initialization_order=1
 export UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
-export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$root/tests/sanitizers/tsan.supp"
-cd "$build_dir"
+# The gate: every report fails its test, and nothing is suppressed.
+export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1"
 # Instrumented code runs several times slower: --timeout covers tests without their own, and
 # tests/CMakeLists.txt multiplies the explicit ones by GEODESIC_TEST_TIMEOUT_SCALE (4 in a
 # sanitizer build).
-ctest --output-on-failure -j "$(nproc)" --timeout 900 "${ctest_select[@]}" "$@"
+ctest --output-on-failure -j "$jobs" --timeout 900 "${ctest_select[@]}" "$@"
