@@ -42,8 +42,10 @@ using Clock = std::chrono::steady_clock;
 //    operations associated with the RPC have completed and all other reactions have been
 //    called"). OnCancel itself acquires nothing: it may run at any time, concurrently with
 //    the other reactions and our workers, and touches only an atomic.
-// The serialization of a message passed to StartWrite happens inside that call on the calling
-// thread, so its reads of the message are ordered by the same release.
+// Not covered, because no code of ours runs at those points: the message reads serialization
+// makes inside StartWrite (after the release), the parse of a read message on the thread that
+// completes it (before OnReadDone), and gRPC's replay on the handler thread of a write or Finish
+// started before it bound the reactor. TSan reports those (docs/reliability.md).
 void BeforeHandingToGrpc(const void* reactor) { GEODESIC_TSAN_RELEASE(reactor); }
 void AfterGrpcCallsBack(const void* reactor) { GEODESIC_TSAN_ACQUIRE(reactor); }
 
