@@ -219,7 +219,9 @@ TEST(ServiceProcessTest, SigtermUnderLoadDrainsRunningCallsAndRefusesNewOnes) {
   std::unique_ptr<ServerProcess> server =
       ServerProcess::Start({"--workers", "2", "--drain-seconds", std::to_string(kDrainSeconds)});
   ASSERT_NE(server, nullptr);
-  std::shared_ptr<const PreparedMesh> local = PreparedMesh::Create(MakeHoledGrid(300));
+  // Large enough that each query takes a few hundred milliseconds even on a fast machine: the
+  // second pair on the two workers is then still running well after the refused late call.
+  std::shared_ptr<const PreparedMesh> local = PreparedMesh::Create(MakeHoledGrid(600));
   std::string mesh_id;
   {
     absl::StatusOr<v1::MeshInfo> info =
@@ -255,7 +257,7 @@ TEST(ServiceProcessTest, SigtermUnderLoadDrainsRunningCallsAndRefusesNewOnes) {
     });
   }
   while (started.load() < kClients) std::this_thread::yield();
-  std::this_thread::sleep_for(std::chrono::milliseconds(100));  // the queries reach the server
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the queries reach the server
   const Clock::time_point signalled_at = Clock::now();
   server->Signal(SIGTERM);
   // Once the server has logged the signal, new calls are refused.
