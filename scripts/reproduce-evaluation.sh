@@ -14,26 +14,13 @@
 #   --meshes       folder of closed meshes (default: /work/shared/meshes)
 #   --jobs N       threads for the build and for exact fields not cached yet (default: nproc)
 #
-# A full run took 25 minutes on 2 shared cores (load average about 9) with the exact-field cache
-# partly filled; the step times are in docs/benchmarks.md.
+# A full run took 12 minutes on 2 shared cores with the exact fields of the closed meshes cached
+# (25 minutes with the cache partly filled, at load average 9); the step times are in
+# docs/benchmarks.md.
 set -euo pipefail
 
-root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-build="$root/build-bench"
-meshes="/work/shared/meshes"
-jobs="$(nproc)"
-quick=0
-while [ $# -gt 0 ]; do
-  case "$1" in
-    --quick) quick=1 ;;
-    --build-dir) build="$(realpath -m "$2")"; shift ;;
-    --meshes) meshes="$(realpath -m "$2")"; shift ;;
-    --jobs) jobs="$2"; shift ;;
-    -h|--help) sed -n '2,/^set -euo/p' "$0" | sed '$d' | sed 's/^# \{0,1\}//'; exit 0 ;;
-    *) echo "reproduce-evaluation: unknown argument $1 (see --help)" >&2; exit 2 ;;
-  esac
-  shift
-done
+source "$(dirname "${BASH_SOURCE[0]}")/bench-args.sh"
+parse_bench_args reproduce-evaluation "$@"
 
 start=$SECONDS
 args=(--build-dir "$build" --meshes "$meshes" --jobs "$jobs")

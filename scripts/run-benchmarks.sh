@@ -19,22 +19,8 @@
 # other sections of that file survive a regeneration.
 set -euo pipefail
 
-root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-build="$root/build-bench"
-meshes="/work/shared/meshes"
-jobs="$(nproc)"
-quick=0
-while [ $# -gt 0 ]; do
-  case "$1" in
-    --quick) quick=1 ;;
-    --build-dir) build="$(realpath -m "$2")"; shift ;;
-    --meshes) meshes="$(realpath -m "$2")"; shift ;;
-    --jobs) jobs="$2"; shift ;;
-    -h|--help) sed -n '2,/^set -euo/p' "$0" | sed '$d' | sed 's/^# \{0,1\}//'; exit 0 ;;
-    *) echo "run-benchmarks: unknown argument $1 (see --help)" >&2; exit 2 ;;
-  esac
-  shift
-done
+source "$(dirname "${BASH_SOURCE[0]}")/bench-args.sh"
+parse_bench_args run-benchmarks "$@"
 
 "$root/scripts/install-deps.sh" --bench
 
