@@ -17,6 +17,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "core/file_bytes.h"
+#include "core/little_endian.h"
 
 namespace geodesic {
 namespace {
@@ -27,14 +28,6 @@ void AppendValue(std::string& out, double value) {
   const auto [end, error] =
       std::to_chars(buffer, buffer + sizeof(buffer), value, std::chars_format::general, 17);
   out.append(buffer, error == std::errc() ? end : buffer);
-}
-
-template <typename T>
-void AppendLittleEndian(std::string& out, T value) {
-  unsigned char bytes[sizeof(T)];
-  std::memcpy(bytes, &value, sizeof(T));
-  if constexpr (std::endian::native == std::endian::big) std::reverse(bytes, bytes + sizeof(T));
-  out.append(reinterpret_cast<const char*>(bytes), sizeof(T));
 }
 
 std::string EncodeText(std::span<const double> values) {

@@ -21,6 +21,7 @@
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "core/file_bytes.h"
+#include "core/little_endian.h"
 #include "core/status_macros.h"
 
 // NOTE: the readers below are our own rather than OpenMesh's. OpenMesh 9.0's readers hand
@@ -898,14 +899,6 @@ void AppendNumber(std::string& out, std::uint64_t value) {
   char buffer[24];
   const auto [end, error] = std::to_chars(buffer, buffer + sizeof(buffer), value);
   out.append(buffer, error == std::errc() ? end : buffer);
-}
-
-template <typename T>
-void AppendLittleEndian(std::string& out, T value) {
-  unsigned char bytes[sizeof(T)];
-  std::memcpy(bytes, &value, sizeof(T));
-  if constexpr (std::endian::native == std::endian::big) std::reverse(bytes, bytes + sizeof(T));
-  out.append(reinterpret_cast<const char*>(bytes), sizeof(T));
 }
 
 // The text formats' element lines: "PREFIX x y z" and "PREFIX i j k" with indices from
