@@ -218,9 +218,7 @@ class UploadMeshReactor final : public grpc::ServerReadReactor<v1::MeshChunk> {
         context_(context),
         response_(response),
         cancellation_(context),
-        upload_(UploadLimits{.max_mesh_vertices = state.config.limits.max_mesh_vertices,
-                             .max_mesh_faces = state.config.limits.max_mesh_faces,
-                             .max_file_bytes = state.config.limits.max_file_bytes}) {
+        upload_(state.config.limits.upload_limits()) {
     BeforeHandingToGrpc(this);
     StartRead(&chunk_);
   }

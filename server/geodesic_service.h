@@ -14,6 +14,7 @@
 #include "geodesic/v1/geodesic.grpc.pb.h"
 #include "server/mesh_cache.h"
 #include "server/mesh_store.h"
+#include "server/mesh_upload.h"
 #include "server/reference_cache.h"
 #include "server/request_log.h"
 #include "server/worker_pool.h"
@@ -24,9 +25,15 @@ namespace geodesic::service {
 // defaults keep one request within a few GiB of server memory (a prepared 10M-vertex mesh
 // takes about 3.3 GiB) and are raised by the geodesic-server flags of the same names.
 struct ServiceLimits {
-  std::uint64_t max_mesh_vertices = 10'000'000;           // --max-vertices
-  std::uint64_t max_mesh_faces = 20'000'000;              // --max-faces
-  std::uint64_t max_file_bytes = std::uint64_t{4} << 30;  // 4 GiB
+  UploadLimits upload_limits() const {
+    return {.max_mesh_vertices = max_mesh_vertices,
+            .max_mesh_faces = max_mesh_faces,
+            .max_file_bytes = max_file_bytes};
+  }
+  // What one upload may carry; the defaults are UploadLimits' (server/mesh_upload.h).
+  std::uint64_t max_mesh_vertices = UploadLimits{}.max_mesh_vertices;  // --max-vertices
+  std::uint64_t max_mesh_faces = UploadLimits{}.max_mesh_faces;        // --max-faces
+  std::uint64_t max_file_bytes = UploadLimits{}.max_file_bytes;
   std::size_t max_sources = 100'000;  // --max-sources, per request (and per batch item)
   std::size_t max_batch_requests = 1024;
   // Uploads being received or prepared at once (--max-concurrent-uploads): each holds its whole

@@ -19,8 +19,8 @@
 
 namespace geodesic::service {
 
-// What one upload may declare. Exceeding a limit is RESOURCE_EXHAUSTED. The service passes its
-// ServiceLimits (the --max-vertices and --max-faces flags); these defaults are the same.
+// What one upload may declare. Exceeding a limit is RESOURCE_EXHAUSTED. These are also the
+// defaults of ServiceLimits, whose --max-vertices and --max-faces flags the service passes here.
 struct UploadLimits {
   std::uint64_t max_mesh_vertices = 10'000'000;
   std::uint64_t max_mesh_faces = 20'000'000;
