@@ -78,3 +78,8 @@ endif()
 add_executable(open_boundary_ablation open_boundary_ablation.cpp)
 target_link_libraries(open_boundary_ablation PRIVATE geodesic::core)
 geodesic_bench_warnings(open_boundary_ablation)
+
+# Error of each crossing model against the closed mesh's rim-to-rim distances.
+add_executable(crossing_accuracy crossing_accuracy.cpp)
+target_link_libraries(crossing_accuracy PRIVATE geodesic_bench_common)
+geodesic_bench_warnings(crossing_accuracy)

@@ -56,7 +56,8 @@ constexpr const char* kUsage = R"(usage: accuracy_harness [options]
   --lambda L            open-boundary priority blend (default 0.5)
   --lambda-sweep SPEC   also measure E_hole(open) for these lambdas, e.g. 0:1:0.1 or 0,0.5,1
   --patch-model NAME    how distance crosses a hole (core/hole_model.h): none, intrinsic-cap,
-                        normal-arc, tangent-hinge, conservative (default: the solver's default)
+                        normal-arc, tangent-hinge, conservative, faired-fill (default: the
+                        solver's default)
   --max-patch-curvature K  holes with more |total curvature| are not crossed (default: the
                         solver's default)
   --exact               also E_exact against CGAL exact geodesics on the closed mesh
@@ -92,10 +93,6 @@ struct Options {
   bool quiet = false;
 };
 
-// Salts that decorrelate the per-seed draws of the hole count and the radius.
-constexpr std::uint64_t kHolesSalt = 0x40125A17ull;
-constexpr std::uint64_t kRadiusSalt = 0x7AD105ull;
-
 struct Row {
   std::string mesh;
   std::uint64_t seed = 0;
@@ -125,6 +122,7 @@ constexpr std::pair<const char*, PatchModel> kPatchModels[] = {
     {"normal-arc", PatchModel::kNormalArc},
     {"tangent-hinge", PatchModel::kTangentHinge},
     {"conservative", PatchModel::kConservative},
+    {"faired-fill", PatchModel::kFairedFill},
 };
 
 absl::StatusOr<PatchModel> ParsePatchModel(const std::string& name) {
@@ -387,8 +385,8 @@ class Harness {
 
     for (int k = 0; k < o_.num_seeds; ++k) {
       const std::uint64_t seed = o_.first_seed + static_cast<std::uint64_t>(k);
-      for (double holes : o_.holes.ForSeed(seed, kHolesSalt)) {
-        for (double radius : o_.radius.ForSeed(seed, kRadiusSalt)) {
+      for (double holes : o_.holes.ForSeed(seed, kHolesCountSalt)) {
+        for (double radius : o_.radius.ForSeed(seed, kHoleRadiusSalt)) {
           Row row;
           row.mesh = file.name;
           row.seed = seed;

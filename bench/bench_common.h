@@ -70,6 +70,10 @@ struct ValueSpec {
   std::string ToString() const;
 };
 absl::StatusOr<ValueSpec> ParseValueSpec(std::string_view text, bool integer);
+// The salts with which a seed draws its number of holes and their radius from ranges, shared so
+// that every program holes a seed the same way.
+inline constexpr std::uint64_t kHolesCountSalt = 0x40125A17ull;
+inline constexpr std::uint64_t kHoleRadiusSalt = 0x7AD105ull;
 
 std::vector<std::string> SplitList(std::string_view text, char separator = ',');
 

@@ -47,7 +47,11 @@ std::vector<Variant> DesignVariants() {
       {"intrinsic cap, |K| <= 1", with(PatchModel::kIntrinsicCap, 1.0)},
       {"normal arc, |K| <= 1", with(PatchModel::kNormalArc, 1.0)},
       {"conservative, |K| <= 1.5", with(PatchModel::kConservative, 1.5)},
-      {"conservative, |K| <= 1 (default)", OpenBoundaryOptions{}},
+      {"conservative, |K| <= 1", with(PatchModel::kConservative, 1.0)},
+      {"faired fill, no gate", with(PatchModel::kFairedFill, kNoGate)},
+      {"faired fill, |K| <= 1", with(PatchModel::kFairedFill, 1.0)},
+      {"faired fill, |K| <= 2", with(PatchModel::kFairedFill, 2.0)},
+      {"faired fill, |K| <= 1.5 (default)", OpenBoundaryOptions{}},
   };
 }
 

@@ -5,6 +5,8 @@ add_library(geodesic_core
   fast_marching.cpp
   file_bytes.cpp
   field_io.cpp
+  fill_calibration.cpp
+  hole_fill.cpp
   hole_model.cpp
   hole_punching.cpp
   marching_stencils.cpp

@@ -5,6 +5,9 @@
 #include <limits>
 #include <numbers>
 
+#include "core/fill_calibration.h"
+#include "core/hole_fill.h"
+
 namespace geodesic {
 
 namespace {
@@ -44,7 +47,7 @@ Vec3 VertexNormal(const TriangleMesh& mesh, VertexId v) {
 }  // namespace
 
 HoleModel::HoleModel(const TriangleMesh& mesh, const BoundaryLoop& loop)
-    : vertices_(loop.vertices) {
+    : vertices_(loop.vertices), mesh_(&mesh) {
   const std::size_t n = vertices_.size();
   if (n < 3 || n > kMaxCrossedLoopVertices) return;
   std::vector<double> turning(n), length(n);
@@ -103,16 +106,53 @@ HoleModel::HoleModel(const TriangleMesh& mesh, const BoundaryLoop& loop)
   tabulated_ = n <= kMaxTabulatedLoopVertices;
 }
 
-void HoleModel::FillTable() const {
-  if (!tabulated_) return;
-  std::call_once(table_filled_, [this] {
-    const std::size_t n = vertices_.size();
-    conservative_table_.resize(n * n);
-    for (std::size_t i = 0; i < n; ++i) {
-      for (std::size_t j = 0; j < n; ++j)
-        conservative_table_[i * n + j] = ConservativeDistance(i, j);
+void HoleModel::FillTable(PatchModel model) const {
+  if (tabulated_ && (model == PatchModel::kConservative || model == PatchModel::kFairedFill)) {
+    FilledTable(model);
+  }
+}
+
+const HoleModel::Table& HoleModel::FilledTable(PatchModel model) const {
+  Table& table = model == PatchModel::kFairedFill ? faired_fill_table_ : conservative_table_;
+  std::call_once(table.filled, [&] {
+    if (model == PatchModel::kFairedFill) {
+      table.values = FairedFillTable();
+    } else {
+      const std::size_t n = vertices_.size();
+      table.values.resize(n * n);
+      for (std::size_t i = 0; i < n; ++i) {
+        for (std::size_t j = 0; j < n; ++j) table.values[i * n + j] = ConservativeDistance(i, j);
+      }
     }
+    table.ready.store(true, std::memory_order_release);
   });
+  return table;
+}
+
+std::size_t HoleModel::TableCount() const {
+  const int ready = (conservative_table_.ready.load(std::memory_order_acquire) ? 1 : 0) +
+                    (faired_fill_table_.ready.load(std::memory_order_acquire) ? 1 : 0);
+  return std::max(ready, 1);
+}
+
+std::vector<double> HoleModel::FairedFillTable() const {
+  const std::size_t n = vertices_.size();
+  absl::StatusOr<std::vector<double>> table =
+      FillCrossingDistances(*mesh_, BoundaryLoop{vertices_, 0});
+  if (!table.ok()) {
+    // A fill that fails (a degenerate triangle) measures nothing reliable.
+    std::vector<double> conservative(n * n);
+    for (std::size_t i = 0; i < n; ++i) {
+      for (std::size_t j = 0; j < n; ++j) conservative[i * n + j] = ConservativeDistance(i, j);
+    }
+    return conservative;
+  }
+  // The fill is smoother than the surface it stands in for; lengthen it by the shortfall
+  // measured on the visible surface beside the hole.
+  const FillStretch stretch = MeasureFillStretch(*mesh_, BoundaryLoop{vertices_, 0});
+  fill_stretch_.store(stretch.factor, std::memory_order_relaxed);
+  for (double& d : *table) d *= stretch.factor;
+  return *std::move(table);
 }
 
 std::size_t HoleModel::PositionOf(VertexId v) const {
@@ -132,9 +172,9 @@ double HoleModel::PatchDistance(std::size_t i, std::size_t j, PatchModel model) 
     case PatchModel::kTangentHinge:
       return TangentHingeDistance(i, j);
     case PatchModel::kConservative:
+    case PatchModel::kFairedFill:
       if (!tabulated_) return ConservativeDistance(i, j);
-      FillTable();
-      return conservative_table_[i * vertices_.size() + j];
+      return FilledTable(model).values[i * vertices_.size() + j];
   }
   return std::numeric_limits<double>::infinity();
 }
@@ -193,7 +233,7 @@ std::size_t HoleModel::memory_bytes() const {
   return sizeof(*this) + vertices_.capacity() * sizeof(VertexId) +
          (layout_x_.capacity() + layout_y_.capacity()) * sizeof(double) +
          (positions_.capacity() + normals_.capacity()) * sizeof(Vec3) +
-         (tabulated_ ? vertices_.size() * vertices_.size() * sizeof(double) : 0);
+         (tabulated_ ? TableCount() * vertices_.size() * vertices_.size() * sizeof(double) : 0);
 }
 
 }  // namespace geodesic

@@ -5,6 +5,7 @@
 // and q of the same loop, an estimate of the distance between them across the missing patch.
 #pragma once
 
+#include <atomic>
 #include <cstddef>
 #include <mutex>
 #include <vector>
@@ -32,10 +33,17 @@ enum class PatchModel {
   // The largest of the intrinsic cap and the tangent hinge: crossing is never made cheaper than
   // either model says.
   kConservative,
+  // The hole filled with a faired patch (hole_fill.h) and the distance measured on it by fast
+  // marching from every rim vertex, lengthened by the shortfall of such a fill measured on the
+  // visible surface beside the hole (fill_calibration.h). Sees the rim's whole shape and the
+  // slope of the surface around it, not just two ends. Loops longer than the table limit, or
+  // whose fill fails, use the conservative model instead.
+  kFairedFill,
 };
 
 class HoleModel {
  public:
+  // `mesh` must outlive the model: the faired fill reads it when that table is first needed.
   HoleModel(const TriangleMesh& mesh, const BoundaryLoop& loop);
   HoleModel(const HoleModel&) = delete;
   HoleModel& operator=(const HoleModel&) = delete;
@@ -48,17 +56,23 @@ class HoleModel {
   // 2 pi minus the rim's total turning: the total Gaussian curvature of the missing patch.
   double total_curvature() const { return total_curvature_; }
 
-  // Estimated distance across the missing patch between loop positions i and j. The default
-  // model's values are tabulated for loops of up to 1024 vertices (8 MiB), so a query pays a
-  // lookup where it would evaluate several inverse trigonometric functions. The table is filled
-  // by FillTable or else by the first query that needs it (thread-safe either way).
+  // Estimated distance across the missing patch between loop positions i and j. The
+  // conservative and faired-fill models are tabulated for loops of up to 1024 vertices (8 MiB
+  // each), so a query pays a lookup where it would evaluate several inverse trigonometric
+  // functions or march the fill. A table is filled by FillTable or else by the first query that
+  // needs it (thread-safe either way).
   double PatchDistance(std::size_t i, std::size_t j, PatchModel model) const;
-  // Fills the default model's table now (once; later calls return at once).
-  void FillTable() const;
+  // Fills the table of `model` now (once; later calls return at once). No-op for the models
+  // that are not tabulated and for loops over the table limit.
+  void FillTable(PatchModel model) const;
+  // The factor the faired fill's distances were lengthened by (fill_calibration.h); 1 until
+  // that model's table is filled.
+  double fill_stretch() const { return fill_stretch_.load(std::memory_order_relaxed); }
   // The loop position of a vertex of this loop.
   std::size_t PositionOf(VertexId v) const;
 
-  // Includes the table of the default model at its full size, filled or not yet.
+  // Includes one table at its full size, filled or not yet (the one the solver fills when the
+  // mesh is prepared), and a second one once it is filled.
   std::size_t memory_bytes() const;
 
  private:
@@ -66,17 +80,28 @@ class HoleModel {
   double NormalArcDistance(std::size_t i, std::size_t j) const;
   double TangentHingeDistance(std::size_t i, std::size_t j) const;
   double ConservativeDistance(std::size_t i, std::size_t j) const;
+  // Row-major n x n crossing distances on the faired fill (conservative ones if it fails).
+  std::vector<double> FairedFillTable() const;
 
   std::vector<VertexId> vertices_;
   std::vector<double> layout_x_, layout_y_;  // planar layout of the loop (intrinsic model)
   std::vector<Vec3> positions_, normals_;    // embedding at the loop (extrinsic model)
   double total_curvature_ = 0;
   double cap_radius_ = 0;  // radius of curvature of the cap; 0 for a flat patch
-  // ConservativeDistance(i, j) at [i * n + j]; filled once, on first use, for loops short
-  // enough to tabulate (tabulated_).
+  // A model's distance (i, j) at [i * n + j]; filled once, on first use, for loops short enough
+  // to tabulate (tabulated_).
+  struct Table {
+    std::once_flag filled;
+    std::vector<double> values;
+    std::atomic<bool> ready{false};  // for memory_bytes, which must not wait for a fill
+  };
+  const Table& FilledTable(PatchModel model) const;
+  std::size_t TableCount() const;  // tables counted by memory_bytes (1 or 2)
+
+  const TriangleMesh* mesh_;  // for the faired fill, built when its table is first needed
   bool tabulated_ = false;
-  mutable std::once_flag table_filled_;
-  mutable std::vector<double> conservative_table_;
+  mutable Table conservative_table_, faired_fill_table_;
+  mutable std::atomic<double> fill_stretch_{1.0};
   bool usable_ = false;
 };
 

@@ -26,7 +26,7 @@ OpenBoundarySolver::OpenBoundarySolver(const FastMarchingSolver& fmm, const Mesh
   for (const BoundaryLoop& loop : analysis.boundary_loops) {
     const HoleModel& hole = holes_.emplace_back(fmm.mesh(), loop);
     if (hole.usable() && std::abs(hole.total_curvature()) <= defaults.max_patch_curvature) {
-      hole.FillTable();
+      hole.FillTable(defaults.patch_model);
     }
   }
 }

@@ -6,7 +6,8 @@
 //   1. boundary vertices only receiving: a boundary vertex never acts as the pivot of a
 //      point-source restart, so the wave continues straight past the rim;
 //   2. bidirectional propagation across the missing patch: values on the rim are predicted
-//      from the rest of the rim through an intrinsic model of the missing patch;
+//      from the rest of the rim through a model of the missing patch (by default a faired
+//      fill of the hole, calibrated on the surface beside it);
 //   3. the blended priority lambda * D1 + (1 - lambda) * D.
 // docs/algorithm.md gives the reading of the paper implemented here and the measurements behind
 // every choice. On a mesh without boundary the result equals the reference bit for bit.
@@ -32,11 +33,11 @@ struct OpenBoundaryOptions {
   double lambda = 0.5;
   // How distance crosses a hole: each known rim vertex predicts the rest of its rim through
   // this model of the missing patch (hole_model.h). kNone keeps only the boundary rule.
-  PatchModel patch_model = PatchModel::kConservative;
+  PatchModel patch_model = PatchModel::kFairedFill;
   // Holes whose missing patch has more total Gaussian curvature than this (in absolute value,
   // steradians, from Gauss-Bonnet on the rim) are not crossed: on tips and creases every model
   // of the patch undershoots the true distance (docs/algorithm.md has the measurements).
-  double max_patch_curvature = 1.0;
+  double max_patch_curvature = 1.5;
   double max_distance = kInfinity;
   CancelCallback cancel;
 };

@@ -31,6 +31,7 @@ endfunction()
 # --- core ---
 geodesic_add_test(fast_marching_test fast_marching_test.cpp)
 geodesic_add_test(open_boundary_test open_boundary_test.cpp)
+geodesic_add_test(hole_fill_test hole_fill_test.cpp)
 geodesic_add_test(hole_model_test hole_model_test.cpp)
 geodesic_add_test(hole_punching_test hole_punching_test.cpp)
 geodesic_add_test(triangle_mesh_test triangle_mesh_test.cpp)

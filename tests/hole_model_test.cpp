@@ -21,7 +21,7 @@ analytic::SubMesh SphereWithOneHole(int subdivisions) {
   return *std::move(holed);
 }
 
-// The model of the mesh's one boundary loop (the model keeps no reference to the mesh).
+// The model of the mesh's one boundary loop (`mesh` must outlive it).
 HoleModel OnlyHoleOf(const TriangleMesh& mesh) {
   const MeshAnalysis analysis = AnalyzeMesh(mesh);
   EXPECT_EQ(analysis.boundary_loops.size(), 1u);
@@ -76,6 +76,40 @@ TEST(HoleModelTest, CrossingTheCapOfASphereIsCloseToTheGreatCircle) {
   const double conservative = hole.PatchDistance(wi, wj, PatchModel::kConservative);
   EXPECT_GE(conservative, hole.PatchDistance(wi, wj, PatchModel::kNormalArc));
   EXPECT_LT(conservative, 1.1 * great_circle);
+}
+
+TEST(HoleModelTest, FairedFillCrossesTheSphereCapAlongTheGreatCircle) {
+  const analytic::SubMesh holed = SphereWithOneHole(6);
+  const HoleModel hole = OnlyHoleOf(holed.mesh);
+  ASSERT_TRUE(hole.usable());
+  const std::size_t n = hole.vertices().size();
+  double worst = 0, sum = 0;
+  std::size_t pairs = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = 0; j < n; ++j) {
+      const double fill = hole.PatchDistance(i, j, PatchModel::kFairedFill);
+      ASSERT_EQ(fill, hole.PatchDistance(j, i, PatchModel::kFairedFill)) << i << ", " << j;
+      const double chord = Distance(holed.mesh.position(hole.vertices()[i]),
+                                    holed.mesh.position(hole.vertices()[j]));
+      ASSERT_GE(fill, chord * (1 - 1e-12)) << i << ", " << j;
+      // Pairs at least a quarter of the loop apart, whose shortest path crosses the cap (nearby
+      // rim vertices are joined along the jagged rim, not by the great circle).
+      const std::size_t apart = std::min((j + n - i) % n, (i + n - j) % n);
+      if (4 * apart < n) continue;
+      // Rim vertices lie on the unit sphere: their great-circle distance is 2 asin(chord / 2).
+      const double great_circle = 2 * std::asin(chord / 2);
+      const double error = std::abs(fill - great_circle) / great_circle;
+      worst = std::max(worst, error);
+      sum += error;
+      ++pairs;
+    }
+  }
+  EXPECT_LT(sum / pairs, 0.008);  // measured 0.50 %
+  EXPECT_LT(worst, 0.03);         // measured 1.8 %
+  // On a smooth sphere the calibration beside the hole finds (almost) nothing to correct.
+  EXPECT_GE(hole.fill_stretch(), 1.0);
+  EXPECT_LT(hole.fill_stretch(), 1.01);  // measured 1.0035
+  EXPECT_GE(hole.memory_bytes(), n * n * sizeof(double));
 }
 
 }  // namespace

@@ -2,8 +2,11 @@
 // properties every result must have, the closed-mesh identity and error handling.
 #include "core/open_boundary_fmm.h"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <string>
+#include <vector>
 
 #include "core/error_metrics.h"
 #include "core/hole_punching.h"
@@ -71,8 +74,8 @@ TEST(OpenBoundaryTest, FlatGridWithHolesApproachesEuclideanDistance) {
   ExpectBoundsHold(prepared->mesh(), source, f);
   const double e_fmm = MeanError(f.fmm.distance, truth);
   const double e_open = MeanError(f.open.distance, truth);
-  EXPECT_GT(e_fmm, 2e-3);  // the holes matter
-  EXPECT_LT(e_open, 0.25 * e_fmm);
+  EXPECT_GT(e_fmm, 2e-3);          // the holes matter
+  EXPECT_LT(e_open, 0.2 * e_fmm);  // measured 0.143
   EXPECT_GT(f.open.shadow_count, 0u);
   EXPECT_GT(f.open.corrected_count, 0u);
 }
@@ -109,9 +112,12 @@ TEST(OpenBoundaryTest, SphereWithHolesApproachesTheClosedSphere) {
   };
   const double e_fmm = e_hole(fmm->distance);
   EXPECT_GT(e_fmm, 3e-3);  // measured 0.64 %
-  // Measured ratios: default 0.26, normal arc 0.023 (exact on a sphere), boundary rule alone 0.60.
-  const std::pair<PatchModel, double> expected_ratio[] = {
-      {PatchModel::kConservative, 0.35}, {PatchModel::kNormalArc, 0.05}, {PatchModel::kNone, 0.75}};
+  // Measured ratios: faired fill (the default) 0.034, conservative 0.26, normal arc 0.023 (exact
+  // on a sphere), boundary rule alone 0.60.
+  const std::pair<PatchModel, double> expected_ratio[] = {{PatchModel::kFairedFill, 0.06},
+                                                          {PatchModel::kConservative, 0.35},
+                                                          {PatchModel::kNormalArc, 0.05},
+                                                          {PatchModel::kNone, 0.75}};
   for (auto [model, bound] : expected_ratio) {
     OpenBoundaryOptions options;
     options.patch_model = model;
@@ -153,7 +159,7 @@ TEST(OpenBoundaryTest, CylinderWithHoleApproachesUnrolledDistance) {
   const double e_fmm = MeanError(f.fmm.distance, truth);
   const double e_open = MeanError(f.open.distance, truth);
   EXPECT_GT(e_fmm, 2e-3);
-  EXPECT_LT(e_open, 0.35 * e_fmm);
+  EXPECT_LT(e_open, 0.15 * e_fmm);  // measured 0.099
 }
 
 TEST(OpenBoundaryTest, SourceOnTheRimOfAHole) {
@@ -214,6 +220,53 @@ TEST(OpenBoundaryTest, PunchedBunnyStaysWithinBoundsForEveryLambda) {
                        SolveBoth(*prepared, *holed->kept_vertex, lambda));
     }
   }
+}
+
+// Locks the accuracy the default options reach on the bundled meshes: E_hole ratio per
+// configuration (3 holes of radius 0.07 sqrt(area), seeds 1-4), each bound about 15 % above what
+// was measured, and the median. A change to the crossing model or the march that loses accuracy
+// fails here.
+TEST(OpenBoundaryTest, PunchedMeshesKeepTheirMeasuredAccuracy) {
+  struct Case {
+    const char* file;
+    VertexId source;
+    double bound[4];  // per seed 1-4
+  };
+  const Case cases[] = {
+      // Measured 0.522 0.436 0.191 0.075 (the conservative model: 0.657 0.467 0.181 0.268).
+      {"bunny.obj", 9631, {0.60, 0.50, 0.22, 0.09}},
+      // Measured 0.848 0.134 0.151 0.748 (conservative: 0.919 0.390 0.219 0.706).
+      {"max_planck.obj", 2000, {0.98, 0.155, 0.175, 0.86}},
+  };
+  std::vector<double> ratios;
+  for (const Case& c : cases) {
+    absl::StatusOr<TriangleMesh> mesh = LoadMesh(std::string(GEODESIC_DATA_DIR "/") + c.file);
+    ASSERT_TRUE(mesh.ok()) << mesh.status();
+    const SurfacePoint closed_source = SurfacePoint::AtVertex(c.source);
+    absl::StatusOr<DistanceField> closed = ComputeFastMarching(*mesh, {&closed_source, 1});
+    ASSERT_TRUE(closed.ok());
+    for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+      HolePunchOptions punch;
+      punch.num_holes = 3;
+      punch.radius_fraction = 0.07;
+      punch.seed = seed;
+      punch.keep_vertex = c.source;
+      absl::StatusOr<PunchedMesh> holed = PunchHoles(*mesh, punch);
+      ASSERT_TRUE(holed.ok()) << holed.status();
+      auto prepared = PreparedMesh::Create(std::move(holed->mesh));
+      const Fields f = SolveBoth(*prepared, *holed->kept_vertex);
+      ExpectBoundsHold(prepared->mesh(), *holed->kept_vertex, f);
+      const double e_fmm =
+          MeanRelativeError(f.fmm.distance, closed->distance, holed->original_vertex).mean;
+      const double e_open =
+          MeanRelativeError(f.open.distance, closed->distance, holed->original_vertex).mean;
+      EXPECT_LT(e_open, c.bound[seed - 1] * e_fmm) << c.file << " seed " << seed;
+      ratios.push_back(e_open / e_fmm);
+    }
+  }
+  ASSERT_EQ(ratios.size(), 8u);
+  std::sort(ratios.begin(), ratios.end());
+  EXPECT_LT(0.5 * (ratios[3] + ratios[4]), 0.36);  // measured 0.314 (conservative: 0.428)
 }
 
 TEST(OpenBoundaryTest, ReusedReferenceGivesTheSameField) {

@@ -1,0 +1,197 @@
+#include "core/fill_calibration.h"
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <numbers>
+#include <queue>
+#include <utility>
+#include <vector>
+
+#include "core/fast_marching.h"
+#include "core/hole_fill.h"
+
+namespace geodesic {
+namespace {
+
+// Where the calibration disks sit, in hole radii from the rim, and how far the local copy
+// reaches: a disk of one radius centred 1.5 radii out spans 0.5 to 2.5 radii.
+constexpr double kSiteDistance = 1.5;
+constexpr double kSiteBand = 0.2;
+constexpr double kRegionReach = 3.5;
+// Rim vertices of a calibration disk marched on the true surface.
+constexpr std::size_t kMarchedRimVertices = 8;
+
+// The surface within `reach` of the loop (graph distance along edges, which is never shorter
+// than the geodesic one), as a mesh of its own with the same vertex numbering kept in `local_of`.
+struct LocalSurface {
+  TriangleMesh mesh;
+  std::vector<VertexId> rim;  // the loop, in local numbering
+};
+
+absl::StatusOr<LocalSurface> CopyNeighbourhood(const TriangleMesh& mesh,
+                                               const std::vector<VertexId>& loop, double reach) {
+  std::vector<double> distance(mesh.num_vertices(), kInfinity);
+  using Entry = std::pair<double, VertexId>;
+  std::priority_queue<Entry, std::vector<Entry>, std::greater<>> queue;
+  for (VertexId v : loop) {
+    distance[v] = 0;
+    queue.push({0, v});
+  }
+  std::vector<VertexId> reached;
+  while (!queue.empty()) {
+    const auto [d, v] = queue.top();
+    queue.pop();
+    if (d > distance[v]) continue;
+    reached.push_back(v);
+    for (HalfedgeId corner : mesh.vertex_corners(v)) {
+      const Triangle& t = mesh.triangle(TriangleMesh::face_of(corner));
+      for (VertexId u : t) {
+        const double du = d + Distance(mesh.position(v), mesh.position(u));
+        if (du < distance[u] && du <= reach) {
+          distance[u] = du;
+          queue.push({du, u});
+        }
+      }
+    }
+  }
+  std::vector<VertexId> local_of(mesh.num_vertices(), kInvalidIndex);
+  std::vector<Vec3> positions;
+  for (VertexId v : reached) {
+    local_of[v] = static_cast<VertexId>(positions.size());
+    positions.push_back(mesh.position(v));
+  }
+  std::vector<Triangle> triangles;
+  for (FaceId f = 0; f < mesh.num_faces(); ++f) {
+    const Triangle& t = mesh.triangle(f);
+    if (local_of[t[0]] != kInvalidIndex && local_of[t[1]] != kInvalidIndex &&
+        local_of[t[2]] != kInvalidIndex) {
+      triangles.push_back({local_of[t[0]], local_of[t[1]], local_of[t[2]]});
+    }
+  }
+  absl::StatusOr<TriangleMesh> local =
+      TriangleMesh::Create(std::move(positions), std::move(triangles));
+  if (!local.ok()) return local.status();
+  LocalSurface surface{*std::move(local), {}};
+  for (VertexId v : loop) surface.rim.push_back(local_of[v]);
+  return surface;
+}
+
+// True distance over fill distance for the pairs across one calibration disk centred at
+// `centre`; empty when the disk does not fit (touches a boundary, leaves a non-manifold cut).
+std::vector<double> MeasureDisk(const TriangleMesh& surface, const FastMarchingSolver& solver,
+                                VertexId centre, double radius) {
+  const SurfacePoint c = SurfacePoint::AtVertex(centre);
+  FastMarchingOptions ball_options;
+  ball_options.max_distance = radius;
+  const absl::StatusOr<DistanceField> ball = solver.Compute({&c, 1}, ball_options);
+  if (!ball.ok()) return {};
+  std::vector<std::uint8_t> inside(surface.num_vertices(), 0);
+  for (VertexId v = 0; v < surface.num_vertices(); ++v) {
+    if (!std::isfinite(ball->distance[v])) continue;
+    if (surface.is_boundary_vertex(v)) return {};
+    inside[v] = 1;
+  }
+  std::vector<Vec3> positions(surface.positions().begin(), surface.positions().end());
+  std::vector<Triangle> kept;
+  for (const Triangle& t : surface.triangles()) {
+    if (!inside[t[0]] && !inside[t[1]] && !inside[t[2]]) kept.push_back(t);
+  }
+  const absl::StatusOr<TriangleMesh> cut =
+      TriangleMesh::Create(std::move(positions), std::move(kept));
+  if (!cut.ok()) return {};
+  // The disk's rim: the one loop of the cut made of vertices that were interior before.
+  const MeshAnalysis analysis = AnalyzeMesh(*cut);
+  const BoundaryLoop* disk_rim = nullptr;
+  for (const BoundaryLoop& loop : analysis.boundary_loops) {
+    if (std::none_of(loop.vertices.begin(), loop.vertices.end(),
+                     [&](VertexId v) { return surface.is_boundary_vertex(v); })) {
+      if (disk_rim != nullptr) return {};
+      disk_rim = &loop;
+    }
+  }
+  if (disk_rim == nullptr) return {};
+  const absl::StatusOr<std::vector<double>> fill = FillCrossingDistances(*cut, *disk_rim);
+  if (!fill.ok()) return {};
+  const std::vector<VertexId>& rim = disk_rim->vertices;
+  const std::size_t n = rim.size();
+  std::vector<double> ratios;
+  const std::size_t step = std::max<std::size_t>(1, n / kMarchedRimVertices);
+  for (std::size_t i = 0; i < n; i += step) {
+    const SurfacePoint p = SurfacePoint::AtVertex(rim[i]);
+    FastMarchingOptions options;
+    options.max_distance = 4 * radius;
+    const absl::StatusOr<DistanceField> truth = solver.Compute({&p, 1}, options);
+    if (!truth.ok()) return {};
+    for (std::size_t j = 0; j < n; ++j) {
+      // Pairs at least a quarter of the loop apart: paths between them cross the disk.
+      const std::size_t apart = std::min((j + n - i) % n, (i + n - j) % n);
+      const double across = (*fill)[i * n + j];
+      if (4 * apart < n || !(across > 0) || !std::isfinite(truth->distance[rim[j]])) continue;
+      ratios.push_back(truth->distance[rim[j]] / across);
+    }
+  }
+  return ratios;
+}
+
+}  // namespace
+
+FillStretch MeasureFillStretch(const TriangleMesh& mesh, const BoundaryLoop& loop,
+                               const FillStretchOptions& options) {
+  FillStretch stretch;
+  double perimeter = 0;
+  const std::size_t n = loop.vertices.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    perimeter +=
+        Distance(mesh.position(loop.vertices[i]), mesh.position(loop.vertices[(i + 1) % n]));
+  }
+  const double radius = perimeter / (2 * std::numbers::pi);
+  if (n < 3 || !(radius > 0)) return stretch;
+  const absl::StatusOr<LocalSurface> local =
+      CopyNeighbourhood(mesh, loop.vertices, kRegionReach * radius);
+  if (!local.ok()) return stretch;
+  const TriangleMesh& surface = local->mesh;
+  const FastMarchingSolver solver(surface);
+  std::vector<SurfacePoint> rim_points;
+  for (VertexId v : local->rim) rim_points.push_back(SurfacePoint::AtVertex(v));
+  FastMarchingOptions reach;
+  reach.max_distance = (kSiteDistance + kSiteBand) * radius;
+  const absl::StatusOr<DistanceField> from_rim = solver.Compute(rim_points, reach);
+  if (!from_rim.ok()) return stretch;
+
+  // Candidate centres in the band around kSiteDistance radii, best placed first.
+  std::vector<std::pair<double, VertexId>> candidates;
+  for (VertexId v = 0; v < surface.num_vertices(); ++v) {
+    const double gap = std::abs(from_rim->distance[v] / radius - kSiteDistance);
+    if (gap <= kSiteBand) candidates.push_back({gap, v});
+  }
+  std::sort(candidates.begin(), candidates.end());
+  std::vector<Vec3> centres;
+  std::vector<double> ratios;
+  int attempts = 0;
+  for (const auto& [gap, v] : candidates) {
+    if (stretch.sites >= options.sites || attempts >= options.max_attempts) break;
+    // Disks apart from each other, so the sites sample different parts of the surroundings.
+    const Vec3& p = surface.position(v);
+    if (std::any_of(centres.begin(), centres.end(),
+                    [&](const Vec3& c) { return Distance(c, p) < 1.5 * radius; })) {
+      continue;
+    }
+    ++attempts;
+    const std::vector<double> disk = MeasureDisk(surface, solver, v, radius);
+    if (!disk.empty()) {
+      centres.push_back(p);
+      ratios.insert(ratios.end(), disk.begin(), disk.end());
+      ++stretch.sites;
+    }
+  }
+  if (ratios.empty()) return stretch;
+  const std::size_t rank =
+      std::min(ratios.size() - 1,
+               static_cast<std::size_t>(options.confidence * static_cast<double>(ratios.size())));
+  std::nth_element(ratios.begin(), ratios.begin() + rank, ratios.end());
+  stretch.factor = std::clamp(ratios[rank], 1.0, options.max_factor);
+  return stretch;
+}
+
+}  // namespace geodesic

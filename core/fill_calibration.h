@@ -1,0 +1,46 @@
+// Self-calibration of the faired fill against the visible surface next to the hole.
+//
+// A faired fill (hole_fill.h) is smooth, and a real surface carries detail (folds, scales,
+// scan noise) that lengthens every path over it, so distances across the fill come out short
+// by an amount that depends on the surface: a fraction of a percent on a smooth part, several
+// percent on a detailed statue. An undershoot lets distance cross a hole too cheaply, which is
+// worse than the detour it replaces. The shortfall is measured where the truth is known: on the
+// visible surface beside the hole, a disk of the hole's size is removed virtually, filled the
+// same way, and the distances across that fill are compared with the distances across the disk.
+#pragma once
+
+#include <cstddef>
+
+#include "core/boundary_analysis.h"
+#include "core/triangle_mesh.h"
+
+namespace geodesic {
+
+struct FillStretchOptions {
+  // Calibration disks measured per hole (fewer when the surface around has no room for them).
+  int sites = 3;
+  // Candidate centres tried before giving up on more sites.
+  int max_attempts = 8;
+  // The quantile of true / fill distance over all calibration pairs that becomes the factor:
+  // 0.5 corrects the typical shortfall; higher values make crossing an upper bound on more of
+  // the pairs, so a detailed surface, whose pairs spread widely, is crossed only where that
+  // still gains. docs/algorithm.md has the trade-off measured for 0.4 to 0.9.
+  double confidence = 0.5;
+  // The factor never shortens the fill and never lengthens it by more than this.
+  double max_factor = 1.5;
+};
+
+struct FillStretch {
+  // True distance over the fill's length on the calibration disks (median), in
+  // [1, max_factor]; 1 when no disk could be measured.
+  double factor = 1;
+  int sites = 0;  // disks measured
+};
+
+// Disks are centred 1.5 hole radii (perimeter / 2 pi) from the rim, have the hole's radius, and
+// must not touch any boundary; they are cut from a local copy of the surface within 3.5 radii of
+// the rim, so the cost scales with the hole, not with the mesh.
+FillStretch MeasureFillStretch(const TriangleMesh& mesh, const BoundaryLoop& loop,
+                               const FillStretchOptions& options = {});
+
+}  // namespace geodesic

@@ -1,0 +1,325 @@
+#include "core/hole_fill.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <unordered_map>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "core/fast_marching.h"
+
+namespace geodesic {
+namespace {
+
+constexpr double kTwoPi = 2 * std::numbers::pi;
+// Rings stop when the next would have fewer vertices than this; the last ring is then fanned to
+// one centre vertex.
+constexpr std::size_t kMinRingVertices = 6;
+// When the rim's spacing would exceed the vertex budget, the per-ring growth of the spacing is
+// raised in these steps until the plan fits (or this cap is reached).
+constexpr double kRingGrowthStep = 1.01;
+constexpr double kMaxRingGrowth = 2.0;
+
+// One ring of the patch: its first vertex index and its vertices' angles around the disk,
+// increasing, within [angles.front(), angles.front() + 2 pi).
+struct Ring {
+  std::size_t first = 0;
+  std::vector<double> angles;
+  std::size_t size() const { return angles.size(); }
+};
+
+// Triangulates the strip between two concentric rings by walking both in angle order and always
+// advancing the ring whose next vertex comes first.
+void ZipRings(const Ring& outer, const Ring& inner, std::vector<Triangle>& triangles) {
+  const std::size_t p = outer.size(), q = inner.size();
+  auto outer_angle = [&](std::size_t k) { return outer.angles[k % p] + kTwoPi * (k / p); };
+  // Start the inner ring at the vertex closest in angle to the outer ring's first vertex, and
+  // unwrap its angles to follow on from there.
+  std::size_t start = 0;
+  double best = kTwoPi;
+  for (std::size_t l = 0; l < q; ++l) {
+    const double gap = std::remainder(inner.angles[l] - outer.angles[0], kTwoPi);
+    if (std::abs(gap) < best) best = std::abs(gap), start = l;
+  }
+  const double inner_base =
+      outer.angles[0] + std::remainder(inner.angles[start] - outer.angles[0], kTwoPi);
+  auto inner_angle = [&](std::size_t l) {
+    if (l >= q) return inner_base + kTwoPi;
+    const double step = inner.angles[(start + l) % q] - inner.angles[start];
+    return inner_base + std::fmod(step + 2 * kTwoPi, kTwoPi);
+  };
+  auto outer_vertex = [&](std::size_t k) { return static_cast<VertexId>(outer.first + k % p); };
+  auto inner_vertex = [&](std::size_t l) {
+    return static_cast<VertexId>(inner.first + (start + l) % q);
+  };
+  std::size_t a = 0, b = 0;
+  while (a < p || b < q) {
+    const bool advance_outer = b == q || (a < p && outer_angle(a + 1) < inner_angle(b + 1));
+    if (advance_outer) {
+      triangles.push_back({outer_vertex(a), outer_vertex(a + 1), inner_vertex(b)});
+      ++a;
+    } else {
+      triangles.push_back({outer_vertex(a), inner_vertex(b + 1), inner_vertex(b)});
+      ++b;
+    }
+  }
+}
+
+// Minimises |A u - b|^2 by conjugate gradients on the normal equations (CGLS), starting from u.
+// A is given by its rows (column index, weight).
+struct SparseRows {
+  std::vector<std::size_t> offsets{0};
+  std::vector<std::size_t> columns;
+  std::vector<double> weights;
+};
+
+std::size_t SolveLeastSquares(const SparseRows& a, const std::vector<double>& b,
+                              std::vector<double>& u, double tolerance,
+                              std::size_t max_iterations) {
+  const std::size_t rows = a.offsets.size() - 1, cols = u.size();
+  auto multiply = [&](const std::vector<double>& x, std::vector<double>& y) {
+    for (std::size_t r = 0; r < rows; ++r) {
+      double sum = 0;
+      for (std::size_t k = a.offsets[r]; k < a.offsets[r + 1]; ++k)
+        sum += a.weights[k] * x[a.columns[k]];
+      y[r] = sum;
+    }
+  };
+  auto multiply_transposed = [&](const std::vector<double>& y, std::vector<double>& x) {
+    std::fill(x.begin(), x.end(), 0.0);
+    for (std::size_t r = 0; r < rows; ++r) {
+      for (std::size_t k = a.offsets[r]; k < a.offsets[r + 1]; ++k)
+        x[a.columns[k]] += a.weights[k] * y[r];
+    }
+  };
+  auto dot = [](const std::vector<double>& x, const std::vector<double>& y) {
+    double sum = 0;
+    for (std::size_t i = 0; i < x.size(); ++i) sum += x[i] * y[i];
+    return sum;
+  };
+  std::vector<double> residual(rows), gradient(cols), direction(cols), image(rows);
+  multiply(u, residual);
+  for (std::size_t r = 0; r < rows; ++r) residual[r] = b[r] - residual[r];
+  multiply_transposed(residual, gradient);
+  direction = gradient;
+  double gamma = dot(gradient, gradient);
+  const double stop = tolerance * tolerance * gamma;
+  std::size_t iteration = 0;
+  while (iteration < max_iterations && gamma > stop && gamma > 0) {
+    ++iteration;
+    multiply(direction, image);
+    const double image_norm = dot(image, image);
+    if (!(image_norm > 0)) break;
+    const double alpha = gamma / image_norm;
+    for (std::size_t i = 0; i < cols; ++i) u[i] += alpha * direction[i];
+    for (std::size_t r = 0; r < rows; ++r) residual[r] -= alpha * image[r];
+    multiply_transposed(residual, gradient);
+    const double next_gamma = dot(gradient, gradient);
+    const double beta = next_gamma / gamma;
+    gamma = next_gamma;
+    for (std::size_t i = 0; i < cols; ++i) direction[i] = gradient[i] + beta * direction[i];
+  }
+  return iteration;
+}
+
+struct RingPlan {
+  double radius;      // in the disk, in mesh units from the centre
+  std::size_t count;  // vertices on the ring
+};
+
+// The rings inside a rim of `rim_count` vertices: each one spacing inside the last, the spacing
+// starting at the rim's and multiplied by `growth` per ring, until the next ring would sit
+// within half a spacing of the centre or have fewer than kMinRingVertices.
+std::vector<RingPlan> PlanRings(double disk_radius, double rim_spacing, std::size_t rim_count,
+                                double growth) {
+  std::vector<RingPlan> plan;
+  double spacing = rim_spacing, radius = disk_radius;
+  std::size_t previous = rim_count;
+  while (true) {
+    radius -= spacing;
+    const std::size_t count = std::min(
+        previous, static_cast<std::size_t>(std::lround(kTwoPi * std::max(radius, 0.0) / spacing)));
+    if (radius < 0.5 * spacing || count < kMinRingVertices) break;
+    plan.push_back({radius, count});
+    previous = count;
+    spacing *= growth;
+  }
+  return plan;
+}
+
+std::size_t PlannedVertices(const std::vector<RingPlan>& plan, std::size_t rim_count) {
+  std::size_t total = rim_count + 1;  // the rim and the centre
+  for (const RingPlan& ring : plan) total += ring.count;
+  return total;
+}
+
+double Component(const Vec3& v, int axis) { return axis == 0 ? v.x : axis == 1 ? v.y : v.z; }
+void SetComponent(Vec3& v, int axis, double value) {
+  (axis == 0 ? v.x : axis == 1 ? v.y : v.z) = value;
+}
+
+}  // namespace
+
+absl::StatusOr<HoleFill> FillHole(const TriangleMesh& mesh, const BoundaryLoop& loop,
+                                  const HoleFillOptions& options) {
+  const std::vector<VertexId>& rim = loop.vertices;
+  const std::size_t n = rim.size();
+  if (n < 3) {
+    return absl::InvalidArgumentError(
+        absl::StrFormat("a hole needs at least 3 rim vertices, got %d", n));
+  }
+  // The rim's angles around the disk are proportional to arc length.
+  std::vector<double> arc(n + 1, 0.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    arc[i + 1] = arc[i] + Distance(mesh.position(rim[i]), mesh.position(rim[(i + 1) % n]));
+  }
+  const double perimeter = arc[n];
+  if (!(perimeter > 0)) return absl::InvalidArgumentError("the hole's rim has zero perimeter");
+
+  HoleFill fill;
+  Ring rim_ring;
+  for (std::size_t i = 0; i < n; ++i) {
+    rim_ring.angles.push_back(kTwoPi * arc[i] / perimeter);
+    fill.positions.push_back(mesh.position(rim[i]));
+  }
+  Vec3 centroid;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double weight = (arc[i + 1] - arc[i]) / perimeter;
+    centroid =
+        centroid + (0.5 * weight) * (mesh.position(rim[i]) + mesh.position(rim[(i + 1) % n]));
+  }
+  // The rim point at a disk angle, interpolated along the rim by arc length.
+  auto rim_point = [&](double angle) {
+    const double s = std::fmod(std::fmod(angle, kTwoPi) + kTwoPi, kTwoPi) / kTwoPi * perimeter;
+    const std::size_t i = std::min<std::size_t>(
+        n - 1,
+        static_cast<std::size_t>(std::upper_bound(arc.begin(), arc.end(), s) - arc.begin()) - 1);
+    const double length = arc[i + 1] - arc[i];
+    const double t = length > 0 ? (s - arc[i]) / length : 0;
+    return (1 - t) * mesh.position(rim[i]) + t * mesh.position(rim[(i + 1) % n]);
+  };
+
+  // Rings inward: ring k sits one spacing inside ring k - 1, with as many vertices as that
+  // spacing fits on its circumference.
+  const double disk_radius = perimeter / kTwoPi;
+  const double rim_spacing = perimeter / static_cast<double>(n);
+  double growth = 1;
+  std::vector<RingPlan> plan = PlanRings(disk_radius, rim_spacing, n, growth);
+  while (PlannedVertices(plan, n) > options.max_vertices && growth < kMaxRingGrowth) {
+    growth *= kRingGrowthStep;
+    plan = PlanRings(disk_radius, rim_spacing, n, growth);
+  }
+  std::vector<Ring> rings{rim_ring};
+  for (const RingPlan& planned : plan) {
+    Ring ring;
+    ring.first = fill.positions.size();
+    const double offset =
+        (rings.size() % 2) * std::numbers::pi / static_cast<double>(planned.count);
+    for (std::size_t j = 0; j < planned.count; ++j) {
+      const double angle =
+          offset + kTwoPi * static_cast<double>(j) / static_cast<double>(planned.count);
+      ring.angles.push_back(angle);
+      fill.positions.push_back(centroid +
+                               (planned.radius / disk_radius) * (rim_point(angle) - centroid));
+    }
+    ZipRings(rings.back(), ring, fill.triangles);
+    rings.push_back(std::move(ring));
+  }
+  const VertexId centre = static_cast<VertexId>(fill.positions.size());
+  fill.positions.push_back(centroid);
+  const Ring& last = rings.back();
+  for (std::size_t j = 0; j < last.size(); ++j) {
+    fill.triangles.push_back({static_cast<VertexId>(last.first + j),
+                              static_cast<VertexId>(last.first + (j + 1) % last.size()), centre});
+  }
+
+  // Fairing. Nodes: the patch's vertices, then the mesh vertices around the rim (fixed).
+  const std::size_t patch_size = fill.positions.size();
+  std::vector<std::vector<std::size_t>> neighbours(patch_size);
+  for (const Triangle& t : fill.triangles) {
+    for (int k = 0; k < 3; ++k) {
+      neighbours[t[k]].push_back(t[(k + 1) % 3]);
+      neighbours[t[k]].push_back(t[(k + 2) % 3]);
+    }
+  }
+  std::unordered_map<VertexId, std::size_t> node_of_mesh_vertex;
+  for (std::size_t i = 0; i < n; ++i) node_of_mesh_vertex.emplace(rim[i], i);
+  std::vector<Vec3> outer_positions;
+  for (std::size_t i = 0; i < n; ++i) {
+    for (HalfedgeId corner : mesh.vertex_corners(rim[i])) {
+      for (VertexId u : mesh.triangle(TriangleMesh::face_of(corner))) {
+        if (u == rim[i]) continue;
+        auto [it, inserted] = node_of_mesh_vertex.emplace(u, patch_size + outer_positions.size());
+        if (inserted) outer_positions.push_back(mesh.position(u));
+        neighbours[i].push_back(it->second);
+      }
+    }
+  }
+  auto node_position = [&](std::size_t node) {
+    return node < patch_size ? fill.positions[node] : outer_positions[node - patch_size];
+  };
+  // Rows: the umbrella vector of every patch vertex (rim included); columns: interior vertices.
+  SparseRows rows;
+  std::vector<Vec3> constant;  // the fixed nodes' part of each row
+  for (std::size_t v = 0; v < patch_size; ++v) {
+    std::vector<std::size_t>& around = neighbours[v];
+    std::sort(around.begin(), around.end());
+    around.erase(std::unique(around.begin(), around.end()), around.end());
+    const double w = -1.0 / static_cast<double>(around.size());
+    Vec3 fixed;
+    auto add = [&](std::size_t node, double weight) {
+      if (node >= n && node < patch_size) {
+        rows.columns.push_back(node - n);
+        rows.weights.push_back(weight);
+      } else {
+        fixed = fixed + weight * node_position(node);
+      }
+    };
+    add(v, 1.0);
+    for (std::size_t u : around) add(u, w);
+    rows.offsets.push_back(rows.columns.size());
+    constant.push_back(fixed);
+  }
+  const std::size_t unknowns = patch_size - n;
+  std::vector<double> rhs(patch_size), u(unknowns);
+  for (int axis = 0; axis < 3; ++axis) {
+    for (std::size_t r = 0; r < patch_size; ++r) rhs[r] = -Component(constant[r], axis);
+    for (std::size_t i = 0; i < unknowns; ++i) u[i] = Component(fill.positions[n + i], axis);
+    fill.fairing_iterations +=
+        SolveLeastSquares(rows, rhs, u, options.fairing_tolerance, options.max_fairing_iterations);
+    for (std::size_t i = 0; i < unknowns; ++i) SetComponent(fill.positions[n + i], axis, u[i]);
+  }
+  return fill;
+}
+
+absl::StatusOr<std::vector<double>> FillCrossingDistances(const TriangleMesh& mesh,
+                                                          const BoundaryLoop& loop,
+                                                          const HoleFillOptions& options) {
+  absl::StatusOr<HoleFill> fill = FillHole(mesh, loop, options);
+  if (!fill.ok()) return fill.status();
+  absl::StatusOr<TriangleMesh> patch =
+      TriangleMesh::Create(std::move(fill->positions), std::move(fill->triangles));
+  if (!patch.ok()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("the faired fill is degenerate: ", patch.status().message()));
+  }
+  const std::size_t n = loop.vertices.size();
+  std::vector<double> table(n * n);
+  const FastMarchingSolver solver(*patch);
+  for (std::size_t i = 0; i < n; ++i) {
+    const SurfacePoint source = SurfacePoint::AtVertex(static_cast<VertexId>(i));
+    absl::StatusOr<DistanceField> field = solver.Compute({&source, 1});
+    if (!field.ok()) return field.status();
+    std::copy(field->distance.begin(), field->distance.begin() + n, table.begin() + i * n);
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = i + 1; j < n; ++j) {
+      const double d = std::min(table[i * n + j], table[j * n + i]);
+      table[i * n + j] = table[j * n + i] = d;
+    }
+  }
+  return table;
+}
+
+}  // namespace geodesic

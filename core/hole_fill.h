@@ -1,0 +1,53 @@
+// Faired hole filling: a smooth triangulated patch that stands in for the surface a hole hides.
+//
+// The patch is a disk with the loop as its border. Its connectivity is a set of concentric rings
+// stepping inward from the rim, each ring spaced like its own vertices, so the triangles match
+// the rim's edge length (graded towards the centre when that would exceed a vertex budget, so a
+// patch over a long loop stays small). Its shape minimises the umbrella energy (sum over the
+// patch's interior and rim vertices of |x_v - mean of v's neighbours|^2) with the rim and the mesh
+// vertices around it held fixed: a discrete thin plate, whose rim rows tie the patch's tangent
+// plane to the surrounding surface, so the fill continues the surface's slope and bending into the
+// hole (Liepa, "Filling holes in meshes", SGP 2003, uses the same energy).
+#pragma once
+
+#include <cstddef>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "core/boundary_analysis.h"
+#include "core/triangle_mesh.h"
+
+namespace geodesic {
+
+struct HoleFillOptions {
+  // The rings keep the rim's spacing (a fill of about n^2 / 4 pi vertices for a loop of n)
+  // while that stays within this many vertices; beyond it each ring inward is spaced wider than
+  // the one outside it, by the smallest factor that fits. A finer fill measured better: on the
+  // 64 configurations of setting B (docs/algorithm.md) the median E_hole ratio went from 0.296
+  // with a growth of 1.15 per ring to 0.266 with none.
+  std::size_t max_vertices = 4096;
+  // Conjugate-gradient stopping rule for the fairing: relative gradient norm and iteration cap.
+  double fairing_tolerance = 1e-9;
+  std::size_t max_fairing_iterations = 4000;
+};
+
+struct HoleFill {
+  // The patch: vertices 0 .. n-1 are the loop's vertices in loop order (at their mesh
+  // positions), the rest lie inside the hole.
+  std::vector<Vec3> positions;
+  std::vector<Triangle> triangles;
+  std::size_t fairing_iterations = 0;  // conjugate-gradient iterations the fairing took
+};
+
+// InvalidArgument for a loop of fewer than 3 vertices or with zero perimeter.
+absl::StatusOr<HoleFill> FillHole(const TriangleMesh& mesh, const BoundaryLoop& loop,
+                                  const HoleFillOptions& options = {});
+
+// The distances between the loop's vertices across its faired fill, row-major n x n: fast
+// marching on the fill from every rim vertex, symmetrised by taking the shorter direction (fast
+// marching errs long). InvalidArgument when the fill fails or is degenerate.
+absl::StatusOr<std::vector<double>> FillCrossingDistances(const TriangleMesh& mesh,
+                                                          const BoundaryLoop& loop,
+                                                          const HoleFillOptions& options = {});
+
+}  // namespace geodesic

@@ -1,0 +1,163 @@
+// Faired hole filling and its calibration: the fill is a valid disk bounded by the rim, lies on
+// the surface it replaces where that surface is known (plane, sphere), stays within its vertex
+// budget, and the calibration beside the hole tells a smooth surface from a detailed one.
+#include "core/hole_fill.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "core/boundary_analysis.h"
+#include "core/fill_calibration.h"
+#include "gtest/gtest.h"
+#include "tests/analytic_meshes.h"
+
+namespace geodesic {
+namespace {
+
+// A unit square grid of n x n cells with a round hole of radius `radius` at its centre; `height`
+// displaces it out of the plane.
+analytic::SubMesh GridWithRoundHole(int n, double radius,
+                                    double (*height)(double x, double y) = nullptr) {
+  TriangleMesh grid = analytic::MakeGrid(n, n, 1.0);
+  if (height != nullptr) {
+    std::vector<Vec3> positions(grid.positions().begin(), grid.positions().end());
+    for (Vec3& p : positions) p.z = height(p.x, p.y);
+    std::vector<Triangle> triangles(grid.triangles().begin(), grid.triangles().end());
+    grid = *TriangleMesh::Create(std::move(positions), std::move(triangles));
+  }
+  absl::StatusOr<analytic::SubMesh> holed = analytic::RemoveFacesWhere(
+      grid, [&](const Vec3& c) { return std::hypot(c.x - 0.5, c.y - 0.5) < radius; });
+  EXPECT_TRUE(holed.ok()) << holed.status();
+  return *std::move(holed);
+}
+
+// The loop of the hole: the shortest of the mesh's loops (the grid's border is longer).
+BoundaryLoop HoleLoop(const TriangleMesh& mesh) {
+  MeshAnalysis analysis = AnalyzeMesh(mesh);
+  EXPECT_FALSE(analysis.boundary_loops.empty());
+  return analysis.boundary_loops.back();  // longest perimeter first
+}
+
+TEST(HoleFillTest, FillIsADiskBoundedByTheRim) {
+  const analytic::SubMesh holed = GridWithRoundHole(60, 0.2);
+  const BoundaryLoop loop = HoleLoop(holed.mesh);
+  absl::StatusOr<HoleFill> fill = FillHole(holed.mesh, loop);
+  ASSERT_TRUE(fill.ok()) << fill.status();
+  const std::size_t n = loop.vertices.size();
+  ASSERT_GT(fill->positions.size(), n);
+  for (std::size_t i = 0; i < n; ++i) {
+    EXPECT_EQ(fill->positions[i], holed.mesh.position(loop.vertices[i])) << i;
+  }
+  absl::StatusOr<TriangleMesh> patch = TriangleMesh::Create(fill->positions, fill->triangles);
+  ASSERT_TRUE(patch.ok()) << patch.status();
+  const MeshAnalysis analysis = AnalyzeMesh(*patch);
+  EXPECT_EQ(analysis.num_components, 1u);
+  EXPECT_EQ(analysis.euler_characteristic, 1);  // a disk
+  ASSERT_EQ(analysis.boundary_loops.size(), 1u);
+  // Its one border is the rim: vertices 0 .. n-1, in loop order (either direction).
+  std::vector<VertexId> border = analysis.boundary_loops[0].vertices;
+  ASSERT_EQ(border.size(), n);
+  std::rotate(border.begin(), std::find(border.begin(), border.end(), 0u), border.end());
+  if (border[1] != 1) std::reverse(border.begin() + 1, border.end());
+  for (std::size_t i = 0; i < n; ++i) EXPECT_EQ(border[i], i);
+  // A hole in a plane is filled in the plane.
+  for (const Vec3& p : fill->positions) EXPECT_EQ(p.z, 0.0);
+}
+
+TEST(HoleFillTest, CrossingDistancesInAPlaneAreStraightLines) {
+  const analytic::SubMesh holed = GridWithRoundHole(80, 0.2);
+  const BoundaryLoop loop = HoleLoop(holed.mesh);
+  absl::StatusOr<std::vector<double>> table = FillCrossingDistances(holed.mesh, loop);
+  ASSERT_TRUE(table.ok()) << table.status();
+  const std::size_t n = loop.vertices.size();
+  double sum = 0;
+  std::size_t pairs = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = 0; j < n; ++j) {
+      const std::size_t apart = std::min((j + n - i) % n, (i + n - j) % n);
+      if (4 * apart < n) continue;
+      const double straight =
+          Distance(holed.mesh.position(loop.vertices[i]), holed.mesh.position(loop.vertices[j]));
+      ASSERT_GE((*table)[i * n + j], straight * (1 - 1e-12));
+      sum += (*table)[i * n + j] / straight - 1;
+      ++pairs;
+    }
+  }
+  EXPECT_LT(sum / pairs, 0.002);  // measured 0.031 % (fast marching's own error)
+}
+
+TEST(HoleFillTest, FillOfASphereCapStaysOnTheSphere) {
+  const TriangleMesh sphere = analytic::MakeIcosphere(5);
+  const Vec3 centre{0.0, 0.6, 0.8};
+  absl::StatusOr<analytic::SubMesh> holed = analytic::RemoveFacesWhere(sphere, [&](const Vec3& c) {
+    return std::acos(std::clamp(Dot(c, centre) / Norm(c), -1.0, 1.0)) < 0.5;
+  });
+  ASSERT_TRUE(holed.ok());
+  const BoundaryLoop loop = HoleLoop(holed->mesh);
+  absl::StatusOr<HoleFill> fill = FillHole(holed->mesh, loop);
+  ASSERT_TRUE(fill.ok()) << fill.status();
+  double worst = 0;
+  for (const Vec3& p : fill->positions) worst = std::max(worst, std::abs(Norm(p) - 1));
+  // The flat layout's cap would sag by 1 - cos(0.5) = 0.12 at its centre; the thin plate
+  // continues the sphere's slope and curvature into the hole.
+  EXPECT_LT(worst, 0.02);  // measured 1.23 %
+}
+
+TEST(HoleFillTest, LongLoopsAreGradedToTheVertexBudget) {
+  const analytic::SubMesh holed = GridWithRoundHole(200, 0.3);
+  const BoundaryLoop loop = HoleLoop(holed.mesh);
+  const std::size_t n = loop.vertices.size();
+  ASSERT_GT(n * n / (4 * std::numbers::pi), 4096.0);  // the rim's spacing would not fit
+  absl::StatusOr<HoleFill> graded = FillHole(holed.mesh, loop);
+  ASSERT_TRUE(graded.ok()) << graded.status();
+  EXPECT_LE(graded->positions.size(), 4096u);
+  EXPECT_TRUE(TriangleMesh::Create(graded->positions, graded->triangles).ok());
+  HoleFillOptions unbounded;
+  unbounded.max_vertices = 1000000;
+  absl::StatusOr<HoleFill> fine = FillHole(holed.mesh, loop, unbounded);
+  ASSERT_TRUE(fine.ok()) << fine.status();
+  EXPECT_GT(fine->positions.size(), 2 * graded->positions.size());
+}
+
+TEST(HoleFillTest, RejectsLoopsThatBoundNothing) {
+  const analytic::SubMesh holed = GridWithRoundHole(20, 0.2);
+  BoundaryLoop two;
+  two.vertices = {0, 1};
+  absl::StatusOr<HoleFill> fill = FillHole(holed.mesh, two);
+  EXPECT_EQ(fill.status().code(), absl::StatusCode::kInvalidArgument);
+  BoundaryLoop same;  // zero perimeter
+  same.vertices = {5, 5, 5};
+  EXPECT_EQ(FillHole(holed.mesh, same).status().code(), absl::StatusCode::kInvalidArgument);
+}
+
+double Bumps(double x, double y) {
+  return 0.02 * std::sin(2 * std::numbers::pi * x / 0.1) * std::sin(2 * std::numbers::pi * y / 0.1);
+}
+
+TEST(FillCalibrationTest, ASmoothSurfaceNeedsNoStretch) {
+  const analytic::SubMesh holed = GridWithRoundHole(120, 0.1);
+  const FillStretch stretch = MeasureFillStretch(holed.mesh, HoleLoop(holed.mesh));
+  EXPECT_EQ(stretch.sites, 3);
+  EXPECT_GE(stretch.factor, 1.0);
+  EXPECT_LT(stretch.factor, 1.01);  // measured 1 (the clamp: the fill is a little long)
+}
+
+TEST(FillCalibrationTest, ADetailedSurfaceStretchesTheFill) {
+  const analytic::SubMesh holed = GridWithRoundHole(160, 0.1, Bumps);
+  const BoundaryLoop loop = HoleLoop(holed.mesh);
+  const FillStretch stretch = MeasureFillStretch(holed.mesh, loop);
+  EXPECT_EQ(stretch.sites, 3);
+  EXPECT_GT(stretch.factor, 1.04);  // measured 1.067
+}
+
+TEST(FillCalibrationTest, NoRoomBesideTheHoleLeavesTheFillAsItIs) {
+  // The hole takes most of the grid: no calibration disk fits between it and the border.
+  const analytic::SubMesh holed = GridWithRoundHole(40, 0.4);
+  const FillStretch stretch = MeasureFillStretch(holed.mesh, HoleLoop(holed.mesh));
+  EXPECT_EQ(stretch.sites, 0);
+  EXPECT_EQ(stretch.factor, 1.0);
+}
+
+}  // namespace
+}  // namespace geodesic
