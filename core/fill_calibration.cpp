@@ -15,7 +15,8 @@ namespace geodesic {
 namespace {
 
 // Where the calibration disks sit, in hole radii from the rim, and how far the local copy
-// reaches: a disk of one radius centred 1.5 radii out spans 0.5 to 2.5 radii.
+// reaches: a disk of one radius centred 1.5 radii out spans 0.5 to 2.5 radii (the copy is cut
+// by distance along edges, which overestimates the geodesic one, hence the margin).
 constexpr double kSiteDistance = 1.5;
 constexpr double kSiteBand = 0.2;
 constexpr double kRegionReach = 3.5;
@@ -111,13 +112,17 @@ std::vector<double> MeasureDisk(const TriangleMesh& surface, const FastMarchingS
     }
   }
   if (disk_rim == nullptr) return {};
-  const absl::StatusOr<std::vector<double>> fill = FillCrossingDistances(*cut, *disk_rim);
-  if (!fill.ok()) return {};
   const std::vector<VertexId>& rim = disk_rim->vertices;
   const std::size_t n = rim.size();
+  std::vector<std::size_t> marched;
+  for (std::size_t i = 0; i < n; i += std::max<std::size_t>(1, n / kMarchedRimVertices)) {
+    marched.push_back(i);
+  }
+  const absl::StatusOr<std::vector<double>> fill = FillDistancesFrom(*cut, *disk_rim, marched);
+  if (!fill.ok()) return {};
   std::vector<double> ratios;
-  const std::size_t step = std::max<std::size_t>(1, n / kMarchedRimVertices);
-  for (std::size_t i = 0; i < n; i += step) {
+  for (std::size_t k = 0; k < marched.size(); ++k) {
+    const std::size_t i = marched[k];
     const SurfacePoint p = SurfacePoint::AtVertex(rim[i]);
     FastMarchingOptions options;
     options.max_distance = 4 * radius;
@@ -126,9 +131,10 @@ std::vector<double> MeasureDisk(const TriangleMesh& surface, const FastMarchingS
     for (std::size_t j = 0; j < n; ++j) {
       // Pairs at least a quarter of the loop apart: paths between them cross the disk.
       const std::size_t apart = std::min((j + n - i) % n, (i + n - j) % n);
-      const double across = (*fill)[i * n + j];
-      if (4 * apart < n || !(across > 0) || !std::isfinite(truth->distance[rim[j]])) continue;
-      ratios.push_back(truth->distance[rim[j]] / across);
+      const double across = (*fill)[k * n + j];
+      const double true_distance = truth->distance[rim[j]];
+      if (4 * apart < n || !(across > 0) || !std::isfinite(true_distance)) continue;
+      ratios.push_back(true_distance / across);
     }
   }
   return ratios;

@@ -293,9 +293,10 @@ absl::StatusOr<HoleFill> FillHole(const TriangleMesh& mesh, const BoundaryLoop& 
   return fill;
 }
 
-absl::StatusOr<std::vector<double>> FillCrossingDistances(const TriangleMesh& mesh,
-                                                          const BoundaryLoop& loop,
-                                                          const HoleFillOptions& options) {
+absl::StatusOr<std::vector<double>> FillDistancesFrom(const TriangleMesh& mesh,
+                                                      const BoundaryLoop& loop,
+                                                      std::span<const std::size_t> from,
+                                                      const HoleFillOptions& options) {
   absl::StatusOr<HoleFill> fill = FillHole(mesh, loop, options);
   if (!fill.ok()) return fill.status();
   absl::StatusOr<TriangleMesh> patch =
@@ -305,18 +306,32 @@ absl::StatusOr<std::vector<double>> FillCrossingDistances(const TriangleMesh& me
         absl::StrCat("the faired fill is degenerate: ", patch.status().message()));
   }
   const std::size_t n = loop.vertices.size();
-  std::vector<double> table(n * n);
+  std::vector<double> rows(from.size() * n);
   const FastMarchingSolver solver(*patch);
-  for (std::size_t i = 0; i < n; ++i) {
-    const SurfacePoint source = SurfacePoint::AtVertex(static_cast<VertexId>(i));
+  for (std::size_t k = 0; k < from.size(); ++k) {
+    if (from[k] >= n) return absl::InvalidArgumentError("loop position out of range");
+    const SurfacePoint source = SurfacePoint::AtVertex(static_cast<VertexId>(from[k]));
     absl::StatusOr<DistanceField> field = solver.Compute({&source, 1});
     if (!field.ok()) return field.status();
-    std::copy(field->distance.begin(), field->distance.begin() + n, table.begin() + i * n);
+    std::copy(field->distance.begin(), field->distance.begin() + n, rows.begin() + k * n);
   }
+  return rows;
+}
+
+absl::StatusOr<std::vector<double>> FillCrossingDistances(const TriangleMesh& mesh,
+                                                          const BoundaryLoop& loop,
+                                                          const HoleFillOptions& options) {
+  const std::size_t n = loop.vertices.size();
+  std::vector<std::size_t> every(n);
+  for (std::size_t i = 0; i < n; ++i) every[i] = i;
+  absl::StatusOr<std::vector<double>> table = FillDistancesFrom(mesh, loop, every, options);
+  if (!table.ok()) return table.status();
+  // The mean of the two directions: what a single direction estimates on average, so the
+  // calibration (fill_calibration.h), which marches one direction, measures the same quantity.
   for (std::size_t i = 0; i < n; ++i) {
     for (std::size_t j = i + 1; j < n; ++j) {
-      const double d = std::min(table[i * n + j], table[j * n + i]);
-      table[i * n + j] = table[j * n + i] = d;
+      const double d = std::min((*table)[i * n + j], (*table)[j * n + i]);
+      (*table)[i * n + j] = (*table)[j * n + i] = d;
     }
   }
   return table;

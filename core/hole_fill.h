@@ -11,6 +11,7 @@
 #pragma once
 
 #include <cstddef>
+#include <span>
 #include <vector>
 
 #include "absl/status/statusor.h"
@@ -23,12 +24,14 @@ struct HoleFillOptions {
   // The rings keep the rim's spacing (a fill of about n^2 / 4 pi vertices for a loop of n)
   // while that stays within this many vertices; beyond it each ring inward is spaced wider than
   // the one outside it, by the smallest factor that fits. A finer fill measured better: on the
-  // 64 configurations of setting B (docs/algorithm.md) the median E_hole ratio went from 0.296
-  // with a growth of 1.15 per ring to 0.266 with none.
+  // 64 configurations of setting B (docs/algorithm.md) the median E_hole ratio is 0.287 with a
+  // growth of 1.15 per ring and 0.256 with this budget.
   std::size_t max_vertices = 4096;
   // Conjugate-gradient stopping rule for the fairing: relative gradient norm and iteration cap.
-  double fairing_tolerance = 1e-9;
-  std::size_t max_fairing_iterations = 4000;
+  // Tighter settings (1e-9, 4000) changed no E_hole ratio of setting B by more than 0.006 and
+  // took a quarter more preparation time.
+  double fairing_tolerance = 1e-4;
+  std::size_t max_fairing_iterations = 1000;
 };
 
 struct HoleFill {
@@ -44,10 +47,16 @@ absl::StatusOr<HoleFill> FillHole(const TriangleMesh& mesh, const BoundaryLoop& 
                                   const HoleFillOptions& options = {});
 
 // The distances between the loop's vertices across its faired fill, row-major n x n: fast
-// marching on the fill from every rim vertex, symmetrised by taking the shorter direction (fast
-// marching errs long). InvalidArgument when the fill fails or is degenerate.
+// marching on the fill from every rim vertex, symmetrised by the mean of the two directions.
+// InvalidArgument when the fill fails or is degenerate.
 absl::StatusOr<std::vector<double>> FillCrossingDistances(const TriangleMesh& mesh,
                                                           const BoundaryLoop& loop,
                                                           const HoleFillOptions& options = {});
+// Only the rows of loop positions `from` (row k, at [k * n], holds the distances from loop vertex
+// from[k] to every loop vertex), not symmetrised: n / from.size() times cheaper.
+absl::StatusOr<std::vector<double>> FillDistancesFrom(const TriangleMesh& mesh,
+                                                      const BoundaryLoop& loop,
+                                                      std::span<const std::size_t> from,
+                                                      const HoleFillOptions& options = {});
 
 }  // namespace geodesic

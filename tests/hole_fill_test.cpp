@@ -101,7 +101,7 @@ TEST(HoleFillTest, FillOfASphereCapStaysOnTheSphere) {
   for (const Vec3& p : fill->positions) worst = std::max(worst, std::abs(Norm(p) - 1));
   // The flat layout's cap would sag by 1 - cos(0.5) = 0.12 at its centre; the thin plate
   // continues the sphere's slope and curvature into the hole.
-  EXPECT_LT(worst, 0.02);  // measured 1.23 %
+  EXPECT_LT(worst, 0.02);  // measured 1.24 %
 }
 
 TEST(HoleFillTest, LongLoopsAreGradedToTheVertexBudget) {

@@ -112,7 +112,7 @@ TEST(OpenBoundaryTest, SphereWithHolesApproachesTheClosedSphere) {
   };
   const double e_fmm = e_hole(fmm->distance);
   EXPECT_GT(e_fmm, 3e-3);  // measured 0.64 %
-  // Measured ratios: faired fill (the default) 0.034, conservative 0.26, normal arc 0.023 (exact
+  // Measured ratios: faired fill (the default) 0.033, conservative 0.26, normal arc 0.023 (exact
   // on a sphere), boundary rule alone 0.60.
   const std::pair<PatchModel, double> expected_ratio[] = {{PatchModel::kFairedFill, 0.06},
                                                           {PatchModel::kConservative, 0.35},
@@ -159,7 +159,7 @@ TEST(OpenBoundaryTest, CylinderWithHoleApproachesUnrolledDistance) {
   const double e_fmm = MeanError(f.fmm.distance, truth);
   const double e_open = MeanError(f.open.distance, truth);
   EXPECT_GT(e_fmm, 2e-3);
-  EXPECT_LT(e_open, 0.15 * e_fmm);  // measured 0.099
+  EXPECT_LT(e_open, 0.15 * e_fmm);  // measured 0.098
 }
 
 TEST(OpenBoundaryTest, SourceOnTheRimOfAHole) {
@@ -233,9 +233,9 @@ TEST(OpenBoundaryTest, PunchedMeshesKeepTheirMeasuredAccuracy) {
     double bound[4];  // per seed 1-4
   };
   const Case cases[] = {
-      // Measured 0.522 0.436 0.191 0.075 (the conservative model: 0.657 0.467 0.181 0.268).
+      // Measured 0.522 0.436 0.190 0.075 (the conservative model: 0.657 0.467 0.181 0.268).
       {"bunny.obj", 9631, {0.60, 0.50, 0.22, 0.09}},
-      // Measured 0.848 0.134 0.151 0.748 (conservative: 0.919 0.390 0.219 0.706).
+      // Measured 0.848 0.131 0.144 0.749 (conservative: 0.919 0.390 0.219 0.706).
       {"max_planck.obj", 2000, {0.98, 0.155, 0.175, 0.86}},
   };
   std::vector<double> ratios;
@@ -266,7 +266,7 @@ TEST(OpenBoundaryTest, PunchedMeshesKeepTheirMeasuredAccuracy) {
   }
   ASSERT_EQ(ratios.size(), 8u);
   std::sort(ratios.begin(), ratios.end());
-  EXPECT_LT(0.5 * (ratios[3] + ratios[4]), 0.36);  // measured 0.314 (conservative: 0.428)
+  EXPECT_LT(0.5 * (ratios[3] + ratios[4]), 0.36);  // measured 0.313 (conservative: 0.428)
 }
 
 TEST(OpenBoundaryTest, ReusedReferenceGivesTheSameField) {
