@@ -62,6 +62,24 @@ if(GEODESIC_BUILD_SERVICE)
 endif()
 add_subdirectory(client)
 
+# GEODESIC_REQUIRE_PREFIX (scripts/sanitize.sh thread-service): Abseil, protobuf and gRPC must
+# all come from this prefix (the TSan-instrumented builds of scripts/build-tsan-deps.sh); one
+# package resolved from /usr instead would mix instrumented and uninstrumented copies.
+set(GEODESIC_REQUIRE_PREFIX "" CACHE PATH
+    "If set, fail unless Abseil, protobuf and gRPC are found under this prefix")
+if(GEODESIC_REQUIRE_PREFIX)
+  foreach(_pkg absl Protobuf gRPC)
+    if(NOT DEFINED ${_pkg}_DIR)
+      continue()  # not searched in this configuration (no service)
+    endif()
+    string(FIND "${${_pkg}_DIR}/" "${GEODESIC_REQUIRE_PREFIX}/" _at)
+    if(NOT _at EQUAL 0)
+      message(FATAL_ERROR "${_pkg} found at \"${${_pkg}_DIR}\", not under "
+                          "GEODESIC_REQUIRE_PREFIX=${GEODESIC_REQUIRE_PREFIX}")
+    endif()
+  endforeach()
+endif()
+
 if(GEODESIC_BUILD_TESTS)
   enable_testing()
   find_package(GTest CONFIG REQUIRED)

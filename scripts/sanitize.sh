@@ -4,13 +4,21 @@
 #   scripts/sanitize.sh address        build-asan/: ASan + UBSan, the whole ctest suite
 #   scripts/sanitize.sh thread         build-tsan/: TSan gate: the tests that are clean under it
 #   scripts/sanitize.sh thread-survey  build-tsan/: TSan on the service tests, counting reports
+#   scripts/sanitize.sh thread-service build-tsan-service/: TSan gate for the service tests, built
+#                                      against instrumented gRPC, protobuf and Abseil
+#   scripts/sanitize.sh thread-service-survey   the same build, counting reports per test binary
+#
+# thread-service needs the prefix that scripts/build-tsan-deps.sh fills (GEODESIC_TSAN_DEPS,
+# default $HOME/.cache/geodesic-tsan-deps); it builds that first if it is missing, which takes
+# the better part of an hour on two cores (docs/reliability.md, "Sanitizer results").
 #
 # Every error stops the test that hit it (halt_on_error; -fno-sanitize-recover=all); leaks are
 # reported at exit under ASan. The TSan gate runs with no suppressions at all. The survey is
 # not a gate: Debian's gRPC, protobuf, Abseil and TBB are not instrumented, TSan cannot see the
 # orderings they guarantee, and the service tests are not clean (docs/reliability.md,
 # "Sanitizer results"); it runs each service test to the end and prints its report count.
-# Extra arguments go to ctest (address, thread) or to every test binary (thread-survey).
+# Extra arguments go to ctest (address, thread, thread-service) or to every test binary
+# (thread-survey, thread-service-survey).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$(pwd)
@@ -42,11 +50,38 @@ case "$mode" in
     survey=(service_api_test service_status_test service_scale_test)
     targets=("${survey[@]}")
     ;;
-  *) echo "usage: $0 address|thread|thread-survey [args...]" >&2; exit 2 ;;
+  thread-service|thread-service-survey)
+    build_dir=${BUILD_DIR:-build-tsan-service}
+    sanitize=thread
+    # Every test binary that runs a server in process (service_process_test also starts the
+    # instrumented geodesic-server as a child: a report there fails the child, and the test).
+    service_tests=(service_components_test service_api_test service_status_test
+                   service_scale_test service_bad_input_test service_limits_test
+                   service_process_test service_store_test service_security_test)
+    survey=("${service_tests[@]}")
+    # Each discovered test carries its binary's name as a label (tests/CMakeLists.txt).
+    ctest_select=(-L "^($(IFS='|'; echo "${service_tests[*]}"))\$")
+    targets=("${service_tests[@]}" geodesic-server)
+    tsan_deps=${GEODESIC_TSAN_DEPS:-$HOME/.cache/geodesic-tsan-deps}
+    if [ ! -f "$tsan_deps/lib/cmake/grpc/gRPCConfig.cmake" ]; then
+      scripts/build-tsan-deps.sh --prefix "$tsan_deps"
+    fi
+    tsan_deps=$(cd "$tsan_deps" && pwd)
+    ;;
+  *) echo "usage: $0 address|thread|thread-survey|thread-service|thread-service-survey [args...]" >&2
+     exit 2 ;;
 esac
 
 args=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DGEODESIC_SANITIZE="$sanitize"
       -DGEODESIC_BUILD_BENCHMARKS=OFF)
+if [ -n "${tsan_deps:-}" ]; then
+  # The instrumented prefix first for every package, and config files first, so protobuf comes
+  # from the prefix's protobuf-config.cmake (with its protoc) rather than CMake's FindProtobuf
+  # picking up /usr. GEODESIC_REQUIRE_PREFIX makes the configure step fail if gRPC, protobuf or
+  # Abseil still resolve outside it.
+  args+=(-DCMAKE_PREFIX_PATH="$tsan_deps" -DCMAKE_FIND_PACKAGE_PREFER_CONFIG=ON
+         -DGEODESIC_REQUIRE_PREFIX="$tsan_deps")
+fi
 command -v ninja >/dev/null && args+=(-G Ninja)
 command -v ccache >/dev/null && args+=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
 [ -f "$build_dir/CMakeCache.txt" ] || cmake -S . -B "$build_dir" "${args[@]}"
@@ -55,11 +90,32 @@ jobs=${GEODESIC_SANITIZE_JOBS:-$(nproc)}
 cmake --build "$build_dir" -j "$jobs" --target "${targets[@]}"
 
 cd "$build_dir"
-if [ "$mode" = thread-survey ]; then
-  # ignore_noninstrumented_modules: TSan's interceptors (memcpy, free, ...) called from the
-  # uninstrumented libraries record nothing; those libraries' own loads and stores are invisible
-  # anyway. Our code and the library headers compiled into our binaries are still checked.
-  export TSAN_OPTIONS="halt_on_error=0:ignore_noninstrumented_modules=1:second_deadlock_stack=1:suppressions=$root/tests/sanitizers/tsan.supp"
+if [ -n "${tsan_deps:-}" ]; then
+  # The link check: every test binary loads libgrpc, libprotobuf and libabsl from the prefix
+  # only. A system copy next to an instrumented one would be an ODR mix, and uninstrumented.
+  for bin in "${survey[@]/#/tests/}" server/geodesic-server; do
+    stray=$(ldd "$bin" | grep -E 'lib(grpc|gpr|upb|address_sorting|protobuf|protoc|absl)' \
+              | grep -v "=> $tsan_deps/lib/" || true)
+    if [ -n "$stray" ]; then
+      echo "sanitize: $bin loads uninstrumented copies:" >&2
+      echo "$stray" >&2
+      exit 1
+    fi
+  done
+  echo "sanitize: ${#survey[@]} test binaries and geodesic-server load gRPC, protobuf and" \
+       "Abseil only from $tsan_deps/lib"
+fi
+if [ "$mode" = thread-survey ] || [ "$mode" = thread-service-survey ]; then
+  if [ "$mode" = thread-survey ]; then
+    # ignore_noninstrumented_modules: TSan's interceptors (memcpy, free, ...) called from the
+    # uninstrumented libraries record nothing; those libraries' own loads and stores are
+    # invisible anyway. Our code and the library headers compiled into our binaries are still
+    # checked.
+    export TSAN_OPTIONS="halt_on_error=0:ignore_noninstrumented_modules=1:second_deadlock_stack=1:suppressions=$root/tests/sanitizers/tsan.supp"
+  else
+    # The gate's options, except that a report does not stop the binary.
+    export TSAN_OPTIONS="halt_on_error=0:second_deadlock_stack=1"
+  fi
   for test in "${survey[@]}"; do
     log=$(pwd)/Testing/tsan-survey-$test.log
     mkdir -p Testing
