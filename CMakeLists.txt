@@ -29,6 +29,22 @@ elseif(NOT GEODESIC_SANITIZE STREQUAL "")
                       "\"address,undefined\", \"thread\" or empty")
 endif()
 
+# GEODESIC_TSAN_DEPS (scripts/sanitize.sh thread-service): the prefix holding the TSan-instrumented
+# Abseil, protobuf and gRPC of scripts/build-tsan-deps.sh. All three must come from it (one
+# resolved from /usr instead would mix instrumented and uninstrumented copies), and the
+# reactors' happens-before annotations are compiled out (GEODESIC_TSAN_INSTRUMENTED_GRPC): TSan
+# then sees gRPC's own synchronisation, and the run checks the orderings those annotations
+# state instead of taking them as given.
+set(GEODESIC_TSAN_DEPS "" CACHE PATH
+    "Prefix of TSan-instrumented Abseil, protobuf and gRPC (scripts/build-tsan-deps.sh)")
+if(GEODESIC_TSAN_DEPS)
+  # The prefix first for every package, and config files first, so protobuf comes from the
+  # prefix's protobuf-config.cmake (with its protoc) rather than from FindProtobuf and /usr.
+  list(PREPEND CMAKE_PREFIX_PATH "${GEODESIC_TSAN_DEPS}")
+  set(CMAKE_FIND_PACKAGE_PREFER_CONFIG ON)
+  add_compile_definitions(GEODESIC_TSAN_INSTRUMENTED_GRPC=1)
+endif()
+
 if(GEODESIC_BUILD_FUZZERS)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
     message(FATAL_ERROR "GEODESIC_BUILD_FUZZERS needs clang for libFuzzer, but the C++ compiler "
@@ -62,20 +78,20 @@ if(GEODESIC_BUILD_SERVICE)
 endif()
 add_subdirectory(client)
 
-# GEODESIC_REQUIRE_PREFIX (scripts/sanitize.sh thread-service): Abseil, protobuf and gRPC must
-# all come from this prefix (the TSan-instrumented builds of scripts/build-tsan-deps.sh); one
-# package resolved from /usr instead would mix instrumented and uninstrumented copies.
-set(GEODESIC_REQUIRE_PREFIX "" CACHE PATH
-    "If set, fail unless Abseil, protobuf and gRPC are found under this prefix")
-if(GEODESIC_REQUIRE_PREFIX)
+# GEODESIC_TSAN_DEPS: Abseil, protobuf and gRPC all come from that prefix (checked here, once
+# they have been found).
+if(GEODESIC_TSAN_DEPS)
+  if(NOT GEODESIC_SANITIZE STREQUAL "thread")
+    message(FATAL_ERROR "GEODESIC_TSAN_DEPS is for GEODESIC_SANITIZE=thread builds")
+  endif()
   foreach(_pkg absl Protobuf gRPC)
     if(NOT DEFINED ${_pkg}_DIR)
       continue()  # not searched in this configuration (no service)
     endif()
-    string(FIND "${${_pkg}_DIR}/" "${GEODESIC_REQUIRE_PREFIX}/" _at)
+    string(FIND "${${_pkg}_DIR}/" "${GEODESIC_TSAN_DEPS}/" _at)
     if(NOT _at EQUAL 0)
       message(FATAL_ERROR "${_pkg} found at \"${${_pkg}_DIR}\", not under "
-                          "GEODESIC_REQUIRE_PREFIX=${GEODESIC_REQUIRE_PREFIX}")
+                          "GEODESIC_TSAN_DEPS=${GEODESIC_TSAN_DEPS}")
     endif()
   endforeach()
 endif()

@@ -74,14 +74,9 @@ esac
 
 args=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DGEODESIC_SANITIZE="$sanitize"
       -DGEODESIC_BUILD_BENCHMARKS=OFF)
-if [ -n "${tsan_deps:-}" ]; then
-  # The instrumented prefix first for every package, and config files first, so protobuf comes
-  # from the prefix's protobuf-config.cmake (with its protoc) rather than CMake's FindProtobuf
-  # picking up /usr. GEODESIC_REQUIRE_PREFIX makes the configure step fail if gRPC, protobuf or
-  # Abseil still resolve outside it.
-  args+=(-DCMAKE_PREFIX_PATH="$tsan_deps" -DCMAKE_FIND_PACKAGE_PREFER_CONFIG=ON
-         -DGEODESIC_REQUIRE_PREFIX="$tsan_deps")
-fi
+# The instrumented prefix: CMakeLists.txt searches it first, fails if gRPC, protobuf or Abseil
+# resolve elsewhere, and compiles out the reactors' annotations of gRPC's orderings.
+if [ -n "${tsan_deps:-}" ]; then args+=(-DGEODESIC_TSAN_DEPS="$tsan_deps"); fi
 command -v ninja >/dev/null && args+=(-G Ninja)
 command -v ccache >/dev/null && args+=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
 [ -f "$build_dir/CMakeCache.txt" ] || cmake -S . -B "$build_dir" "${args[@]}"

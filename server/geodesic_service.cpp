@@ -46,8 +46,16 @@ using Clock = std::chrono::steady_clock;
 // makes inside StartWrite (after the release), the parse of a read message on the thread that
 // completes it (before OnReadDone), and gRPC's replay on the handler thread of a write or Finish
 // started before it bound the reactor. TSan reports those (docs/reliability.md).
+// Built against TSan-instrumented gRPC (GEODESIC_TSAN_INSTRUMENTED_GRPC, scripts/sanitize.sh
+// thread-service) both do nothing: TSan sees gRPC's own synchronisation there, so the orderings
+// stated above are checked rather than assumed.
+#ifdef GEODESIC_TSAN_INSTRUMENTED_GRPC
+void BeforeHandingToGrpc(const void* reactor) { static_cast<void>(reactor); }
+void AfterGrpcCallsBack(const void* reactor) { static_cast<void>(reactor); }
+#else
 void BeforeHandingToGrpc(const void* reactor) { GEODESIC_TSAN_RELEASE(reactor); }
 void AfterGrpcCallsBack(const void* reactor) { GEODESIC_TSAN_ACQUIRE(reactor); }
+#endif
 
 double MillisecondsSince(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
