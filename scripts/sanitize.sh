@@ -60,7 +60,14 @@ case "$mode" in
                    service_process_test service_store_test service_security_test)
     survey=("${service_tests[@]}")
     # Each discovered test carries its binary's name as a label (tests/CMakeLists.txt).
-    ctest_select=(-L "^($(IFS='|'; echo "${service_tests[*]}"))\$")
+    # Out of the gate, and only these: four tests that bound what TSan itself inflates, not
+    # orderings. ServiceStopTest (3) measures a cancelled query's stop within 50 ms and the
+    # march's workspace through glibc's heap statistics (TSan's allocator replaces malloc, and
+    # the instrumented march is 5-15x slower); ServiceProcessTest.ResidentMemory... bounds the
+    # server's RSS, which TSan's shadow memory more than doubles. They still run in
+    # thread-service-survey, where their only reports are those of the other tests.
+    ctest_select=(-L "^($(IFS='|'; echo "${service_tests[*]}"))\$"
+                  -E '^(ServiceStopTest\..*|ServiceProcessTest\.ResidentMemoryStaysUnderTheCacheBudgets)$')
     targets=("${service_tests[@]}" geodesic-server)
     tsan_deps=${GEODESIC_TSAN_DEPS:-$HOME/.cache/geodesic-tsan-deps}
     if [ ! -f "$tsan_deps/lib/cmake/grpc/gRPCConfig.cmake" ]; then
@@ -108,7 +115,8 @@ if [ "$mode" = thread-survey ] || [ "$mode" = thread-service-survey ]; then
     # checked.
     export TSAN_OPTIONS="halt_on_error=0:ignore_noninstrumented_modules=1:second_deadlock_stack=1:suppressions=$root/tests/sanitizers/tsan.supp"
   else
-    # The gate's options, except that a report does not stop the binary.
+    # The gate's options, except that a report does not stop the binary and nothing is
+    # suppressed: the counts are every report TSan makes.
     export TSAN_OPTIONS="halt_on_error=0:second_deadlock_stack=1"
   fi
   for test in "${survey[@]}"; do
@@ -125,6 +133,11 @@ export ASAN_OPTIONS=halt_on_error=1:detect_leaks=1:strict_init_order=1:check_ini
 export UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
 # The gate: every report fails its test, and nothing is suppressed.
 export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1"
+if [ "$mode" = thread-service ]; then
+  # One entry, for a report inside Abseil's mutex itself (tests/sanitizers/tsan-service.supp
+  # says which and why); nothing on our code.
+  TSAN_OPTIONS+=":suppressions=$root/tests/sanitizers/tsan-service.supp"
+fi
 # Instrumented code runs several times slower: --timeout covers tests without their own, and
 # tests/CMakeLists.txt multiplies the explicit ones by GEODESIC_TEST_TIMEOUT_SCALE (4 in a
 # sanitizer build).
