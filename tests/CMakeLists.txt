@@ -67,8 +67,11 @@ if(GEODESIC_BUILD_SERVICE)
   # (resident memory under small budgets, SIGTERM under load).
   geodesic_add_test(service_process_test service_process_test.cpp
                     LIBS geodesic::server geodesic::client)
+  # GEODESIC_TEST_TIME_SCALE: the drain period of the SIGTERM test grows with the timeouts in a
+  # sanitizer build, where four queries on two workers take most of the normal 20 s.
   target_compile_definitions(service_process_test
-                             PRIVATE GEODESIC_SERVER="$<TARGET_FILE:geodesic-server>")
+                             PRIVATE GEODESIC_SERVER="$<TARGET_FILE:geodesic-server>"
+                                     GEODESIC_TEST_TIME_SCALE=${GEODESIC_TEST_TIMEOUT_SCALE})
   add_dependencies(service_process_test geodesic-server)
   geodesic_add_test(service_store_test service_store_test.cpp
                     LIBS geodesic::server geodesic::client)

@@ -214,7 +214,9 @@ TEST(ServiceProcessTest, ResidentMemoryStaysUnderTheCacheBudgets) {
 // SIGTERM while clients run queries: the running calls finish with correct results within the
 // drain period, calls made after the signal are UNAVAILABLE, and the process exits 0.
 TEST(ServiceProcessTest, SigtermUnderLoadDrainsRunningCallsAndRefusesNewOnes) {
-  constexpr int kDrainSeconds = 20;
+  // 20 s; 80 s in a sanitizer build (GEODESIC_TEST_TIME_SCALE), where the four instrumented
+  // queries alone take about 19 s and the drain's cancel would fail them.
+  constexpr int kDrainSeconds = 20 * GEODESIC_TEST_TIME_SCALE;
   constexpr int kClients = 4;
   std::unique_ptr<ServerProcess> server =
       ServerProcess::Start({"--workers", "2", "--drain-seconds", std::to_string(kDrainSeconds)});
