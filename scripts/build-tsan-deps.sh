@@ -186,9 +186,9 @@ build_protobuf() {
 build_grpc() {
   local src=$prefix/work/grpc-src build=$prefix/work/grpc-build
   extract "$(fetch grpc "$grpc_version")" "$src"
-  # grpc_unsecure and grpc++_unsecure are the same core compiled again without TLS (about 40% of
-  # the build); the project links grpc++. Not building or installing them halves nothing we use.
-  # The exact text is checked, so a different gRPC version fails here instead of silently.
+  # grpc_unsecure and grpc++_unsecure are the same core compiled again without TLS, a large part
+  # of the build, and the project links grpc++ only: they are neither built nor installed. The
+  # edit is checked, so a gRPC whose CMakeLists.txt differs fails here instead of silently.
   local n
   sed -i -z 's/if(gRPC_INSTALL)\n  install(TARGETS \(grpc_unsecure\|grpc++_unsecure\) EXPORT/set_target_properties(\1 PROPERTIES EXCLUDE_FROM_ALL TRUE)\nif(FALSE)\n  install(TARGETS \1 EXPORT/g' \
     "$src/CMakeLists.txt"
