@@ -16,7 +16,8 @@
 #   DIR/src                Debian's source packages (.dsc, .orig.tar.gz, .debian.tar.xz)
 #   DIR/work               extracted sources and build trees (removable once built)
 #   DIR/stamps             one file per installed package and version: that package is skipped
-# Idempotent: a package whose stamp exists is not rebuilt; delete DIR/stamps/NAME-* to redo one.
+# Idempotent: a package whose stamp exists is not rebuilt; delete DIR/stamps/NAME-* to redo one
+# (and the packages after it: abseil, protobuf, grpc).
 #
 # Needs: deb-src entries for bookworm (added as /etc/apt/sources.list.d/debian-src.sources if
 # apt has none), and the build tools and libraries gRPC takes from the system, installed with
@@ -217,6 +218,9 @@ build_grpc() {
   cmake --install "$build"
 }
 
+# In dependency order; once one package is rebuilt, the ones after it are rebuilt too, so none
+# stays linked against a copy that has been replaced.
+rebuilt=0
 for pkg in abseil protobuf grpc; do
   case "$pkg" in
     abseil) version=$absl_version ;;
@@ -224,12 +228,14 @@ for pkg in abseil protobuf grpc; do
     grpc) version=$grpc_version ;;
   esac
   name="$pkg-$version"
-  if stamp_ok "$name"; then
+  if [ "$rebuilt" -eq 0 ] && stamp_ok "$name"; then
     log "$name: already built ($prefix/stamps/$name)"
     continue
   fi
   log "$name: building with '$san_flags' into $prefix (-j $jobs)"
+  rm -f "$prefix/stamps/$pkg-"*
   timed "$name" "build_$pkg"
   stamp "$name"
+  rebuilt=1
 done
 log "done: $prefix"
