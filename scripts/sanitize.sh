@@ -13,8 +13,9 @@
 # the better part of an hour on two cores (docs/reliability.md, "Sanitizer results").
 #
 # Every error stops the test that hit it (halt_on_error; -fno-sanitize-recover=all); leaks are
-# reported at exit under ASan. The TSan gate runs with no suppressions at all. The survey is
-# not a gate: Debian's gRPC, protobuf, Abseil and TBB are not instrumented, TSan cannot see the
+# reported at exit under ASan. The `thread` gate runs with no suppressions at all; the
+# `thread-service` gate with the three entries of tests/sanitizers/tsan-service.supp, each for a
+# library's own data (Abseil, OpenSSL, TBB). The survey is not a gate: Debian's gRPC, protobuf, Abseil and TBB are not instrumented, TSan cannot see the
 # orderings they guarantee, and the service tests are not clean (docs/reliability.md,
 # "Sanitizer results"); it runs each service test to the end and prints its report count.
 # Extra arguments go to ctest (address, thread, thread-service) or to every test binary
@@ -59,8 +60,8 @@ case "$mode" in
                    service_scale_test service_bad_input_test service_limits_test
                    service_process_test service_store_test service_security_test)
     survey=("${service_tests[@]}")
-    # Each discovered test carries its binary's name as a label (tests/CMakeLists.txt).
-    # Out of the gate, and only these: four tests that bound what TSan itself inflates, not
+    # -L: each discovered test carries its binary's name as a label (tests/CMakeLists.txt).
+    # -E: out of the gate, and only these: four tests that bound what TSan itself inflates, not
     # orderings. ServiceStopTest (3) measures a cancelled query's stop within 50 ms and the
     # march's workspace through glibc's heap statistics (TSan's allocator replaces malloc, and
     # the instrumented march is 5-15x slower); ServiceProcessTest.ResidentMemory... bounds the
@@ -131,11 +132,11 @@ if [ "$mode" = thread-survey ] || [ "$mode" = thread-service-survey ]; then
 fi
 export ASAN_OPTIONS=halt_on_error=1:detect_leaks=1:strict_init_order=1:check_initialization_order=1
 export UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
-# The gate: every report fails its test, and nothing is suppressed.
+# The gate: every report fails its test.
 export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1"
 if [ "$mode" = thread-service ]; then
-  # One entry, for a report inside Abseil's mutex itself (tests/sanitizers/tsan-service.supp
-  # says which and why); nothing on our code.
+  # Three entries, each for a library's own data on stacks without our code
+  # (tests/sanitizers/tsan-service.supp says which reports, measured where, and why).
   TSAN_OPTIONS+=":suppressions=$root/tests/sanitizers/tsan-service.supp"
 fi
 # Instrumented code runs several times slower: --timeout covers tests without their own, and
