@@ -25,7 +25,8 @@ function(geodesic_add_test name)
   add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
   target_link_libraries(${name} PRIVATE geodesic_test_support GTest::gtest_main GTest::gmock ${ARG_LIBS})
   target_compile_definitions(${name} PRIVATE GEODESIC_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  # The binary's name as a label: `ctest -L` selects a binary's tests (scripts/sanitize.sh).
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${name})
 endfunction()
 
 # --- core ---
@@ -67,8 +68,11 @@ if(GEODESIC_BUILD_SERVICE)
   # (resident memory under small budgets, SIGTERM under load).
   geodesic_add_test(service_process_test service_process_test.cpp
                     LIBS geodesic::server geodesic::client)
+  # GEODESIC_TEST_TIME_SCALE: the drain period of the SIGTERM test grows with the timeouts in a
+  # sanitizer build, where four queries on two workers take most of the normal 20 s.
   target_compile_definitions(service_process_test
-                             PRIVATE GEODESIC_SERVER="$<TARGET_FILE:geodesic-server>")
+                             PRIVATE GEODESIC_SERVER="$<TARGET_FILE:geodesic-server>"
+                                     GEODESIC_TEST_TIME_SCALE=${GEODESIC_TEST_TIMEOUT_SCALE})
   add_dependencies(service_process_test geodesic-server)
   geodesic_add_test(service_store_test service_store_test.cpp
                     LIBS geodesic::server geodesic::client)
