@@ -19,6 +19,7 @@
 #include "bench/bench_common.h"
 #include "core/boundary_analysis.h"
 #include "core/fast_marching.h"
+#include "core/hole_fill.h"
 #include "core/hole_model.h"
 #include "core/mesh_io.h"
 
@@ -105,9 +106,7 @@ int Run(int argc, char** argv) {
           const DistanceField truth = *closed.Compute({&p, 1});
           for (std::size_t j = 0; j < n; ++j) {
             const double d = truth.distance[original[loop.vertices[j]]];
-            // Pairs at least a quarter of the loop apart: the ones a path crosses the hole for.
-            const std::size_t apart = std::min((j + n - i) % n, (i + n - j) % n);
-            if (j == i || !(d > 0) || 4 * apart < n) continue;
+            if (!AcrossTheLoop(i, j, n) || !(d > 0)) continue;
             ++hole_pairs;
             for (std::size_t k = 0; k < models.size(); ++k) {
               const double e = (hole.PatchDistance(i, j, models[k].model) - d) / d;

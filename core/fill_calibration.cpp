@@ -129,11 +129,9 @@ std::vector<double> MeasureDisk(const TriangleMesh& surface, const FastMarchingS
     const absl::StatusOr<DistanceField> truth = solver.Compute({&p, 1}, options);
     if (!truth.ok()) return {};
     for (std::size_t j = 0; j < n; ++j) {
-      // Pairs at least a quarter of the loop apart: paths between them cross the disk.
-      const std::size_t apart = std::min((j + n - i) % n, (i + n - j) % n);
       const double across = (*fill)[k * n + j];
       const double true_distance = truth->distance[rim[j]];
-      if (4 * apart < n || !(across > 0) || !std::isfinite(true_distance)) continue;
+      if (!AcrossTheLoop(i, j, n) || !(across > 0) || !std::isfinite(true_distance)) continue;
       ratios.push_back(true_distance / across);
     }
   }

@@ -10,6 +10,7 @@
 // hole (Liepa, "Filling holes in meshes", SGP 2003, uses the same energy).
 #pragma once
 
+#include <algorithm>
 #include <cstddef>
 #include <span>
 #include <vector>
@@ -45,6 +46,14 @@ struct HoleFill {
 // InvalidArgument for a loop of fewer than 3 vertices or with zero perimeter.
 absl::StatusOr<HoleFill> FillHole(const TriangleMesh& mesh, const BoundaryLoop& loop,
                                   const HoleFillOptions& options = {});
+
+// True when loop positions i and j of a loop of n vertices are at least a quarter of the loop
+// apart: the pairs whose shortest path crosses the hole rather than following its rim, which is
+// where a crossing model is measured.
+inline bool AcrossTheLoop(std::size_t i, std::size_t j, std::size_t n) {
+  const std::size_t apart = i < j ? std::min(j - i, n - (j - i)) : std::min(i - j, n - (i - j));
+  return 4 * apart >= n;
+}
 
 // The distances between the loop's vertices across its faired fill, row-major n x n: fast
 // marching on the fill from every rim vertex, symmetrised by the mean of the two directions.

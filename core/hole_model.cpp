@@ -115,15 +115,7 @@ void HoleModel::FillTable(PatchModel model) const {
 const HoleModel::Table& HoleModel::FilledTable(PatchModel model) const {
   Table& table = model == PatchModel::kFairedFill ? faired_fill_table_ : conservative_table_;
   std::call_once(table.filled, [&] {
-    if (model == PatchModel::kFairedFill) {
-      table.values = FairedFillTable();
-    } else {
-      const std::size_t n = vertices_.size();
-      table.values.resize(n * n);
-      for (std::size_t i = 0; i < n; ++i) {
-        for (std::size_t j = 0; j < n; ++j) table.values[i * n + j] = ConservativeDistance(i, j);
-      }
-    }
+    table.values = model == PatchModel::kFairedFill ? FairedFillTable() : ConservativeTable();
     table.ready.store(true, std::memory_order_release);
   });
   return table;
@@ -135,18 +127,20 @@ std::size_t HoleModel::TableCount() const {
   return std::max(ready, 1);
 }
 
-std::vector<double> HoleModel::FairedFillTable() const {
+std::vector<double> HoleModel::ConservativeTable() const {
   const std::size_t n = vertices_.size();
+  std::vector<double> table(n * n);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = 0; j < n; ++j) table[i * n + j] = ConservativeDistance(i, j);
+  }
+  return table;
+}
+
+std::vector<double> HoleModel::FairedFillTable() const {
   absl::StatusOr<std::vector<double>> table =
       FillCrossingDistances(*mesh_, BoundaryLoop{vertices_, 0});
-  if (!table.ok()) {
-    // A fill that fails (a degenerate triangle) measures nothing reliable.
-    std::vector<double> conservative(n * n);
-    for (std::size_t i = 0; i < n; ++i) {
-      for (std::size_t j = 0; j < n; ++j) conservative[i * n + j] = ConservativeDistance(i, j);
-    }
-    return conservative;
-  }
+  // A fill that fails (a degenerate triangle) measures nothing reliable.
+  if (!table.ok()) return ConservativeTable();
   // The fill is smoother than the surface it stands in for; lengthen it by the shortfall
   // measured on the visible surface beside the hole.
   const FillStretch stretch = MeasureFillStretch(*mesh_, BoundaryLoop{vertices_, 0});

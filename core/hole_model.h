@@ -80,7 +80,9 @@ class HoleModel {
   double NormalArcDistance(std::size_t i, std::size_t j) const;
   double TangentHingeDistance(std::size_t i, std::size_t j) const;
   double ConservativeDistance(std::size_t i, std::size_t j) const;
-  // Row-major n x n crossing distances on the faired fill (conservative ones if it fails).
+  // Row-major n x n tables: ConservativeDistance, and the crossing distances on the faired fill
+  // (the conservative ones if the fill fails).
+  std::vector<double> ConservativeTable() const;
   std::vector<double> FairedFillTable() const;
 
   std::vector<VertexId> vertices_;

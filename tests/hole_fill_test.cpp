@@ -75,8 +75,7 @@ TEST(HoleFillTest, CrossingDistancesInAPlaneAreStraightLines) {
   std::size_t pairs = 0;
   for (std::size_t i = 0; i < n; ++i) {
     for (std::size_t j = 0; j < n; ++j) {
-      const std::size_t apart = std::min((j + n - i) % n, (i + n - j) % n);
-      if (4 * apart < n) continue;
+      if (!AcrossTheLoop(i, j, n)) continue;
       const double straight =
           Distance(holed.mesh.position(loop.vertices[i]), holed.mesh.position(loop.vertices[j]));
       ASSERT_GE((*table)[i * n + j], straight * (1 - 1e-12));

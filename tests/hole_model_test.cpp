@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "core/boundary_analysis.h"
+#include "core/hole_fill.h"
 #include "gtest/gtest.h"
 #include "tests/analytic_meshes.h"
 
@@ -94,8 +95,7 @@ TEST(HoleModelTest, FairedFillCrossesTheSphereCapAlongTheGreatCircle) {
       ASSERT_GE(fill, chord * (1 - 1e-12)) << i << ", " << j;
       // Pairs at least a quarter of the loop apart, whose shortest path crosses the cap (nearby
       // rim vertices are joined along the jagged rim, not by the great circle).
-      const std::size_t apart = std::min((j + n - i) % n, (i + n - j) % n);
-      if (4 * apart < n) continue;
+      if (!AcrossTheLoop(i, j, n)) continue;
       // Rim vertices lie on the unit sphere: their great-circle distance is 2 asin(chord / 2).
       const double great_circle = 2 * std::asin(chord / 2);
       const double error = std::abs(fill - great_circle) / great_circle;
