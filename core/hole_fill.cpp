@@ -326,8 +326,9 @@ absl::StatusOr<std::vector<double>> FillCrossingDistances(const TriangleMesh& me
   for (std::size_t i = 0; i < n; ++i) every[i] = i;
   absl::StatusOr<std::vector<double>> table = FillDistancesFrom(mesh, loop, every, options);
   if (!table.ok()) return table.status();
-  // The mean of the two directions: what a single direction estimates on average, so the
-  // calibration (fill_calibration.h), which marches one direction, measures the same quantity.
+  // The shorter of the two directions (fast marching errs long). The mean of the two, which is
+  // what the calibration's one-direction rows estimate, measured slightly worse: setting B
+  // median E_hole ratio 0.263 against 0.255 (docs/algorithm.md).
   for (std::size_t i = 0; i < n; ++i) {
     for (std::size_t j = i + 1; j < n; ++j) {
       const double d = std::min((*table)[i * n + j], (*table)[j * n + i]);

@@ -56,8 +56,8 @@ inline bool AcrossTheLoop(std::size_t i, std::size_t j, std::size_t n) {
 }
 
 // The distances between the loop's vertices across its faired fill, row-major n x n: fast
-// marching on the fill from every rim vertex, symmetrised by the mean of the two directions.
-// InvalidArgument when the fill fails or is degenerate.
+// marching on the fill from every rim vertex, symmetrised by taking the shorter of the two
+// directions. InvalidArgument when the fill fails or is degenerate.
 absl::StatusOr<std::vector<double>> FillCrossingDistances(const TriangleMesh& mesh,
                                                           const BoundaryLoop& loop,
                                                           const HoleFillOptions& options = {});
