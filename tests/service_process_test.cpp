@@ -219,10 +219,10 @@ TEST(ServiceProcessTest, SigtermUnderLoadDrainsRunningCallsAndRefusesNewOnes) {
   constexpr int kDrainSeconds = 20 * GEODESIC_TEST_TIME_SCALE;
   constexpr int kClients = 4;
   std::unique_ptr<ServerProcess> server =
-      ServerProcess::Start({"--workers", "2", "--drain-seconds", std::to_string(kDrainSeconds)});
+      ServerProcess::Start({"--workers", "1", "--drain-seconds", std::to_string(kDrainSeconds)});
   ASSERT_NE(server, nullptr);
   // Large enough that each query takes a few hundred milliseconds even on a fast machine: the
-  // second pair on the two workers is then still running well after the refused late call.
+  // later queries on the one worker are then still running well after the refused late call.
   std::shared_ptr<const PreparedMesh> local = PreparedMesh::Create(MakeHoledGrid(600));
   std::string mesh_id;
   {
@@ -242,8 +242,8 @@ TEST(ServiceProcessTest, SigtermUnderLoadDrainsRunningCallsAndRefusesNewOnes) {
     expected[c] = LocalCompute(*local, requests[c]).distance;
   }
 
-  // Each client sends its query; the server's two workers run two at a time, so the later ones
-  // are still queued or running when the signal arrives.
+  // Each client sends its query; the server's one worker runs them one at a time, so the later
+  // ones are still queued or running when the signal arrives.
   std::vector<absl::StatusOr<RemoteDistanceResult>> results(kClients,
                                                             absl::UnknownError("not run"));
   std::vector<Clock::time_point> finished_at(kClients);
@@ -259,7 +259,9 @@ TEST(ServiceProcessTest, SigtermUnderLoadDrainsRunningCallsAndRefusesNewOnes) {
     });
   }
   while (started.load() < kClients) std::this_thread::yield();
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the queries reach the server
+  // Time for every query to reach the server (a call still in flight when the process exits is
+  // reset, not drained): 500 ms, while the four queries take about 1.2 s on the one worker.
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
   const Clock::time_point signalled_at = Clock::now();
   server->Signal(SIGTERM);
   // Once the server has logged the signal, new calls are refused.
