@@ -24,7 +24,7 @@ constexpr double kRegionReach = 3.5;
 constexpr std::size_t kMarchedRimVertices = 8;
 
 // The surface within `reach` of the loop (graph distance along edges, which is never shorter
-// than the geodesic one), as a mesh of its own with the same vertex numbering kept in `local_of`.
+// than the geodesic one), as a mesh of its own, renumbered, with the loop in that numbering.
 struct LocalSurface {
   TriangleMesh mesh;
   std::vector<VertexId> rim;  // the loop, in local numbering

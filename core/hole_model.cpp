@@ -47,7 +47,7 @@ Vec3 VertexNormal(const TriangleMesh& mesh, VertexId v) {
 }  // namespace
 
 HoleModel::HoleModel(const TriangleMesh& mesh, const BoundaryLoop& loop)
-    : vertices_(loop.vertices), mesh_(&mesh) {
+    : vertices_(loop.vertices), perimeter_(loop.perimeter), mesh_(&mesh) {
   const std::size_t n = vertices_.size();
   if (n < 3 || n > kMaxCrossedLoopVertices) return;
   std::vector<double> turning(n), length(n);
@@ -137,13 +137,13 @@ std::vector<double> HoleModel::ConservativeTable() const {
 }
 
 std::vector<double> HoleModel::FairedFillTable() const {
-  absl::StatusOr<std::vector<double>> table =
-      FillCrossingDistances(*mesh_, BoundaryLoop{vertices_, 0});
+  const BoundaryLoop loop{vertices_, perimeter_};
+  absl::StatusOr<std::vector<double>> table = FillCrossingDistances(*mesh_, loop);
   // A fill that fails (a degenerate triangle) measures nothing reliable.
   if (!table.ok()) return ConservativeTable();
   // The fill is smoother than the surface it stands in for; lengthen it by the shortfall
   // measured on the visible surface beside the hole.
-  const FillStretch stretch = MeasureFillStretch(*mesh_, BoundaryLoop{vertices_, 0});
+  const FillStretch stretch = MeasureFillStretch(*mesh_, loop);
   fill_stretch_.store(stretch.factor, std::memory_order_relaxed);
   for (double& d : *table) d *= stretch.factor;
   return *std::move(table);

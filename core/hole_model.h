@@ -86,6 +86,7 @@ class HoleModel {
   std::vector<double> FairedFillTable() const;
 
   std::vector<VertexId> vertices_;
+  double perimeter_ = 0;                     // the loop's, as given
   std::vector<double> layout_x_, layout_y_;  // planar layout of the loop (intrinsic model)
   std::vector<Vec3> positions_, normals_;    // embedding at the loop (extrinsic model)
   double total_curvature_ = 0;
