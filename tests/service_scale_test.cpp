@@ -165,6 +165,11 @@ TEST(ServiceScaleTest, EightClientsTimesTwoHundredMixedQueriesAreAllCorrect) {
   EXPECT_EQ(correct.load(), kFields);
   EXPECT_EQ(server->stats().computes, computations.load());
   EXPECT_GT(server->stats().reference_cache.hits, 0u);
+  // A client may read its last result before the worker has released that task (it does so
+  // after the final write completes), so idle is awaited, up to 5 s, as in the bad-input table.
+  for (int i = 0; i < 5000 && server->tasks_in_flight() != 0; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
   EXPECT_EQ(server->tasks_in_flight(), 0u);
 }
 
