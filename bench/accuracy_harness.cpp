@@ -111,6 +111,7 @@ struct Row {
   // Vertices of M' outside chord <= D_open <= D_fmm(M') (relative tolerance 1e-9), or NaN.
   std::size_t violations = 0;
   double fmm_ms = 0;          // plain FMM on M'
+  double tables_ms = 0;       // the crossing tables, built before the open-boundary pass
   double open_ms = 0;         // open-boundary on M' with the reused reference
   std::vector<double> sweep;  // E_hole(open) per lambda of the sweep
   std::string error;          // non-empty when the configuration could not be run
@@ -434,6 +435,13 @@ class Harness {
     }
     OpenBoundaryOptions open_options = o_.open;
     open_options.lambda = o_.lambda;
+    // Built once per mesh (a first query would build them), so timed apart from the pass.
+    start = std::chrono::steady_clock::now();
+    if (absl::Status tables = holed->open_boundary().BuildHoleTables(open_options); !tables.ok()) {
+      row.error = "crossing tables: " + std::string(tables.message());
+      return;
+    }
+    row.tables_ms = Milliseconds(std::chrono::steady_clock::now() - start);
     start = std::chrono::steady_clock::now();
     absl::StatusOr<OpenBoundaryField> open =
         holed->open_boundary().Compute({&s, 1}, *fmm, open_options);
@@ -511,7 +519,7 @@ class Harness {
       header.insert(header.end(), {"E_exact fmm(M') %", "E_exact open(M') %", "E_exact fmm(M) %",
                                    "open(M')/fmm(M)"});
     }
-    header.insert(header.end(), {"viol", "fmm ms", "open ms"});
+    header.insert(header.end(), {"viol", "fmm ms", "tables ms", "open ms"});
     Table table(header);
     for (std::size_t i = begin; i < end; ++i) {
       const Row& r = rows_[i];
@@ -540,8 +548,8 @@ class Harness {
         cells.insert(cells.end(), {Percent(r.e_exact_fmm_holed), Percent(r.e_exact_open_holed),
                                    Percent(r.e_exact_fmm_closed), Fixed(r.exact_vs_closed, 3)});
       }
-      cells.insert(cells.end(),
-                   {absl::StrFormat("%u", r.violations), Fixed(r.fmm_ms, 1), Fixed(r.open_ms, 1)});
+      cells.insert(cells.end(), {absl::StrFormat("%u", r.violations), Fixed(r.fmm_ms, 1),
+                                 Fixed(r.tables_ms, 1), Fixed(r.open_ms, 1)});
       table.AddRow(std::move(cells));
     }
     return table;
@@ -736,16 +744,18 @@ class Harness {
     std::ofstream out(o_.csv_path);
     out << "mesh,seed,source,source_attempt,holes,radius,vertices,vertices_holed,boundary_loops,"
            "shadow,corrected,e_hole_fmm,e_hole_open,ratio,e_exact_fmm_holed,e_exact_open_holed,"
-           "e_exact_fmm_closed,exact_open_holed_over_fmm_closed,violations,fmm_ms,open_ms,error\n";
+           "e_exact_fmm_closed,exact_open_holed_over_fmm_closed,violations,fmm_ms,tables_ms,open_"
+           "ms,error\n";
     for (const Row& r : rows_) {
       std::string error = r.error;
       std::replace(error.begin(), error.end(), ',', ';');
       out << absl::StrFormat(
-          "%s,%d,%u,%d,%d,%.4f,%u,%u,%u,%u,%u,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%u,%.3f,%.3f,%s\n",
+          "%s,%d,%u,%d,%d,%.4f,%u,%u,%u,%u,%u,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%u,%.3f,%.3f,%.3f,"
+          "%s\n",
           r.mesh, r.seed, r.source, r.attempt, r.holes, r.radius, r.vertices, r.vertices_holed,
           r.boundary_loops, r.shadow, r.corrected, r.e_hole_fmm, r.e_hole_open, r.ratio,
           r.e_exact_fmm_holed, r.e_exact_open_holed, r.e_exact_fmm_closed, r.exact_vs_closed,
-          r.violations, r.fmm_ms, r.open_ms, error);
+          r.violations, r.fmm_ms, r.tables_ms, r.open_ms, error);
     }
     return static_cast<bool>(out);
   }

@@ -5,10 +5,13 @@
 //
 // Benchmarks, named METHOD/MESH/VARIANT (VARIANT = closed or holed):
 //   prepare       PreparedMesh::Create (boundary analysis, stencils, hole models), memory
+//   tables        the crossing tables of every hole the default options cross, which the first
+//                 open-boundary query that crosses a hole builds (holed variant only)
 //   fmm_virtual   plain FMM, virtual-source update (the default, and the open-boundary reference)
 //   fmm_planar    plain FMM, textbook planar update
 //   open_total    open-boundary FMM computing its own reference
 //   open_reused   open-boundary FMM given a precomputed reference (the correction pass alone)
+// The open-boundary benchmarks run with the tables built, as every query after the first does.
 // Every solve starts from the vertex SourceFromSeed(seed); the holed variant punches --holes
 // holes of radius --radius * sqrt(area) keeping that vertex. After the run, a table gives
 // ns/vertex and the ratios open / fmm measured in this same run (the minimum over repetitions when
@@ -56,6 +59,17 @@ void BM_Prepare(benchmark::State& state, const Case* c) {
     benchmark::DoNotOptimize(prepared.get());
   }
   state.counters["MB"] = static_cast<double>(c->prepared->memory_bytes()) / 1e6;
+}
+
+void BM_HoleTables(benchmark::State& state, const Case* c) {
+  for (auto _ : state) {
+    const OpenBoundarySolver solver(c->prepared->fast_marching(), c->prepared->analysis());
+    if (absl::Status status = solver.BuildHoleTables(); !status.ok()) {
+      state.SkipWithError(std::string(status.message()).c_str());
+      break;
+    }
+    benchmark::DoNotOptimize(&solver);
+  }
 }
 
 void SetVertexCounters(benchmark::State& state, const Case& c) {
@@ -243,6 +257,9 @@ int Run(int argc, char** argv) {
           c->prepared->fast_marching().Compute({&c->source, 1});
       if (!reference.ok()) return reference.status();
       c->reference = *std::move(reference);
+      if (absl::Status tables = c->prepared->open_boundary().BuildHoleTables(); !tables.ok()) {
+        return tables;
+      }
       cases.push_back(std::move(c));
       return absl::OkStatus();
     };
@@ -259,6 +276,9 @@ int Run(int argc, char** argv) {
     const std::string suffix = "/" + c->mesh_name + "/" + c->variant;
     const Case* p = c.get();
     benchmark::RegisterBenchmark(("prepare" + suffix).c_str(), BM_Prepare, p)->Apply(Configure);
+    if (c->variant == "holed") {
+      benchmark::RegisterBenchmark(("tables" + suffix).c_str(), BM_HoleTables, p)->Apply(Configure);
+    }
     benchmark::RegisterBenchmark(("fmm_virtual" + suffix).c_str(), BM_Fmm, p,
                                  UpdateRule::kVirtualSource)
         ->Apply(Configure);
@@ -275,22 +295,24 @@ int Run(int argc, char** argv) {
 
   // CPU time, not wall time: on a shared machine the wall time of a single-threaded solve also
   // counts the time other processes held the core. Both are in the JSON output.
-  Table table({"mesh", "variant", "V", "prepare ms", "MB", "fmm ms", "fmm ns/vertex", "planar ms",
-               "planar ns/vertex", "open total ms", "open reused ms", "open total / fmm",
-               "open reused / fmm", "fmm wall ms"});
+  Table table({"mesh", "variant", "V", "prepare ms", "tables ms", "MB", "fmm ms", "fmm ns/vertex",
+               "planar ms", "planar ns/vertex", "open total ms", "open reused ms",
+               "open total / fmm", "open reused / fmm", "fmm wall ms"});
   std::vector<std::string> verdicts;
   for (const auto& c : cases) {
     const std::string suffix = "/" + c->mesh_name + "/" + c->variant;
     const double vertices = static_cast<double>(c->prepared->mesh().num_vertices());
     const double prepare = reporter.Get("prepare" + suffix).cpu_ms;
+    const std::string tables =
+        c->variant == "holed" ? Fixed(reporter.Get("tables" + suffix).cpu_ms, 2) : "-";
     const double fmm = reporter.Get("fmm_virtual" + suffix).cpu_ms;
     const double fmm_wall = reporter.Get("fmm_virtual" + suffix).real_ms;
     const double planar = reporter.Get("fmm_planar" + suffix).cpu_ms;
     const double total = reporter.Get("open_total" + suffix).cpu_ms;
     const double reused = reporter.Get("open_reused" + suffix).cpu_ms;
     table.AddRow({c->mesh_name, c->variant, absl::StrFormat("%.0f", vertices), Fixed(prepare, 2),
-                  Fixed(static_cast<double>(c->prepared->memory_bytes()) / 1e6, 1), Fixed(fmm, 2),
-                  Fixed(fmm * 1e6 / vertices, 0), Fixed(planar, 2),
+                  tables, Fixed(static_cast<double>(c->prepared->memory_bytes()) / 1e6, 1),
+                  Fixed(fmm, 2), Fixed(fmm * 1e6 / vertices, 0), Fixed(planar, 2),
                   Fixed(planar * 1e6 / vertices, 0), Fixed(total, 2), Fixed(reused, 3),
                   Fixed(total / fmm, 2), Fixed(reused / fmm, 2), Fixed(fmm_wall, 2)});
     if (c->mesh_name == "bunny" && c->variant == "closed") {

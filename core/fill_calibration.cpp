@@ -22,6 +22,12 @@ constexpr double kSiteBand = 0.2;
 constexpr double kRegionReach = 3.5;
 // Rim vertices of a calibration disk marched on the true surface.
 constexpr std::size_t kMarchedRimVertices = 8;
+// How far the true distances from a calibration disk's rim are marched, in hole radii. Every pair
+// across the disk is joined through its centre by a path of about 2 radii (the rim lies just
+// outside the geodesic ball of one radius), so marching farther measures nothing more.
+constexpr double kTruthReach = 3;
+
+absl::Status Cancelled() { return absl::CancelledError("hole fill calibration cancelled"); }
 
 // The surface within `reach` of the loop (graph distance along edges, which is never shorter
 // than the geodesic one), as a mesh of its own, renumbered, with the loop in that numbering.
@@ -31,7 +37,8 @@ struct LocalSurface {
 };
 
 absl::StatusOr<LocalSurface> CopyNeighbourhood(const TriangleMesh& mesh,
-                                               const std::vector<VertexId>& loop, double reach) {
+                                               const std::vector<VertexId>& loop, double reach,
+                                               const CancelCallback& cancel) {
   std::vector<double> distance(mesh.num_vertices(), kInfinity);
   using Entry = std::pair<double, VertexId>;
   std::priority_queue<Entry, std::vector<Entry>, std::greater<>> queue;
@@ -44,6 +51,7 @@ absl::StatusOr<LocalSurface> CopyNeighbourhood(const TriangleMesh& mesh,
     const auto [d, v] = queue.top();
     queue.pop();
     if (d > distance[v]) continue;
+    if ((reached.size() & (kCancelPollInterval - 1)) == 0 && cancel && cancel()) return Cancelled();
     reached.push_back(v);
     for (HalfedgeId corner : mesh.vertex_corners(v)) {
       const Triangle& t = mesh.triangle(TriangleMesh::face_of(corner));
@@ -80,17 +88,22 @@ absl::StatusOr<LocalSurface> CopyNeighbourhood(const TriangleMesh& mesh,
 
 // True distance over fill distance for the pairs across one calibration disk centred at
 // `centre`; empty when the disk does not fit (touches a boundary, leaves a non-manifold cut).
-std::vector<double> MeasureDisk(const TriangleMesh& surface, const FastMarchingSolver& solver,
-                                VertexId centre, double radius) {
+// The only error is Cancelled.
+absl::StatusOr<std::vector<double>> MeasureDisk(const TriangleMesh& surface,
+                                                const FastMarchingSolver& solver, VertexId centre,
+                                                double radius, const CancelCallback& cancel) {
+  const std::vector<double> does_not_fit;
   const SurfacePoint c = SurfacePoint::AtVertex(centre);
   FastMarchingOptions ball_options;
   ball_options.max_distance = radius;
+  ball_options.cancel = cancel;
   const absl::StatusOr<DistanceField> ball = solver.Compute({&c, 1}, ball_options);
-  if (!ball.ok()) return {};
+  if (absl::IsCancelled(ball.status())) return ball.status();
+  if (!ball.ok()) return does_not_fit;
   std::vector<std::uint8_t> inside(surface.num_vertices(), 0);
   for (VertexId v = 0; v < surface.num_vertices(); ++v) {
     if (!std::isfinite(ball->distance[v])) continue;
-    if (surface.is_boundary_vertex(v)) return {};
+    if (surface.is_boundary_vertex(v)) return does_not_fit;
     inside[v] = 1;
   }
   std::vector<Vec3> positions(surface.positions().begin(), surface.positions().end());
@@ -100,34 +113,41 @@ std::vector<double> MeasureDisk(const TriangleMesh& surface, const FastMarchingS
   }
   const absl::StatusOr<TriangleMesh> cut =
       TriangleMesh::Create(std::move(positions), std::move(kept));
-  if (!cut.ok()) return {};
+  if (!cut.ok()) return does_not_fit;
+  if (cancel && cancel()) return Cancelled();  // copying the surface took a while
   // The disk's rim: the one loop of the cut made of vertices that were interior before.
   const MeshAnalysis analysis = AnalyzeMesh(*cut);
   const BoundaryLoop* disk_rim = nullptr;
   for (const BoundaryLoop& loop : analysis.boundary_loops) {
     if (std::none_of(loop.vertices.begin(), loop.vertices.end(),
                      [&](VertexId v) { return surface.is_boundary_vertex(v); })) {
-      if (disk_rim != nullptr) return {};
+      if (disk_rim != nullptr) return does_not_fit;
       disk_rim = &loop;
     }
   }
-  if (disk_rim == nullptr) return {};
+  if (disk_rim == nullptr) return does_not_fit;
   const std::vector<VertexId>& rim = disk_rim->vertices;
   const std::size_t n = rim.size();
   std::vector<std::size_t> marched;
   for (std::size_t i = 0; i < n; i += std::max<std::size_t>(1, n / kMarchedRimVertices)) {
     marched.push_back(i);
   }
-  const absl::StatusOr<std::vector<double>> fill = FillDistancesFrom(*cut, *disk_rim, marched);
-  if (!fill.ok()) return {};
+  HoleFillOptions fill_options;
+  fill_options.cancel = cancel;
+  const absl::StatusOr<std::vector<double>> fill =
+      FillDistancesFrom(*cut, *disk_rim, marched, fill_options);
+  if (absl::IsCancelled(fill.status())) return fill.status();
+  if (!fill.ok()) return does_not_fit;
   std::vector<double> ratios;
+  FastMarchingOptions truth_options;
+  truth_options.max_distance = kTruthReach * radius;
+  truth_options.cancel = cancel;
   for (std::size_t k = 0; k < marched.size(); ++k) {
     const std::size_t i = marched[k];
     const SurfacePoint p = SurfacePoint::AtVertex(rim[i]);
-    FastMarchingOptions options;
-    options.max_distance = 4 * radius;
-    const absl::StatusOr<DistanceField> truth = solver.Compute({&p, 1}, options);
-    if (!truth.ok()) return {};
+    const absl::StatusOr<DistanceField> truth = solver.Compute({&p, 1}, truth_options);
+    if (absl::IsCancelled(truth.status())) return truth.status();
+    if (!truth.ok()) return does_not_fit;
     for (std::size_t j = 0; j < n; ++j) {
       const double across = (*fill)[k * n + j];
       const double true_distance = truth->distance[rim[j]];
@@ -140,8 +160,8 @@ std::vector<double> MeasureDisk(const TriangleMesh& surface, const FastMarchingS
 
 }  // namespace
 
-FillStretch MeasureFillStretch(const TriangleMesh& mesh, const BoundaryLoop& loop,
-                               const FillStretchOptions& options) {
+absl::StatusOr<FillStretch> MeasureFillStretch(const TriangleMesh& mesh, const BoundaryLoop& loop,
+                                               const FillStretchOptions& options) {
   FillStretch stretch;
   double perimeter = 0;
   const std::size_t n = loop.vertices.size();
@@ -152,7 +172,8 @@ FillStretch MeasureFillStretch(const TriangleMesh& mesh, const BoundaryLoop& loo
   const double radius = perimeter / (2 * std::numbers::pi);
   if (n < 3 || !(radius > 0)) return stretch;
   const absl::StatusOr<LocalSurface> local =
-      CopyNeighbourhood(mesh, loop.vertices, kRegionReach * radius);
+      CopyNeighbourhood(mesh, loop.vertices, kRegionReach * radius, options.cancel);
+  if (absl::IsCancelled(local.status())) return local.status();
   if (!local.ok()) return stretch;
   const TriangleMesh& surface = local->mesh;
   const FastMarchingSolver solver(surface);
@@ -160,7 +181,9 @@ FillStretch MeasureFillStretch(const TriangleMesh& mesh, const BoundaryLoop& loo
   for (VertexId v : local->rim) rim_points.push_back(SurfacePoint::AtVertex(v));
   FastMarchingOptions reach;
   reach.max_distance = (kSiteDistance + kSiteBand) * radius;
+  reach.cancel = options.cancel;
   const absl::StatusOr<DistanceField> from_rim = solver.Compute(rim_points, reach);
+  if (absl::IsCancelled(from_rim.status())) return from_rim.status();
   if (!from_rim.ok()) return stretch;
 
   // Candidate centres in the band around kSiteDistance radii, best placed first.
@@ -182,10 +205,12 @@ FillStretch MeasureFillStretch(const TriangleMesh& mesh, const BoundaryLoop& loo
       continue;
     }
     ++attempts;
-    const std::vector<double> disk = MeasureDisk(surface, solver, v, radius);
-    if (!disk.empty()) {
+    const absl::StatusOr<std::vector<double>> disk =
+        MeasureDisk(surface, solver, v, radius, options.cancel);
+    if (!disk.ok()) return disk.status();
+    if (!disk->empty()) {
       centres.push_back(p);
-      ratios.insert(ratios.end(), disk.begin(), disk.end());
+      ratios.insert(ratios.end(), disk->begin(), disk->end());
       ++stretch.sites;
     }
   }

@@ -11,7 +11,9 @@
 
 #include <cstddef>
 
+#include "absl/status/statusor.h"
 #include "core/boundary_analysis.h"
+#include "core/cancellation.h"
 #include "core/triangle_mesh.h"
 
 namespace geodesic {
@@ -28,6 +30,8 @@ struct FillStretchOptions {
   double confidence = 0.5;
   // The factor never shortens the fill and never lengthens it by more than this.
   double max_factor = 1.5;
+  // Polled between the calibration's steps and inside its marches and fills.
+  CancelCallback cancel;
 };
 
 struct FillStretch {
@@ -39,8 +43,9 @@ struct FillStretch {
 
 // Disks are centred 1.5 hole radii (perimeter / 2 pi) from the rim, have the hole's radius, and
 // must not touch any boundary; they are cut from a local copy of the surface within 3.5 radii of
-// the rim, so the cost scales with the hole, not with the mesh.
-FillStretch MeasureFillStretch(const TriangleMesh& mesh, const BoundaryLoop& loop,
-                               const FillStretchOptions& options = {});
+// the rim, so the cost scales with the hole, not with the mesh. A surface with no room for a disk
+// gives the factor 1; the only error is Cancelled, when options.cancel fired.
+absl::StatusOr<FillStretch> MeasureFillStretch(const TriangleMesh& mesh, const BoundaryLoop& loop,
+                                               const FillStretchOptions& options = {});
 
 }  // namespace geodesic

@@ -20,6 +20,8 @@ constexpr std::size_t kMinRingVertices = 6;
 // raised in these steps until the plan fits (or this cap is reached).
 constexpr double kRingGrowthStep = 1.01;
 constexpr double kMaxRingGrowth = 2.0;
+// Fairing iterations between two polls of the cancel callback.
+constexpr std::size_t kCancelPollIterations = 16;
 
 // One ring of the patch: its first vertex index and its vertices' angles around the disk,
 // increasing, within [angles.front(), angles.front() + 2 pi).
@@ -67,16 +69,17 @@ void ZipRings(const Ring& outer, const Ring& inner, std::vector<Triangle>& trian
 }
 
 // Minimises |A u - b|^2 by conjugate gradients on the normal equations (CGLS), starting from u.
-// A is given by its rows (column index, weight).
+// A is given by its rows (column index, weight). Returns the iterations taken, or Cancelled.
 struct SparseRows {
   std::vector<std::size_t> offsets{0};
   std::vector<std::size_t> columns;
   std::vector<double> weights;
 };
 
-std::size_t SolveLeastSquares(const SparseRows& a, const std::vector<double>& b,
-                              std::vector<double>& u, double tolerance,
-                              std::size_t max_iterations) {
+absl::StatusOr<std::size_t> SolveLeastSquares(const SparseRows& a, const std::vector<double>& b,
+                                              std::vector<double>& u, double tolerance,
+                                              std::size_t max_iterations,
+                                              const CancelCallback& cancel) {
   const std::size_t rows = a.offsets.size() - 1, cols = u.size();
   auto multiply = [&](const std::vector<double>& x, std::vector<double>& y) {
     for (std::size_t r = 0; r < rows; ++r) {
@@ -107,6 +110,10 @@ std::size_t SolveLeastSquares(const SparseRows& a, const std::vector<double>& b,
   const double stop = tolerance * tolerance * gamma;
   std::size_t iteration = 0;
   while (iteration < max_iterations && gamma > stop && gamma > 0) {
+    // An iteration costs two passes over the rows: about 0.1 ms at the vertex budget.
+    if (iteration % kCancelPollIterations == 0 && cancel && cancel()) {
+      return absl::CancelledError("hole fill cancelled");
+    }
     ++iteration;
     multiply(direction, image);
     const double image_norm = dot(image, image);
@@ -286,8 +293,10 @@ absl::StatusOr<HoleFill> FillHole(const TriangleMesh& mesh, const BoundaryLoop& 
   for (int axis = 0; axis < 3; ++axis) {
     for (std::size_t r = 0; r < patch_size; ++r) rhs[r] = -Component(constant[r], axis);
     for (std::size_t i = 0; i < unknowns; ++i) u[i] = Component(fill.positions[n + i], axis);
-    fill.fairing_iterations +=
-        SolveLeastSquares(rows, rhs, u, options.fairing_tolerance, options.max_fairing_iterations);
+    absl::StatusOr<std::size_t> iterations = SolveLeastSquares(
+        rows, rhs, u, options.fairing_tolerance, options.max_fairing_iterations, options.cancel);
+    if (!iterations.ok()) return iterations.status();
+    fill.fairing_iterations += *iterations;
     for (std::size_t i = 0; i < unknowns; ++i) SetComponent(fill.positions[n + i], axis, u[i]);
   }
   return fill;
@@ -308,10 +317,13 @@ absl::StatusOr<std::vector<double>> FillDistancesFrom(const TriangleMesh& mesh,
   const std::size_t n = loop.vertices.size();
   std::vector<double> rows(from.size() * n);
   const FastMarchingSolver solver(*patch);
+  FastMarchingOptions march;
+  march.cancel = options.cancel;
   for (std::size_t k = 0; k < from.size(); ++k) {
     if (from[k] >= n) return absl::InvalidArgumentError("loop position out of range");
+    if (options.cancel && options.cancel()) return absl::CancelledError("hole fill cancelled");
     const SurfacePoint source = SurfacePoint::AtVertex(static_cast<VertexId>(from[k]));
-    absl::StatusOr<DistanceField> field = solver.Compute({&source, 1});
+    absl::StatusOr<DistanceField> field = solver.Compute({&source, 1}, march);
     if (!field.ok()) return field.status();
     std::copy(field->distance.begin(), field->distance.begin() + n, rows.begin() + k * n);
   }

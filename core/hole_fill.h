@@ -17,6 +17,7 @@
 
 #include "absl/status/statusor.h"
 #include "core/boundary_analysis.h"
+#include "core/cancellation.h"
 #include "core/triangle_mesh.h"
 
 namespace geodesic {
@@ -33,6 +34,9 @@ struct HoleFillOptions {
   // took a quarter more preparation time.
   double fairing_tolerance = 1e-4;
   std::size_t max_fairing_iterations = 1000;
+  // Polled between fairing iterations and between the fill's marches; the fill then returns
+  // Cancelled.
+  CancelCallback cancel;
 };
 
 struct HoleFill {
@@ -43,7 +47,8 @@ struct HoleFill {
   std::size_t fairing_iterations = 0;  // conjugate-gradient iterations the fairing took
 };
 
-// InvalidArgument for a loop of fewer than 3 vertices or with zero perimeter.
+// InvalidArgument for a loop of fewer than 3 vertices or with zero perimeter; Cancelled when
+// options.cancel fired.
 absl::StatusOr<HoleFill> FillHole(const TriangleMesh& mesh, const BoundaryLoop& loop,
                                   const HoleFillOptions& options = {});
 
@@ -57,7 +62,8 @@ inline bool AcrossTheLoop(std::size_t i, std::size_t j, std::size_t n) {
 
 // The distances between the loop's vertices across its faired fill, row-major n x n: fast
 // marching on the fill from every rim vertex, symmetrised by taking the shorter of the two
-// directions. InvalidArgument when the fill fails or is degenerate.
+// directions. InvalidArgument when the fill fails or is degenerate, Cancelled when options.cancel
+// fired.
 absl::StatusOr<std::vector<double>> FillCrossingDistances(const TriangleMesh& mesh,
                                                           const BoundaryLoop& loop,
                                                           const HoleFillOptions& options = {});

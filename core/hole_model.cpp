@@ -1,6 +1,7 @@
 #include "core/hole_model.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -21,6 +22,8 @@ constexpr double kMinTotalTurning = 0.5 * kPi;
 constexpr std::size_t kMaxCrossedLoopVertices = 4096;
 // Loops up to this size keep a table of the default model's crossing distances (n^2 doubles).
 constexpr std::size_t kMaxTabulatedLoopVertices = 1024;
+// A caller waiting for another's table build checks its own cancellation this often.
+constexpr int kCancelWaitMs = 5;
 // Below this |total curvature| the intrinsic patch is flat.
 constexpr double kFlatCurvature = 1e-6;
 
@@ -106,19 +109,45 @@ HoleModel::HoleModel(const TriangleMesh& mesh, const BoundaryLoop& loop)
   tabulated_ = n <= kMaxTabulatedLoopVertices;
 }
 
-void HoleModel::FillTable(PatchModel model) const {
-  if (tabulated_ && (model == PatchModel::kConservative || model == PatchModel::kFairedFill)) {
-    FilledTable(model);
-  }
+HoleModel::Table* HoleModel::TableOf(PatchModel model) const {
+  if (!tabulated_) return nullptr;
+  if (model == PatchModel::kConservative) return &conservative_table_;
+  if (model == PatchModel::kFairedFill) return &faired_fill_table_;
+  return nullptr;
 }
 
-const HoleModel::Table& HoleModel::FilledTable(PatchModel model) const {
-  Table& table = model == PatchModel::kFairedFill ? faired_fill_table_ : conservative_table_;
-  std::call_once(table.filled, [&] {
-    table.values = model == PatchModel::kFairedFill ? FairedFillTable() : ConservativeTable();
-    table.ready.store(true, std::memory_order_release);
-  });
-  return table;
+bool HoleModel::HasTable(PatchModel model) const {
+  const Table* table = TableOf(model);
+  return table != nullptr && table->ready.load(std::memory_order_acquire);
+}
+
+const double* HoleModel::TableRow(std::size_t i, PatchModel model) const {
+  return HasTable(model) ? TableOf(model)->values.data() + i * vertices_.size() : nullptr;
+}
+
+absl::Status HoleModel::BuildTable(PatchModel model, const CancelCallback& cancel) const {
+  Table* table = TableOf(model);
+  if (table == nullptr || table->ready.load(std::memory_order_acquire)) return absl::OkStatus();
+  std::unique_lock lock(table->mutex);
+  while (table->building) {
+    // Another query builds it. Waiting is cancellable too: that build may take a while.
+    if (cancel && cancel()) return absl::CancelledError("distance computation cancelled");
+    table->build_ended.wait_for(lock, std::chrono::milliseconds(kCancelWaitMs));
+  }
+  if (table->ready.load(std::memory_order_relaxed)) return absl::OkStatus();
+  table->building = true;
+  lock.unlock();
+  absl::StatusOr<std::vector<double>> values =
+      model == PatchModel::kFairedFill ? FairedFillTable(cancel) : ConservativeTable();
+  lock.lock();
+  table->building = false;
+  if (values.ok()) {
+    table->values = *std::move(values);
+    table->ready.store(true, std::memory_order_release);
+  }
+  lock.unlock();
+  table->build_ended.notify_all();
+  return values.status();
 }
 
 std::size_t HoleModel::TableCount() const {
@@ -136,17 +165,23 @@ std::vector<double> HoleModel::ConservativeTable() const {
   return table;
 }
 
-std::vector<double> HoleModel::FairedFillTable() const {
+absl::StatusOr<std::vector<double>> HoleModel::FairedFillTable(const CancelCallback& cancel) const {
   const BoundaryLoop loop{vertices_, perimeter_};
-  absl::StatusOr<std::vector<double>> table = FillCrossingDistances(*mesh_, loop);
+  HoleFillOptions fill_options;
+  fill_options.cancel = cancel;
+  absl::StatusOr<std::vector<double>> table = FillCrossingDistances(*mesh_, loop, fill_options);
+  if (absl::IsCancelled(table.status())) return table.status();
   // A fill that fails (a degenerate triangle) measures nothing reliable.
   if (!table.ok()) return ConservativeTable();
   // The fill is smoother than the surface it stands in for; lengthen it by the shortfall
   // measured on the visible surface beside the hole.
-  const FillStretch stretch = MeasureFillStretch(*mesh_, loop);
-  fill_stretch_.store(stretch.factor, std::memory_order_relaxed);
-  for (double& d : *table) d *= stretch.factor;
-  return *std::move(table);
+  FillStretchOptions stretch_options;
+  stretch_options.cancel = cancel;
+  const absl::StatusOr<FillStretch> stretch = MeasureFillStretch(*mesh_, loop, stretch_options);
+  if (!stretch.ok()) return stretch.status();
+  fill_stretch_.store(stretch->factor, std::memory_order_relaxed);
+  for (double& d : *table) d *= stretch->factor;
+  return table;
 }
 
 std::size_t HoleModel::PositionOf(VertexId v) const {
@@ -168,7 +203,8 @@ double HoleModel::PatchDistance(std::size_t i, std::size_t j, PatchModel model) 
     case PatchModel::kConservative:
     case PatchModel::kFairedFill:
       if (!tabulated_) return ConservativeDistance(i, j);
-      return FilledTable(model).values[i * vertices_.size() + j];
+      if (!HasTable(model)) (void)BuildTable(model);  // cannot fail without a cancel callback
+      return TableOf(model)->values[i * vertices_.size() + j];
   }
   return std::numeric_limits<double>::infinity();
 }

@@ -6,11 +6,15 @@
 #pragma once
 
 #include <atomic>
+#include <condition_variable>
 #include <cstddef>
 #include <mutex>
 #include <vector>
 
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
 #include "core/boundary_analysis.h"
+#include "core/cancellation.h"
 #include "core/triangle_mesh.h"
 
 namespace geodesic {
@@ -59,20 +63,28 @@ class HoleModel {
   // Estimated distance across the missing patch between loop positions i and j. The
   // conservative and faired-fill models are tabulated for loops of up to 1024 vertices (8 MiB
   // each), so a query pays a lookup where it would evaluate several inverse trigonometric
-  // functions or march the fill. A table is filled by FillTable or else by the first query that
+  // functions or march the fill. A table is built by BuildTable or else by the first call that
   // needs it (thread-safe either way).
   double PatchDistance(std::size_t i, std::size_t j, PatchModel model) const;
-  // Fills the table of `model` now (once; later calls return at once). No-op for the models
-  // that are not tabulated and for loops over the table limit.
-  void FillTable(PatchModel model) const;
+  // Builds the table of `model` unless it is built already; a no-op for the models that are not
+  // tabulated and for loops over the table limit. Concurrent callers wait for one build. The
+  // faired fill's table takes a few to a few hundred milliseconds (hole size), so it is built on
+  // first need, not with the mesh. Cancelled when `cancel` fires first, while building or
+  // waiting for another caller's build; the table is then left for the next caller to build.
+  absl::Status BuildTable(PatchModel model, const CancelCallback& cancel = {}) const;
+  // True once the table of `model` is built (false for the models that are not tabulated).
+  bool HasTable(PatchModel model) const;
+  // Row i of the built table of `model` (PatchDistance(i, j, model) at [j]); nullptr while
+  // HasTable(model) is false.
+  const double* TableRow(std::size_t i, PatchModel model) const;
   // The factor the faired fill's distances were lengthened by (fill_calibration.h); 1 until
-  // that model's table is filled.
+  // that model's table is built.
   double fill_stretch() const { return fill_stretch_.load(std::memory_order_relaxed); }
   // The loop position of a vertex of this loop.
   std::size_t PositionOf(VertexId v) const;
 
-  // Includes one table at its full size, filled or not yet (the one the solver fills when the
-  // mesh is prepared), and a second one once it is filled.
+  // Includes one table at its full size, built or not yet (the one the default options' queries
+  // build), and a second one once it is built.
   std::size_t memory_bytes() const;
 
  private:
@@ -81,9 +93,9 @@ class HoleModel {
   double TangentHingeDistance(std::size_t i, std::size_t j) const;
   double ConservativeDistance(std::size_t i, std::size_t j) const;
   // Row-major n x n tables: ConservativeDistance, and the crossing distances on the faired fill
-  // (the conservative ones if the fill fails).
+  // (the conservative ones if the fill fails; Cancelled only when `cancel` fired).
   std::vector<double> ConservativeTable() const;
-  std::vector<double> FairedFillTable() const;
+  absl::StatusOr<std::vector<double>> FairedFillTable(const CancelCallback& cancel) const;
 
   std::vector<VertexId> vertices_;
   double perimeter_ = 0;                     // the loop's, as given
@@ -91,17 +103,19 @@ class HoleModel {
   std::vector<Vec3> positions_, normals_;    // embedding at the loop (extrinsic model)
   double total_curvature_ = 0;
   double cap_radius_ = 0;  // radius of curvature of the cap; 0 for a flat patch
-  // A model's distance (i, j) at [i * n + j]; filled once, on first use, for loops short enough
-  // to tabulate (tabulated_).
+  // A model's distance (i, j) at [i * n + j], built once, on first need, for loops short enough
+  // to tabulate (tabulated_). `values` is written once, before `ready` is set, and never again.
   struct Table {
-    std::once_flag filled;
+    std::mutex mutex;
+    std::condition_variable build_ended;
+    bool building = false;  // guarded by mutex
+    std::atomic<bool> ready{false};
     std::vector<double> values;
-    std::atomic<bool> ready{false};  // for memory_bytes, which must not wait for a fill
   };
-  const Table& FilledTable(PatchModel model) const;
-  std::size_t TableCount() const;  // tables counted by memory_bytes (1 or 2)
+  Table* TableOf(PatchModel model) const;  // nullptr when `model` is not tabulated here
+  std::size_t TableCount() const;          // tables counted by memory_bytes (1 or 2)
 
-  const TriangleMesh* mesh_;  // for the faired fill, built when its table is first needed
+  const TriangleMesh* mesh_;  // for the faired fill, made when its table is first needed
   bool tabulated_ = false;
   mutable Table conservative_table_, faired_fill_table_;
   mutable std::atomic<double> fill_stretch_{1.0};

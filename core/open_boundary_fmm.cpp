@@ -20,15 +20,22 @@ constexpr std::size_t kMaxPopsPerShadowVertex = 16;
 
 OpenBoundarySolver::OpenBoundarySolver(const FastMarchingSolver& fmm, const MeshAnalysis& analysis)
     : fmm_(fmm), analysis_(analysis) {
-  // Loops the default options cross get their crossing table now, while the mesh is prepared,
-  // rather than in the first query; the others only if a query crosses them.
-  const OpenBoundaryOptions defaults;
-  for (const BoundaryLoop& loop : analysis.boundary_loops) {
-    const HoleModel& hole = holes_.emplace_back(fmm.mesh(), loop);
-    if (hole.usable() && std::abs(hole.total_curvature()) <= defaults.max_patch_curvature) {
-      hole.FillTable(defaults.patch_model);
-    }
+  // The models' crossing tables are built by the first query that crosses each hole: a mesh
+  // queried with plain FMM only, or whose holes no shadow reaches, never pays for them.
+  for (const BoundaryLoop& loop : analysis.boundary_loops) holes_.emplace_back(fmm.mesh(), loop);
+}
+
+bool OpenBoundarySolver::Crosses(const HoleModel& hole, const OpenBoundaryOptions& options) {
+  return options.patch_model != PatchModel::kNone && hole.usable() &&
+         std::abs(hole.total_curvature()) <= options.max_patch_curvature;
+}
+
+absl::Status OpenBoundarySolver::BuildHoleTables(const OpenBoundaryOptions& options) const {
+  for (const HoleModel& hole : holes_) {
+    if (!Crosses(hole, options)) continue;
+    if (absl::Status s = hole.BuildTable(options.patch_model, options.cancel); !s.ok()) return s;
   }
+  return absl::OkStatus();
 }
 
 std::size_t OpenBoundarySolver::memory_bytes() const {
@@ -82,6 +89,21 @@ absl::StatusOr<OpenBoundaryField> OpenBoundarySolver::Compute(
   }
   if (result.shadow_count == 0) return result;
 
+  // The holes whose rim the shadow reaches are the ones this query crosses (crossing offers
+  // only to shadow vertices); their tables are built first, if this is the first query to need
+  // them.
+  std::vector<std::uint8_t> crossed(holes_.size(), 0);
+  for (std::size_t loop = 0; loop < holes_.size(); ++loop) {
+    const HoleModel& hole = holes_[loop];
+    const std::vector<VertexId>& rim = hole.vertices();
+    if (!Crosses(hole, options) ||
+        std::none_of(rim.begin(), rim.end(), [&](VertexId v) { return shadow[v] != 0; })) {
+      continue;
+    }
+    if (absl::Status s = hole.BuildTable(options.patch_model, options.cancel); !s.ok()) return s;
+    crossed[loop] = 1;
+  }
+
   // Straight-line distance to the nearest source, per shadow vertex: no surface path is shorter.
   std::vector<double> chord(nv, 0.0);
   if (sources.size() <= kMaxSourcesForChordGuard) {
@@ -128,15 +150,18 @@ absl::StatusOr<OpenBoundaryField> OpenBoundarySolver::Compute(
   };
   // Adaptation 2 across the missing patch: a known rim vertex predicts the rest of its rim.
   auto bridge = [&](VertexId v) {
-    if (options.patch_model == PatchModel::kNone) return;
     const int loop = analysis_.boundary_loop_of_vertex[v];
-    if (loop < 0) return;
+    if (loop < 0 || !crossed[loop]) return;
     const HoleModel& hole = holes_[loop];
-    if (!hole.usable()) return;
-    if (std::abs(hole.total_curvature()) > options.max_patch_curvature) return;
     const std::vector<VertexId>& rim = hole.vertices();
     const std::size_t i = hole.PositionOf(v);
     const double dv = front.distance(v);
+    if (const double* row = hole.TableRow(i, options.patch_model)) {
+      for (std::size_t j = 0; j < rim.size(); ++j) {
+        if (j != i) guarded_offer(rim[j], dv + row[j]);
+      }
+      return;
+    }
     for (std::size_t j = 0; j < rim.size(); ++j) {
       if (j != i) guarded_offer(rim[j], dv + hole.PatchDistance(i, j, options.patch_model));
     }

@@ -72,14 +72,23 @@ class OpenBoundarySolver {
   absl::StatusOr<OpenBoundaryField> Compute(std::span<const SurfacePoint> sources,
                                             const OpenBoundaryOptions& options = {}) const;
 
+  // Builds now the crossing tables of every hole that queries with `options` may cross, which
+  // Compute otherwise builds on first need (for the holes its shadow reaches). For a server that
+  // prefers paying at upload, and for benchmarks that time the correction pass alone.
+  // Cancelled when options.cancel fired.
+  absl::Status BuildHoleTables(const OpenBoundaryOptions& options = {}) const;
+
   std::size_t memory_bytes() const;
 
   const std::deque<HoleModel>& hole_models() const { return holes_; }
 
  private:
+  // True when queries with `options` carry distance across `hole`.
+  static bool Crosses(const HoleModel& hole, const OpenBoundaryOptions& options);
+
   const FastMarchingSolver& fmm_;
   const MeshAnalysis& analysis_;
-  std::deque<HoleModel> holes_;  // not movable (each fills its table once, on first use)
+  std::deque<HoleModel> holes_;  // not movable (each builds its tables once, on first need)
 };
 
 }  // namespace geodesic

@@ -90,5 +90,42 @@ TEST(ConcurrencyTest, EightConcurrentQueriesOnOneMeshEqualTheSerialResults) {
   }
 }
 
+TEST(ConcurrencyTest, ConcurrentFirstQueriesShareOneTableBuild) {
+  // Every thread's first query needs the crossing tables, which none has built yet: they wait
+  // for one build and all see the same tables.
+  absl::StatusOr<TriangleMesh> bunny = LoadMesh(GEODESIC_DATA_DIR "/bunny.obj");
+  ASSERT_TRUE(bunny.ok()) << bunny.status();
+  HolePunchOptions punch;
+  punch.num_holes = 3;
+  punch.seed = 4;
+  absl::StatusOr<PunchedMesh> holed = PunchHoles(*bunny, punch);
+  ASSERT_TRUE(holed.ok()) << holed.status();
+  const std::shared_ptr<const PreparedMesh> serial_mesh = PreparedMesh::Create(holed->mesh);
+  const std::shared_ptr<const PreparedMesh> mesh = PreparedMesh::Create(holed->mesh);
+  const SurfacePoint source = SurfacePoint::AtVertex(1777);
+  DistanceQuery query;
+  query.sources = {&source, 1};
+  const absl::StatusOr<DistanceResult> expected = serial_mesh->Compute(query);
+  ASSERT_TRUE(expected.ok()) << expected.status();
+  ASSERT_GT(expected->corrected_count, 0u);
+
+  constexpr int kThreads = 8;
+  std::vector<absl::StatusOr<DistanceResult>> results(kThreads);
+  std::atomic<int> started{0};
+  std::vector<std::thread> threads;
+  for (int t = 0; t < kThreads; ++t) {
+    threads.emplace_back([&, t] {
+      ++started;
+      while (started.load() < kThreads) std::this_thread::yield();
+      results[t] = mesh->Compute(query);
+    });
+  }
+  for (std::thread& thread : threads) thread.join();
+  for (int t = 0; t < kThreads; ++t) {
+    ASSERT_TRUE(results[t].ok()) << results[t].status();
+    EXPECT_EQ(results[t]->distance, expected->distance) << "thread " << t;
+  }
+}
+
 }  // namespace
 }  // namespace geodesic

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <numbers>
 
 #include "core/boundary_analysis.h"
@@ -136,26 +137,70 @@ double Bumps(double x, double y) {
 
 TEST(FillCalibrationTest, ASmoothSurfaceNeedsNoStretch) {
   const analytic::SubMesh holed = GridWithRoundHole(120, 0.1);
-  const FillStretch stretch = MeasureFillStretch(holed.mesh, HoleLoop(holed.mesh));
-  EXPECT_EQ(stretch.sites, 3);
-  EXPECT_GE(stretch.factor, 1.0);
-  EXPECT_LT(stretch.factor, 1.01);  // measured 1 (the clamp: the fill is a little long)
+  const absl::StatusOr<FillStretch> stretch = MeasureFillStretch(holed.mesh, HoleLoop(holed.mesh));
+  ASSERT_TRUE(stretch.ok()) << stretch.status();
+  EXPECT_EQ(stretch->sites, 3);
+  EXPECT_GE(stretch->factor, 1.0);
+  EXPECT_LT(stretch->factor, 1.01);  // measured 1 (the clamp: the fill is a little long)
 }
 
 TEST(FillCalibrationTest, ADetailedSurfaceStretchesTheFill) {
   const analytic::SubMesh holed = GridWithRoundHole(160, 0.1, Bumps);
   const BoundaryLoop loop = HoleLoop(holed.mesh);
-  const FillStretch stretch = MeasureFillStretch(holed.mesh, loop);
-  EXPECT_EQ(stretch.sites, 3);
-  EXPECT_GT(stretch.factor, 1.04);  // measured 1.067
+  const absl::StatusOr<FillStretch> stretch = MeasureFillStretch(holed.mesh, loop);
+  ASSERT_TRUE(stretch.ok()) << stretch.status();
+  EXPECT_EQ(stretch->sites, 3);
+  EXPECT_GT(stretch->factor, 1.04);  // measured 1.067
 }
 
 TEST(FillCalibrationTest, NoRoomBesideTheHoleLeavesTheFillAsItIs) {
   // The hole takes most of the grid: no calibration disk fits between it and the border.
   const analytic::SubMesh holed = GridWithRoundHole(40, 0.4);
-  const FillStretch stretch = MeasureFillStretch(holed.mesh, HoleLoop(holed.mesh));
-  EXPECT_EQ(stretch.sites, 0);
-  EXPECT_EQ(stretch.factor, 1.0);
+  const absl::StatusOr<FillStretch> stretch = MeasureFillStretch(holed.mesh, HoleLoop(holed.mesh));
+  ASSERT_TRUE(stretch.ok()) << stretch.status();
+  EXPECT_EQ(stretch->sites, 0);
+  EXPECT_EQ(stretch->factor, 1.0);
+}
+
+// Counts the polls of a computation that is not cancelled, when `after` is 0; otherwise fires on
+// the `after`-th poll.
+CancelCallback CountingCancel(int after, std::shared_ptr<int> polls) {
+  return [polls, after] { return ++*polls >= after && after > 0; };
+}
+
+// Runs `compute` once to count its polls, then cancels it at the first, a middle and the last
+// one: stopped anywhere, it reports Cancelled rather than a result of what it had done so far.
+template <typename Compute>
+void ExpectCancelledAtEveryStage(const Compute& compute) {
+  auto counted = std::make_shared<int>(0);
+  ASSERT_TRUE(compute(CountingCancel(0, counted)).ok());
+  const int total = *counted;
+  ASSERT_GE(total, 3);
+  for (int after : {1, total / 2, total}) {
+    EXPECT_EQ(compute(CountingCancel(after, std::make_shared<int>(0))).status().code(),
+              absl::StatusCode::kCancelled)
+        << "cancelled at poll " << after << " of " << total;
+  }
+}
+
+TEST(HoleFillTest, ACancelledFillReportsCancelled) {
+  const analytic::SubMesh holed = GridWithRoundHole(120, 0.1);
+  const BoundaryLoop loop = HoleLoop(holed.mesh);
+  ExpectCancelledAtEveryStage([&](CancelCallback cancel) {
+    HoleFillOptions options;
+    options.cancel = std::move(cancel);
+    return FillCrossingDistances(holed.mesh, loop, options);
+  });
+}
+
+TEST(FillCalibrationTest, ACancelledCalibrationReportsCancelled) {
+  const analytic::SubMesh holed = GridWithRoundHole(120, 0.1);
+  const BoundaryLoop loop = HoleLoop(holed.mesh);
+  ExpectCancelledAtEveryStage([&](CancelCallback cancel) {
+    FillStretchOptions options;
+    options.cancel = std::move(cancel);
+    return MeasureFillStretch(holed.mesh, loop, options);
+  });
 }
 
 }  // namespace

@@ -4,8 +4,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <deque>
+#include <memory>
 #include <numbers>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/error_metrics.h"
@@ -287,6 +290,91 @@ TEST(OpenBoundaryTest, ReusedReferenceGivesTheSameField) {
     ASSERT_TRUE(reused.ok() && fresh.ok());
     EXPECT_EQ(reused->distance, fresh->distance);
     EXPECT_EQ(reused->shadow, fresh->shadow);
+  }
+}
+
+// Two round holes in a grid: one between the source and the far side, one in a corner the
+// source's wave reaches directly (its rim casts no shadow of its own).
+SubMesh GridWithTwoHoles() {
+  const TriangleMesh grid = analytic::MakeGrid(50, 50, 1.0);
+  absl::StatusOr<SubMesh> holed = RemoveFacesWhere(grid, [](const Vec3& c) {
+    return std::hypot(c.x - 0.5, c.y - 0.5) < 0.15 || std::hypot(c.x - 0.12, c.y - 0.88) < 0.05;
+  });
+  EXPECT_TRUE(holed.ok()) << holed.status();
+  return *std::move(holed);
+}
+
+TEST(OpenBoundaryTest, CrossingTablesAreBuiltByTheFirstQueryThatCrossesTheHole) {
+  const SubMesh holed = GridWithTwoHoles();
+  auto prepared = PreparedMesh::Create(holed.mesh);
+  const std::deque<HoleModel>& holes = prepared->open_boundary().hole_models();
+  for (const HoleModel& hole : holes) EXPECT_FALSE(hole.HasTable(PatchModel::kFairedFill));
+
+  const SurfacePoint s = SurfacePoint::AtVertex(holed.new_vertex[analytic::GridVertex(50, 2, 2)]);
+  absl::StatusOr<DistanceField> fmm = prepared->fast_marching().Compute({&s, 1});
+  ASSERT_TRUE(fmm.ok());
+  for (const HoleModel& hole : holes) EXPECT_FALSE(hole.HasTable(PatchModel::kFairedFill));
+
+  absl::StatusOr<OpenBoundaryField> open = prepared->open_boundary().Compute({&s, 1}, *fmm);
+  ASSERT_TRUE(open.ok()) << open.status();
+  int built = 0;
+  for (const HoleModel& hole : holes) {
+    const std::vector<VertexId>& rim = hole.vertices();
+    const bool in_shadow =
+        std::any_of(rim.begin(), rim.end(), [&](VertexId v) { return open->shadow[v] != 0; });
+    const bool crossed = hole.usable() && std::abs(hole.total_curvature()) <= 1.5 && in_shadow;
+    EXPECT_EQ(hole.HasTable(PatchModel::kFairedFill), crossed);
+    built += crossed;
+  }
+  EXPECT_GE(built, 1);
+  EXPECT_LT(built, static_cast<int>(holes.size()));  // the outer border is never crossed
+
+  // A second mesh with every table built up front gives the same field.
+  auto eager = PreparedMesh::Create(holed.mesh);
+  ASSERT_TRUE(eager->open_boundary().BuildHoleTables().ok());
+  absl::StatusOr<OpenBoundaryField> again = eager->open_boundary().Compute({&s, 1}, *fmm);
+  ASSERT_TRUE(again.ok());
+  EXPECT_EQ(again->distance, open->distance);
+}
+
+TEST(OpenBoundaryTest, ACancelledTableBuildIsRedoneByTheNextQuery) {
+  const SubMesh holed = GridWithTwoHoles();
+  const SurfacePoint s = SurfacePoint::AtVertex(holed.new_vertex[analytic::GridVertex(50, 2, 2)]);
+  auto reference_mesh = PreparedMesh::Create(holed.mesh);
+  absl::StatusOr<DistanceField> fmm = reference_mesh->fast_marching().Compute({&s, 1});
+  ASSERT_TRUE(fmm.ok());
+  // The polls of the table builds: those of a first query minus those of a second one.
+  auto count_polls = [&] {
+    auto polls = std::make_shared<int>(0);
+    OpenBoundaryOptions counting;
+    counting.cancel = [polls] { return ++*polls < 0; };
+    absl::StatusOr<OpenBoundaryField> field =
+        reference_mesh->open_boundary().Compute({&s, 1}, *fmm, counting);
+    EXPECT_TRUE(field.ok());
+    return std::make_pair(*polls, field.ok() ? field->distance : std::vector<double>{});
+  };
+  const auto [first_polls, expected] = count_polls();
+  const int build = first_polls - count_polls().first;
+  ASSERT_GE(build, 3);
+
+  for (int after : {1, build / 2, build}) {
+    auto prepared = PreparedMesh::Create(holed.mesh);
+    OpenBoundaryOptions options;
+    auto count = std::make_shared<int>(0);
+    options.cancel = [count, after] { return ++*count >= after; };
+    EXPECT_EQ(prepared->open_boundary().Compute({&s, 1}, *fmm, options).status().code(),
+              absl::StatusCode::kCancelled)
+        << "cancelled at poll " << after << " of " << build;
+    // The hole being built when the query stopped has no table; a table built before is kept.
+    const std::deque<HoleModel>& holes = prepared->open_boundary().hole_models();
+    EXPECT_TRUE(std::any_of(holes.begin(), holes.end(), [](const HoleModel& hole) {
+      return hole.usable() && std::abs(hole.total_curvature()) <= 1.5 &&
+             !hole.HasTable(PatchModel::kFairedFill);
+    }));
+    absl::StatusOr<OpenBoundaryField> open = prepared->open_boundary().Compute({&s, 1}, *fmm);
+    ASSERT_TRUE(open.ok()) << open.status();
+    EXPECT_EQ(open->distance, expected) << "after a cancel at poll " << after;
+    EXPECT_GT(open->corrected_count, 0u);
   }
 }
 

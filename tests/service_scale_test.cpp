@@ -187,9 +187,16 @@ class ServiceStopTest : public ::testing::Test {
     ASSERT_TRUE(info.ok()) << info.status();
     request_.mesh_id = info->mesh_id();
     request_.method = DistanceMethod::kOpenBoundary;
+    // The first open-boundary query builds the holes' crossing tables (tested on its own below);
+    // the queries the tests stop come after it.
+    request_.sources = {SurfacePoint::AtVertex(0)};
+    absl::StatusOr<RemoteDistanceResult> first = client_->ComputeDistance(request_);
+    ASSERT_TRUE(first.ok()) << first.status();
+    std::printf("first open-boundary computation (crossing tables built): %.0f ms\n",
+                first->compute_ms);
     // How long a full computation takes here (the reference cache is keyed by sources, so
     // each query below uses its own source and marches from scratch).
-    request_.sources = {SurfacePoint::AtVertex(0)};
+    request_.sources = {SurfacePoint::AtVertex(1)};
     absl::StatusOr<RemoteDistanceResult> full = client_->ComputeDistance(request_);
     ASSERT_TRUE(full.ok()) << full.status();
     full_ms_ = full->compute_ms;
@@ -304,6 +311,51 @@ TEST_F(ServiceStopTest, AnExpiredDeadlineStopsTheQuery) {
   std::printf("worker free %.1f ms after the call started, deadline 30 ms (full run %.0f ms)\n",
               idle_ms, full_ms_);
   EXPECT_LT(idle_ms, 30 + 50);
+}
+
+// The first open-boundary query on a mesh builds its holes' crossing tables, which takes longer
+// than the march itself on large holes; cancelled while it does, the worker is free within 50 ms,
+// and the next query builds the tables afresh and gets the right field.
+TEST_F(ServiceStopTest, ACancelledFirstQueryStopsWhileBuildingTheCrossingTables) {
+  constexpr double kStopBoundMs = 50;
+  const TriangleMesh mesh = MakeHoledGrid(600);
+  absl::StatusOr<v1::MeshInfo> info = client_->UploadMesh(mesh);
+  ASSERT_TRUE(info.ok()) << info.status();
+  RemoteDistanceRequest request = request_;
+  request.mesh_id = info->mesh_id();
+  // The reference FMM comes first in the query; the tables are built right after it.
+  request.method = DistanceMethod::kFastMarching;
+  request.sources = {SurfacePoint::AtVertex(5)};
+  absl::StatusOr<RemoteDistanceResult> reference = client_->ComputeDistance(request);
+  ASSERT_TRUE(reference.ok()) << reference.status();
+  request.method = DistanceMethod::kOpenBoundary;
+  request.sources = {SurfacePoint::AtVertex(6)};  // not in the reference cache
+
+  client::CallCanceller canceller;
+  client::CallOptions call;
+  call.canceller = &canceller;
+  Clock::time_point cancelled_at;
+  std::thread cancel_later([&] {
+    while (server_->tasks_in_flight() == 0) std::this_thread::yield();
+    std::this_thread::sleep_for(std::chrono::milliseconds(static_cast<int>(reference->compute_ms) +
+                                                          150));  // into the table build
+    cancelled_at = Clock::now();
+    canceller.Cancel();
+  });
+  const absl::Status status = client_->ComputeDistance(request, call).status();
+  cancel_later.join();
+  EXPECT_EQ(status.code(), absl::StatusCode::kCancelled) << status;
+  const double stop_ms = MillisecondsUntilIdle(cancelled_at);
+  std::printf(
+      "cancel in the table build: worker free %.1f ms after the cancel (reference %.0f ms)\n",
+      stop_ms, reference->compute_ms);
+  EXPECT_LT(stop_ms, kStopBoundMs);
+
+  absl::StatusOr<RemoteDistanceResult> result = client_->ComputeDistance(request);
+  ASSERT_TRUE(result.ok()) << result.status();
+  std::printf("the next query, building the tables: %.0f ms\n", result->compute_ms);
+  std::shared_ptr<const PreparedMesh> local = PreparedMesh::Create(mesh);
+  EXPECT_TRUE(BitwiseEqual(result->distance, LocalCompute(*local, request).distance));
 }
 
 // A mesh deleted while a query on it runs: the query completes with the correct field, the mesh
