@@ -425,23 +425,25 @@ class Harness {
     row.vertices_holed = holed->mesh().num_vertices();
     row.boundary_loops = holed->analysis().boundary_loops.size();
 
-    const SurfacePoint s = SurfacePoint::AtVertex(source);
+    OpenBoundaryOptions open_options = o_.open;
+    open_options.lambda = o_.lambda;
+    // Built once per mesh (a first query would build them), so timed apart from the pass, and
+    // first, so that the two timed runs below find the caches in the same state.
     auto start = std::chrono::steady_clock::now();
+    if (absl::Status tables = holed->open_boundary().BuildHoleTables(open_options); !tables.ok()) {
+      row.error = "crossing tables: " + std::string(tables.message());
+      return;
+    }
+    row.tables_ms = Milliseconds(std::chrono::steady_clock::now() - start);
+
+    const SurfacePoint s = SurfacePoint::AtVertex(source);
+    start = std::chrono::steady_clock::now();
     absl::StatusOr<DistanceField> fmm = holed->fast_marching().Compute({&s, 1});
     row.fmm_ms = Milliseconds(std::chrono::steady_clock::now() - start);
     if (!fmm.ok()) {
       row.error = "fmm on the holed mesh: " + std::string(fmm.status().message());
       return;
     }
-    OpenBoundaryOptions open_options = o_.open;
-    open_options.lambda = o_.lambda;
-    // Built once per mesh (a first query would build them), so timed apart from the pass.
-    start = std::chrono::steady_clock::now();
-    if (absl::Status tables = holed->open_boundary().BuildHoleTables(open_options); !tables.ok()) {
-      row.error = "crossing tables: " + std::string(tables.message());
-      return;
-    }
-    row.tables_ms = Milliseconds(std::chrono::steady_clock::now() - start);
     start = std::chrono::steady_clock::now();
     absl::StatusOr<OpenBoundaryField> open =
         holed->open_boundary().Compute({&s, 1}, *fmm, open_options);

@@ -61,8 +61,8 @@ case "$mode" in
                    service_process_test service_store_test service_security_test)
     survey=("${service_tests[@]}")
     # -L: each discovered test carries its binary's name as a label (tests/CMakeLists.txt).
-    # -E: out of the gate, and only these: four tests that bound what TSan itself inflates, not
-    # orderings. ServiceStopTest (3) measures a cancelled query's stop within 50 ms and the
+    # -E: out of the gate, and only these: five tests that bound what TSan itself inflates, not
+    # orderings. ServiceStopTest (4) measures a cancelled query's stop within 50 ms and the
     # march's workspace through glibc's heap statistics (TSan's allocator replaces malloc, and
     # the instrumented march is 5-15x slower); ServiceProcessTest.ResidentMemory... bounds the
     # server's RSS, which TSan's shadow memory more than doubles. They still run in
