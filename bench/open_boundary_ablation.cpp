@@ -38,6 +38,11 @@ std::vector<Variant> DesignVariants() {
     return o;
   };
   const double kNoGate = 1e9;
+  auto strict = [&](double gate) {
+    OpenBoundaryOptions o = with(PatchModel::kFairedFill, gate);
+    o.cross_calibrated_curved_holes = false;
+    return o;
+  };
   return {
       {"boundary rule only (no crossing)", with(PatchModel::kNone, kNoGate)},
       {"intrinsic cap, no gate", with(PatchModel::kIntrinsicCap, kNoGate)},
@@ -49,9 +54,10 @@ std::vector<Variant> DesignVariants() {
       {"conservative, |K| <= 1.5", with(PatchModel::kConservative, 1.5)},
       {"conservative, |K| <= 1", with(PatchModel::kConservative, 1.0)},
       {"faired fill, no gate", with(PatchModel::kFairedFill, kNoGate)},
-      {"faired fill, |K| <= 1", with(PatchModel::kFairedFill, 1.0)},
-      {"faired fill, |K| <= 2", with(PatchModel::kFairedFill, 2.0)},
-      {"faired fill, |K| <= 1.5 (default)", OpenBoundaryOptions{}},
+      {"faired fill, |K| <= 1.5 strictly", strict(1.5)},
+      {"faired fill, |K| <= 1 or calibrated", with(PatchModel::kFairedFill, 1.0)},
+      {"faired fill, |K| <= 2 or calibrated", with(PatchModel::kFairedFill, 2.0)},
+      {"faired fill, |K| <= 1.5 or calibrated (default)", OpenBoundaryOptions{}},
   };
 }
 

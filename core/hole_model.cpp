@@ -180,6 +180,7 @@ absl::StatusOr<std::vector<double>> HoleModel::FairedFillTable(const CancelCallb
   const absl::StatusOr<FillStretch> stretch = MeasureFillStretch(*mesh_, loop, stretch_options);
   if (!stretch.ok()) return stretch.status();
   fill_stretch_.store(stretch->factor, std::memory_order_relaxed);
+  fill_sites_.store(stretch->sites, std::memory_order_relaxed);
   for (double& d : *table) d *= stretch->factor;
   return table;
 }

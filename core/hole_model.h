@@ -80,6 +80,9 @@ class HoleModel {
   // The factor the faired fill's distances were lengthened by (fill_calibration.h); 1 until
   // that model's table is built.
   double fill_stretch() const { return fill_stretch_.load(std::memory_order_relaxed); }
+  // The calibration disks that factor was measured on: 0 until that table is built, and where
+  // no disk fits beside the hole (or the fill failed).
+  int fill_calibration_sites() const { return fill_sites_.load(std::memory_order_relaxed); }
   // The loop position of a vertex of this loop.
   std::size_t PositionOf(VertexId v) const;
 
@@ -119,6 +122,7 @@ class HoleModel {
   bool tabulated_ = false;
   mutable Table conservative_table_, faired_fill_table_;
   mutable std::atomic<double> fill_stretch_{1.0};
+  mutable std::atomic<int> fill_sites_{0};
   bool usable_ = false;
 };
 

@@ -25,14 +25,18 @@ OpenBoundarySolver::OpenBoundarySolver(const FastMarchingSolver& fmm, const Mesh
   for (const BoundaryLoop& loop : analysis.boundary_loops) holes_.emplace_back(fmm.mesh(), loop);
 }
 
-bool OpenBoundarySolver::Crosses(const HoleModel& hole, const OpenBoundaryOptions& options) {
-  return options.patch_model != PatchModel::kNone && hole.usable() &&
-         std::abs(hole.total_curvature()) <= options.max_patch_curvature;
+OpenBoundarySolver::Crossing OpenBoundarySolver::CrossingOf(const HoleModel& hole,
+                                                            const OpenBoundaryOptions& options) {
+  if (options.patch_model == PatchModel::kNone || !hole.usable()) return Crossing::kNever;
+  if (std::abs(hole.total_curvature()) <= options.max_patch_curvature) return Crossing::kAlways;
+  return options.patch_model == PatchModel::kFairedFill && options.cross_calibrated_curved_holes
+             ? Crossing::kIfCalibrated
+             : Crossing::kNever;
 }
 
 absl::Status OpenBoundarySolver::BuildHoleTables(const OpenBoundaryOptions& options) const {
   for (const HoleModel& hole : holes_) {
-    if (!Crosses(hole, options)) continue;
+    if (CrossingOf(hole, options) == Crossing::kNever) continue;
     if (absl::Status s = hole.BuildTable(options.patch_model, options.cancel); !s.ok()) return s;
   }
   return absl::OkStatus();
@@ -96,11 +100,13 @@ absl::StatusOr<OpenBoundaryField> OpenBoundarySolver::Compute(
   for (std::size_t loop = 0; loop < holes_.size(); ++loop) {
     const HoleModel& hole = holes_[loop];
     const std::vector<VertexId>& rim = hole.vertices();
-    if (!Crosses(hole, options) ||
+    const Crossing crossing = CrossingOf(hole, options);
+    if (crossing == Crossing::kNever ||
         std::none_of(rim.begin(), rim.end(), [&](VertexId v) { return shadow[v] != 0; })) {
       continue;
     }
     if (absl::Status s = hole.BuildTable(options.patch_model, options.cancel); !s.ok()) return s;
+    if (crossing == Crossing::kIfCalibrated && hole.fill_calibration_sites() == 0) continue;
     crossed[loop] = 1;
   }
 

@@ -236,10 +236,10 @@ TEST(OpenBoundaryTest, PunchedMeshesKeepTheirMeasuredAccuracy) {
     double bound[4];  // per seed 1-4
   };
   const Case cases[] = {
-      // Measured 0.522 0.436 0.190 0.075 (the conservative model: 0.657 0.467 0.181 0.268).
-      {"bunny.obj", 9631, {0.60, 0.50, 0.22, 0.09}},
-      // Measured 0.848 0.131 0.144 0.749 (conservative: 0.919 0.390 0.219 0.706).
-      {"max_planck.obj", 2000, {0.98, 0.155, 0.175, 0.86}},
+      // Measured 0.325 0.099 0.190 0.075 (the conservative model: 0.657 0.467 0.181 0.268).
+      {"bunny.obj", 9631, {0.375, 0.115, 0.22, 0.09}},
+      // Measured 0.443 0.130 0.144 0.373 (conservative: 0.919 0.390 0.219 0.706).
+      {"max_planck.obj", 2000, {0.51, 0.155, 0.175, 0.43}},
   };
   std::vector<double> ratios;
   for (const Case& c : cases) {
@@ -269,7 +269,110 @@ TEST(OpenBoundaryTest, PunchedMeshesKeepTheirMeasuredAccuracy) {
   }
   ASSERT_EQ(ratios.size(), 8u);
   std::sort(ratios.begin(), ratios.end());
-  EXPECT_LT(0.5 * (ratios[3] + ratios[4]), 0.36);  // measured 0.313 (conservative: 0.428)
+  EXPECT_LT(0.5 * (ratios[3] + ratios[4]), 0.195);  // measured 0.167 (conservative: 0.428)
+}
+
+// A unit sphere stretched 4 times along -z below its equator, cut open at the bottom at
+// z = -bottom, with a hole over its top: the cap of angular radius 60 degrees, whose total
+// curvature pi is beyond the curvature gate. The closed mesh is the same without the hole.
+struct StretchedSphere {
+  TriangleMesh closed;
+  SubMesh holed;
+};
+
+StretchedSphere MakeStretchedSphereWithTopHole(double bottom) {
+  const TriangleMesh sphere = analytic::MakeIcosphere(5);
+  std::vector<Vec3> positions(sphere.positions().begin(), sphere.positions().end());
+  for (Vec3& p : positions) {
+    if (p.z < 0) p.z *= 4;
+  }
+  absl::StatusOr<TriangleMesh> stretched = TriangleMesh::Create(
+      std::move(positions),
+      std::vector<Triangle>(sphere.triangles().begin(), sphere.triangles().end()));
+  EXPECT_TRUE(stretched.ok()) << stretched.status();
+  absl::StatusOr<SubMesh> open =
+      RemoveFacesWhere(*stretched, [&](const Vec3& c) { return c.z < -bottom; });
+  EXPECT_TRUE(open.ok()) << open.status();
+  absl::StatusOr<SubMesh> holed =
+      RemoveFacesWhere(open->mesh, [](const Vec3& c) { return c.z > 0.5 * Norm(c); });
+  EXPECT_TRUE(holed.ok()) << holed.status();
+  return {std::move(open->mesh), *std::move(holed)};
+}
+
+// The field of the default options and the hole's calibration, next to the field that does not
+// cross the hole, and their E_hole against the closed mesh.
+struct TopHoleRun {
+  VertexId source = 0;
+  const HoleModel* hole = nullptr;
+  OpenBoundaryField crossed, not_crossed;
+  double e_fmm = 0, e_crossed = 0, e_not_crossed = 0;
+};
+
+TopHoleRun RunTopHole(const StretchedSphere& mesh, const PreparedMesh& prepared) {
+  TopHoleRun run;
+  // The source just below the rim: the hole hides the way over the top to the other side.
+  VertexId source = 0;
+  double best = 1e9;
+  for (VertexId v = 0; v < prepared.mesh().num_vertices(); ++v) {
+    const double miss = Distance(prepared.mesh().position(v), Vec3{0.94, 0, 0.34});
+    if (miss < best) best = miss, source = v;
+  }
+  run.source = source;
+  const SurfacePoint closed_source = SurfacePoint::AtVertex(mesh.holed.original_vertex[source]);
+  absl::StatusOr<DistanceField> closed = ComputeFastMarching(mesh.closed, {&closed_source, 1});
+  EXPECT_TRUE(closed.ok());
+  const Fields f = SolveBoth(prepared, source);
+  run.crossed = f.open;
+  OpenBoundaryOptions no_crossing;
+  no_crossing.patch_model = PatchModel::kNone;
+  const SurfacePoint s = SurfacePoint::AtVertex(source);
+  absl::StatusOr<OpenBoundaryField> plain =
+      prepared.open_boundary().Compute({&s, 1}, f.fmm, no_crossing);
+  EXPECT_TRUE(plain.ok());
+  run.not_crossed = *std::move(plain);
+  auto e_hole = [&](std::span<const double> field) {
+    return MeanRelativeError(field, closed->distance, mesh.holed.original_vertex).mean;
+  };
+  run.e_fmm = e_hole(f.fmm.distance);
+  run.e_crossed = e_hole(run.crossed.distance);
+  run.e_not_crossed = e_hole(run.not_crossed.distance);
+  for (const HoleModel& hole : prepared.open_boundary().hole_models()) {
+    if (hole.usable()) run.hole = &hole;
+  }
+  return run;
+}
+
+TEST(OpenBoundaryTest, AHoleBeyondTheCurvatureGateIsCrossedWhereItsFillWasCalibrated) {
+  // Cut open 3.8 below the equator: room beside the hole for calibration disks.
+  const StretchedSphere mesh = MakeStretchedSphereWithTopHole(3.8);
+  auto prepared = PreparedMesh::Create(mesh.holed.mesh);
+  const TopHoleRun run = RunTopHole(mesh, *prepared);
+  ASSERT_NE(run.hole, nullptr);
+  EXPECT_GT(std::abs(run.hole->total_curvature()), OpenBoundaryOptions{}.max_patch_curvature);
+  EXPECT_GT(run.hole->fill_calibration_sites(), 0);
+  EXPECT_NE(run.crossed.distance, run.not_crossed.distance);
+  EXPECT_GT(run.e_fmm, 3e-3);
+  // Measured: plain FMM 0.71 %, not crossed 0.53 %, crossed 0.03 % (K = 2.66, 3 disks).
+  EXPECT_LT(run.e_crossed, 0.1 * run.e_not_crossed);
+}
+
+TEST(OpenBoundaryTest, AHoleBeyondTheCurvatureGateIsNotCrossedWhereNoCalibrationDiskFits) {
+  // Cut open 1.2 below the equator: every disk of the hole's radius beside it reaches the cut.
+  const StretchedSphere mesh = MakeStretchedSphereWithTopHole(1.2);
+  auto prepared = PreparedMesh::Create(mesh.holed.mesh);
+  const TopHoleRun run = RunTopHole(mesh, *prepared);
+  ASSERT_NE(run.hole, nullptr);
+  EXPECT_GT(std::abs(run.hole->total_curvature()), OpenBoundaryOptions{}.max_patch_curvature);
+  EXPECT_TRUE(run.hole->HasTable(PatchModel::kFairedFill));  // the query did reach it
+  EXPECT_EQ(run.hole->fill_calibration_sites(), 0);
+  EXPECT_EQ(run.crossed.distance, run.not_crossed.distance);
+  // With the gate above the hole's curvature the same hole is crossed.
+  OpenBoundaryOptions wide;
+  wide.max_patch_curvature = 2 * std::abs(run.hole->total_curvature());
+  const SurfacePoint s = SurfacePoint::AtVertex(run.source);
+  absl::StatusOr<OpenBoundaryField> crossed = prepared->open_boundary().Compute({&s, 1}, wide);
+  ASSERT_TRUE(crossed.ok());
+  EXPECT_NE(crossed->distance, run.not_crossed.distance);
 }
 
 TEST(OpenBoundaryTest, ReusedReferenceGivesTheSameField) {
@@ -322,7 +425,7 @@ TEST(OpenBoundaryTest, CrossingTablesAreBuiltByTheFirstQueryThatCrossesTheHole) 
     const std::vector<VertexId>& rim = hole.vertices();
     const bool in_shadow =
         std::any_of(rim.begin(), rim.end(), [&](VertexId v) { return open->shadow[v] != 0; });
-    const bool crossed = hole.usable() && std::abs(hole.total_curvature()) <= 1.5 && in_shadow;
+    const bool crossed = hole.usable() && in_shadow;
     EXPECT_EQ(hole.HasTable(PatchModel::kFairedFill), crossed);
     built += crossed;
   }
@@ -368,8 +471,7 @@ TEST(OpenBoundaryTest, ACancelledTableBuildIsRedoneByTheNextQuery) {
     // The hole being built when the query stopped has no table; a table built before is kept.
     const std::deque<HoleModel>& holes = prepared->open_boundary().hole_models();
     EXPECT_TRUE(std::any_of(holes.begin(), holes.end(), [](const HoleModel& hole) {
-      return hole.usable() && std::abs(hole.total_curvature()) <= 1.5 &&
-             !hole.HasTable(PatchModel::kFairedFill);
+      return hole.usable() && !hole.HasTable(PatchModel::kFairedFill);
     }));
     absl::StatusOr<OpenBoundaryField> open = prepared->open_boundary().Compute({&s, 1}, *fmm);
     ASSERT_TRUE(open.ok()) << open.status();
