@@ -60,7 +60,8 @@ constexpr const char* kUsage = R"(usage: accuracy_harness [options]
                         solver's default)
   --max-patch-curvature K  holes with more |total curvature| are not crossed (default: the
                         solver's default)
-  --strict-gate         never cross holes beyond --max-patch-curvature, even calibrated ones
+  --strict-gate         never cross holes beyond --max-patch-curvature, not even the calibrated
+                        saddles
   --exact               also E_exact against CGAL exact geodesics on the closed mesh
   --cache-dir DIR       cache of exact fields (default: in the build directory)
   --exact-jobs N        compute missing exact fields on N threads (default 1)
@@ -146,7 +147,7 @@ std::string DescribeOpenOptions(const Options& o) {
   return absl::StrFormat(
       "lambda %g, patch model %s, max patch curvature %g%s", o.lambda,
       PatchModelName(o.open.patch_model), o.open.max_patch_curvature,
-      o.open.cross_calibrated_curved_holes ? " (beyond it: if calibrated)" : " (strict)");
+      o.open.cross_calibrated_saddles ? " (beyond it: calibrated saddles)" : " (strict)");
 }
 
 absl::StatusOr<Options> ParseOptions(int argc, char** argv) {
@@ -241,7 +242,7 @@ absl::StatusOr<Options> ParseOptions(int argc, char** argv) {
     } else if (arg == "--max-patch-curvature") {
       status = number(o.open.max_patch_curvature);
     } else if (arg == "--strict-gate") {
-      o.open.cross_calibrated_curved_holes = false;
+      o.open.cross_calibrated_saddles = false;
     } else if (arg == "--exact") {
       o.exact = true;
     } else if (arg == "--quiet") {

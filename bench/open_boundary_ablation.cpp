@@ -40,7 +40,7 @@ std::vector<Variant> DesignVariants() {
   const double kNoGate = 1e9;
   auto strict = [&](double gate) {
     OpenBoundaryOptions o = with(PatchModel::kFairedFill, gate);
-    o.cross_calibrated_curved_holes = false;
+    o.cross_calibrated_saddles = false;
     return o;
   };
   return {
@@ -55,9 +55,9 @@ std::vector<Variant> DesignVariants() {
       {"conservative, |K| <= 1", with(PatchModel::kConservative, 1.0)},
       {"faired fill, no gate", with(PatchModel::kFairedFill, kNoGate)},
       {"faired fill, |K| <= 1.5 strictly", strict(1.5)},
-      {"faired fill, |K| <= 1 or calibrated", with(PatchModel::kFairedFill, 1.0)},
-      {"faired fill, |K| <= 2 or calibrated", with(PatchModel::kFairedFill, 2.0)},
-      {"faired fill, |K| <= 1.5 or calibrated (default)", OpenBoundaryOptions{}},
+      {"faired fill, |K| <= 1 or calibrated saddle", with(PatchModel::kFairedFill, 1.0)},
+      {"faired fill, |K| <= 2 or calibrated saddle", with(PatchModel::kFairedFill, 2.0)},
+      {"faired fill, |K| <= 1.5 or calibrated saddle (default)", OpenBoundaryOptions{}},
   };
 }
 

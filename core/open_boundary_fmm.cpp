@@ -28,8 +28,12 @@ OpenBoundarySolver::OpenBoundarySolver(const FastMarchingSolver& fmm, const Mesh
 OpenBoundarySolver::Crossing OpenBoundarySolver::CrossingOf(const HoleModel& hole,
                                                             const OpenBoundaryOptions& options) {
   if (options.patch_model == PatchModel::kNone || !hole.usable()) return Crossing::kNever;
-  if (std::abs(hole.total_curvature()) <= options.max_patch_curvature) return Crossing::kAlways;
-  return options.patch_model == PatchModel::kFairedFill && options.cross_calibrated_curved_holes
+  const double curvature = hole.total_curvature();
+  if (std::abs(curvature) <= options.max_patch_curvature) return Crossing::kAlways;
+  // Beyond the gate only saddles: over a tip or a bump the hidden surface bulges out, and the
+  // fill undershoots it even where its calibration found the surroundings well matched.
+  return curvature < 0 && options.patch_model == PatchModel::kFairedFill &&
+                 options.cross_calibrated_saddles
              ? Crossing::kIfCalibrated
              : Crossing::kNever;
 }

@@ -35,14 +35,14 @@ struct OpenBoundaryOptions {
   // this model of the missing patch (hole_model.h). kNone keeps only the boundary rule.
   PatchModel patch_model = PatchModel::kFairedFill;
   // Holes whose missing patch has more total Gaussian curvature than this (in absolute value,
-  // steradians, from Gauss-Bonnet on the rim) are crossed only with the faired fill, and only
-  // when its calibration measured the fill on the surface beside the hole (at least one disk):
-  // over a tip or a deep fold every model undershoots the true distance, and a tip is where no
-  // calibration disk fits (docs/algorithm.md has the measurements).
+  // steradians, from Gauss-Bonnet on the rim) are not crossed: over a tip or a deep fold every
+  // model undershoots the true distance. The exception is a saddle (negative curvature) crossed
+  // with the faired fill once its calibration has measured the fill on the surface beside the
+  // hole (at least one disk). docs/algorithm.md has the measurements.
   double max_patch_curvature = 1.5;
-  // False: holes beyond max_patch_curvature are never crossed, calibrated or not (the stricter
-  // gate; setting B median E_hole ratio 0.255 against 0.196, the same worst case).
-  bool cross_calibrated_curved_holes = true;
+  // False: saddles beyond max_patch_curvature are not crossed either, calibrated or not (the
+  // strict gate; setting B median E_hole ratio 0.255 against 0.196, the same worst case).
+  bool cross_calibrated_saddles = true;
   double max_distance = kInfinity;
   CancelCallback cancel;
 };
@@ -89,7 +89,8 @@ class OpenBoundarySolver {
 
  private:
   // Whether queries with `options` carry distance across `hole`: never, always, or only once
-  // its faired fill's calibration has measured at least one disk (known when the table is built).
+  // its faired fill's calibration has measured at least one disk (known when the table is built;
+  // saddles beyond the curvature gate).
   enum class Crossing { kNever, kAlways, kIfCalibrated };
   static Crossing CrossingOf(const HoleModel& hole, const OpenBoundaryOptions& options);
 

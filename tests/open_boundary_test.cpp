@@ -236,10 +236,10 @@ TEST(OpenBoundaryTest, PunchedMeshesKeepTheirMeasuredAccuracy) {
     double bound[4];  // per seed 1-4
   };
   const Case cases[] = {
-      // Measured 0.325 0.099 0.190 0.075 (the conservative model: 0.657 0.467 0.181 0.268).
-      {"bunny.obj", 9631, {0.375, 0.115, 0.22, 0.09}},
-      // Measured 0.443 0.130 0.144 0.373 (conservative: 0.919 0.390 0.219 0.706).
-      {"max_planck.obj", 2000, {0.51, 0.155, 0.175, 0.43}},
+      // Measured 0.522 0.099 0.190 0.075 (the conservative model: 0.657 0.467 0.181 0.268).
+      {"bunny.obj", 9631, {0.60, 0.115, 0.22, 0.09}},
+      // Measured 0.848 0.130 0.144 0.750 (conservative: 0.919 0.390 0.219 0.706).
+      {"max_planck.obj", 2000, {0.98, 0.155, 0.175, 0.86}},
   };
   std::vector<double> ratios;
   for (const Case& c : cases) {
@@ -272,15 +272,64 @@ TEST(OpenBoundaryTest, PunchedMeshesKeepTheirMeasuredAccuracy) {
   EXPECT_LT(0.5 * (ratios[3] + ratios[4]), 0.195);  // measured 0.167 (conservative: 0.428)
 }
 
-// A unit sphere stretched 4 times along -z below its equator, cut open at the bottom at
-// z = -bottom, with a hole over its top: the cap of angular radius 60 degrees, whose total
-// curvature pi is beyond the curvature gate. The closed mesh is the same without the hole.
-struct StretchedSphere {
+// A holed mesh with its closed version (the same mesh without the hole) and one source.
+struct HoleCase {
   TriangleMesh closed;
   SubMesh holed;
+  Vec3 source_near;  // the source is the holed mesh's vertex nearest to this point
 };
 
-StretchedSphere MakeStretchedSphereWithTopHole(double bottom) {
+// The field of the default options next to the one that does not cross the hole and the one
+// of `wide` options, their E_hole against the closed mesh, and the hole's model.
+struct HoleRun {
+  const HoleModel* hole = nullptr;
+  OpenBoundaryField crossed, not_crossed, wide;
+  double e_fmm = 0, e_crossed = 0, e_not_crossed = 0, e_wide = 0;
+};
+
+HoleRun RunHoleCase(const HoleCase& c, const PreparedMesh& prepared,
+                    const OpenBoundaryOptions& wide) {
+  HoleRun run;
+  VertexId source = 0;
+  double best = 1e9;
+  for (VertexId v = 0; v < prepared.mesh().num_vertices(); ++v) {
+    const double miss = Distance(prepared.mesh().position(v), c.source_near);
+    if (miss < best) best = miss, source = v;
+  }
+  const SurfacePoint closed_source = SurfacePoint::AtVertex(c.holed.original_vertex[source]);
+  absl::StatusOr<DistanceField> closed = ComputeFastMarching(c.closed, {&closed_source, 1});
+  EXPECT_TRUE(closed.ok());
+  const Fields f = SolveBoth(prepared, source);
+  ExpectBoundsHold(prepared.mesh(), source, f);
+  run.crossed = f.open;
+  const SurfacePoint s = SurfacePoint::AtVertex(source);
+  OpenBoundaryOptions no_crossing;
+  no_crossing.patch_model = PatchModel::kNone;
+  absl::StatusOr<OpenBoundaryField> plain =
+      prepared.open_boundary().Compute({&s, 1}, f.fmm, no_crossing);
+  absl::StatusOr<OpenBoundaryField> widened =
+      prepared.open_boundary().Compute({&s, 1}, f.fmm, wide);
+  EXPECT_TRUE(plain.ok() && widened.ok());
+  run.not_crossed = *std::move(plain);
+  run.wide = *std::move(widened);
+  auto e_hole = [&](std::span<const double> field) {
+    return MeanRelativeError(field, closed->distance, c.holed.original_vertex).mean;
+  };
+  run.e_fmm = e_hole(f.fmm.distance);
+  run.e_crossed = e_hole(run.crossed.distance);
+  run.e_not_crossed = e_hole(run.not_crossed.distance);
+  run.e_wide = e_hole(run.wide.distance);
+  // The one loop that bounds a disk-like hole (a grid's outer border does not).
+  for (const HoleModel& hole : prepared.open_boundary().hole_models()) {
+    if (hole.usable()) run.hole = &hole;
+  }
+  return run;
+}
+
+// A unit sphere stretched 4 times along -z below its equator and cut open 3.8 below it, with a
+// hole over its top: the cap of angular radius 60 degrees, a bump whose total curvature is well
+// beyond the gate.
+HoleCase StretchedSphereWithTopHole() {
   const TriangleMesh sphere = analytic::MakeIcosphere(5);
   std::vector<Vec3> positions(sphere.positions().begin(), sphere.positions().end());
   for (Vec3& p : positions) {
@@ -291,88 +340,81 @@ StretchedSphere MakeStretchedSphereWithTopHole(double bottom) {
       std::vector<Triangle>(sphere.triangles().begin(), sphere.triangles().end()));
   EXPECT_TRUE(stretched.ok()) << stretched.status();
   absl::StatusOr<SubMesh> open =
-      RemoveFacesWhere(*stretched, [&](const Vec3& c) { return c.z < -bottom; });
+      RemoveFacesWhere(*stretched, [&](const Vec3& c) { return c.z < -3.8; });
   EXPECT_TRUE(open.ok()) << open.status();
   absl::StatusOr<SubMesh> holed =
       RemoveFacesWhere(open->mesh, [](const Vec3& c) { return c.z > 0.5 * Norm(c); });
   EXPECT_TRUE(holed.ok()) << holed.status();
-  return {std::move(open->mesh), *std::move(holed)};
+  // Just below the rim: the hole hides the way over the top to the other side.
+  return {std::move(open->mesh), *std::move(holed), {0.94, 0, 0.34}};
 }
 
-// The field of the default options and the hole's calibration, next to the field that does not
-// cross the hole, and their E_hole against the closed mesh.
-struct TopHoleRun {
-  VertexId source = 0;
-  const HoleModel* hole = nullptr;
-  OpenBoundaryField crossed, not_crossed;
-  double e_fmm = 0, e_crossed = 0, e_not_crossed = 0;
-};
-
-TopHoleRun RunTopHole(const StretchedSphere& mesh, const PreparedMesh& prepared) {
-  TopHoleRun run;
-  // The source just below the rim: the hole hides the way over the top to the other side.
-  VertexId source = 0;
-  double best = 1e9;
-  for (VertexId v = 0; v < prepared.mesh().num_vertices(); ++v) {
-    const double miss = Distance(prepared.mesh().position(v), Vec3{0.94, 0, 0.34});
-    if (miss < best) best = miss, source = v;
+// The saddle z = 1.5 (x^2 - y^2) over [-half, half]^2 with a round hole of radius 0.4 at its
+// centre, where the surface is most curved (total curvature about -2.6).
+HoleCase SaddleWithCentralHole(double half, int cells) {
+  const TriangleMesh grid = analytic::MakeGrid(cells, cells, 2 * half);
+  std::vector<Vec3> positions(grid.positions().begin(), grid.positions().end());
+  for (Vec3& p : positions) {
+    p.x -= half;
+    p.y -= half;
+    p.z = 1.5 * (p.x * p.x - p.y * p.y);
   }
-  run.source = source;
-  const SurfacePoint closed_source = SurfacePoint::AtVertex(mesh.holed.original_vertex[source]);
-  absl::StatusOr<DistanceField> closed = ComputeFastMarching(mesh.closed, {&closed_source, 1});
-  EXPECT_TRUE(closed.ok());
-  const Fields f = SolveBoth(prepared, source);
-  run.crossed = f.open;
-  OpenBoundaryOptions no_crossing;
-  no_crossing.patch_model = PatchModel::kNone;
-  const SurfacePoint s = SurfacePoint::AtVertex(source);
-  absl::StatusOr<OpenBoundaryField> plain =
-      prepared.open_boundary().Compute({&s, 1}, f.fmm, no_crossing);
-  EXPECT_TRUE(plain.ok());
-  run.not_crossed = *std::move(plain);
-  auto e_hole = [&](std::span<const double> field) {
-    return MeanRelativeError(field, closed->distance, mesh.holed.original_vertex).mean;
-  };
-  run.e_fmm = e_hole(f.fmm.distance);
-  run.e_crossed = e_hole(run.crossed.distance);
-  run.e_not_crossed = e_hole(run.not_crossed.distance);
-  for (const HoleModel& hole : prepared.open_boundary().hole_models()) {
-    if (hole.usable()) run.hole = &hole;
-  }
-  return run;
+  absl::StatusOr<TriangleMesh> saddle =
+      TriangleMesh::Create(std::move(positions),
+                           std::vector<Triangle>(grid.triangles().begin(), grid.triangles().end()));
+  EXPECT_TRUE(saddle.ok()) << saddle.status();
+  absl::StatusOr<SubMesh> holed =
+      RemoveFacesWhere(*saddle, [](const Vec3& c) { return std::hypot(c.x, c.y) < 0.4; });
+  EXPECT_TRUE(holed.ok()) << holed.status();
+  return {*std::move(saddle), *std::move(holed), {-0.75, 0, 1.5 * 0.75 * 0.75}};
 }
 
-TEST(OpenBoundaryTest, AHoleBeyondTheCurvatureGateIsCrossedWhereItsFillWasCalibrated) {
-  // Cut open 3.8 below the equator: room beside the hole for calibration disks.
-  const StretchedSphere mesh = MakeStretchedSphereWithTopHole(3.8);
-  auto prepared = PreparedMesh::Create(mesh.holed.mesh);
-  const TopHoleRun run = RunTopHole(mesh, *prepared);
+OpenBoundaryOptions WideGate(double curvature) {
+  OpenBoundaryOptions wide;
+  wide.max_patch_curvature = 2 * std::abs(curvature);
+  return wide;
+}
+
+TEST(OpenBoundaryTest, ABumpBeyondTheCurvatureGateIsNotCrossed) {
+  const HoleCase c = StretchedSphereWithTopHole();
+  auto prepared = PreparedMesh::Create(c.holed.mesh);
+  const HoleRun probe = RunHoleCase(c, *prepared, {});
+  ASSERT_NE(probe.hole, nullptr);
+  const double curvature = probe.hole->total_curvature();
+  EXPECT_GT(curvature, OpenBoundaryOptions{}.max_patch_curvature);  // measured 2.66
+  const HoleRun run = RunHoleCase(c, *prepared, WideGate(curvature));
+  EXPECT_EQ(run.crossed.distance, run.not_crossed.distance);
+  // With the gate above it the bump is crossed (here the fill happens to be right: the hidden
+  // cap is part of a sphere).
+  EXPECT_NE(run.wide.distance, run.not_crossed.distance);
+  EXPECT_GT(run.e_fmm, 3e-3);  // measured 0.71 %
+}
+
+TEST(OpenBoundaryTest, ASaddleBeyondTheCurvatureGateIsCrossedWhereItsFillWasCalibrated) {
+  const HoleCase c = SaddleWithCentralHole(2.0, 160);
+  auto prepared = PreparedMesh::Create(c.holed.mesh);
+  const HoleRun run = RunHoleCase(c, *prepared, {});
   ASSERT_NE(run.hole, nullptr);
-  EXPECT_GT(std::abs(run.hole->total_curvature()), OpenBoundaryOptions{}.max_patch_curvature);
+  EXPECT_LT(run.hole->total_curvature(), -OpenBoundaryOptions{}.max_patch_curvature);
   EXPECT_GT(run.hole->fill_calibration_sites(), 0);
   EXPECT_NE(run.crossed.distance, run.not_crossed.distance);
-  EXPECT_GT(run.e_fmm, 3e-3);
-  // Measured: plain FMM 0.71 %, not crossed 0.53 %, crossed 0.03 % (K = 2.66, 3 disks).
-  EXPECT_LT(run.e_crossed, 0.1 * run.e_not_crossed);
+  // Measured (K = -2.35, 3 disks): plain FMM 2.79 %, not crossed 1.92 %, crossed 0.021 %.
+  EXPECT_LT(run.e_crossed, 0.05 * run.e_not_crossed);
 }
 
-TEST(OpenBoundaryTest, AHoleBeyondTheCurvatureGateIsNotCrossedWhereNoCalibrationDiskFits) {
-  // Cut open 1.2 below the equator: every disk of the hole's radius beside it reaches the cut.
-  const StretchedSphere mesh = MakeStretchedSphereWithTopHole(1.2);
-  auto prepared = PreparedMesh::Create(mesh.holed.mesh);
-  const TopHoleRun run = RunTopHole(mesh, *prepared);
-  ASSERT_NE(run.hole, nullptr);
-  EXPECT_GT(std::abs(run.hole->total_curvature()), OpenBoundaryOptions{}.max_patch_curvature);
-  EXPECT_TRUE(run.hole->HasTable(PatchModel::kFairedFill));  // the query did reach it
-  EXPECT_EQ(run.hole->fill_calibration_sites(), 0);
-  EXPECT_EQ(run.crossed.distance, run.not_crossed.distance);
-  // With the gate above the hole's curvature the same hole is crossed.
-  OpenBoundaryOptions wide;
-  wide.max_patch_curvature = 2 * std::abs(run.hole->total_curvature());
-  const SurfacePoint s = SurfacePoint::AtVertex(run.source);
-  absl::StatusOr<OpenBoundaryField> crossed = prepared->open_boundary().Compute({&s, 1}, wide);
-  ASSERT_TRUE(crossed.ok());
-  EXPECT_NE(crossed->distance, run.not_crossed.distance);
+TEST(OpenBoundaryTest, ASaddleBeyondTheCurvatureGateIsNotCrossedWhereNoCalibrationDiskFits) {
+  // The same saddle cut at +-0.9: every disk of the hole's radius beside it reaches the border.
+  const HoleCase c = SaddleWithCentralHole(0.9, 72);
+  auto prepared = PreparedMesh::Create(c.holed.mesh);
+  const HoleRun probe = RunHoleCase(c, *prepared, {});
+  ASSERT_NE(probe.hole, nullptr);
+  const double curvature = probe.hole->total_curvature();
+  EXPECT_LT(curvature, -OpenBoundaryOptions{}.max_patch_curvature);
+  EXPECT_TRUE(probe.hole->HasTable(PatchModel::kFairedFill));  // the query did reach it
+  EXPECT_EQ(probe.hole->fill_calibration_sites(), 0);
+  EXPECT_EQ(probe.crossed.distance, probe.not_crossed.distance);
+  const HoleRun run = RunHoleCase(c, *prepared, WideGate(curvature));
+  EXPECT_NE(run.wide.distance, run.not_crossed.distance);  // the uncalibrated saddle
 }
 
 TEST(OpenBoundaryTest, ReusedReferenceGivesTheSameField) {
