@@ -233,6 +233,19 @@ TEST(ServiceProcessTest, SigtermUnderLoadDrainsRunningCallsAndRefusesNewOnes) {
   }
   std::vector<RemoteDistanceRequest> requests(kClients);
   std::vector<std::vector<double>> expected(kClients);
+  {
+    // The mesh's first open-boundary query builds its holes' crossing tables (seconds here, a
+    // minute under a sanitizer); made now, so that the four queries below are plain ones.
+    client::ClientOptions patient;
+    patient.timeout = absl::Seconds(300);
+    RemoteDistanceRequest first;
+    first.mesh_id = mesh_id;
+    first.method = DistanceMethod::kOpenBoundary;
+    first.sources = {SurfacePoint::AtVertex(1)};
+    absl::StatusOr<RemoteDistanceResult> built =
+        GeodesicClient::Connect(server->address(), patient)->ComputeDistance(first);
+    ASSERT_TRUE(built.ok()) << built.status();
+  }
   for (int c = 0; c < kClients; ++c) {
     requests[c].mesh_id = mesh_id;
     requests[c].method = DistanceMethod::kOpenBoundary;
