@@ -22,15 +22,22 @@ struct Query {
   double lambda;
 };
 
-TEST(ConcurrencyTest, EightConcurrentQueriesOnOneMeshEqualTheSerialResults) {
+// The bundled bunny with three holes punched (seed 4).
+absl::StatusOr<TriangleMesh> HoledBunny() {
   absl::StatusOr<TriangleMesh> bunny = LoadMesh(GEODESIC_DATA_DIR "/bunny.obj");
-  ASSERT_TRUE(bunny.ok()) << bunny.status();
+  if (!bunny.ok()) return bunny.status();
   HolePunchOptions punch;
   punch.num_holes = 3;
   punch.seed = 4;
   absl::StatusOr<PunchedMesh> holed = PunchHoles(*bunny, punch);
+  if (!holed.ok()) return holed.status();
+  return std::move(holed->mesh);
+}
+
+TEST(ConcurrencyTest, EightConcurrentQueriesOnOneMeshEqualTheSerialResults) {
+  const absl::StatusOr<TriangleMesh> holed = HoledBunny();
   ASSERT_TRUE(holed.ok()) << holed.status();
-  const std::shared_ptr<const PreparedMesh> mesh = PreparedMesh::Create(std::move(holed->mesh));
+  const std::shared_ptr<const PreparedMesh> mesh = PreparedMesh::Create(*holed);
   const std::size_t nv = mesh->mesh().num_vertices();
 
   std::vector<Query> queries;
@@ -93,15 +100,10 @@ TEST(ConcurrencyTest, EightConcurrentQueriesOnOneMeshEqualTheSerialResults) {
 TEST(ConcurrencyTest, ConcurrentFirstQueriesShareOneTableBuild) {
   // Every thread's first query needs the crossing tables, which none has built yet: they wait
   // for one build and all see the same tables.
-  absl::StatusOr<TriangleMesh> bunny = LoadMesh(GEODESIC_DATA_DIR "/bunny.obj");
-  ASSERT_TRUE(bunny.ok()) << bunny.status();
-  HolePunchOptions punch;
-  punch.num_holes = 3;
-  punch.seed = 4;
-  absl::StatusOr<PunchedMesh> holed = PunchHoles(*bunny, punch);
+  const absl::StatusOr<TriangleMesh> holed = HoledBunny();
   ASSERT_TRUE(holed.ok()) << holed.status();
-  const std::shared_ptr<const PreparedMesh> serial_mesh = PreparedMesh::Create(holed->mesh);
-  const std::shared_ptr<const PreparedMesh> mesh = PreparedMesh::Create(holed->mesh);
+  const std::shared_ptr<const PreparedMesh> serial_mesh = PreparedMesh::Create(*holed);
+  const std::shared_ptr<const PreparedMesh> mesh = PreparedMesh::Create(*holed);
   const SurfacePoint source = SurfacePoint::AtVertex(1777);
   DistanceQuery query;
   query.sources = {&source, 1};
