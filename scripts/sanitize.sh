@@ -32,8 +32,11 @@ case "$mode" in
     sanitize=address,undefined
     # service_runtime_deps_test checks the shared libraries of a release binary against the
     # container's package list; an instrumented binary also loads libasan/libubsan, which no
-    # release container ships, so the check does not apply to this build.
-    ctest_select=(-E '^service_runtime_deps_test$')
+    # release container ships, so the check does not apply to this build. Three tests bound the
+    # process's memory, which ASan itself changes: two read the heap through glibc's mallinfo2,
+    # which reads 0 under ASan's allocator, and one bounds the server's RSS, which ASan's shadow
+    # memory and quarantine more than triple. They run in the default suite.
+    ctest_select=(-E '^(service_runtime_deps_test|ServiceStopTest\.ACancelledQueryStopsWithin50msAndFreesItsWorkspace|ServiceStopTest\.DeletingAMeshDuringAQueryLetsTheQueryFinishThenFreesTheMesh|ServiceProcessTest\.ResidentMemoryStaysUnderTheCacheBudgets)$')
     targets=(all)
     ;;
   thread)
