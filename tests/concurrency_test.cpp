@@ -5,6 +5,7 @@
 // shared PreparedMesh itself. (A TBB parallel_for would hand the work over inside Debian's
 // uninstrumented libtbb, which TSan cannot see, and report that hand-over instead.)
 #include <atomic>
+#include <functional>
 #include <thread>
 #include <vector>
 
@@ -21,6 +22,21 @@ struct Query {
   DistanceMethod method;
   double lambda;
 };
+
+// Runs body(t) on `threads` std::threads that start together, so the overlap does not depend on
+// how fast threads are created, and joins them.
+void RunStartingTogether(int threads, const std::function<void(int)>& body) {
+  std::atomic<int> started{0};
+  std::vector<std::thread> running;
+  for (int t = 0; t < threads; ++t) {
+    running.emplace_back([&, t] {
+      ++started;
+      while (started.load() < threads) std::this_thread::yield();
+      body(t);
+    });
+  }
+  for (std::thread& thread : running) thread.join();
+}
 
 // The bundled bunny with three holes punched (seed 4).
 absl::StatusOr<TriangleMesh> HoledBunny() {
@@ -69,25 +85,17 @@ TEST(ConcurrencyTest, EightConcurrentQueriesOnOneMeshEqualTheSerialResults) {
   const std::size_t per_thread = queries.size() * kRepeats / kThreads;
   std::vector<DistanceResult> concurrent(per_thread * kThreads);
   std::atomic<int> running{0}, most_running{0};
-  std::atomic<int> started{0};
-  std::vector<std::thread> threads;
-  for (int t = 0; t < kThreads; ++t) {
-    threads.emplace_back([&, t] {
-      // Start together, so the overlap does not depend on how fast threads are created.
-      ++started;
-      while (started.load() < kThreads) std::this_thread::yield();
-      for (std::size_t k = 0; k < per_thread; ++k) {
-        const std::size_t i = static_cast<std::size_t>(t) * per_thread + k;
-        const int now = ++running;
-        int seen = most_running.load();
-        while (now > seen && !most_running.compare_exchange_weak(seen, now)) {
-        }
-        concurrent[i] = run(queries[i % queries.size()]);
-        --running;
+  RunStartingTogether(kThreads, [&](int t) {
+    for (std::size_t k = 0; k < per_thread; ++k) {
+      const std::size_t i = static_cast<std::size_t>(t) * per_thread + k;
+      const int now = ++running;
+      int seen = most_running.load();
+      while (now > seen && !most_running.compare_exchange_weak(seen, now)) {
       }
-    });
-  }
-  for (std::thread& thread : threads) thread.join();
+      concurrent[i] = run(queries[i % queries.size()]);
+      --running;
+    }
+  });
   EXPECT_GE(most_running.load(), 4);  // the queries really overlapped
   for (std::size_t i = 0; i < concurrent.size(); ++i) {
     const DistanceResult& expected = serial[i % queries.size()];
@@ -113,16 +121,7 @@ TEST(ConcurrencyTest, ConcurrentFirstQueriesShareOneTableBuild) {
 
   constexpr int kThreads = 8;
   std::vector<absl::StatusOr<DistanceResult>> results(kThreads);
-  std::atomic<int> started{0};
-  std::vector<std::thread> threads;
-  for (int t = 0; t < kThreads; ++t) {
-    threads.emplace_back([&, t] {
-      ++started;
-      while (started.load() < kThreads) std::this_thread::yield();
-      results[t] = mesh->Compute(query);
-    });
-  }
-  for (std::thread& thread : threads) thread.join();
+  RunStartingTogether(kThreads, [&](int t) { results[t] = mesh->Compute(query); });
   for (int t = 0; t < kThreads; ++t) {
     ASSERT_TRUE(results[t].ok()) << results[t].status();
     EXPECT_EQ(results[t]->distance, expected->distance) << "thread " << t;
