@@ -48,6 +48,8 @@ struct Case {
   std::shared_ptr<const PreparedMesh> prepared;
   SurfacePoint source;
   DistanceField reference;
+  std::size_t shadow_count = 0;     // the vertices the correction pass re-marches
+  std::size_t corrected_count = 0;  // the shadow vertices it lowers below the reference
 };
 
 void BM_Prepare(benchmark::State& state, const Case* c) {
@@ -260,6 +262,11 @@ int Run(int argc, char** argv) {
       if (absl::Status tables = c->prepared->open_boundary().BuildHoleTables(); !tables.ok()) {
         return tables;
       }
+      absl::StatusOr<OpenBoundaryField> open =
+          c->prepared->open_boundary().Compute({&c->source, 1}, c->reference);
+      if (!open.ok()) return open.status();
+      c->shadow_count = open->shadow_count;
+      c->corrected_count = open->corrected_count;
       cases.push_back(std::move(c));
       return absl::OkStatus();
     };
@@ -297,7 +304,8 @@ int Run(int argc, char** argv) {
   // counts the time other processes held the core. Both are in the JSON output.
   Table table({"mesh", "variant", "V", "prepare ms", "tables ms", "MB", "fmm ms", "fmm ns/vertex",
                "planar ms", "planar ns/vertex", "open total ms", "open reused ms",
-               "open total / fmm", "open reused / fmm", "fmm wall ms"});
+               "open total / fmm", "open reused / fmm", "shadow %", "corrected % of shadow",
+               "reused / fmm per shadow vertex", "fmm wall ms"});
   std::vector<std::string> verdicts;
   for (const auto& c : cases) {
     const std::string suffix = "/" + c->mesh_name + "/" + c->variant;
@@ -310,11 +318,15 @@ int Run(int argc, char** argv) {
     const double planar = reporter.Get("fmm_planar" + suffix).cpu_ms;
     const double total = reporter.Get("open_total" + suffix).cpu_ms;
     const double reused = reporter.Get("open_reused" + suffix).cpu_ms;
-    table.AddRow({c->mesh_name, c->variant, absl::StrFormat("%.0f", vertices), Fixed(prepare, 2),
-                  tables, Fixed(static_cast<double>(c->prepared->memory_bytes()) / 1e6, 1),
-                  Fixed(fmm, 2), Fixed(fmm * 1e6 / vertices, 0), Fixed(planar, 2),
-                  Fixed(planar * 1e6 / vertices, 0), Fixed(total, 2), Fixed(reused, 3),
-                  Fixed(total / fmm, 2), Fixed(reused / fmm, 2), Fixed(fmm_wall, 2)});
+    const double shadow = static_cast<double>(c->shadow_count);
+    table.AddRow(
+        {c->mesh_name, c->variant, absl::StrFormat("%.0f", vertices), Fixed(prepare, 2), tables,
+         Fixed(static_cast<double>(c->prepared->memory_bytes()) / 1e6, 1), Fixed(fmm, 2),
+         Fixed(fmm * 1e6 / vertices, 0), Fixed(planar, 2), Fixed(planar * 1e6 / vertices, 0),
+         Fixed(total, 2), Fixed(reused, 3), Fixed(total / fmm, 2), Fixed(reused / fmm, 2),
+         Fixed(100.0 * shadow / vertices, 0),
+         shadow > 0 ? Fixed(100.0 * static_cast<double>(c->corrected_count) / shadow, 1) : "-",
+         shadow > 0 ? Fixed((reused / shadow) / (fmm / vertices), 2) : "-", Fixed(fmm_wall, 2)});
     if (c->mesh_name == "bunny" && c->variant == "closed") {
       verdicts.push_back(absl::StrFormat("bunny closed: plain FMM %s ms (target <= 8 ms): %s",
                                          Fixed(fmm, 2), fmm <= 8 ? "met" : "NOT met"));
@@ -337,7 +349,10 @@ int Run(int argc, char** argv) {
         "Single-threaded; source SourceFromSeed(%d); holed = %d holes of radius %g x sqrt(area) "
         "punched with seed %d. Times are CPU time per solve (the minimum over repetitions when "
         "repeated); the last column is the wall time of plain FMM, which includes waiting for "
-        "the core on a loaded machine.\n\n",
+        "the core on a loaded machine. `shadow %%` is the share of the vertices the correction "
+        "pass re-marches, `corrected %% of shadow` the share of those it lowers below plain FMM; "
+        "`reused / fmm per shadow vertex` is its time per re-marched vertex over "
+        "plain FMM's time per vertex, so that reused / fmm = shadow share x that ratio.\n\n",
         seed, holes, radius, seed);
     table.PrintMarkdown(md);
     md << "\n";
