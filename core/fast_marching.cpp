@@ -38,6 +38,20 @@ absl::StatusOr<DistanceField> FastMarchingSolver::Compute(
     std::span<const SurfacePoint> sources, const FastMarchingOptions& options) const {
   if (absl::Status s = ValidateSources(mesh_, sources); !s.ok()) return s;
   if (absl::Status s = ValidateMaxDistance(options.max_distance); !s.ok()) return s;
+  // The vertices still to accept before the march may stop early (none: it never does).
+  std::vector<std::uint8_t> awaited;
+  std::size_t awaited_count = 0;
+  if (!options.stop_when_accepted.empty()) {
+    awaited.assign(mesh_.num_vertices(), 0);
+    for (VertexId v : options.stop_when_accepted) {
+      if (v >= mesh_.num_vertices()) {
+        return absl::InvalidArgumentError(absl::StrFormat(
+            "stop vertex %d is not a vertex of the mesh (%d vertices)", v, mesh_.num_vertices()));
+      }
+      awaited_count += awaited[v] == 0;
+      awaited[v] = 1;
+    }
+  }
 
   const bool track_shadow = mesh_.has_boundary();
   MarchingFront front(mesh_, stencils_, options.update_rule, options.unfold_obtuse_corners);
@@ -78,6 +92,7 @@ absl::StatusOr<DistanceField> FastMarchingSolver::Compute(
       if (front.distance(v) < chord) front.SetAccepted(v, chord);
     }
     front.Accept(v);
+    if (awaited_count > 0 && awaited[v] && --awaited_count == 0) break;
     if ((++accepted & (kCancelPollInterval - 1)) == 0 && options.cancel && options.cancel()) {
       return absl::CancelledError("distance computation cancelled");
     }

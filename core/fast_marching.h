@@ -33,6 +33,12 @@ struct FastMarchingOptions {
   bool unfold_obtuse_corners = true;
   // Vertices farther than this are not computed and report +inf. Must be > 0 (NaN rejected).
   double max_distance = kInfinity;
+  // When not empty, the march stops as soon as every one of these vertices is accepted. Their
+  // values, and those of every vertex accepted before them, are what a full run gives (a value
+  // is final once accepted); the vertices not reached by then report +inf, as beyond
+  // max_distance. For distances to a few vertices (point to point), where a full run would
+  // march the whole mesh. Every entry must be a vertex of the mesh.
+  std::span<const VertexId> stop_when_accepted;
   // Checked every kCancelPollInterval accepted vertices; see cancellation.h.
   CancelCallback cancel;
 };
@@ -56,8 +62,8 @@ class FastMarchingSolver {
   // `mesh` must outlive the solver.
   explicit FastMarchingSolver(const TriangleMesh& mesh);
 
-  // InvalidArgument for no sources, a source not on the mesh, or a bad max_distance;
-  // Cancelled when options.cancel fired.
+  // InvalidArgument for no sources, a source not on the mesh, a bad max_distance or a
+  // stop_when_accepted entry that is not a vertex; Cancelled when options.cancel fired.
   absl::StatusOr<DistanceField> Compute(std::span<const SurfacePoint> sources,
                                         const FastMarchingOptions& options = {}) const;
 

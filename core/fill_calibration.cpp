@@ -141,6 +141,8 @@ absl::StatusOr<std::vector<double>> MeasureDisk(const TriangleMesh& surface,
   std::vector<double> ratios;
   FastMarchingOptions truth_options;
   truth_options.max_distance = kTruthReach * radius;
+  // Only the rim's values are read: each march can stop once it has them all.
+  truth_options.stop_when_accepted = rim;
   truth_options.cancel = cancel;
   for (std::size_t k = 0; k < marched.size(); ++k) {
     const std::size_t i = marched[k];

@@ -195,6 +195,37 @@ TEST(FastMarchingTest, MaxDistanceStopsEarlyWithoutChangingNearValues) {
   EXPECT_EQ(near.unreached_count, beyond);
 }
 
+TEST(FastMarchingTest, StopsOnceTheAwaitedVerticesAreAcceptedWithTheirFullRunValues) {
+  const TriangleMesh sphere = MakeIcosphere(4);
+  const DistanceField full = Solve(sphere, {SurfacePoint::AtVertex(0)});
+  // Two vertices about a third of the way round, and one of them twice.
+  std::vector<VertexId> awaited;
+  for (VertexId v = 0; v < sphere.num_vertices() && awaited.size() < 2; ++v) {
+    if (std::abs(full.distance[v] - 1.0) < 0.05) awaited.push_back(v);
+  }
+  ASSERT_EQ(awaited.size(), 2u);
+  awaited.push_back(awaited[0]);
+  FastMarchingOptions options;
+  options.stop_when_accepted = awaited;
+  const DistanceField partial = Solve(sphere, {SurfacePoint::AtVertex(0)}, options);
+  for (VertexId v : awaited) EXPECT_EQ(partial.distance[v], full.distance[v]);
+  // Whatever was reached is exact; the far side was never marched.
+  std::size_t reached = 0;
+  for (VertexId v = 0; v < sphere.num_vertices(); ++v) {
+    if (std::isinf(partial.distance[v])) continue;
+    EXPECT_EQ(partial.distance[v], full.distance[v]) << v;
+    EXPECT_LE(partial.distance[v], 1.05) << v;
+    ++reached;
+  }
+  EXPECT_LT(reached, sphere.num_vertices() / 2);
+  EXPECT_EQ(partial.unreached_count, sphere.num_vertices() - reached);
+
+  // Beyond max_distance an awaited vertex stays +inf, as without the stop.
+  options.max_distance = 0.5;
+  const DistanceField capped = Solve(sphere, {SurfacePoint::AtVertex(0)}, options);
+  EXPECT_EQ(capped.distance[awaited[0]], kInfinity);
+}
+
 TEST(FastMarchingTest, ObtuseCornersAreUnfolded) {
   // A flat grid sheared so that every cell has an obtuse corner (about 124 degrees). With the
   // corners unfolded the field stays exact; the direct obtuse update restarts the wave at
@@ -231,6 +262,12 @@ TEST(FastMarchingTest, RejectsBadInput) {
   const SurfacePoint bad_face = SurfacePoint::InFace(3, {0.5, 0.6, 0.1});
   EXPECT_EQ(solver.Compute({&bad_face, 1}).status().code(), absl::StatusCode::kInvalidArgument);
   const SurfacePoint ok = SurfacePoint::AtVertex(0);
+  const VertexId not_a_vertex = 1000;
+  FastMarchingOptions stop_options;
+  stop_options.stop_when_accepted = {&not_a_vertex, 1};
+  status = solver.Compute({&ok, 1}, stop_options).status();
+  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(status.message().find("1000"), std::string::npos) << status;
   for (double bad : {std::nan(""), 0.0, -1.0}) {
     FastMarchingOptions options;
     options.max_distance = bad;
