@@ -12,6 +12,7 @@ add_library(geodesic_core
   marching_stencils.cpp
   mesh_io.cpp
   open_boundary_fmm.cpp
+  parallel_for.cpp
   prepared_mesh.cpp
   surface_point.cpp
   triangle_mesh.cpp
@@ -19,6 +20,7 @@ add_library(geodesic_core
 add_library(geodesic::core ALIAS geodesic_core)
 target_include_directories(geodesic_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(geodesic_core PRIVATE -Wall -Wextra -Wpedantic)
+find_package(Threads REQUIRED)
 target_link_libraries(geodesic_core
   PUBLIC absl::status absl::statusor absl::strings absl::str_format
-  PRIVATE OpenMeshCore)
+  PRIVATE OpenMeshCore Threads::Threads)

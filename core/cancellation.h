@@ -8,7 +8,8 @@ namespace geodesic {
 
 // Called periodically (every kCancelPollInterval steps of a march); returning true stops the
 // computation, which then returns absl::CancelledError. It must be cheap and thread-safe with
-// respect to whoever flips it (e.g. read an atomic or a gRPC context's IsCancelled()).
+// respect to whoever flips it (e.g. read an atomic or a gRPC context's IsCancelled()), and may
+// be called from several threads at once (the marches of a table build run side by side).
 using CancelCallback = std::function<bool()>;
 
 // Steps between two polls: vertex acceptances, queue pops of the open-boundary re-march, or

@@ -10,6 +10,7 @@
 
 #include "core/fast_marching.h"
 #include "core/hole_fill.h"
+#include "core/parallel_for.h"
 
 namespace geodesic {
 namespace {
@@ -91,7 +92,8 @@ absl::StatusOr<LocalSurface> CopyNeighbourhood(const TriangleMesh& mesh,
 // The only error is Cancelled.
 absl::StatusOr<std::vector<double>> MeasureDisk(const TriangleMesh& surface,
                                                 const FastMarchingSolver& solver, VertexId centre,
-                                                double radius, const CancelCallback& cancel) {
+                                                double radius, const CancelCallback& cancel,
+                                                int threads) {
   const std::vector<double> does_not_fit;
   const SurfacePoint c = SurfacePoint::AtVertex(centre);
   FastMarchingOptions ball_options;
@@ -134,29 +136,42 @@ absl::StatusOr<std::vector<double>> MeasureDisk(const TriangleMesh& surface,
   }
   HoleFillOptions fill_options;
   fill_options.cancel = cancel;
+  fill_options.threads = threads;
   const absl::StatusOr<std::vector<double>> fill =
       FillDistancesFrom(*cut, *disk_rim, marched, fill_options);
   if (absl::IsCancelled(fill.status())) return fill.status();
   if (!fill.ok()) return does_not_fit;
-  std::vector<double> ratios;
   FastMarchingOptions truth_options;
   truth_options.max_distance = kTruthReach * radius;
   // Only the rim's values are read: each march can stop once it has them all.
   truth_options.stop_when_accepted = rim;
   truth_options.cancel = cancel;
-  for (std::size_t k = 0; k < marched.size(); ++k) {
+  // One march per marched rim vertex, each writing its own ratios, joined in rim order.
+  std::vector<std::vector<double>> ratios_from(marched.size());
+  std::vector<std::uint8_t> failed(marched.size(), 0);
+  const absl::Status status = ParallelFor(marched.size(), threads, [&](std::size_t k) {
     const std::size_t i = marched[k];
     const SurfacePoint p = SurfacePoint::AtVertex(rim[i]);
     const absl::StatusOr<DistanceField> truth = solver.Compute({&p, 1}, truth_options);
     if (absl::IsCancelled(truth.status())) return truth.status();
-    if (!truth.ok()) return does_not_fit;
+    if (!truth.ok()) {
+      failed[k] = 1;
+      return absl::OkStatus();
+    }
     for (std::size_t j = 0; j < n; ++j) {
       const double across = (*fill)[k * n + j];
       const double true_distance = truth->distance[rim[j]];
       if (!AcrossTheLoop(i, j, n) || !(across > 0) || !std::isfinite(true_distance)) continue;
-      ratios.push_back(true_distance / across);
+      ratios_from[k].push_back(true_distance / across);
     }
+    return absl::OkStatus();
+  });
+  if (!status.ok()) return status;
+  if (std::any_of(failed.begin(), failed.end(), [](std::uint8_t f) { return f != 0; })) {
+    return does_not_fit;
   }
+  std::vector<double> ratios;
+  for (const std::vector<double>& r : ratios_from) ratios.insert(ratios.end(), r.begin(), r.end());
   return ratios;
 }
 
@@ -208,7 +223,7 @@ absl::StatusOr<FillStretch> MeasureFillStretch(const TriangleMesh& mesh, const B
     }
     ++attempts;
     const absl::StatusOr<std::vector<double>> disk =
-        MeasureDisk(surface, solver, v, radius, options.cancel);
+        MeasureDisk(surface, solver, v, radius, options.cancel, options.threads);
     if (!disk.ok()) return disk.status();
     if (!disk->empty()) {
       centres.push_back(p);

@@ -32,6 +32,9 @@ struct FillStretchOptions {
   double max_factor = 1.5;
   // Polled between the calibration's steps and inside its marches and fills.
   CancelCallback cancel;
+  // Threads for each disk's marches (parallel_for.h: 0 = one per hardware thread). The factor
+  // does not depend on it.
+  int threads = 1;
 };
 
 struct FillStretch {

@@ -8,6 +8,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "core/fast_marching.h"
+#include "core/parallel_for.h"
 
 namespace geodesic {
 namespace {
@@ -319,14 +320,19 @@ absl::StatusOr<std::vector<double>> FillDistancesFrom(const TriangleMesh& mesh,
   const FastMarchingSolver solver(*patch);
   FastMarchingOptions march;
   march.cancel = options.cancel;
-  for (std::size_t k = 0; k < from.size(); ++k) {
-    if (from[k] >= n) return absl::InvalidArgumentError("loop position out of range");
+  for (std::size_t k : from) {
+    if (k >= n) return absl::InvalidArgumentError("loop position out of range");
+  }
+  // Each march writes its own row.
+  absl::Status marched = ParallelFor(from.size(), options.threads, [&](std::size_t k) {
     if (options.cancel && options.cancel()) return absl::CancelledError("hole fill cancelled");
     const SurfacePoint source = SurfacePoint::AtVertex(static_cast<VertexId>(from[k]));
     absl::StatusOr<DistanceField> field = solver.Compute({&source, 1}, march);
     if (!field.ok()) return field.status();
     std::copy(field->distance.begin(), field->distance.begin() + n, rows.begin() + k * n);
-  }
+    return absl::OkStatus();
+  });
+  if (!marched.ok()) return marched;
   return rows;
 }
 

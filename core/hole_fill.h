@@ -37,6 +37,9 @@ struct HoleFillOptions {
   // Polled between fairing iterations and between the fill's marches; the fill then returns
   // Cancelled.
   CancelCallback cancel;
+  // Threads for the marches on the fill (parallel_for.h: 0 = one per hardware thread). The
+  // distances do not depend on it.
+  int threads = 1;
 };
 
 struct HoleFill {

@@ -125,7 +125,8 @@ const double* HoleModel::TableRow(std::size_t i, PatchModel model) const {
   return HasTable(model) ? TableOf(model)->values.data() + i * vertices_.size() : nullptr;
 }
 
-absl::Status HoleModel::BuildTable(PatchModel model, const CancelCallback& cancel) const {
+absl::Status HoleModel::BuildTable(PatchModel model, const CancelCallback& cancel,
+                                   int threads) const {
   Table* table = TableOf(model);
   if (table == nullptr || table->ready.load(std::memory_order_acquire)) return absl::OkStatus();
   std::unique_lock lock(table->mutex);
@@ -138,7 +139,7 @@ absl::Status HoleModel::BuildTable(PatchModel model, const CancelCallback& cance
   table->building = true;
   lock.unlock();
   absl::StatusOr<std::vector<double>> values =
-      model == PatchModel::kFairedFill ? FairedFillTable(cancel) : ConservativeTable();
+      model == PatchModel::kFairedFill ? FairedFillTable(cancel, threads) : ConservativeTable();
   lock.lock();
   table->building = false;
   if (values.ok()) {
@@ -165,10 +166,12 @@ std::vector<double> HoleModel::ConservativeTable() const {
   return table;
 }
 
-absl::StatusOr<std::vector<double>> HoleModel::FairedFillTable(const CancelCallback& cancel) const {
+absl::StatusOr<std::vector<double>> HoleModel::FairedFillTable(const CancelCallback& cancel,
+                                                               int threads) const {
   const BoundaryLoop loop{vertices_, perimeter_};
   HoleFillOptions fill_options;
   fill_options.cancel = cancel;
+  fill_options.threads = threads;
   absl::StatusOr<std::vector<double>> table = FillCrossingDistances(*mesh_, loop, fill_options);
   if (absl::IsCancelled(table.status())) return table.status();
   // A fill that fails (a degenerate triangle) measures nothing reliable.
@@ -177,6 +180,7 @@ absl::StatusOr<std::vector<double>> HoleModel::FairedFillTable(const CancelCallb
   // measured on the visible surface beside the hole.
   FillStretchOptions stretch_options;
   stretch_options.cancel = cancel;
+  stretch_options.threads = threads;
   const absl::StatusOr<FillStretch> stretch = MeasureFillStretch(*mesh_, loop, stretch_options);
   if (!stretch.ok()) return stretch.status();
   fill_stretch_.store(stretch->factor, std::memory_order_relaxed);

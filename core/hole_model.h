@@ -71,7 +71,10 @@ class HoleModel {
   // faired fill's table takes a few to a few hundred milliseconds (hole size), so it is built on
   // first need, not with the mesh. Cancelled when `cancel` fires first, while building or
   // waiting for another caller's build; the table is then left for the next caller to build.
-  absl::Status BuildTable(PatchModel model, const CancelCallback& cancel = {}) const;
+  // The faired fill's marches run on `threads` threads (parallel_for.h: 0 = one per hardware
+  // thread); the table does not depend on it.
+  absl::Status BuildTable(PatchModel model, const CancelCallback& cancel = {},
+                          int threads = 1) const;
   // True once the table of `model` is built (false for the models that are not tabulated).
   bool HasTable(PatchModel model) const;
   // Row i of the built table of `model` (PatchDistance(i, j, model) at [j]); nullptr while
@@ -98,7 +101,8 @@ class HoleModel {
   // Row-major n x n tables: ConservativeDistance, and the crossing distances on the faired fill
   // (the conservative ones if the fill fails; Cancelled only when `cancel` fired).
   std::vector<double> ConservativeTable() const;
-  absl::StatusOr<std::vector<double>> FairedFillTable(const CancelCallback& cancel) const;
+  absl::StatusOr<std::vector<double>> FairedFillTable(const CancelCallback& cancel,
+                                                      int threads) const;
 
   std::vector<VertexId> vertices_;
   double perimeter_ = 0;                     // the loop's, as given

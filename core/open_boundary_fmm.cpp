@@ -5,6 +5,7 @@
 
 #include "absl/strings/str_format.h"
 #include "core/marching_front.h"
+#include "core/parallel_for.h"
 
 namespace geodesic {
 namespace {
@@ -39,11 +40,28 @@ OpenBoundarySolver::Crossing OpenBoundarySolver::CrossingOf(const HoleModel& hol
 }
 
 absl::Status OpenBoundarySolver::BuildHoleTables(const OpenBoundaryOptions& options) const {
-  for (const HoleModel& hole : holes_) {
-    if (CrossingOf(hole, options) == Crossing::kNever) continue;
-    if (absl::Status s = hole.BuildTable(options.patch_model, options.cancel); !s.ok()) return s;
+  std::vector<std::size_t> loops;
+  for (std::size_t loop = 0; loop < holes_.size(); ++loop) {
+    if (CrossingOf(holes_[loop], options) != Crossing::kNever) loops.push_back(loop);
   }
-  return absl::OkStatus();
+  return BuildTables(loops, options);
+}
+
+absl::Status OpenBoundarySolver::BuildTables(const std::vector<std::size_t>& loops,
+                                             const OpenBoundaryOptions& options) const {
+  std::vector<std::size_t> missing;
+  for (std::size_t loop : loops) {
+    if (!holes_[loop].HasTable(options.patch_model)) missing.push_back(loop);
+  }
+  if (missing.empty()) return absl::OkStatus();
+  // One table per thread while there are more tables than threads; the threads left over share
+  // each table's marches.
+  const std::size_t threads = static_cast<std::size_t>(ResolveThreadCount(options.table_threads));
+  const std::size_t side_by_side = std::min(threads, missing.size());
+  const int per_table = static_cast<int>(std::max<std::size_t>(1, threads / side_by_side));
+  return ParallelFor(missing.size(), static_cast<int>(side_by_side), [&](std::size_t i) {
+    return holes_[missing[i]].BuildTable(options.patch_model, options.cancel, per_table);
+  });
 }
 
 std::size_t OpenBoundarySolver::memory_bytes() const {
@@ -100,17 +118,22 @@ absl::StatusOr<OpenBoundaryField> OpenBoundarySolver::Compute(
   // The holes whose rim the shadow reaches are the ones this query crosses (crossing offers
   // only to shadow vertices); their tables are built first, if this is the first query to need
   // them.
-  std::vector<std::uint8_t> crossed(holes_.size(), 0);
+  std::vector<std::size_t> reached;
   for (std::size_t loop = 0; loop < holes_.size(); ++loop) {
+    const std::vector<VertexId>& rim = holes_[loop].vertices();
+    if (CrossingOf(holes_[loop], options) != Crossing::kNever &&
+        std::any_of(rim.begin(), rim.end(), [&](VertexId v) { return shadow[v] != 0; })) {
+      reached.push_back(loop);
+    }
+  }
+  if (absl::Status s = BuildTables(reached, options); !s.ok()) return s;
+  std::vector<std::uint8_t> crossed(holes_.size(), 0);
+  for (std::size_t loop : reached) {
     const HoleModel& hole = holes_[loop];
-    const std::vector<VertexId>& rim = hole.vertices();
-    const Crossing crossing = CrossingOf(hole, options);
-    if (crossing == Crossing::kNever ||
-        std::none_of(rim.begin(), rim.end(), [&](VertexId v) { return shadow[v] != 0; })) {
+    if (CrossingOf(hole, options) == Crossing::kIfCalibrated &&
+        hole.fill_calibration_sites() == 0) {
       continue;
     }
-    if (absl::Status s = hole.BuildTable(options.patch_model, options.cancel); !s.ok()) return s;
-    if (crossing == Crossing::kIfCalibrated && hole.fill_calibration_sites() == 0) continue;
     crossed[loop] = 1;
   }
 

@@ -45,6 +45,10 @@ struct OpenBoundaryOptions {
   bool cross_calibrated_saddles = true;
   double max_distance = kInfinity;
   CancelCallback cancel;
+  // Threads that build the crossing tables a query is the first to need (parallel_for.h: 0 =
+  // one per hardware thread): the holes' tables side by side, and each table's marches. The
+  // tables, and so the field, do not depend on it. The march itself is single-threaded.
+  int table_threads = 0;
 };
 
 struct OpenBoundaryField {
@@ -93,6 +97,10 @@ class OpenBoundarySolver {
   // saddles beyond the curvature gate).
   enum class Crossing { kNever, kAlways, kIfCalibrated };
   static Crossing CrossingOf(const HoleModel& hole, const OpenBoundaryOptions& options);
+  // Builds the tables of these holes (loop indices) that are not built yet, side by side on
+  // options.table_threads threads.
+  absl::Status BuildTables(const std::vector<std::size_t>& loops,
+                           const OpenBoundaryOptions& options) const;
 
   const FastMarchingSolver& fmm_;
   const MeshAnalysis& analysis_;

@@ -43,9 +43,9 @@ case "$mode" in
     build_dir=${BUILD_DIR:-build-tsan}
     sanitize=thread
     # Exactly the tests with no TSan report: concurrent queries on one shared PreparedMesh from
-    # std::threads, the worker pool (TBB arena) and the server's caches and ids, the upload
+    # std::threads, the core's ParallelFor (the crossing tables' build), the worker pool (TBB arena) and the server's caches and ids, the upload
     # assembler. The service tests are not clean; see thread-survey.
-    ctest_select=(-R '^(ConcurrencyTest|WorkerPoolTest|MeshCacheTest|MeshIdTest|ReferenceFieldCacheTest|ReferenceKeyTest|MeshUploadTest)\.')
+    ctest_select=(-R '^(ConcurrencyTest|ParallelForTest|WorkerPoolTest|MeshCacheTest|MeshIdTest|ReferenceFieldCacheTest|ReferenceKeyTest|MeshUploadTest)\.')
     targets=(concurrency_test service_components_test mesh_upload_test)
     ;;
   thread-survey)

@@ -9,8 +9,11 @@
 #include <thread>
 #include <vector>
 
+#include "absl/strings/str_cat.h"
 #include "core/hole_punching.h"
 #include "core/mesh_io.h"
+#include "core/open_boundary_fmm.h"
+#include "core/parallel_for.h"
 #include "core/prepared_mesh.h"
 #include "gtest/gtest.h"
 
@@ -126,6 +129,73 @@ TEST(ConcurrencyTest, ConcurrentFirstQueriesShareOneTableBuild) {
     ASSERT_TRUE(results[t].ok()) << results[t].status();
     EXPECT_EQ(results[t]->distance, expected->distance) << "thread " << t;
   }
+}
+
+TEST(ConcurrencyTest, CrossingTablesBuiltOnOneOrFourThreadsGiveTheSameFields) {
+  // The tables of all three holes are built by the first query, side by side and with their
+  // marches shared out; the fields must not depend on how.
+  const absl::StatusOr<TriangleMesh> holed = HoledBunny();
+  ASSERT_TRUE(holed.ok()) << holed.status();
+  const std::shared_ptr<const PreparedMesh> one = PreparedMesh::Create(*holed);
+  const std::shared_ptr<const PreparedMesh> four = PreparedMesh::Create(*holed);
+  OpenBoundaryOptions serial, parallel;
+  serial.table_threads = 1;
+  parallel.table_threads = 4;
+  ASSERT_TRUE(one->open_boundary().BuildHoleTables(serial).ok());
+  std::size_t corrected = 0;
+  for (VertexId v : {VertexId{1777}, VertexId{42}, VertexId{9000}}) {
+    const SurfacePoint source = SurfacePoint::AtVertex(v);
+    const absl::StatusOr<OpenBoundaryField> a = one->open_boundary().Compute({&source, 1}, serial);
+    // The first of these queries builds the tables of every hole its shadow reaches.
+    const absl::StatusOr<OpenBoundaryField> b =
+        four->open_boundary().Compute({&source, 1}, parallel);
+    ASSERT_TRUE(a.ok() && b.ok());
+    EXPECT_EQ(a->distance, b->distance) << "source " << v;
+    corrected += a->corrected_count;
+  }
+  EXPECT_GT(corrected, 0u);
+  // And the tables the queries did not build: built up front on four threads, the same.
+  ASSERT_TRUE(four->open_boundary().BuildHoleTables(parallel).ok());
+  const SurfacePoint source = SurfacePoint::AtVertex(5000);
+  const absl::StatusOr<OpenBoundaryField> a = one->open_boundary().Compute({&source, 1}, serial);
+  const absl::StatusOr<OpenBoundaryField> b = four->open_boundary().Compute({&source, 1}, parallel);
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_EQ(a->distance, b->distance);
+}
+
+TEST(ParallelForTest, RunsEveryItemOnceOnAnyThreadCount) {
+  for (int threads : {0, 1, 2, 7}) {
+    std::vector<std::atomic<int>> runs(100);
+    const absl::Status status = ParallelFor(runs.size(), threads, [&](std::size_t i) {
+      ++runs[i];
+      return absl::OkStatus();
+    });
+    EXPECT_TRUE(status.ok()) << status;
+    for (std::size_t i = 0; i < runs.size(); ++i) EXPECT_EQ(runs[i].load(), 1) << i;
+  }
+  EXPECT_TRUE(ParallelFor(0, 4, [](std::size_t) { return absl::InternalError("no item"); }).ok());
+}
+
+TEST(ParallelForTest, ReturnsTheLowestFailedItemsErrorAndSkipsTheRest) {
+  for (int threads : {1, 3}) {
+    std::atomic<int> started{0};
+    const absl::Status status = ParallelFor(1000, threads, [&](std::size_t i) {
+      ++started;
+      if (i == 5 || i == 6) return absl::InvalidArgumentError(absl::StrCat("item ", i));
+      return absl::OkStatus();
+    });
+    EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+    // Both may have failed before either saw the other; the lower one is reported.
+    EXPECT_EQ(status.message(), "item 5");
+    EXPECT_LT(started.load(), 1000);  // items after a failure are not started
+  }
+}
+
+TEST(ParallelForTest, ThreadCountsResolve) {
+  EXPECT_GE(ResolveThreadCount(0), 1);
+  EXPECT_EQ(ResolveThreadCount(1), 1);
+  EXPECT_EQ(ResolveThreadCount(-3), 1);
+  EXPECT_EQ(ResolveThreadCount(6), 6);
 }
 
 }  // namespace
