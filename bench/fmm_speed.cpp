@@ -1,4 +1,4 @@
-// Solver speed, single-threaded, on every mesh of a folder, closed and with holes punched.
+// Solver speed on every mesh of a folder, closed and with holes punched.
 //
 //   fmm_speed [--meshes DIR] [--meshes-list A,B] [--holes K] [--radius R] [--seed S]
 //             [--markdown OUT] [Google Benchmark flags, e.g. --benchmark_repetitions=5]
@@ -6,7 +6,10 @@
 // Benchmarks, named METHOD/MESH/VARIANT (VARIANT = closed or holed):
 //   prepare       PreparedMesh::Create (boundary analysis, stencils, hole models), memory
 //   tables        the crossing tables of every hole the default options cross, which the first
-//                 open-boundary query that crosses a hole builds (holed variant only)
+//                 open-boundary query that crosses a hole builds (holed variant only), wall
+//                 time on one thread per hardware thread (the default)
+//   tables_1_thread  the same on one thread
+// Everything else is single-threaded and timed in CPU time.
 //   fmm_virtual   plain FMM, virtual-source update (the default, and the open-boundary reference)
 //   fmm_planar    plain FMM, textbook planar update
 //   open_total    open-boundary FMM computing its own reference
@@ -37,6 +40,7 @@
 #include "core/hole_punching.h"
 #include "core/mesh_io.h"
 #include "core/open_boundary_fmm.h"
+#include "core/parallel_for.h"
 #include "core/prepared_mesh.h"
 
 namespace geodesic::bench {
@@ -63,10 +67,13 @@ void BM_Prepare(benchmark::State& state, const Case* c) {
   state.counters["MB"] = static_cast<double>(c->prepared->memory_bytes()) / 1e6;
 }
 
-void BM_HoleTables(benchmark::State& state, const Case* c) {
+// Wall time (UseRealTime): the build runs on `threads` threads.
+void BM_HoleTables(benchmark::State& state, const Case* c, int threads) {
+  OpenBoundaryOptions options;
+  options.table_threads = threads;
   for (auto _ : state) {
     const OpenBoundarySolver solver(c->prepared->fast_marching(), c->prepared->analysis());
-    if (absl::Status status = solver.BuildHoleTables(); !status.ok()) {
+    if (absl::Status status = solver.BuildHoleTables(options); !status.ok()) {
       state.SkipWithError(std::string(status.message()).c_str());
       break;
     }
@@ -284,7 +291,12 @@ int Run(int argc, char** argv) {
     const Case* p = c.get();
     benchmark::RegisterBenchmark(("prepare" + suffix).c_str(), BM_Prepare, p)->Apply(Configure);
     if (c->variant == "holed") {
-      benchmark::RegisterBenchmark(("tables" + suffix).c_str(), BM_HoleTables, p)->Apply(Configure);
+      benchmark::RegisterBenchmark(("tables_1_thread" + suffix).c_str(), BM_HoleTables, p, 1)
+          ->Apply(Configure)
+          ->UseRealTime();
+      benchmark::RegisterBenchmark(("tables" + suffix).c_str(), BM_HoleTables, p, 0)
+          ->Apply(Configure)
+          ->UseRealTime();
     }
     benchmark::RegisterBenchmark(("fmm_virtual" + suffix).c_str(), BM_Fmm, p,
                                  UpdateRule::kVirtualSource)
@@ -302,17 +314,19 @@ int Run(int argc, char** argv) {
 
   // CPU time, not wall time: on a shared machine the wall time of a single-threaded solve also
   // counts the time other processes held the core. Both are in the JSON output.
-  Table table({"mesh", "variant", "V", "prepare ms", "tables ms", "MB", "fmm ms", "fmm ns/vertex",
-               "planar ms", "planar ns/vertex", "open total ms", "open reused ms",
-               "open total / fmm", "open reused / fmm", "shadow %", "corrected % of shadow",
-               "reused / fmm per shadow vertex", "fmm wall ms"});
+  Table table({"mesh", "variant", "V", "prepare ms", "tables ms, 1 thread", "tables ms", "MB",
+               "fmm ms", "fmm ns/vertex", "planar ms", "planar ns/vertex", "open total ms",
+               "open reused ms", "open total / fmm", "open reused / fmm", "shadow %",
+               "corrected % of shadow", "reused / fmm per shadow vertex", "fmm wall ms"});
   std::vector<std::string> verdicts;
   for (const auto& c : cases) {
     const std::string suffix = "/" + c->mesh_name + "/" + c->variant;
     const double vertices = static_cast<double>(c->prepared->mesh().num_vertices());
     const double prepare = reporter.Get("prepare" + suffix).cpu_ms;
-    const std::string tables =
-        c->variant == "holed" ? Fixed(reporter.Get("tables" + suffix).cpu_ms, 2) : "-";
+    const bool holed = c->variant == "holed";
+    const std::string tables_1_thread =
+        holed ? Fixed(reporter.Get("tables_1_thread" + suffix).real_ms, 2) : "-";
+    const std::string tables = holed ? Fixed(reporter.Get("tables" + suffix).real_ms, 2) : "-";
     const double fmm = reporter.Get("fmm_virtual" + suffix).cpu_ms;
     const double fmm_wall = reporter.Get("fmm_virtual" + suffix).real_ms;
     const double planar = reporter.Get("fmm_planar" + suffix).cpu_ms;
@@ -320,11 +334,11 @@ int Run(int argc, char** argv) {
     const double reused = reporter.Get("open_reused" + suffix).cpu_ms;
     const double shadow = static_cast<double>(c->shadow_count);
     table.AddRow(
-        {c->mesh_name, c->variant, absl::StrFormat("%.0f", vertices), Fixed(prepare, 2), tables,
-         Fixed(static_cast<double>(c->prepared->memory_bytes()) / 1e6, 1), Fixed(fmm, 2),
-         Fixed(fmm * 1e6 / vertices, 0), Fixed(planar, 2), Fixed(planar * 1e6 / vertices, 0),
-         Fixed(total, 2), Fixed(reused, 3), Fixed(total / fmm, 2), Fixed(reused / fmm, 2),
-         Fixed(100.0 * shadow / vertices, 0),
+        {c->mesh_name, c->variant, absl::StrFormat("%.0f", vertices), Fixed(prepare, 2),
+         tables_1_thread, tables, Fixed(static_cast<double>(c->prepared->memory_bytes()) / 1e6, 1),
+         Fixed(fmm, 2), Fixed(fmm * 1e6 / vertices, 0), Fixed(planar, 2),
+         Fixed(planar * 1e6 / vertices, 0), Fixed(total, 2), Fixed(reused, 3),
+         Fixed(total / fmm, 2), Fixed(reused / fmm, 2), Fixed(100.0 * shadow / vertices, 0),
          shadow > 0 ? Fixed(100.0 * static_cast<double>(c->corrected_count) / shadow, 1) : "-",
          shadow > 0 ? Fixed((reused / shadow) / (fmm / vertices), 2) : "-", Fixed(fmm_wall, 2)});
     if (c->mesh_name == "bunny" && c->variant == "closed") {
@@ -346,14 +360,16 @@ int Run(int argc, char** argv) {
   if (!markdown_path.empty()) {
     std::ofstream md(markdown_path);
     md << absl::StrFormat(
-        "Single-threaded; source SourceFromSeed(%d); holed = %d holes of radius %g x sqrt(area) "
-        "punched with seed %d. Times are CPU time per solve (the minimum over repetitions when "
-        "repeated); the last column is the wall time of plain FMM, which includes waiting for "
+        "Source SourceFromSeed(%d); holed = %d holes of radius %g x sqrt(area) punched with seed "
+        "%d. Times are single-threaded CPU time per solve (the minimum over repetitions when "
+        "repeated), except the tables: wall time on one thread, and on one thread per hardware "
+        "thread (%d here, the default), the table build being the one parallel step; the last "
+        "column is the wall time of plain FMM, which includes waiting for "
         "the core on a loaded machine. `shadow %%` is the share of the vertices the correction "
         "pass re-marches, `corrected %% of shadow` the share of those it lowers below plain FMM; "
         "`reused / fmm per shadow vertex` is its time per re-marched vertex over "
         "plain FMM's time per vertex, so that reused / fmm = shadow share x that ratio.\n\n",
-        seed, holes, radius, seed);
+        seed, holes, radius, seed, ResolveThreadCount(0));
     table.PrintMarkdown(md);
     md << "\n";
     for (const std::string& v : verdicts) md << "- " << v << "\n";
