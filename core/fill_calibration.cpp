@@ -4,6 +4,7 @@
 #include <cmath>
 #include <functional>
 #include <numbers>
+#include <optional>
 #include <queue>
 #include <utility>
 #include <vector>
@@ -210,26 +211,54 @@ absl::StatusOr<FillStretch> MeasureFillStretch(const TriangleMesh& mesh, const B
     if (gap <= kSiteBand) candidates.push_back({gap, v});
   }
   std::sort(candidates.begin(), candidates.end());
-  std::vector<Vec3> centres;
+
+  // The rule: take the candidates in order, skip those near a disk already measured, measure
+  // the others, until enough sites or attempts. Which candidate comes next depends on whether
+  // the last one fitted, so the rule is replayed over the disks measured so far; where it meets
+  // one not measured yet, the next few it would need if that one (and each after it) did not
+  // fit are measured too, side by side. The replay that meets no unmeasured disk is the rule's
+  // result, whatever was measured ahead in vain.
+  const std::size_t threads = static_cast<std::size_t>(ResolveThreadCount(options.threads));
+  std::vector<std::optional<std::vector<double>>> measured(candidates.size());
   std::vector<double> ratios;
-  int attempts = 0;
-  for (const auto& [gap, v] : candidates) {
-    if (stretch.sites >= options.sites || attempts >= options.max_attempts) break;
-    // Disks apart from each other, so the sites sample different parts of the surroundings.
-    const Vec3& p = surface.position(v);
-    if (std::any_of(centres.begin(), centres.end(),
-                    [&](const Vec3& c) { return Distance(c, p) < 1.5 * radius; })) {
-      continue;
+  while (true) {
+    std::vector<Vec3> centres;
+    std::vector<std::size_t> to_measure;
+    ratios.clear();
+    stretch.sites = 0;
+    stretch.attempts = 0;
+    for (std::size_t k = 0; k < candidates.size() && to_measure.size() < threads; ++k) {
+      if (stretch.sites >= options.sites || stretch.attempts >= options.max_attempts) break;
+      // Disks apart from each other, so the sites sample different parts of the surroundings.
+      const Vec3& p = surface.position(candidates[k].second);
+      if (std::any_of(centres.begin(), centres.end(),
+                      [&](const Vec3& c) { return Distance(c, p) < 1.5 * radius; })) {
+        continue;
+      }
+      ++stretch.attempts;
+      if (!measured[k].has_value()) {
+        to_measure.push_back(k);
+        continue;
+      }
+      if (!measured[k]->empty()) {
+        centres.push_back(p);
+        ratios.insert(ratios.end(), measured[k]->begin(), measured[k]->end());
+        ++stretch.sites;
+      }
     }
-    ++attempts;
-    const absl::StatusOr<std::vector<double>> disk =
-        MeasureDisk(surface, solver, v, radius, options.cancel, options.threads);
-    if (!disk.ok()) return disk.status();
-    if (!disk->empty()) {
-      centres.push_back(p);
-      ratios.insert(ratios.end(), disk->begin(), disk->end());
-      ++stretch.sites;
-    }
+    if (to_measure.empty()) break;
+    const int threads_per_disk =
+        static_cast<int>(std::max<std::size_t>(1, threads / to_measure.size()));
+    const absl::Status status = ParallelFor(
+        to_measure.size(), static_cast<int>(to_measure.size()), [&](std::size_t i) -> absl::Status {
+          const std::size_t k = to_measure[i];
+          absl::StatusOr<std::vector<double>> disk = MeasureDisk(
+              surface, solver, candidates[k].second, radius, options.cancel, threads_per_disk);
+          if (!disk.ok()) return disk.status();
+          measured[k] = *std::move(disk);
+          return absl::OkStatus();
+        });
+    if (!status.ok()) return status;
   }
   if (ratios.empty()) return stretch;
   const std::size_t rank =

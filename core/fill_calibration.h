@@ -41,7 +41,8 @@ struct FillStretch {
   // True distance over the fill's length on the calibration disks (median), in
   // [1, max_factor]; 1 when no disk could be measured.
   double factor = 1;
-  int sites = 0;  // disks measured
+  int sites = 0;     // disks measured
+  int attempts = 0;  // candidate disks tried: the sites and those that did not fit
 };
 
 // Disks are centred 1.5 hole radii (perimeter / 2 pi) from the rim, have the hole's radius, and

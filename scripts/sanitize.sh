@@ -43,10 +43,11 @@ case "$mode" in
     build_dir=${BUILD_DIR:-build-tsan}
     sanitize=thread
     # Exactly the tests with no TSan report: concurrent queries on one shared PreparedMesh from
-    # std::threads, the core's ParallelFor (the crossing tables' build), the worker pool (TBB arena) and the server's caches and ids, the upload
-    # assembler. The service tests are not clean; see thread-survey.
-    ctest_select=(-R '^(ConcurrencyTest|ParallelForTest|WorkerPoolTest|MeshCacheTest|MeshIdTest|ReferenceFieldCacheTest|ReferenceKeyTest|MeshUploadTest)\.')
-    targets=(concurrency_test service_components_test mesh_upload_test)
+    # std::threads, the core's ParallelFor (the crossing tables' build, and the calibration's
+    # disks measured side by side), the worker pool (TBB arena) and the server's caches and ids,
+    # the upload assembler. The service tests are not clean; see thread-survey.
+    ctest_select=(-R '^((ConcurrencyTest|ParallelForTest|WorkerPoolTest|MeshCacheTest|MeshIdTest|ReferenceFieldCacheTest|ReferenceKeyTest|MeshUploadTest)\..*|FillCalibrationTest\.TheFactorDoesNotDependOnTheThreadCount)$')
+    targets=(concurrency_test hole_fill_test service_components_test mesh_upload_test)
     ;;
   thread-survey)
     build_dir=${BUILD_DIR:-build-tsan}

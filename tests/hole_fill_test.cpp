@@ -153,6 +153,28 @@ TEST(FillCalibrationTest, ADetailedSurfaceStretchesTheFill) {
   EXPECT_GT(stretch->factor, 1.04);  // measured 1.067
 }
 
+TEST(FillCalibrationTest, TheFactorDoesNotDependOnTheThreadCount) {
+  // With several threads the disks are measured ahead, side by side; the sites taken, and so
+  // the factor, must be those of the one-by-one rule. At the second radius the candidate disks
+  // only just fit beside the hole: measured, 4 of the 7 tried reach the grid's border, so the
+  // rule takes the disks after them, and the disks measured ahead are partly in vain.
+  for (const auto& [cells, radius] : {std::pair{160, 0.1}, std::pair{160, 0.1183}}) {
+    const analytic::SubMesh holed = GridWithRoundHole(cells, radius, Bumps);
+    const BoundaryLoop loop = HoleLoop(holed.mesh);
+    FillStretchOptions serial, parallel;
+    serial.threads = 1;
+    parallel.threads = 4;
+    const absl::StatusOr<FillStretch> a = MeasureFillStretch(holed.mesh, loop, serial);
+    const absl::StatusOr<FillStretch> b = MeasureFillStretch(holed.mesh, loop, parallel);
+    ASSERT_TRUE(a.ok() && b.ok());
+    EXPECT_GT(a->sites, 0) << radius;
+    EXPECT_EQ(a->sites, b->sites) << radius;
+    EXPECT_EQ(a->attempts, b->attempts) << radius;
+    EXPECT_EQ(a->factor, b->factor) << radius;
+    if (radius > 0.11) EXPECT_GT(a->attempts, a->sites);  // the case of disks that do not fit
+  }
+}
+
 TEST(FillCalibrationTest, NoRoomBesideTheHoleLeavesTheFillAsItIs) {
   // The hole takes most of the grid: no calibration disk fits between it and the border.
   const analytic::SubMesh holed = GridWithRoundHole(40, 0.4);
