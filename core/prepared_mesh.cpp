@@ -29,6 +29,7 @@ absl::StatusOr<DistanceResult> PreparedMesh::Compute(const DistanceQuery& query,
   options.lambda = query.lambda;
   options.max_distance = query.max_distance;
   options.cancel = query.cancel;
+  options.table_threads = query.table_threads;
   absl::StatusOr<OpenBoundaryField> field = reference != nullptr
                                                 ? open_.Compute(query.sources, *reference, options)
                                                 : open_.Compute(query.sources, options);

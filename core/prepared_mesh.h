@@ -21,6 +21,9 @@ struct DistanceQuery {
   double lambda = 0.5;
   double max_distance = kInfinity;
   CancelCallback cancel;
+  // Threads for the crossing tables an open-boundary query may be the first to need
+  // (OpenBoundaryOptions::table_threads; 0 = one per hardware thread).
+  int table_threads = 0;
 };
 
 struct DistanceResult {

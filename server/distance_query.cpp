@@ -60,7 +60,7 @@ absl::StatusOr<DistanceOutcome> RunDistanceQuery(const CachedMesh& mesh,
                                                  const MeshCache& mesh_cache,
                                                  ReferenceFieldCache& reference_cache,
                                                  const DistanceParams& params,
-                                                 const CancelCallback& cancel) {
+                                                 const CancelCallback& cancel, int table_threads) {
   if (absl::Status status = ValidateDistanceParams(params); !status.ok()) return status;
   const auto start = std::chrono::steady_clock::now();
   const PreparedMesh& prepared = *mesh.mesh;
@@ -106,6 +106,7 @@ absl::StatusOr<DistanceOutcome> RunDistanceQuery(const CachedMesh& mesh,
     query.lambda = params.lambda;
     query.max_distance = params.max_distance;
     query.cancel = cancel;
+    query.table_threads = table_threads;
     absl::StatusOr<DistanceResult> result = prepared.Compute(query, outcome.reference.get());
     if (!result.ok()) return result.status();
     outcome.open_boundary = *std::move(result);

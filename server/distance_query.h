@@ -63,10 +63,12 @@ struct DistanceOutcome {
 // Runs the query. `cancel` is polled by the marches (see core/cancellation.h). A reference field
 // it computes goes into `reference_cache` only while `mesh_cache` still holds the mesh, so a
 // query that outlives a DeleteMesh or an eviction leaves no field of the gone mesh behind.
+// `table_threads` is how many threads build the crossing tables the query may be the first to
+// need (the server passes its worker count).
 absl::StatusOr<DistanceOutcome> RunDistanceQuery(const CachedMesh& mesh,
                                                  const MeshCache& mesh_cache,
                                                  ReferenceFieldCache& reference_cache,
                                                  const DistanceParams& params,
-                                                 const CancelCallback& cancel);
+                                                 const CancelCallback& cancel, int table_threads);
 
 }  // namespace geodesic::service

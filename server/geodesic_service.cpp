@@ -466,7 +466,7 @@ class ComputeDistanceReactor final : public StreamingWriteReactor<v1::DistanceCh
     state_.computes.fetch_add(1, std::memory_order_relaxed);
     absl::StatusOr<DistanceOutcome> outcome =
         RunDistanceQuery(*request_.mesh, state_.meshes, state_.references, request_.params,
-                         cancellation_.AsCallback());
+                         cancellation_.AsCallback(), state_.pool->num_threads());
     // The outcome owns (or shares) its values; the mesh is no longer needed and may be evicted.
     request_.mesh.reset();
     if (!outcome.ok()) return FinishWith(cancellation_.Translate(outcome.status()));
@@ -667,9 +667,9 @@ class BatchComputeReactor final : public grpc::ServerWriteReactor<v1::BatchCompu
       item.status = cancellation_.StopStatus();
     } else {
       state_.computes.fetch_add(1, std::memory_order_relaxed);
-      absl::StatusOr<DistanceOutcome> outcome =
-          RunDistanceQuery(*item.request.mesh, state_.meshes, state_.references,
-                           item.request.params, cancellation_.AsCallback());
+      absl::StatusOr<DistanceOutcome> outcome = RunDistanceQuery(
+          *item.request.mesh, state_.meshes, state_.references, item.request.params,
+          cancellation_.AsCallback(), state_.pool->num_threads());
       item.request.mesh.reset();
       if (outcome.ok()) {
         item.outcome = *std::move(outcome);
