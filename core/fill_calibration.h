@@ -32,8 +32,8 @@ struct FillStretchOptions {
   double max_factor = 1.5;
   // Polled between the calibration's steps and inside its marches and fills.
   CancelCallback cancel;
-  // Threads for each disk's marches (parallel_for.h: 0 = one per hardware thread). The factor
-  // does not depend on it.
+  // Threads for the calibration (parallel_for.h: 0 = one per hardware thread): candidate disks
+  // measured ahead side by side, and each disk's marches. The factor does not depend on it.
   int threads = 1;
 };
 

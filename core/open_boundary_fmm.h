@@ -46,8 +46,9 @@ struct OpenBoundaryOptions {
   double max_distance = kInfinity;
   CancelCallback cancel;
   // Threads that build the crossing tables a query is the first to need (parallel_for.h: 0 =
-  // one per hardware thread): the holes' tables side by side, and each table's marches. The
-  // tables, and so the field, do not depend on it. The march itself is single-threaded.
+  // one per hardware thread): the holes' tables side by side, and within a table its marches
+  // and its calibration disks. The tables, and so the field, do not depend on it. The march
+  // itself is single-threaded.
   int table_threads = 0;
 };
 
