@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cstring>
 #include <deque>
+#include <future>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -113,10 +114,9 @@ absl::StatusOr<MeshCache::InsertResult> CachePrepared(State& state, const std::s
   return inserted;
 }
 
-// A mesh evicted from memory comes back from the store on its next use. This runs on the
-// calling (gRPC) thread: the one call that finds the mesh evicted pays its preparation.
-absl::StatusOr<std::shared_ptr<const CachedMesh>> ReloadFromStore(State& state,
-                                                                  const std::string& mesh_id) {
+// Reads a mesh evicted from memory back from the store and prepares it as its upload did.
+absl::StatusOr<std::shared_ptr<const CachedMesh>> ReadBackAndPrepare(State& state,
+                                                                     const std::string& mesh_id) {
   absl::StatusOr<StoredMesh> stored = state.store->Read(mesh_id);
   if (!stored.ok() && stored.status().code() == absl::StatusCode::kNotFound) {
     return absl::NotFoundError(absl::StrCat("no mesh with id ", mesh_id, " (deleted)"));
@@ -132,22 +132,64 @@ absl::StatusOr<std::shared_ptr<const CachedMesh>> ReloadFromStore(State& state,
   return inserted->entry;
 }
 
-absl::StatusOr<std::shared_ptr<const CachedMesh>> LookupMesh(State& state,
-                                                             const std::string& mesh_id) {
+// A mesh evicted from memory comes back from the store on its next use. Reading and preparing
+// it takes seconds for a large mesh, so it runs on a worker, never on a gRPC thread; calls that
+// need the same mesh meanwhile wait for that one read instead of repeating it.
+absl::StatusOr<std::shared_ptr<const CachedMesh>> ReloadFromStore(State& state,
+                                                                  const std::string& mesh_id) {
+  using Reloaded = absl::StatusOr<std::shared_ptr<const CachedMesh>>;
+  std::promise<Reloaded> promise;
+  std::shared_future<Reloaded> pending;
+  {
+    std::lock_guard<std::mutex> lock(state.reloads_mutex);
+    // Another call may have brought it back since this one found it missing.
+    if (std::shared_ptr<const CachedMesh> mesh = state.meshes.Find(mesh_id)) return mesh;
+    const auto it = state.reloads.find(mesh_id);
+    if (it != state.reloads.end()) {
+      pending = it->second;
+    } else {
+      state.reloads.emplace(mesh_id, promise.get_future().share());
+    }
+  }
+  if (pending.valid()) return pending.get();
+  Reloaded reloaded = ReadBackAndPrepare(state, mesh_id);
+  {
+    std::lock_guard<std::mutex> lock(state.reloads_mutex);
+    state.reloads.erase(mesh_id);
+  }
+  promise.set_value(reloaded);
+  return reloaded;
+}
+
+// Where a call's mesh is, decided without reading a file (so on a gRPC thread): `cached` when
+// it is in memory, null when it was evicted and the store still holds it.
+struct MeshLocation {
+  std::string id;
+  std::shared_ptr<const CachedMesh> cached;
+};
+
+absl::StatusOr<MeshLocation> LocateMesh(State& state, const std::string& mesh_id) {
   if (absl::Status status = CheckMeshId(mesh_id); !status.ok()) return status;
-  if (std::shared_ptr<const CachedMesh> mesh = state.meshes.Find(mesh_id)) return mesh;
-  if (state.store != nullptr && state.store->Contains(mesh_id))
-    return ReloadFromStore(state, mesh_id);
+  MeshLocation location{mesh_id, state.meshes.Find(mesh_id)};
+  if (location.cached != nullptr || (state.store != nullptr && state.store->Contains(mesh_id))) {
+    return location;
+  }
   return absl::NotFoundError(absl::StrCat(
       "no mesh with id ", mesh_id,
       state.store != nullptr ? " (never uploaded, or deleted)"
                              : " (never uploaded, deleted, or evicted from the cache)"));
 }
 
+// On a worker: the located mesh, read back from the store when it was evicted.
+absl::StatusOr<std::shared_ptr<const CachedMesh>> TakeMesh(State& state, MeshLocation& location) {
+  if (location.cached != nullptr) return std::move(location.cached);
+  return ReloadFromStore(state, location.id);
+}
+
 // A DistanceRequest checked and converted; everything that can be decided without the mesh
 // data or a march is decided here, on the gRPC thread, so bad requests never queue.
 struct ParsedDistanceRequest {
-  std::shared_ptr<const CachedMesh> mesh;
+  MeshLocation mesh;
   DistanceParams params;
   std::uint32_t values_per_chunk = 0;
 };
@@ -179,10 +221,22 @@ absl::StatusOr<ParsedDistanceRequest> ParseDistanceRequest(State& state,
                                                    " exceeds the limit of ",
                                                    limits.max_values_per_chunk));
   }
-  absl::StatusOr<std::shared_ptr<const CachedMesh>> mesh = LookupMesh(state, request.mesh_id());
+  absl::StatusOr<MeshLocation> mesh = LocateMesh(state, request.mesh_id());
   if (!mesh.ok()) return mesh.status();
   parsed.mesh = *std::move(mesh);
   return parsed;
+}
+
+// On a worker: answers a parsed request, reading its mesh back from the store first if it was
+// evicted. The outcome owns (or shares) its values, so the mesh is let go of before returning:
+// it may be evicted while the values are streamed.
+absl::StatusOr<DistanceOutcome> Compute(State& state, ParsedDistanceRequest& request,
+                                        const CallCancellation& cancellation) {
+  absl::StatusOr<std::shared_ptr<const CachedMesh>> mesh = TakeMesh(state, request.mesh);
+  if (!mesh.ok()) return mesh.status();
+  state.computes.fetch_add(1, std::memory_order_relaxed);
+  return RunDistanceQuery(**mesh, state.meshes, state.references, request.params,
+                          cancellation.AsCallback(), state.pool->num_threads());
 }
 
 // Fills `chunk` with values [offset, offset + count) of the outcome, plus the summary for the
@@ -463,12 +517,7 @@ class ComputeDistanceReactor final : public StreamingWriteReactor<v1::DistanceCh
   void Run() {
     queue_ms_ = MillisecondsSince(start_);
     if (cancellation_.ShouldStop()) return FinishWith(cancellation_.StopStatus());
-    state_.computes.fetch_add(1, std::memory_order_relaxed);
-    absl::StatusOr<DistanceOutcome> outcome =
-        RunDistanceQuery(*request_.mesh, state_.meshes, state_.references, request_.params,
-                         cancellation_.AsCallback(), state_.pool->num_threads());
-    // The outcome owns (or shares) its values; the mesh is no longer needed and may be evicted.
-    request_.mesh.reset();
+    absl::StatusOr<DistanceOutcome> outcome = Compute(state_, request_, cancellation_);
     if (!outcome.ok()) return FinishWith(cancellation_.Translate(outcome.status()));
     outcome_ = *std::move(outcome);
     WriteNext();
@@ -495,20 +544,30 @@ class ComputeDistanceReactor final : public StreamingWriteReactor<v1::DistanceCh
 
 // ---------------------------------------------------------------------------------------------
 // GetMeshGeometry: copying out of the immutable mesh is cheap, so it streams from gRPC's
-// threads without the worker pool.
+// threads; only a mesh evicted from memory goes through a worker first, to be read back.
 
 class MeshGeometryReactor final : public StreamingWriteReactor<v1::MeshChunk> {
  public:
   MeshGeometryReactor(State& state, grpc::CallbackServerContext* context,
                       const v1::GetMeshInfoRequest& request)
       : state_(state), context_(context), mesh_id_(request.mesh_id().substr(0, 64)) {
-    absl::StatusOr<std::shared_ptr<const CachedMesh>> mesh = LookupMesh(state_, request.mesh_id());
-    if (!mesh.ok()) {
-      FinishWith(mesh.status());
+    absl::StatusOr<MeshLocation> location = LocateMesh(state_, request.mesh_id());
+    if (!location.ok()) {
+      FinishWith(location.status());
       return;
     }
-    mesh_ = *std::move(mesh);
-    WriteNext();
+    if (location->cached != nullptr) {
+      mesh_ = std::move(location->cached);
+      WriteNext();
+      return;
+    }
+    location_ = *std::move(location);
+    state_.pool->Submit([this] {
+      absl::StatusOr<std::shared_ptr<const CachedMesh>> mesh = TakeMesh(state_, location_);
+      if (!mesh.ok()) return FinishWith(mesh.status());
+      mesh_ = *std::move(mesh);
+      WriteNext();
+    });
   }
 
   void OnWriteDone(bool ok) override {
@@ -570,6 +629,7 @@ class MeshGeometryReactor final : public StreamingWriteReactor<v1::MeshChunk> {
   grpc::CallbackServerContext* const context_;
   const Clock::time_point start_ = Clock::now();
   std::string mesh_id_;
+  MeshLocation location_;  // of an evicted mesh, until a worker has read it back
   std::shared_ptr<const CachedMesh> mesh_;
   bool header_sent_ = false;
   std::size_t next_vertex_ = 0;
@@ -666,11 +726,7 @@ class BatchComputeReactor final : public grpc::ServerWriteReactor<v1::BatchCompu
     if (cancellation_.ShouldStop()) {
       item.status = cancellation_.StopStatus();
     } else {
-      state_.computes.fetch_add(1, std::memory_order_relaxed);
-      absl::StatusOr<DistanceOutcome> outcome = RunDistanceQuery(
-          *item.request.mesh, state_.meshes, state_.references, item.request.params,
-          cancellation_.AsCallback(), state_.pool->num_threads());
-      item.request.mesh.reset();
+      absl::StatusOr<DistanceOutcome> outcome = Compute(state_, item.request, cancellation_);
       if (outcome.ok()) {
         item.outcome = *std::move(outcome);
       } else {
@@ -889,9 +945,20 @@ grpc::ServerUnaryReactor* GeodesicServiceImpl::GetMeshInfo(grpc::CallbackServerC
     FinishUnary(state_, context, "GetMeshInfo", "", start, status);
     return reactor;
   }
-  absl::StatusOr<std::shared_ptr<const CachedMesh>> mesh = LookupMesh(state_, request->mesh_id());
-  if (mesh.ok()) *response = (*mesh)->info;
-  FinishUnary(state_, context, "GetMeshInfo", request->mesh_id(), start, mesh.status());
+  // An evicted mesh is answered from the store's record of it: no file is read on this thread.
+  absl::StatusOr<MeshLocation> location = LocateMesh(state_, request->mesh_id());
+  absl::Status status = location.status();
+  if (location.ok() && location->cached != nullptr) {
+    *response = location->cached->info;
+  } else if (location.ok()) {
+    std::optional<v1::MeshInfo> stored = state_.store->Info(location->id);
+    if (stored.has_value()) {
+      *response = *std::move(stored);
+    } else {
+      status = absl::NotFoundError(absl::StrCat("no mesh with id ", location->id, " (deleted)"));
+    }
+  }
+  FinishUnary(state_, context, "GetMeshInfo", request->mesh_id(), start, status);
   return reactor;
 }
 

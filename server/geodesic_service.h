@@ -9,6 +9,10 @@
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
+#include <future>
+#include <map>
+#include <memory>
+#include <mutex>
 #include <string>
 
 #include "geodesic/v1/geodesic.grpc.pb.h"
@@ -118,6 +122,11 @@ class GeodesicServiceImpl final : public v1::GeodesicService::CallbackService {
     std::atomic<std::uint64_t> store_reloads{0};
     std::atomic<std::size_t> active_uploads{0};
     std::atomic<std::uint64_t> computes{0};
+    // Meshes being read back from the store, by id: a call that needs one of them waits for
+    // that read instead of repeating it.
+    std::mutex reloads_mutex{};
+    std::map<std::string, std::shared_future<absl::StatusOr<std::shared_ptr<const CachedMesh>>>>
+        reloads{};
   };
 
  private:

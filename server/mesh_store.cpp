@@ -275,6 +275,13 @@ bool MeshStore::Contains(const std::string& id) const {
   return infos_.contains(id);
 }
 
+std::optional<v1::MeshInfo> MeshStore::Info(const std::string& id) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto it = infos_.find(id);
+  if (it == infos_.end()) return std::nullopt;
+  return it->second;
+}
+
 std::vector<v1::MeshInfo> MeshStore::Infos() const {
   std::lock_guard<std::mutex> lock(mutex_);
   std::vector<v1::MeshInfo> infos;

@@ -23,6 +23,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -75,6 +76,8 @@ class MeshStore {
   // server records each mesh's info when it stores or loads it.
   void RecordInfo(const v1::MeshInfo& info);
   bool Contains(const std::string& id) const;
+  // The recorded info of a stored mesh; nullopt when the store does not hold it.
+  std::optional<v1::MeshInfo> Info(const std::string& id) const;
   std::vector<v1::MeshInfo> Infos() const;
 
   const std::string& directory() const { return directory_; }

@@ -67,6 +67,34 @@ class ServiceStoreTest : public ::testing::Test {
     return request;
   }
 
+  // Starts a server whose cache holds one of two holed grids, uploads both, and returns their
+  // ids: the first is then in the store only.
+  struct TwoMeshes {
+    std::unique_ptr<GeodesicServer> server;
+    std::string evicted_id;
+    std::string cached_id;
+  };
+  TwoMeshes StartWithTheFirstOfTwoEvicted() {
+    const std::size_t first_bytes = PreparedMesh::Create(MakeHoledGrid(30))->memory_bytes();
+    const std::size_t second_bytes = PreparedMesh::Create(MakeHoledGrid(31))->memory_bytes();
+    // Room for either mesh, not for both (with slack: the server's accounting of a mesh built
+    // from uploaded arrays differs from a local one by a few percent of vector capacity).
+    const std::size_t larger = std::max(first_bytes, second_bytes);
+    const std::size_t smaller = std::min(first_bytes, second_bytes);
+    TwoMeshes two;
+    two.server = StartOnStore(larger + smaller / 2);
+    if (two.server == nullptr) return two;
+    std::unique_ptr<client::GeodesicClient> client = ConnectTo(*two.server);
+    absl::StatusOr<v1::MeshInfo> first = client->UploadMesh(MakeHoledGrid(30), "first");
+    absl::StatusOr<v1::MeshInfo> second = client->UploadMesh(MakeHoledGrid(31), "second");
+    EXPECT_TRUE(first.ok() && second.ok());
+    if (!first.ok() || !second.ok()) return TwoMeshes{};
+    EXPECT_EQ(two.server->stats().meshes, 1u) << "the first mesh should have been evicted";
+    two.evicted_id = first->mesh_id();
+    two.cached_id = second->mesh_id();
+    return two;
+  }
+
   TemporaryDirectory store_;
   std::ostringstream events_;
 };
@@ -237,46 +265,97 @@ TEST_F(ServiceStoreTest, DeleteRemovesTheFileAndTheMeshStaysGoneAfterARestart) {
 }
 
 TEST_F(ServiceStoreTest, AMeshEvictedFromMemoryIsReadBackFromTheStoreOnItsNextUse) {
-  const TriangleMesh first = MakeHoledGrid(30);
-  const TriangleMesh second = MakeHoledGrid(31);
-  const std::size_t first_bytes = PreparedMesh::Create(MakeHoledGrid(30))->memory_bytes();
-  const std::size_t second_bytes = PreparedMesh::Create(MakeHoledGrid(31))->memory_bytes();
-  // Room for either mesh, not for both (with slack: the server's accounting of a mesh built
-  // from uploaded arrays differs from a local one by a few percent of vector capacity).
-  const std::size_t larger = std::max(first_bytes, second_bytes);
-  const std::size_t smaller = std::min(first_bytes, second_bytes);
-  std::unique_ptr<GeodesicServer> server = StartOnStore(larger + smaller / 2);
-  ASSERT_NE(server, nullptr);
-  std::unique_ptr<client::GeodesicClient> client = ConnectTo(*server);
-  absl::StatusOr<v1::MeshInfo> a = client->UploadMesh(first, "first");
-  ASSERT_TRUE(a.ok()) << a.status();
-  absl::StatusOr<client::RemoteDistanceResult> before =
-      client->ComputeDistance(Request(a->mesh_id(), DistanceMethod::kOpenBoundary));
-  ASSERT_TRUE(before.ok()) << before.status();
-  absl::StatusOr<v1::MeshInfo> b = client->UploadMesh(second, "second");
-  ASSERT_TRUE(b.ok()) << b.status();
-  ASSERT_EQ(server->stats().meshes, 1u) << "the first mesh should have been evicted";
+  // The answer the first mesh gets while it is in memory, on a server of its own.
+  absl::StatusOr<client::RemoteDistanceResult> before;
+  {
+    std::unique_ptr<GeodesicServer> server = StartTestServer(ServerOptions{});
+    ASSERT_NE(server, nullptr);
+    std::unique_ptr<client::GeodesicClient> client = ConnectTo(*server);
+    absl::StatusOr<v1::MeshInfo> info = client->UploadMesh(MakeHoledGrid(30), "first");
+    ASSERT_TRUE(info.ok()) << info.status();
+    before = client->ComputeDistance(Request(info->mesh_id(), DistanceMethod::kOpenBoundary));
+    ASSERT_TRUE(before.ok()) << before.status();
+  }
+  TwoMeshes two = StartWithTheFirstOfTwoEvicted();
+  ASSERT_NE(two.server, nullptr);
+  std::unique_ptr<client::GeodesicClient> client = ConnectTo(*two.server);
 
   // Both are still listed: one in memory, one in the store only.
   absl::StatusOr<v1::ListMeshesResponse> list = client->ListMeshes();
   ASSERT_TRUE(list.ok());
   EXPECT_EQ(list->meshes_size(), 2);
+  // Its info comes from the store's record: nothing is read back for it.
+  absl::StatusOr<v1::MeshInfo> info = client->GetMeshInfo(two.evicted_id);
+  ASSERT_TRUE(info.ok()) << info.status();
+  EXPECT_EQ(info->name(), "first");
+  EXPECT_EQ(info->num_vertices(), MakeHoledGrid(30).num_vertices());
+  EXPECT_EQ(two.server->stats().store_reloads, 0u);
 
   absl::StatusOr<client::RemoteDistanceResult> after =
-      client->ComputeDistance(Request(a->mesh_id(), DistanceMethod::kOpenBoundary));
+      client->ComputeDistance(Request(two.evicted_id, DistanceMethod::kOpenBoundary));
   ASSERT_TRUE(after.ok()) << after.status();
   EXPECT_TRUE(BitwiseEqual(after->distance, before->distance));
-  EXPECT_EQ(server->stats().store_reloads, 1u);
-  absl::StatusOr<v1::MeshInfo> info = client->GetMeshInfo(a->mesh_id());
-  ASSERT_TRUE(info.ok());
-  EXPECT_EQ(info->name(), "first");
+  EXPECT_EQ(two.server->stats().store_reloads, 1u);
 
   // Re-uploading the mesh that is now on disk only reads it back: it was stored already.
-  ASSERT_EQ(server->stats().meshes, 1u);
-  absl::StatusOr<v1::MeshInfo> again = client->UploadMesh(second, "second");
+  ASSERT_EQ(two.server->stats().meshes, 1u);
+  absl::StatusOr<v1::MeshInfo> again = client->UploadMesh(MakeHoledGrid(31), "second");
   ASSERT_TRUE(again.ok()) << again.status();
   EXPECT_TRUE(again->already_stored());
-  EXPECT_EQ(server->stats().store_reloads, 2u);
+  EXPECT_EQ(two.server->stats().store_reloads, 2u);
+
+  // The geometry of an evicted mesh is read back too, and is the uploaded one.
+  ASSERT_EQ(two.server->stats().meshes, 1u);
+  absl::StatusOr<TriangleMesh> geometry = client->GetMeshGeometry(two.evicted_id);
+  ASSERT_TRUE(geometry.ok()) << geometry.status();
+  EXPECT_EQ(ComputeMeshId(*geometry), two.evicted_id);
+  EXPECT_EQ(two.server->stats().store_reloads, 3u);
+}
+
+TEST_F(ServiceStoreTest, CallsThatNeedTheSameEvictedMeshShareOneReadBack) {
+  TwoMeshes two = StartWithTheFirstOfTwoEvicted();
+  ASSERT_NE(two.server, nullptr);
+  std::unique_ptr<client::GeodesicClient> client = ConnectTo(*two.server);
+  // Submitted together, the items run on both workers at once; the second to need the mesh
+  // waits for the first one's read (or finds the mesh back in memory).
+  std::vector<RemoteDistanceRequest> requests(
+      6, Request(two.evicted_id, DistanceMethod::kFastMarching));
+  for (std::size_t i = 0; i < requests.size(); ++i) {
+    requests[i].sources = {SurfacePoint::AtVertex(static_cast<VertexId>(3 * i))};
+  }
+  absl::StatusOr<std::vector<absl::StatusOr<client::RemoteDistanceResult>>> results =
+      client->BatchCompute(requests);
+  ASSERT_TRUE(results.ok()) << results.status();
+  ASSERT_EQ(results->size(), requests.size());
+  for (const absl::StatusOr<client::RemoteDistanceResult>& result : *results) {
+    ASSERT_TRUE(result.ok()) << result.status();
+    EXPECT_EQ(result->distance.size(), MakeHoledGrid(30).num_vertices());
+  }
+  EXPECT_EQ(two.server->stats().store_reloads, 1u);
+}
+
+TEST_F(ServiceStoreTest, AnEvictedMeshWhoseFileWasDamagedIsDataLossAndTheRestIsServed) {
+  TwoMeshes two = StartWithTheFirstOfTwoEvicted();
+  ASSERT_NE(two.server, nullptr);
+  const std::string file = store_ / FileOf(two.evicted_id);
+  absl::StatusOr<std::string> bytes = ReadFileBytes(file);
+  ASSERT_TRUE(bytes.ok()) << bytes.status();
+  WriteBytes(file, bytes->substr(0, bytes->size() / 2));  // damaged after the server started
+
+  std::unique_ptr<client::GeodesicClient> client = ConnectTo(*two.server);
+  absl::StatusOr<client::RemoteDistanceResult> lost =
+      client->ComputeDistance(Request(two.evicted_id, DistanceMethod::kFastMarching));
+  ASSERT_FALSE(lost.ok());
+  EXPECT_EQ(lost.status().code(), absl::StatusCode::kDataLoss);
+  EXPECT_THAT(std::string(lost.status().message()), HasSubstr(two.evicted_id));
+  absl::StatusOr<TriangleMesh> geometry = client->GetMeshGeometry(two.evicted_id);
+  ASSERT_FALSE(geometry.ok());
+  EXPECT_EQ(geometry.status().code(), absl::StatusCode::kDataLoss);
+
+  absl::StatusOr<client::RemoteDistanceResult> served =
+      client->ComputeDistance(Request(two.cached_id, DistanceMethod::kOpenBoundary));
+  EXPECT_TRUE(served.ok()) << served.status();
+  EXPECT_EQ(two.server->stats().store_reloads, 0u);
 }
 
 TEST_F(ServiceStoreTest, TemporaryFilesOfAnInterruptedWriteAreRemovedOnStart) {
