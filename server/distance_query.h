@@ -64,7 +64,7 @@ struct DistanceOutcome {
 // it computes goes into `reference_cache` only while `mesh_cache` still holds the mesh, so a
 // query that outlives a DeleteMesh or an eviction leaves no field of the gone mesh behind.
 // `table_threads` is how many threads build the crossing tables the query may be the first to
-// need (the server passes its worker count).
+// need (the server passes 1 plus its workers idle at the time).
 absl::StatusOr<DistanceOutcome> RunDistanceQuery(const CachedMesh& mesh,
                                                  const MeshCache& mesh_cache,
                                                  ReferenceFieldCache& reference_cache,

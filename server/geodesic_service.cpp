@@ -235,8 +235,12 @@ absl::StatusOr<DistanceOutcome> Compute(State& state, ParsedDistanceRequest& req
   absl::StatusOr<std::shared_ptr<const CachedMesh>> mesh = TakeMesh(state, request.mesh);
   if (!mesh.ok()) return mesh.status();
   state.computes.fetch_add(1, std::memory_order_relaxed);
+  // A query that is the first to need a hole's crossing table builds it on its own worker's
+  // thread plus the workers idle right now, so that first queries arriving together share the
+  // cores instead of starting --workers threads each.
+  const int table_threads = 1 + state.pool->idle_threads();
   return RunDistanceQuery(**mesh, state.meshes, state.references, request.params,
-                          cancellation.AsCallback(), state.pool->num_threads());
+                          cancellation.AsCallback(), table_threads);
 }
 
 // Fills `chunk` with values [offset, offset + count) of the outcome, plus the summary for the

@@ -109,4 +109,10 @@ std::size_t WorkerPool::running() const {
   return running_;
 }
 
+int WorkerPool::idle_threads() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const std::size_t busy = std::min(in_flight_, static_cast<std::size_t>(num_threads_));
+  return num_threads_ - static_cast<int>(busy);
+}
+
 }  // namespace geodesic::service

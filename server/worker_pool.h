@@ -36,6 +36,9 @@ class WorkerPool {
   std::size_t in_flight() const;
   // Tasks currently running.
   std::size_t running() const;
+  // Threads no submitted task is using or about to use: num_threads() minus the tasks queued or
+  // running, at least 0.
+  int idle_threads() const;
 
   // For the TBB task that carries a submission (worker_pool.cpp): runs the oldest queued task.
   void RunOne();
