@@ -2,7 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
-#include <unordered_map>
+#include <vector>
 
 #include "absl/strings/str_format.h"
 
@@ -48,26 +48,53 @@ absl::Status ValidateFace(FaceId f, const Triangle& t, std::span<const Vec3> pos
   return absl::OkStatus();
 }
 
-absl::Status CheckDuplicateFaces(std::span<const Triangle> triangles) {
-  struct KeyHash {
-    std::size_t operator()(const Triangle& t) const {
-      return (static_cast<std::size_t>(t[0]) * 0x9E3779B97F4A7C15ull) ^
-             (static_cast<std::size_t>(t[1]) * 0xC2B2AE3D27D4EB4Full) ^ t[2];
+// Faces with the same three vertices, in any order. The faces are grouped by their smallest
+// vertex (a counting sort) and each group sorted by the other two: linear in the face count, with
+// no hash table (which, at a million faces, was most of the cost of creating a mesh). Reports the
+// same pair a scan in face order would meet first: the lowest face that repeats an earlier one.
+absl::Status CheckDuplicateFaces(std::span<const Triangle> triangles, std::size_t num_vertices) {
+  struct Key {
+    VertexId middle, largest;
+    FaceId face;
+    bool operator<(const Key& o) const {
+      if (middle != o.middle) return middle < o.middle;
+      if (largest != o.largest) return largest < o.largest;
+      return face < o.face;
     }
   };
-  std::unordered_map<Triangle, FaceId, KeyHash> first_face;
-  first_face.reserve(triangles.size());
-  for (FaceId f = 0; f < triangles.size(); ++f) {
-    Triangle key = triangles[f];
-    std::sort(key.begin(), key.end());
-    auto [it, inserted] = first_face.emplace(key, f);
-    if (!inserted) {
-      return absl::InvalidArgumentError(absl::StrFormat("face %d (%d, %d, %d) duplicates face %d",
-                                                        f, triangles[f][0], triangles[f][1],
-                                                        triangles[f][2], it->second));
+  std::vector<std::uint32_t> offsets(num_vertices + 1, 0);
+  for (const Triangle& t : triangles) ++offsets[std::min({t[0], t[1], t[2]}) + 1];
+  for (std::size_t v = 0; v < num_vertices; ++v) offsets[v + 1] += offsets[v];
+  std::vector<Key> keys(triangles.size());
+  {
+    std::vector<std::uint32_t> fill(offsets.begin(), offsets.end() - 1);
+    for (FaceId f = 0; f < triangles.size(); ++f) {
+      Triangle sorted = triangles[f];
+      std::sort(sorted.begin(), sorted.end());
+      keys[fill[sorted[0]]++] = {sorted[1], sorted[2], f};
     }
   }
-  return absl::OkStatus();
+  FaceId repeat = kInvalidIndex, original = kInvalidIndex;
+  for (std::size_t v = 0; v < num_vertices; ++v) {
+    const auto begin = keys.begin() + offsets[v], end = keys.begin() + offsets[v + 1];
+    if (end - begin < 2) continue;
+    std::sort(begin, end);  // faces of a run of equal vertices come in increasing order
+    for (auto it = begin + 1; it != end; ++it) {
+      const Key& previous = *(it - 1);
+      if (it->middle != previous.middle || it->largest != previous.largest) continue;
+      // `it` is the second face of its run only when the one before it starts the run.
+      const bool second = it - 1 == begin || (it - 2)->middle != previous.middle ||
+                          (it - 2)->largest != previous.largest;
+      if (second && it->face < repeat) {
+        repeat = it->face;
+        original = previous.face;
+      }
+    }
+  }
+  if (repeat == kInvalidIndex) return absl::OkStatus();
+  return absl::InvalidArgumentError(
+      absl::StrFormat("face %d (%d, %d, %d) duplicates face %d", repeat, triangles[repeat][0],
+                      triangles[repeat][1], triangles[repeat][2], original));
 }
 
 }  // namespace
@@ -89,7 +116,7 @@ absl::StatusOr<TriangleMesh> TriangleMesh::Create(std::vector<Vec3> positions,
   for (FaceId f = 0; f < triangles.size(); ++f) {
     if (absl::Status s = ValidateFace(f, triangles[f], positions); !s.ok()) return s;
   }
-  if (absl::Status s = CheckDuplicateFaces(triangles); !s.ok()) return s;
+  if (absl::Status s = CheckDuplicateFaces(triangles, positions.size()); !s.ok()) return s;
 
   TriangleMesh mesh;
   mesh.positions_ = std::move(positions);

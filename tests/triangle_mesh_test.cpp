@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "absl/strings/str_format.h"
 #include "tests/analytic_meshes.h"
 
 namespace geodesic {
@@ -127,6 +128,29 @@ TEST(TriangleMeshCreateTest, RejectsDuplicateFaceEvenWithOtherOrientation) {
   absl::StatusOr<TriangleMesh> mesh = TriangleMesh::Create(SquarePositions(), triangles);
   EXPECT_EQ(mesh.status().code(), absl::StatusCode::kInvalidArgument);
   EXPECT_THAT(MessageOf(mesh), AllOf(HasSubstr("face 2"), HasSubstr("duplicates face 0")));
+}
+
+TEST(TriangleMeshCreateTest, ReportsTheFirstRepeatInFaceOrder) {
+  const TriangleMesh grid = analytic::MakeGrid(6, 6, 1.0);
+  std::vector<Vec3> positions(grid.positions().begin(), grid.positions().end());
+  std::vector<Triangle> triangles(grid.triangles().begin(), grid.triangles().end());
+  const std::size_t n = triangles.size();
+  // Repeats of three faces, rotated or reversed: the one met first in face order is the repeat
+  // of the face with the highest vertices, and another face is repeated twice after it.
+  const Triangle late = triangles[n - 1], early = triangles[0], middle = triangles[n / 2];
+  triangles.push_back({late[1], late[2], late[0]});        // face n
+  triangles.push_back({early[2], early[1], early[0]});     // face n + 1
+  triangles.push_back({middle[0], middle[2], middle[1]});  // face n + 2
+  triangles.push_back({early[1], early[2], early[0]});     // face n + 3
+  absl::StatusOr<TriangleMesh> mesh = TriangleMesh::Create(positions, triangles);
+  EXPECT_EQ(mesh.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(MessageOf(mesh), HasSubstr(absl::StrFormat("face %d (%d, %d, %d) duplicates face %d",
+                                                         n, late[1], late[2], late[0], n - 1)));
+  // Without that one, the reversed copy of face 0 comes first, not its second copy.
+  triangles.erase(triangles.begin() + static_cast<std::ptrdiff_t>(n));
+  mesh = TriangleMesh::Create(positions, triangles);
+  EXPECT_THAT(MessageOf(mesh), HasSubstr(absl::StrFormat("face %d (%d, %d, %d) duplicates face 0",
+                                                         n, early[2], early[1], early[0])));
 }
 
 TEST(TriangleMeshCreateTest, RejectsNonManifoldEdge) {
