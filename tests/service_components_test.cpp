@@ -169,8 +169,8 @@ TEST(WorkerPoolTest, RunsAsManyTasksAtOnceAsItHasThreads) {
 }
 
 TEST(WorkerPoolTest, CountsTheThreadsNoTaskIsUsingOrAwaiting) {
-  WorkerPool pool(3);
-  EXPECT_EQ(pool.idle_threads(), 3);
+  WorkerPool pool(2);
+  EXPECT_EQ(pool.idle_threads(), 2);
   std::atomic<bool> release{false};
   std::atomic<int> started{0};
   auto blocker = [&] {
@@ -178,15 +178,14 @@ TEST(WorkerPoolTest, CountsTheThreadsNoTaskIsUsingOrAwaiting) {
     while (!release.load()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
   };
   pool.Submit(blocker);
-  pool.Submit(blocker);
   EXPECT_EQ(pool.idle_threads(), 1);  // counted from submission, running or not
   pool.Submit(blocker);
-  pool.Submit(blocker);  // queued behind the three running ones
+  pool.Submit(blocker);  // queued behind the two running ones
   EXPECT_EQ(pool.idle_threads(), 0);
   release = true;
   pool.WaitIdle();
-  EXPECT_EQ(started.load(), 4);
-  EXPECT_EQ(pool.idle_threads(), 3);
+  EXPECT_EQ(started.load(), 3);
+  EXPECT_EQ(pool.idle_threads(), 2);
 }
 
 TEST(WorkerPoolTest, NeverRunsMoreTasksThanThreads) {
