@@ -76,19 +76,20 @@ absl::Status CheckDuplicateFaces(std::span<const Triangle> triangles, std::size_
   }
   FaceId repeat = kInvalidIndex, original = kInvalidIndex;
   for (std::size_t v = 0; v < num_vertices; ++v) {
-    const auto begin = keys.begin() + offsets[v], end = keys.begin() + offsets[v + 1];
-    if (end - begin < 2) continue;
-    std::sort(begin, end);  // faces of a run of equal vertices come in increasing order
-    for (auto it = begin + 1; it != end; ++it) {
-      const Key& previous = *(it - 1);
-      if (it->middle != previous.middle || it->largest != previous.largest) continue;
-      // `it` is the second face of its run only when the one before it starts the run.
-      const bool second = it - 1 == begin || (it - 2)->middle != previous.middle ||
-                          (it - 2)->largest != previous.largest;
-      if (second && it->face < repeat) {
-        repeat = it->face;
-        original = previous.face;
+    const auto group_end = keys.begin() + offsets[v + 1];
+    std::sort(keys.begin() + offsets[v], group_end);
+    // Each run of equal vertices lists its faces in increasing order: a scan in face order
+    // would stop at the run's second face.
+    for (auto run = keys.begin() + offsets[v]; run != group_end;) {
+      auto next = run + 1;
+      while (next != group_end && next->middle == run->middle && next->largest == run->largest) {
+        ++next;
       }
+      if (next - run >= 2 && run[1].face < repeat) {
+        repeat = run[1].face;
+        original = run[0].face;
+      }
+      run = next;
     }
   }
   if (repeat == kInvalidIndex) return absl::OkStatus();
