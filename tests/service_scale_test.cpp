@@ -247,6 +247,10 @@ TEST_F(ServiceStopTest, ACancelledQueryStopsWithin50msAndFreesItsWorkspace) {
   // twice the reference FMM's workspace (measured 22 MB against 11 MB on this mesh). Crossing
   // this level tells the test the re-march has begun, whatever the machine's speed.
   constexpr std::size_t kReMarchHeapBytes = std::size_t{16} << 20;
+  // The reference FMM's workspace (11 MB): past this level its march has begun. Waiting for it,
+  // rather than for the task alone, keeps the first point inside the march when a loaded
+  // machine starts the worker late.
+  constexpr std::size_t kMarchHeapBytes = std::size_t{4} << 20;
   struct CancelPoint {
     const char* where;
     bool in_re_march;   // wait for the re-march to begin first
@@ -269,8 +273,8 @@ TEST_F(ServiceStopTest, ACancelledQueryStopsWithin50msAndFreesItsWorkspace) {
     std::size_t heap_at_cancel = 0;
     std::thread cancel_later([&] {
       while (server_->tasks_in_flight() == 0) std::this_thread::yield();
-      while (point.in_re_march && server_->tasks_in_flight() != 0 &&
-             HeapBytesInUse() < heap_before + kReMarchHeapBytes) {
+      const std::size_t begun = point.in_re_march ? kReMarchHeapBytes : kMarchHeapBytes;
+      while (server_->tasks_in_flight() != 0 && HeapBytesInUse() < heap_before + begun) {
         std::this_thread::sleep_for(std::chrono::microseconds(100));
       }
       std::this_thread::sleep_for(
@@ -294,7 +298,7 @@ TEST_F(ServiceStopTest, ACancelledQueryStopsWithin50msAndFreesItsWorkspace) {
         (static_cast<double>(heap_at_cancel) - static_cast<double>(heap_before)) / 1e6,
         heap_left / 1e6, reference_kept / 1e6);
     EXPECT_LT(stop_ms, kStopBoundMs);
-    EXPECT_GT(heap_at_cancel, heap_before + (std::size_t{4} << 20)) << "the march's workspace";
+    EXPECT_GT(heap_at_cancel, heap_before + kMarchHeapBytes) << "the march's workspace";
     if (point.in_re_march) EXPECT_GT(heap_at_cancel, heap_before + kReMarchHeapBytes);
     EXPECT_LT(heap_left, std::ptrdiff_t{1} << 20) << "the march's workspace was not freed";
   }
