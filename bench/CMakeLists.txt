@@ -33,6 +33,15 @@ if(CGAL_FOUND)
   geodesic_bench_warnings(geodesic_exact_geodesics)
   target_compile_definitions(geodesic_exact_geodesics PUBLIC GEODESIC_HAVE_EXACT_GEODESICS=1)
 
+  # The hole-filling baseline (CGAL's refine-and-fair fill, then plain FMM), beside the
+  # open-boundary method in the accuracy tables. Its fairing needs Eigen.
+  find_package(Eigen3 CONFIG REQUIRED)
+  add_library(geodesic_cgal_fill STATIC cgal_hole_fill.cpp)
+  target_link_libraries(geodesic_cgal_fill PUBLIC geodesic::core PRIVATE CGAL::CGAL Eigen3::Eigen)
+  target_compile_definitions(geodesic_cgal_fill PRIVATE CGAL_EIGEN3_ENABLED
+                             PUBLIC GEODESIC_HAVE_CGAL_FILL=1)
+  geodesic_bench_warnings(geodesic_cgal_fill)
+
   add_executable(exact_reference_check exact_reference_check.cpp)
   target_link_libraries(exact_reference_check PRIVATE geodesic_bench_common geodesic_exact_geodesics)
   geodesic_bench_warnings(exact_reference_check)
@@ -55,7 +64,7 @@ add_executable(accuracy_harness accuracy_harness.cpp)
 target_link_libraries(accuracy_harness PRIVATE geodesic_bench_common)
 geodesic_bench_warnings(accuracy_harness)
 if(CGAL_FOUND)
-  target_link_libraries(accuracy_harness PRIVATE geodesic_exact_geodesics)
+  target_link_libraries(accuracy_harness PRIVATE geodesic_exact_geodesics geodesic_cgal_fill)
 endif()
 
 if(benchmark_FOUND)
@@ -83,3 +92,10 @@ geodesic_bench_warnings(open_boundary_ablation)
 add_executable(crossing_accuracy crossing_accuracy.cpp)
 target_link_libraries(crossing_accuracy PRIVATE geodesic_bench_common)
 geodesic_bench_warnings(crossing_accuracy)
+
+# Hole-aware distance at scale: a 1M-vertex surface with 10 holes of 200-5000 rim vertices; the
+# first query (every per-mesh preparation it triggers), later queries and the holes' memory
+# against plain FMM on the same mesh.
+add_executable(hole_scale hole_scale.cpp)
+target_link_libraries(hole_scale PRIVATE geodesic::core)
+geodesic_bench_warnings(hole_scale)

@@ -5,6 +5,8 @@
 //   - plain FMM on the closed mesh M (the reference of E_hole),
 //   - plain FMM on M',
 //   - open-boundary FMM on M' (reusing the plain FMM field of M' as its reference),
+//   - with CGAL, the baseline a user assembles: every hole filled by CGAL's
+//     triangulate_refine_and_fair_hole, then plain FMM on the filled mesh (bench/cgal_hole_fill.h),
 // with E_hole = mean relative error against FMM on M, and (with --exact) E_exact = mean relative
 // error against CGAL's exact polyhedral distance on M. Metric definitions: docs/algorithm.md.
 //
@@ -40,6 +42,9 @@
 #ifdef GEODESIC_HAVE_EXACT_GEODESICS
 #include "bench/exact_geodesics.h"
 #endif
+#ifdef GEODESIC_HAVE_CGAL_FILL
+#include "bench/cgal_hole_fill.h"
+#endif
 
 namespace geodesic::bench {
 namespace {
@@ -56,12 +61,18 @@ constexpr const char* kUsage = R"(usage: accuracy_harness [options]
   --lambda L            open-boundary priority blend (default 0.5)
   --lambda-sweep SPEC   also measure E_hole(open) for these lambdas, e.g. 0:1:0.1 or 0,0.5,1
   --patch-model NAME    how distance crosses a hole (core/hole_model.h): none, intrinsic-cap,
-                        normal-arc, tangent-hinge, conservative, faired-fill (default: the
-                        solver's default)
+                        normal-arc, tangent-hinge, conservative, faired-fill, marched-fill
+                        (default: the solver's default)
   --max-patch-curvature K  holes with more |total curvature| are not crossed (default: the
                         solver's default)
   --strict-gate         never cross holes beyond --max-patch-curvature, not even the calibrated
                         saddles
+  --max-filled-curvature K  marched-fill: filled holes with more |total curvature| are not
+                        crossed (default: no gate)
+  --fill-continuity C   marched-fill: 1 (tangent-continuous fills) or 2 (curvature-continuous,
+                        the default)
+  --fill-disk-like-only marched-fill: fill only loops whose rim turns like a disk's boundary
+  --calibrate-fills     marched-fill: lengthen each fill by its calibration (fill_calibration.h)
   --exact               also E_exact against CGAL exact geodesics on the closed mesh
   --cache-dir DIR       cache of exact fields (default: in the build directory)
   --exact-jobs N        compute missing exact fields on N threads (default 1)
@@ -85,6 +96,7 @@ struct Options {
   double lambda = 0.5;
   std::vector<double> lambda_sweep;
   OpenBoundaryOptions open;  // lambda is set from `lambda`
+  FilledDomainOptions domain;
   bool exact = false;
   int exact_jobs = 1;
   std::string cache_dir = DefaultExactCacheDir();
@@ -108,6 +120,9 @@ struct Row {
   std::size_t shadow = 0;
   std::size_t corrected = 0;
   double e_hole_fmm = NAN, e_hole_open = NAN, ratio = NAN;
+  // The CGAL fill + plain FMM baseline (NaN without CGAL): E_hole and its ratio to plain FMM.
+  double e_hole_fill = NAN, fill_ratio = NAN;
+  double fill_ms = 0;  // CGAL's fill of every loop, then plain FMM on the filled mesh
   double e_exact_fmm_holed = NAN, e_exact_open_holed = NAN, e_exact_fmm_closed = NAN;
   double exact_vs_closed = NAN;  // e_exact_open_holed / e_exact_fmm_closed
   // Vertices of M' outside chord <= D_open <= D_fmm(M') (relative tolerance 1e-9), or NaN.
@@ -126,6 +141,7 @@ constexpr std::pair<const char*, PatchModel> kPatchModels[] = {
     {"tangent-hinge", PatchModel::kTangentHinge},
     {"conservative", PatchModel::kConservative},
     {"faired-fill", PatchModel::kFairedFill},
+    {"marched-fill", PatchModel::kMarchedFill},
 };
 
 absl::StatusOr<PatchModel> ParsePatchModel(const std::string& name) {
@@ -144,6 +160,13 @@ std::string PatchModelName(PatchModel model) {
 
 // The open-boundary settings in words, for the headers of the outputs.
 std::string DescribeOpenOptions(const Options& o) {
+  if (o.open.patch_model == PatchModel::kMarchedFill) {
+    return absl::StrFormat(
+        "lambda %g, patch model marched-fill (continuity %d, %s, %s), max filled curvature %g",
+        o.lambda, o.domain.continuity,
+        o.domain.fill_every_loop ? "every loop filled" : "disk-like loops filled",
+        o.domain.calibrate ? "calibrated" : "uncalibrated", o.open.max_filled_curvature);
+  }
   return absl::StrFormat(
       "lambda %g, patch model %s, max patch curvature %g%s", o.lambda,
       PatchModelName(o.open.patch_model), o.open.max_patch_curvature,
@@ -243,6 +266,19 @@ absl::StatusOr<Options> ParseOptions(int argc, char** argv) {
       status = number(o.open.max_patch_curvature);
     } else if (arg == "--strict-gate") {
       o.open.cross_calibrated_saddles = false;
+    } else if (arg == "--max-filled-curvature") {
+      status = number(o.open.max_filled_curvature);
+    } else if (arg == "--fill-continuity") {
+      double c = 0;
+      status = number(c);
+      if (status.ok() && c != 1 && c != 2) {
+        status = absl::InvalidArgumentError("--fill-continuity must be 1 or 2");
+      }
+      o.domain.continuity = static_cast<int>(c);
+    } else if (arg == "--fill-disk-like-only") {
+      o.domain.fill_every_loop = false;
+    } else if (arg == "--calibrate-fills") {
+      o.domain.calibrate = true;
     } else if (arg == "--exact") {
       o.exact = true;
     } else if (arg == "--quiet") {
@@ -427,7 +463,7 @@ class Harness {
     const std::vector<VertexId> original_vertex = std::move(punched->original_vertex);
     const VertexId source = *punched->kept_vertex;
     const std::shared_ptr<const PreparedMesh> holed =
-        PreparedMesh::Create(std::move(punched->mesh));
+        PreparedMesh::Create(std::move(punched->mesh), o_.domain);
     row.vertices_holed = holed->mesh().num_vertices();
     row.boundary_loops = holed->analysis().boundary_loops.size();
 
@@ -473,6 +509,19 @@ class Harness {
       row.e_exact_fmm_closed = (*data)->e_exact_fmm_closed;
       row.exact_vs_closed = row.e_exact_open_holed / row.e_exact_fmm_closed;
     }
+#ifdef GEODESIC_HAVE_CGAL_FILL
+    start = std::chrono::steady_clock::now();
+    absl::StatusOr<CgalFilledMesh> filled = FillHolesWithCgal(holed->mesh());
+    if (filled.ok()) {
+      absl::StatusOr<DistanceField> on_fill = ComputeFastMarching(filled->mesh, {&s, 1});
+      row.fill_ms = Milliseconds(std::chrono::steady_clock::now() - start);
+      if (on_fill.ok()) {
+        on_fill->distance.resize(holed->mesh().num_vertices());  // the fills' vertices dropped
+        row.e_hole_fill = MeanRelativeError(on_fill->distance, closed, original_vertex).mean;
+        row.fill_ratio = row.e_hole_fmm > 0 ? row.e_hole_fill / row.e_hole_fmm : NAN;
+      }
+    }
+#endif
     for (double lambda : o_.lambda_sweep) {
       OpenBoundaryOptions sweep_options = open_options;
       sweep_options.lambda = lambda;
@@ -523,6 +572,7 @@ class Harness {
                                        "V'",   "loops", "shadow", "E_hole fmm %", "E_hole open %",
                                        "ratio"};
     if (!baseline_.empty()) header.insert(header.end(), {"base ratio", "change"});
+    if (HaveFill()) header.insert(header.end(), {"E_hole fill %", "fill ratio"});
     if (o_.exact) {
       header.insert(header.end(), {"E_exact fmm(M') %", "E_exact open(M') %", "E_exact fmm(M) %",
                                    "open(M')/fmm(M)"});
@@ -552,6 +602,10 @@ class Harness {
         cells.push_back(Fixed(base, 3));
         cells.push_back(std::isnan(base) ? "-" : absl::StrFormat("%+.3f", r.ratio - base));
       }
+      if (HaveFill()) {
+        cells.push_back(PercentSignificant(r.e_hole_fill));
+        cells.push_back(Fixed(r.fill_ratio, 3));
+      }
       if (o_.exact) {
         cells.insert(cells.end(), {Percent(r.e_exact_fmm_holed), Percent(r.e_exact_open_holed),
                                    Percent(r.e_exact_fmm_closed), Fixed(r.exact_vs_closed, 3)});
@@ -561,6 +615,15 @@ class Harness {
       table.AddRow(std::move(cells));
     }
     return table;
+  }
+
+  // Whether the CGAL fill baseline was measured (the build has CGAL).
+  static constexpr bool HaveFill() {
+#ifdef GEODESIC_HAVE_CGAL_FILL
+    return true;
+#else
+    return false;
+#endif
   }
 
   void PrintMeshTable(std::size_t first_row) const {
@@ -630,6 +693,10 @@ class Harness {
           describe(worst_excess), PercentSignificant(worst_excess->e_hole_fmm),
           PercentSignificant(worst_excess->e_hole_open)));
     }
+    summary.lines.push_back(absl::StrFormat("mean E_hole: fmm %s %%, open %s %%",
+                                            PercentSignificant(MeanOf(&Row::e_hole_fmm)),
+                                            PercentSignificant(MeanOf(&Row::e_hole_open))));
+    if (HaveFill()) summary.lines.push_back(FillComparison());
     if (o_.exact) {
       const double worst_e = worst_exact == nullptr ? NAN : worst_exact->exact_vs_closed;
       summary.lines.push_back(absl::StrFormat(
@@ -647,6 +714,7 @@ class Harness {
     std::vector<std::string> header = {
         "mesh",         "V",          "configs", "median E_hole fmm %", "median E_hole open %",
         "median ratio", "worst ratio"};
+    if (HaveFill()) header.insert(header.end(), {"median fill ratio", "open better than fill"});
     if (o_.exact) {
       header.insert(header.end(), {"median E_exact fmm(M) %", "median E_exact fmm(M') %",
                                    "median E_exact open(M') %", "median open(M')/fmm(M)"});
@@ -657,8 +725,8 @@ class Harness {
       if (std::find(names.begin(), names.end(), r.mesh) == names.end()) names.push_back(r.mesh);
     }
     for (const std::string& name : names) {
-      std::vector<double> fmm, open, ratio, ex_closed, ex_fmm, ex_open, ex_ratio;
-      std::size_t vertices = 0, configs = 0;
+      std::vector<double> fmm, open, ratio, ex_closed, ex_fmm, ex_open, ex_ratio, fill_ratio;
+      std::size_t vertices = 0, configs = 0, open_better = 0;
       double worst_mesh = NAN;
       for (const Row& r : rows_) {
         if (r.mesh != name || !r.error.empty()) continue;
@@ -667,6 +735,8 @@ class Harness {
         fmm.push_back(r.e_hole_fmm);
         open.push_back(r.e_hole_open);
         ratio.push_back(r.ratio);
+        fill_ratio.push_back(r.fill_ratio);
+        if (r.e_hole_open < r.e_hole_fill) ++open_better;
         if (!std::isnan(r.ratio) && (std::isnan(worst_mesh) || r.ratio > worst_mesh)) {
           worst_mesh = r.ratio;
         }
@@ -682,6 +752,10 @@ class Harness {
                                         PercentSignificant(Median(open)),
                                         Fixed(Median(ratio), 3),
                                         Fixed(worst_mesh, 3)};
+      if (HaveFill()) {
+        cells.push_back(Fixed(Median(fill_ratio), 3));
+        cells.push_back(absl::StrFormat("%u of %u", open_better, configs));
+      }
       if (o_.exact) {
         cells.insert(cells.end(), {Percent(Median(ex_closed)), Percent(Median(ex_fmm)),
                                    Percent(Median(ex_open)), Fixed(Median(ex_ratio), 3)});
@@ -690,6 +764,45 @@ class Harness {
     }
     summary.per_mesh = std::move(per_mesh);
     return summary;
+  }
+
+  // Mean of a per-row number over the configurations that ran (NaN rows skipped).
+  double MeanOf(double Row::*field) const {
+    double sum = 0;
+    std::size_t count = 0;
+    for (const Row& r : rows_) {
+      if (!r.error.empty() || std::isnan(r.*field)) continue;
+      sum += r.*field;
+      ++count;
+    }
+    return count > 0 ? sum / static_cast<double>(count) : NAN;
+  }
+
+  // The open-boundary method against the CGAL fill + FMM baseline, on the configurations where
+  // both ran: the baseline's own median, worst and mean, and the comparison targets (median
+  // ratio <= 0.7 x the baseline's, mean E_hole below it, better in >= 75 % of configurations).
+  std::string FillComparison() const {
+    std::vector<double> open_ratios, fill_ratios;
+    std::size_t both = 0, open_better = 0;
+    double fill_worst = NAN;
+    for (const Row& r : rows_) {
+      if (!r.error.empty() || std::isnan(r.fill_ratio) || std::isnan(r.ratio)) continue;
+      ++both;
+      open_ratios.push_back(r.ratio);
+      fill_ratios.push_back(r.fill_ratio);
+      if (std::isnan(fill_worst) || r.fill_ratio > fill_worst) fill_worst = r.fill_ratio;
+      if (r.e_hole_open < r.e_hole_fill) ++open_better;
+    }
+    const double open_median = Median(open_ratios), fill_median = Median(fill_ratios);
+    const double open_mean = MeanOf(&Row::e_hole_open), fill_mean = MeanOf(&Row::e_hole_fill);
+    return absl::StrFormat(
+        "CGAL fill + FMM (%d configurations): median ratio %s, worst %s, mean E_hole %s %%; "
+        "open against it: median %s = %s x the fill's (target <= 0.7), mean E_hole %s %% "
+        "(%s), better in %d of %d = %.0f %% (target >= 75 %%)",
+        both, Fixed(fill_median, 3), Fixed(fill_worst, 3), PercentSignificant(fill_mean),
+        Fixed(open_median, 3), Fixed(open_median / fill_median, 2), PercentSignificant(open_mean),
+        open_mean < fill_mean ? "below the fill's" : "NOT below the fill's", open_better, both,
+        both > 0 ? 100.0 * static_cast<double>(open_better) / static_cast<double>(both) : 0.0);
   }
 
   // Mean E_hole(open) per mesh and over all configurations, and the median ratio to E_hole(fmm),
@@ -753,17 +866,18 @@ class Harness {
     out << "mesh,seed,source,source_attempt,holes,radius,vertices,vertices_holed,boundary_loops,"
            "shadow,corrected,e_hole_fmm,e_hole_open,ratio,e_exact_fmm_holed,e_exact_open_holed,"
            "e_exact_fmm_closed,exact_open_holed_over_fmm_closed,violations,fmm_ms,tables_ms,open_"
-           "ms,error\n";
+           "ms,e_hole_fill,fill_ratio,fill_ms,error\n";
     for (const Row& r : rows_) {
       std::string error = r.error;
       std::replace(error.begin(), error.end(), ',', ';');
       out << absl::StrFormat(
           "%s,%d,%u,%d,%d,%.4f,%u,%u,%u,%u,%u,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%u,%.3f,%.3f,%.3f,"
-          "%s\n",
+          "%.9g,%.9g,%.3f,%s\n",
           r.mesh, r.seed, r.source, r.attempt, r.holes, r.radius, r.vertices, r.vertices_holed,
           r.boundary_loops, r.shadow, r.corrected, r.e_hole_fmm, r.e_hole_open, r.ratio,
           r.e_exact_fmm_holed, r.e_exact_open_holed, r.e_exact_fmm_closed, r.exact_vs_closed,
-          r.violations, r.fmm_ms, r.tables_ms, r.open_ms, error);
+          r.violations, r.fmm_ms, r.tables_ms, r.open_ms, r.e_hole_fill, r.fill_ratio, r.fill_ms,
+          error);
     }
     return static_cast<bool>(out);
   }

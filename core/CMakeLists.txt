@@ -6,6 +6,7 @@ add_library(geodesic_core
   file_bytes.cpp
   field_io.cpp
   fill_calibration.cpp
+  filled_domain.cpp
   hole_fill.cpp
   hole_model.cpp
   hole_punching.cpp
@@ -21,6 +22,8 @@ add_library(geodesic::core ALIAS geodesic_core)
 target_include_directories(geodesic_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(geodesic_core PRIVATE -Wall -Wextra -Wpedantic)
 find_package(Threads REQUIRED)
+# Eigen: the sparse Cholesky solve of the hole fills' fairing (header-only).
+find_package(Eigen3 CONFIG REQUIRED)
 target_link_libraries(geodesic_core
   PUBLIC absl::status absl::statusor absl::strings absl::str_format
-  PRIVATE OpenMeshCore Threads::Threads)
+  PRIVATE OpenMeshCore Threads::Threads Eigen3::Eigen)

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
+#include <numbers>
 #include <numeric>
 
 namespace geodesic {
@@ -143,6 +145,36 @@ MeshAnalysis AnalyzeMesh(const TriangleMesh& mesh) {
     result.mean_edge_length = edge_length_sum / static_cast<double>(result.num_edges);
   }
   return result;
+}
+
+namespace {
+// Interior angle of face f at corner k, from its edge lengths.
+double CornerAngle(const TriangleMesh& mesh, FaceId f, int k) {
+  const double a = mesh.edge_length(3 * f + k);            // corner k -> k + 1
+  const double b = mesh.edge_length(3 * f + (k + 2) % 3);  // corner k + 2 -> k
+  const double c = mesh.edge_length(3 * f + (k + 1) % 3);  // opposite
+  return std::acos(std::clamp((a * a + b * b - c * c) / (2 * a * b), -1.0, 1.0));
+}
+}  // namespace
+
+std::vector<double> RimTurningAngles(const TriangleMesh& mesh, const std::vector<VertexId>& rim) {
+  std::vector<double> turning;
+  turning.reserve(rim.size());
+  for (VertexId v : rim) {
+    double angle_sum = 0;
+    for (HalfedgeId corner : mesh.vertex_corners(v)) {
+      angle_sum += CornerAngle(mesh, TriangleMesh::face_of(corner), static_cast<int>(corner % 3));
+    }
+    // The hole's interior angle at v is 2 pi - angle_sum, so the rim turns by angle_sum - pi.
+    turning.push_back(angle_sum - std::numbers::pi);
+  }
+  return turning;
+}
+
+bool BoundsDiskLikeHole(double total_turning) {
+  constexpr double kMinTotalTurning = 0.5 * std::numbers::pi;
+  return total_turning >= kMinTotalTurning &&
+         total_turning <= 4 * std::numbers::pi - kMinTotalTurning;
 }
 
 }  // namespace geodesic

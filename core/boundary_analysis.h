@@ -41,4 +41,11 @@ struct MeshAnalysis {
 
 MeshAnalysis AnalyzeMesh(const TriangleMesh& mesh);
 
+// The rim's turning at each vertex of a boundary loop (its angle sum minus pi), and their total:
+// 2 pi minus the total is the Gaussian curvature of the missing patch. A loop whose total lies
+// outside [pi / 2, 4 pi - pi / 2] does not bound a disk-like hole (the two rims of a cut through
+// a tube turn by about 0 each).
+std::vector<double> RimTurningAngles(const TriangleMesh& mesh, const std::vector<VertexId>& rim);
+bool BoundsDiskLikeHole(double total_turning);
+
 }  // namespace geodesic

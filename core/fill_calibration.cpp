@@ -94,7 +94,7 @@ absl::StatusOr<LocalSurface> CopyNeighbourhood(const TriangleMesh& mesh,
 absl::StatusOr<std::vector<double>> MeasureDisk(const TriangleMesh& surface,
                                                 const FastMarchingSolver& solver, VertexId centre,
                                                 double radius, const CancelCallback& cancel,
-                                                int threads) {
+                                                int threads, bool direct_solve) {
   const std::vector<double> does_not_fit;
   const SurfacePoint c = SurfacePoint::AtVertex(centre);
   FastMarchingOptions ball_options;
@@ -138,6 +138,7 @@ absl::StatusOr<std::vector<double>> MeasureDisk(const TriangleMesh& surface,
   HoleFillOptions fill_options;
   fill_options.cancel = cancel;
   fill_options.threads = threads;
+  fill_options.direct_solve = direct_solve;
   const absl::StatusOr<std::vector<double>> fill =
       FillDistancesFrom(*cut, *disk_rim, marched, fill_options);
   if (absl::IsCancelled(fill.status())) return fill.status();
@@ -252,8 +253,9 @@ absl::StatusOr<FillStretch> MeasureFillStretch(const TriangleMesh& mesh, const B
     const absl::Status status = ParallelFor(
         to_measure.size(), static_cast<int>(to_measure.size()), [&](std::size_t i) -> absl::Status {
           const std::size_t k = to_measure[i];
-          absl::StatusOr<std::vector<double>> disk = MeasureDisk(
-              surface, solver, candidates[k].second, radius, options.cancel, threads_per_disk);
+          absl::StatusOr<std::vector<double>> disk =
+              MeasureDisk(surface, solver, candidates[k].second, radius, options.cancel,
+                          threads_per_disk, options.direct_solve_fills);
           if (!disk.ok()) return disk.status();
           measured[k] = *std::move(disk);
           return absl::OkStatus();

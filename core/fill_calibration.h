@@ -35,6 +35,9 @@ struct FillStretchOptions {
   // Threads for the calibration (parallel_for.h: 0 = one per hardware thread): candidate disks
   // measured ahead side by side, and each disk's marches. The factor does not depend on it.
   int threads = 1;
+  // Fair the calibration disks' fills exactly (HoleFillOptions::direct_solve), as the fills
+  // that are marched on are.
+  bool direct_solve_fills = false;
 };
 
 struct FillStretch {

@@ -5,6 +5,10 @@
 #include <numbers>
 #include <unordered_map>
 
+#include <Eigen/SparseCholesky>
+#include <Eigen/SparseCore>
+#include <Eigen/SparseLU>
+
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "core/fast_marching.h"
@@ -131,6 +135,143 @@ absl::StatusOr<std::size_t> SolveLeastSquares(const SparseRows& a, const std::ve
   return iteration;
 }
 
+// The exact minimiser of |A u - b|^2 for the three coordinates at once: A^T A is factored once
+// (sparse Cholesky, LDL^T) and solved for each. Writes positions[first_unknown ..].
+absl::Status SolveDirectly(const SparseRows& a, const std::vector<Vec3>& constant,
+                           std::size_t first_unknown, std::vector<Vec3>& positions) {
+  const std::size_t rows = a.offsets.size() - 1;
+  const std::size_t unknowns = positions.size() - first_unknown;
+  if (unknowns == 0) return absl::OkStatus();
+  std::vector<Eigen::Triplet<double>> entries;
+  entries.reserve(a.columns.size());
+  for (std::size_t r = 0; r < rows; ++r) {
+    for (std::size_t k = a.offsets[r]; k < a.offsets[r + 1]; ++k) {
+      entries.emplace_back(static_cast<int>(r), static_cast<int>(a.columns[k]), a.weights[k]);
+    }
+  }
+  Eigen::SparseMatrix<double> matrix(static_cast<int>(rows), static_cast<int>(unknowns));
+  matrix.setFromTriplets(entries.begin(), entries.end());
+  const Eigen::SparseMatrix<double> normal = matrix.transpose() * matrix;
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(normal);
+  if (solver.info() != Eigen::Success) {
+    return absl::InvalidArgumentError("the fill's fairing system is singular");
+  }
+  Eigen::MatrixXd rhs(static_cast<Eigen::Index>(rows), 3);
+  for (std::size_t r = 0; r < rows; ++r) {
+    rhs(static_cast<Eigen::Index>(r), 0) = -constant[r].x;
+    rhs(static_cast<Eigen::Index>(r), 1) = -constant[r].y;
+    rhs(static_cast<Eigen::Index>(r), 2) = -constant[r].z;
+  }
+  const Eigen::MatrixXd solution = solver.solve(matrix.transpose() * rhs);
+  if (solver.info() != Eigen::Success || !solution.allFinite()) {
+    return absl::InvalidArgumentError("the fill's fairing solve failed");
+  }
+  for (std::size_t i = 0; i < unknowns; ++i) {
+    const auto row = static_cast<Eigen::Index>(i);
+    positions[first_unknown + i] = {solution(row, 0), solution(row, 1), solution(row, 2)};
+  }
+  return absl::OkStatus();
+}
+
+// Fairs the fill's interior so that L^3 x = 0 at every interior vertex, L the uniform graph
+// Laplacian ((L x)_v = x_v - mean of v's neighbours) over the fill and the surface around it.
+// L^3 at an interior vertex reaches three steps: through the rim into two rings of the surface,
+// whose positions are held fixed, so the fill continues the surface's curvature. Solved
+// directly (sparse LU: the system is not symmetric).
+absl::Status FairCurvatureContinuous(const TriangleMesh& mesh, const std::vector<VertexId>& rim,
+                                     HoleFill& fill) {
+  const std::size_t n = rim.size(), patch_size = fill.positions.size();
+  if (patch_size == n) return absl::OkStatus();
+  // Nodes: the patch (rim first), then the surface's first and second rings around the rim.
+  std::vector<std::vector<std::size_t>> neighbours(patch_size);
+  for (const Triangle& t : fill.triangles) {
+    for (int k = 0; k < 3; ++k) {
+      neighbours[t[k]].push_back(t[(k + 1) % 3]);
+      neighbours[t[k]].push_back(t[(k + 2) % 3]);
+    }
+  }
+  std::unordered_map<VertexId, std::size_t> node_of_mesh_vertex;
+  for (std::size_t i = 0; i < n; ++i) node_of_mesh_vertex.emplace(rim[i], i);
+  std::vector<Vec3> positions(fill.positions);
+  std::vector<VertexId> mesh_vertex_of_node(rim.begin(), rim.end());
+  mesh_vertex_of_node.resize(patch_size, kInvalidIndex);
+  // Adds the surface neighbours of the nodes [begin, end) to their neighbour lists, as new
+  // nodes where they are not nodes yet.
+  auto add_surface_ring = [&](std::size_t begin, std::size_t end) {
+    for (std::size_t node = begin; node < end; ++node) {
+      const VertexId v = mesh_vertex_of_node[node];
+      for (HalfedgeId corner : mesh.vertex_corners(v)) {
+        for (VertexId u : mesh.triangle(TriangleMesh::face_of(corner))) {
+          if (u == v) continue;
+          auto [it, inserted] = node_of_mesh_vertex.emplace(u, positions.size());
+          if (inserted) {
+            positions.push_back(mesh.position(u));
+            mesh_vertex_of_node.push_back(u);
+            neighbours.emplace_back();
+          }
+          neighbours[node].push_back(it->second);
+        }
+      }
+    }
+  };
+  // Ring 1: the rim's surface neighbours (added to the rim nodes' fill neighbours); ring 2:
+  // theirs. L is needed at the interior, the rim and ring 1, never at ring 2.
+  add_surface_ring(0, n);
+  const std::size_t ring1_end = positions.size();
+  add_surface_ring(patch_size, ring1_end);
+  const std::size_t nodes = positions.size();
+  std::vector<Eigen::Triplet<double>> entries;
+  for (std::size_t v = 0; v < ring1_end; ++v) {
+    std::vector<std::size_t>& around = neighbours[v];
+    std::sort(around.begin(), around.end());
+    around.erase(std::unique(around.begin(), around.end()), around.end());
+    if (around.empty()) continue;
+    entries.emplace_back(static_cast<int>(v), static_cast<int>(v), 1.0);
+    const double w = -1.0 / static_cast<double>(around.size());
+    for (std::size_t u : around) entries.emplace_back(static_cast<int>(v), static_cast<int>(u), w);
+  }
+  Eigen::SparseMatrix<double, Eigen::RowMajor> laplacian(static_cast<int>(nodes),
+                                                         static_cast<int>(nodes));
+  laplacian.setFromTriplets(entries.begin(), entries.end());
+  const Eigen::SparseMatrix<double, Eigen::RowMajor> interior_rows =
+      laplacian.middleRows(static_cast<int>(n), static_cast<int>(patch_size - n));
+  const Eigen::SparseMatrix<double, Eigen::RowMajor> cubed =
+      Eigen::SparseMatrix<double, Eigen::RowMajor>(interior_rows * laplacian) * laplacian;
+  // Split the columns: interior unknowns against fixed nodes (the rim and the two rings).
+  const std::size_t unknowns = patch_size - n;
+  std::vector<Eigen::Triplet<double>> system_entries;
+  Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(unknowns), 3);
+  for (int r = 0; r < cubed.outerSize(); ++r) {
+    for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(cubed, r); it; ++it) {
+      const std::size_t column = static_cast<std::size_t>(it.col());
+      if (column >= n && column < patch_size) {
+        system_entries.emplace_back(r, static_cast<int>(column - n), it.value());
+      } else {
+        rhs(r, 0) -= it.value() * positions[column].x;
+        rhs(r, 1) -= it.value() * positions[column].y;
+        rhs(r, 2) -= it.value() * positions[column].z;
+      }
+    }
+  }
+  Eigen::SparseMatrix<double> system(static_cast<int>(unknowns), static_cast<int>(unknowns));
+  system.setFromTriplets(system_entries.begin(), system_entries.end());
+  Eigen::SparseLU<Eigen::SparseMatrix<double>> solver;
+  solver.analyzePattern(system);
+  solver.factorize(system);
+  if (solver.info() != Eigen::Success) {
+    return absl::InvalidArgumentError("the fill's fairing system is singular");
+  }
+  const Eigen::MatrixXd solution = solver.solve(rhs);
+  if (solver.info() != Eigen::Success || !solution.allFinite()) {
+    return absl::InvalidArgumentError("the fill's fairing solve failed");
+  }
+  for (std::size_t i = 0; i < unknowns; ++i) {
+    const auto row = static_cast<Eigen::Index>(i);
+    fill.positions[n + i] = {solution(row, 0), solution(row, 1), solution(row, 2)};
+  }
+  return absl::OkStatus();
+}
+
 struct RingPlan {
   double radius;      // in the disk, in mesh units from the centre
   std::size_t count;  // vertices on the ring
@@ -171,6 +312,14 @@ void SetComponent(Vec3& v, int axis, double value) {
 
 absl::StatusOr<HoleFill> FillHole(const TriangleMesh& mesh, const BoundaryLoop& loop,
                                   const HoleFillOptions& options) {
+  if (options.continuity != 1 && options.continuity != 2) {
+    return absl::InvalidArgumentError(
+        absl::StrFormat("fill continuity must be 1 or 2, got %d", options.continuity));
+  }
+  if (options.continuity == 2 && !options.direct_solve) {
+    return absl::InvalidArgumentError(
+        "a curvature-continuous fill (continuity 2) is solved directly");
+  }
   const std::vector<VertexId>& rim = loop.vertices;
   const std::size_t n = rim.size();
   if (n < 3) {
@@ -242,6 +391,10 @@ absl::StatusOr<HoleFill> FillHole(const TriangleMesh& mesh, const BoundaryLoop& 
                               static_cast<VertexId>(last.first + (j + 1) % last.size()), centre});
   }
 
+  if (options.continuity == 2) {
+    if (absl::Status s = FairCurvatureContinuous(mesh, rim, fill); !s.ok()) return s;
+    return fill;
+  }
   // Fairing. Nodes: the patch's vertices, then the mesh vertices around the rim (fixed).
   const std::size_t patch_size = fill.positions.size();
   std::vector<std::vector<std::size_t>> neighbours(patch_size);
@@ -290,6 +443,10 @@ absl::StatusOr<HoleFill> FillHole(const TriangleMesh& mesh, const BoundaryLoop& 
     constant.push_back(fixed);
   }
   const std::size_t unknowns = patch_size - n;
+  if (options.direct_solve) {
+    if (absl::Status s = SolveDirectly(rows, constant, n, fill.positions); !s.ok()) return s;
+    return fill;
+  }
   std::vector<double> rhs(patch_size), u(unknowns);
   for (int axis = 0; axis < 3; ++axis) {
     for (std::size_t r = 0; r < patch_size; ++r) rhs[r] = -Component(constant[r], axis);

@@ -34,6 +34,18 @@ struct HoleFillOptions {
   // took a quarter more preparation time.
   double fairing_tolerance = 1e-4;
   std::size_t max_fairing_iterations = 1000;
+  // Solve the fairing exactly (a sparse Cholesky factorisation of the normal equations, Eigen)
+  // instead of by conjugate gradients. The iterative solve stops far from the minimum on large
+  // fills (its convergence slows with the square of the fill's diameter in vertices), which a
+  // fill that is marched on cannot afford; the crossing tables keep the iterative solve their
+  // measurements were made with.
+  bool direct_solve = false;
+  // How smoothly the fill joins the surface: 1 minimises its bending (a discrete thin plate,
+  // L^2 x = 0, tangent planes continuous across the rim); 2 minimises the variation of its
+  // bending (L^3 x = 0 with two rings of the surface fixed, curvature continuous across the
+  // rim), so a fill over a curved part keeps curving like the surface around it. 2 requires
+  // direct_solve.
+  int continuity = 1;
   // Polled between fairing iterations and between the fill's marches; the fill then returns
   // Cancelled.
   CancelCallback cancel;

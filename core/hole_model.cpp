@@ -14,9 +14,6 @@ namespace geodesic {
 namespace {
 
 constexpr double kPi = std::numbers::pi;
-// Loops whose turning angles sum to less than this (or more than 4 pi minus it) do not bound a
-// disk-like hole: the two rims of a cut through a tube turn by about 0 each.
-constexpr double kMinTotalTurning = 0.5 * kPi;
 // Crossing a loop costs O(n^2) offers; loops longer than this (the outer border of a large scan
 // rather than a hole) are not crossed.
 constexpr std::size_t kMaxCrossedLoopVertices = 4096;
@@ -26,14 +23,6 @@ constexpr std::size_t kMaxTabulatedLoopVertices = 1024;
 constexpr int kCancelWaitMs = 5;
 // Below this |total curvature| the intrinsic patch is flat.
 constexpr double kFlatCurvature = 1e-6;
-
-// Interior angle of face f at corner k, from its edge lengths.
-double CornerAngle(const TriangleMesh& mesh, FaceId f, int k) {
-  const double a = mesh.edge_length(3 * f + k);            // corner k -> k + 1
-  const double b = mesh.edge_length(3 * f + (k + 2) % 3);  // corner k + 2 -> k
-  const double c = mesh.edge_length(3 * f + (k + 1) % 3);  // opposite
-  return std::acos(std::clamp((a * a + b * b - c * c) / (2 * a * b), -1.0, 1.0));
-}
 
 // Area-weighted normal of the faces around v.
 Vec3 VertexNormal(const TriangleMesh& mesh, VertexId v) {
@@ -53,25 +42,20 @@ HoleModel::HoleModel(const TriangleMesh& mesh, const BoundaryLoop& loop)
     : vertices_(loop.vertices), perimeter_(loop.perimeter), mesh_(&mesh) {
   const std::size_t n = vertices_.size();
   if (n < 3 || n > kMaxCrossedLoopVertices) return;
-  std::vector<double> turning(n), length(n);
+  const std::vector<double> turning = RimTurningAngles(mesh, vertices_);
+  std::vector<double> length(n);
   double total_turning = 0;
   positions_.reserve(n);
   normals_.reserve(n);
   for (std::size_t i = 0; i < n; ++i) {
     const VertexId v = vertices_[i];
-    double angle_sum = 0;
-    for (HalfedgeId corner : mesh.vertex_corners(v)) {
-      angle_sum += CornerAngle(mesh, TriangleMesh::face_of(corner), static_cast<int>(corner % 3));
-    }
-    // The hole's interior angle at v is 2 pi - angle_sum, so the rim turns by angle_sum - pi.
-    turning[i] = angle_sum - kPi;
     total_turning += turning[i];
     length[i] = Distance(mesh.position(v), mesh.position(vertices_[(i + 1) % n]));
     positions_.push_back(mesh.position(v));
     normals_.push_back(VertexNormal(mesh, v));
   }
   total_curvature_ = 2 * kPi - total_turning;
-  if (total_turning < kMinTotalTurning || total_turning > 4 * kPi - kMinTotalTurning) return;
+  if (!BoundsDiskLikeHole(total_turning)) return;
 
   // Lay the loop out in the plane with the turning scaled to close the direction, then close
   // the position gap by spreading it along the arc length.
@@ -198,6 +182,7 @@ double HoleModel::PatchDistance(std::size_t i, std::size_t j, PatchModel model) 
   if (!usable_) return std::numeric_limits<double>::infinity();
   switch (model) {
     case PatchModel::kNone:
+    case PatchModel::kMarchedFill:  // crossed by marching the fill, not by a pairwise distance
       break;
     case PatchModel::kIntrinsicCap:
       return IntrinsicCapDistance(i, j);

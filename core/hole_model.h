@@ -43,6 +43,11 @@ enum class PatchModel {
   // slope of the surface around it, not just two ends. Loops longer than the table limit, or
   // whose fill fails, use the conservative model instead.
   kFairedFill,
+  // The holes filled with faired patches (hole_fill.h, solved exactly) that the march crosses
+  // itself, as part of one domain (filled_domain.h): no pairwise table, any hole size, and the
+  // wave leaves a fill with its direction instead of restarting from rim vertices. Not a
+  // HoleModel: OpenBoundarySolver keeps the domain.
+  kMarchedFill,
 };
 
 class HoleModel {

@@ -1,7 +1,10 @@
 #include "core/open_boundary_fmm.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <numbers>
+#include <utility>
 
 #include "absl/strings/str_format.h"
 #include "core/marching_front.h"
@@ -16,11 +19,15 @@ constexpr std::size_t kMaxSourcesForChordGuard = 1024;
 // Label correction may revisit a vertex; this bounds the total work to a multiple of the
 // shadow's size whatever the priority blend does.
 constexpr std::size_t kMaxPopsPerShadowVertex = 16;
+// A caller waiting for another's build of the filled domain checks its own cancellation this
+// often.
+constexpr int kCancelWaitMs = 5;
 
 }  // namespace
 
-OpenBoundarySolver::OpenBoundarySolver(const FastMarchingSolver& fmm, const MeshAnalysis& analysis)
-    : fmm_(fmm), analysis_(analysis) {
+OpenBoundarySolver::OpenBoundarySolver(const FastMarchingSolver& fmm, const MeshAnalysis& analysis,
+                                       FilledDomainOptions domain_options)
+    : fmm_(fmm), analysis_(analysis), domain_options_(std::move(domain_options)) {
   // The models' crossing tables are built by the first query that crosses each hole: a mesh
   // queried with plain FMM only, or whose holes no shadow reaches, never pays for them.
   for (const BoundaryLoop& loop : analysis.boundary_loops) holes_.emplace_back(fmm.mesh(), loop);
@@ -39,7 +46,49 @@ OpenBoundarySolver::Crossing OpenBoundarySolver::CrossingOf(const HoleModel& hol
              : Crossing::kNever;
 }
 
+absl::StatusOr<const FilledDomain*> OpenBoundarySolver::BuildDomain(const CancelCallback& cancel,
+                                                                    int threads) const {
+  if (const FilledDomain* built = domain_ready_.load(std::memory_order_acquire)) return built;
+  std::unique_lock lock(domain_mutex_);
+  while (domain_building_) {
+    // Another query builds it; waiting is cancellable too.
+    if (cancel && cancel()) return absl::CancelledError("distance computation cancelled");
+    domain_build_ended_.wait_for(lock, std::chrono::milliseconds(kCancelWaitMs));
+  }
+  if (const FilledDomain* built = domain_ready_.load(std::memory_order_relaxed)) return built;
+  domain_building_ = true;
+  lock.unlock();
+  FilledDomainOptions domain_options = domain_options_;
+  domain_options.cancel = cancel;
+  domain_options.threads = threads;
+  absl::StatusOr<std::unique_ptr<const FilledDomain>> domain =
+      FilledDomain::Build(fmm_.mesh(), analysis_, domain_options);
+  lock.lock();
+  domain_building_ = false;
+  if (domain.ok()) {
+    domain_ = *std::move(domain);
+    domain_ready_.store(domain_.get(), std::memory_order_release);
+  }
+  lock.unlock();
+  domain_build_ended_.notify_all();
+  if (!domain.ok()) return domain.status();
+  return domain_ready_.load(std::memory_order_acquire);
+}
+
+bool OpenBoundarySolver::CrossesFilledHole(const DomainHole& hole,
+                                           const OpenBoundaryOptions& options) {
+  return hole.filled && !(std::abs(hole.total_curvature) > options.max_filled_curvature);
+}
+
 absl::Status OpenBoundarySolver::BuildHoleTables(const OpenBoundaryOptions& options) const {
+  if (options.patch_model == PatchModel::kMarchedFill) {
+    if (!analysis_.boundary_loops.empty()) {
+      absl::StatusOr<const FilledDomain*> domain =
+          BuildDomain(options.cancel, options.table_threads);
+      if (!domain.ok()) return domain.status();
+    }
+    return absl::OkStatus();
+  }
   std::vector<std::size_t> loops;
   for (std::size_t loop = 0; loop < holes_.size(); ++loop) {
     if (CrossingOf(holes_[loop], options) != Crossing::kNever) loops.push_back(loop);
@@ -67,7 +116,21 @@ absl::Status OpenBoundarySolver::BuildTables(const std::vector<std::size_t>& loo
 std::size_t OpenBoundarySolver::memory_bytes() const {
   std::size_t bytes = sizeof(*this);
   for (const HoleModel& h : holes_) bytes += h.memory_bytes();
-  return bytes;
+  if (const FilledDomain* domain = filled_domain()) return bytes + domain->memory_bytes();
+  if (analysis_.boundary_loops.empty()) return bytes;
+  // Not built yet: counted at the size it will have, so that a cache charging a mesh when it
+  // is stored is not overrun when its first open-boundary query builds it. The domain holds a
+  // copy of the mesh and its stencils, grown by the fills (about n^2 / 4 pi vertices for a
+  // rim of n, graded beyond the vertex budget to at most about twice the rim).
+  double fill_vertices = 0;
+  for (const BoundaryLoop& loop : analysis_.boundary_loops) {
+    const double n = static_cast<double>(loop.vertices.size());
+    fill_vertices += std::min(n * n / (4 * std::numbers::pi),
+                              static_cast<double>(domain_options_.max_fill_vertices) + 2 * n);
+  }
+  const double growth = 1 + fill_vertices / static_cast<double>(fmm_.mesh().num_vertices());
+  return bytes + static_cast<std::size_t>(growth * static_cast<double>(fmm_.mesh().memory_bytes() +
+                                                                       fmm_.memory_bytes()));
 }
 
 absl::StatusOr<OpenBoundaryField> OpenBoundarySolver::Compute(
@@ -89,6 +152,10 @@ absl::StatusOr<OpenBoundaryField> OpenBoundarySolver::Compute(
   if (!(options.lambda >= 0 && options.lambda <= 1)) {
     return absl::InvalidArgumentError(
         absl::StrFormat("lambda must lie in [0, 1], got %g", options.lambda));
+  }
+  if (std::isnan(options.max_filled_curvature) || options.max_filled_curvature < 0) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "max filled curvature must be >= 0 (or +inf), got %g", options.max_filled_curvature));
   }
   const std::size_t nv = mesh.num_vertices();
   if (reference.distance.size() != nv) {
@@ -113,7 +180,28 @@ absl::StatusOr<OpenBoundaryField> OpenBoundarySolver::Compute(
     shadow[v] = reference.boundary_shadow[v] && std::isfinite(reference_distance[v]);
     result.shadow_count += shadow[v];
   }
+  // The whole mesh is marched across the fills, so this runs even when nothing is in shadow.
+  if (options.patch_model == PatchModel::kMarchedFill) {
+    if (absl::Status s = MarchFilledDomain(sources, reference, options, result); !s.ok()) {
+      return s;
+    }
+    return result;
+  }
+
   if (result.shadow_count == 0) return result;
+
+  // Straight-line distance to the nearest source, per shadow vertex: no surface path is shorter.
+  std::vector<double> chord(nv, 0.0);
+  if (sources.size() <= kMaxSourcesForChordGuard) {
+    std::vector<Vec3> source_positions;
+    for (const SurfacePoint& s : sources) source_positions.push_back(PositionOf(mesh, s));
+    for (VertexId v = 0; v < nv; ++v) {
+      if (!shadow[v]) continue;
+      double best = kInfinity;
+      for (const Vec3& s : source_positions) best = std::min(best, Distance(s, mesh.position(v)));
+      chord[v] = best;
+    }
+  }
 
   // The holes whose rim the shadow reaches are the ones this query crosses (crossing offers
   // only to shadow vertices); their tables are built first, if this is the first query to need
@@ -136,17 +224,17 @@ absl::StatusOr<OpenBoundaryField> OpenBoundarySolver::Compute(
     }
     crossed[loop] = 1;
   }
-
-  // Straight-line distance to the nearest source, per shadow vertex: no surface path is shorter.
-  std::vector<double> chord(nv, 0.0);
-  if (sources.size() <= kMaxSourcesForChordGuard) {
-    std::vector<Vec3> source_positions;
-    for (const SurfacePoint& s : sources) source_positions.push_back(PositionOf(mesh, s));
-    for (VertexId v = 0; v < nv; ++v) {
-      if (!shadow[v]) continue;
-      double best = kInfinity;
-      for (const Vec3& s : source_positions) best = std::min(best, Distance(s, mesh.position(v)));
-      chord[v] = best;
+  for (std::size_t loop = 0; loop < holes_.size(); ++loop) {
+    const std::vector<VertexId>& rim = holes_[loop].vertices();
+    if (!std::any_of(rim.begin(), rim.end(), [&](VertexId v) { return shadow[v] != 0; })) continue;
+    if (crossed[loop]) {
+      ++result.holes_crossed;
+    } else if (options.patch_model != PatchModel::kNone) {
+      result.holes_left_open.push_back(absl::StrFormat(
+          "loop %d (%d rim vertices, total curvature %.2f sr): %s", loop, rim.size(),
+          holes_[loop].total_curvature(),
+          !holes_[loop].usable() ? "not a disk-like hole of at most 4096 rim vertices"
+                                 : "beyond the curvature gate"));
     }
   }
 
@@ -237,6 +325,126 @@ absl::StatusOr<OpenBoundaryField> OpenBoundarySolver::Compute(
     if (result.distance[v] < reference_distance[v]) ++result.corrected_count;
   }
   return result;
+}
+
+absl::Status OpenBoundarySolver::MarchFilledDomain(std::span<const SurfacePoint> sources,
+                                                   const DistanceField& reference,
+                                                   const OpenBoundaryOptions& options,
+                                                   OpenBoundaryField& result) const {
+  const TriangleMesh& mesh = fmm_.mesh();
+  const std::size_t nv = mesh.num_vertices();
+  const std::vector<double>& reference_distance = reference.distance;
+  const std::vector<std::uint8_t>& shadow = result.shadow;
+  auto rim_in_shadow = [&](std::size_t loop) {
+    const std::vector<VertexId>& rim = analysis_.boundary_loops[loop].vertices;
+    return std::any_of(rim.begin(), rim.end(), [&](VertexId v) { return shadow[v] != 0; });
+  };
+  absl::StatusOr<const FilledDomain*> built = BuildDomain(options.cancel, options.table_threads);
+  if (!built.ok()) return built.status();
+  const FilledDomain& domain = **built;
+  const TriangleMesh& march_mesh = domain.mesh();
+  const std::size_t nd = march_mesh.num_vertices();
+
+  // Which holes this query crosses, and what it says of the others its shadow reaches.
+  std::vector<std::uint8_t> crossed(domain.holes().size(), 0);
+  for (std::size_t h = 0; h < domain.holes().size(); ++h) {
+    const DomainHole& hole = domain.holes()[h];
+    crossed[h] = CrossesFilledHole(hole, options);
+    if (!rim_in_shadow(hole.loop)) continue;
+    if (crossed[h]) {
+      ++result.holes_crossed;
+      continue;
+    }
+    result.holes_left_open.push_back(
+        absl::StrFormat("loop %d (%d rim vertices, total curvature %.2f sr): %s", hole.loop,
+                        analysis_.boundary_loops[hole.loop].vertices.size(), hole.total_curvature,
+                        hole.filled ? "beyond the curvature gate" : hole.open_reason));
+  }
+
+  // The march covers the whole domain, not only the shadow: a path across a fill can be
+  // shorter than the reference at vertices the reference never routed around a hole (those
+  // beside it, whose wave ran along the rim), and marching only the shadow measured a median
+  // E_hole ratio of 0.167 against 0.144 for the whole domain (setting B, docs/algorithm.md).
+  // Targets: every reachable vertex of the mesh, and the fills of the crossed holes (marched,
+  // never output).
+  std::vector<std::uint8_t> target(nd, 0);
+  for (std::size_t v = 0; v < nv; ++v) target[v] = std::isfinite(reference_distance[v]);
+  for (std::size_t h = 0; h < domain.holes().size(); ++h) {
+    if (!crossed[h]) continue;
+    const DomainHole& hole = domain.holes()[h];
+    for (std::size_t k = 0; k < hole.vertex_count; ++k) target[hole.first_vertex + k] = 1;
+  }
+  // Straight-line distance to the nearest source at every target, fill vertices included; the
+  // reference bounds only the mesh's own vertices.
+  std::vector<double> chord(nd, 0.0);
+  if (sources.size() <= kMaxSourcesForChordGuard) {
+    std::vector<Vec3> source_positions;
+    for (const SurfacePoint& s : sources) source_positions.push_back(PositionOf(mesh, s));
+    for (std::size_t v = 0; v < nd; ++v) {
+      if (!target[v]) continue;
+      double best = kInfinity;
+      for (const Vec3& s : source_positions) {
+        best = std::min(best, Distance(s, march_mesh.position(static_cast<VertexId>(v))));
+      }
+      chord[v] = best;
+    }
+  }
+  // A rim vertex of a hole left open is still a boundary vertex: adaptation 1 applies there.
+  std::vector<std::uint8_t> open_rim(nv, 0);
+  for (std::size_t h = 0; h < domain.holes().size(); ++h) {
+    if (crossed[h]) continue;
+    for (VertexId v : analysis_.boundary_loops[domain.holes()[h].loop].vertices) open_rim[v] = 1;
+  }
+
+  MarchingFront front(march_mesh, domain.fast_marching().stencils(), UpdateRule::kVirtualSource);
+  front.RestrictTargets(target);
+  front.SeedSources(sources);
+  const double lambda = options.lambda;
+  auto guarded_offer = [&](VertexId t, double value) {
+    if (!target[t] || !std::isfinite(value)) return;
+    value = std::max(value, chord[t]);
+    double key = value;
+    if (t < nv) {
+      value = std::min(value, reference_distance[t]);
+      key = lambda * reference_distance[t] + (1 - lambda) * value;
+    }
+    if (front.is_accepted(t)) {
+      // Label correction: a vertex accepted early under the blended priority may still improve.
+      if (value < front.distance(t) * (1 - 1e-12)) front.Reopen(t, value, key);
+      return;
+    }
+    front.Offer(t, value, key);
+  };
+
+  const std::size_t max_pops = kMaxPopsPerShadowVertex * nd + 1024;
+  std::size_t pops = 0;
+  while (true) {
+    const VertexId v = front.PopNext();
+    if (v == kInvalidIndex) break;
+    front.Accept(v);
+    if ((++pops & (kCancelPollInterval - 1)) == 0 && options.cancel && options.cancel()) {
+      return absl::CancelledError("distance computation cancelled");
+    }
+    if (pops > max_pops) break;  // label correction did not settle; keep what is known
+    front.RelaxNeighbours<true>(v, [&](VertexId t, const Candidate& c) {
+      // Adaptation 1 at the holes left open: the wave goes on straight past their rim.
+      if (c.pivot != kInvalidIndex && c.pivot < nv && open_rim[c.pivot] &&
+          !front.is_frozen(c.pivot)) {
+        guarded_offer(t, c.wavefront_value);
+        return;
+      }
+      guarded_offer(t, c.value);
+    });
+  }
+
+  result.corrected_count = 0;
+  for (VertexId v = 0; v < nv; ++v) {
+    if (!target[v]) continue;
+    const double d = front.is_accepted(v) ? front.distance(v) : reference_distance[v];
+    result.distance[v] = std::min(d, reference_distance[v]);
+    if (result.distance[v] < reference_distance[v]) ++result.corrected_count;
+  }
+  return absl::OkStatus();
 }
 
 }  // namespace geodesic

@@ -13,16 +13,22 @@
 // every choice. On a mesh without boundary the result equals the reference bit for bit.
 #pragma once
 
+#include <atomic>
+#include <condition_variable>
 #include <cstddef>
 #include <cstdint>
 #include <deque>
+#include <memory>
+#include <mutex>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "absl/status/statusor.h"
 #include "core/boundary_analysis.h"
 #include "core/cancellation.h"
 #include "core/fast_marching.h"
+#include "core/filled_domain.h"
 #include "core/hole_model.h"
 #include "core/surface_point.h"
 
@@ -31,14 +37,19 @@ namespace geodesic {
 struct OpenBoundaryOptions {
   // Weight of the reference field in the queue priority, in [0, 1] (NaN rejected).
   double lambda = 0.5;
-  // How distance crosses a hole: each known rim vertex predicts the rest of its rim through
-  // this model of the missing patch (hole_model.h). kNone keeps only the boundary rule.
-  PatchModel patch_model = PatchModel::kFairedFill;
-  // Holes whose missing patch has more total Gaussian curvature than this (in absolute value,
-  // steradians, from Gauss-Bonnet on the rim) are not crossed: over a tip or a deep fold every
-  // model undershoots the true distance. The exception is a saddle (negative curvature) crossed
-  // with the faired fill once its calibration has measured the fill on the surface beside the
-  // hole (at least one disk). docs/algorithm.md has the measurements.
+  // How distance crosses a hole (hole_model.h). The default marches across the holes' fills
+  // (filled_domain.h); the other models predict the rest of a rim from each known rim vertex
+  // through a pairwise model of the missing patch; kNone keeps only the boundary rule.
+  PatchModel patch_model = PatchModel::kMarchedFill;
+  // kMarchedFill: filled holes whose missing patch has more total Gaussian curvature than this
+  // (absolute value, steradians) are not crossed. No gate by default: with the
+  // curvature-continuous fill every gate tried made setting B worse (docs/algorithm.md).
+  double max_filled_curvature = kInfinity;
+  // The pairwise models: holes whose missing patch has more total Gaussian curvature than this (in
+  // absolute value, steradians, from Gauss-Bonnet on the rim) are not crossed: over a tip or a deep
+  // fold every model undershoots the true distance. The exception is a saddle (negative curvature)
+  // crossed with the faired fill once its calibration has measured the fill on the surface beside
+  // the hole (at least one disk). docs/algorithm.md has the measurements.
   double max_patch_curvature = 1.5;
   // False: saddles beyond max_patch_curvature are not crossed either, calibrated or not (the
   // strict gate; setting B median E_hole ratio 0.255 against 0.196, the same worst case).
@@ -62,13 +73,20 @@ struct OpenBoundaryField {
   std::size_t shadow_count = 0;
   std::size_t corrected_count = 0;  // vertices whose value dropped below the reference
   std::size_t unreached_count = 0;
+  // The holes whose rim this query's shadow reaches: how many distance crossed, and for each
+  // one it did not cross, why (its loop index, size and the reason), so a caller knows where
+  // the field still bends around a hole.
+  std::size_t holes_crossed = 0;
+  std::vector<std::string> holes_left_open;
 };
 
 // Per mesh: the hole models (one per boundary loop). Compute is const and thread-safe.
 class OpenBoundarySolver {
  public:
-  // Both arguments must outlive the solver and describe the same mesh.
-  OpenBoundarySolver(const FastMarchingSolver& fmm, const MeshAnalysis& analysis);
+  // Both arguments must outlive the solver and describe the same mesh. `domain_options` shape
+  // the filled domain (PatchModel::kMarchedFill), built once per mesh on first need.
+  OpenBoundarySolver(const FastMarchingSolver& fmm, const MeshAnalysis& analysis,
+                     FilledDomainOptions domain_options = {});
 
   // `reference` must be FastMarchingSolver::Compute for the same sources and max_distance with
   // the default update rule; it can be reused across lambda values.
@@ -92,6 +110,13 @@ class OpenBoundarySolver {
 
   const std::deque<HoleModel>& hole_models() const { return holes_; }
 
+  // The mesh with its holes filled (PatchModel::kMarchedFill), built by the first query that
+  // needs it (or BuildHoleTables) and kept; concurrent first queries wait for one build, which
+  // is cancellable. nullptr until built.
+  const FilledDomain* filled_domain() const {
+    return domain_ready_.load(std::memory_order_acquire);
+  }
+
  private:
   // Whether queries with `options` carry distance across `hole`: never, always, or only once
   // its faired fill's calibration has measured at least one disk (known when the table is built;
@@ -103,9 +128,24 @@ class OpenBoundarySolver {
   absl::Status BuildTables(const std::vector<std::size_t>& loops,
                            const OpenBoundaryOptions& options) const;
 
+  // The filled domain, built once (Cancelled leaves it for the next caller to build).
+  absl::StatusOr<const FilledDomain*> BuildDomain(const CancelCallback& cancel, int threads) const;
+  // Whether queries with `options` carry distance across the filled hole `hole`.
+  static bool CrossesFilledHole(const DomainHole& hole, const OpenBoundaryOptions& options);
+  // The march across the filled holes (PatchModel::kMarchedFill).
+  absl::Status MarchFilledDomain(std::span<const SurfacePoint> sources,
+                                 const DistanceField& reference, const OpenBoundaryOptions& options,
+                                 OpenBoundaryField& result) const;
+
   const FastMarchingSolver& fmm_;
   const MeshAnalysis& analysis_;
-  std::deque<HoleModel> holes_;  // not movable (each builds its tables once, on first need)
+  std::deque<HoleModel> holes_;         // not movable (each builds its tables once, on first need)
+  FilledDomainOptions domain_options_;  // its cancel and threads come from each build's caller
+  mutable std::mutex domain_mutex_;
+  mutable std::condition_variable domain_build_ended_;
+  mutable bool domain_building_ = false;                // guarded by domain_mutex_
+  mutable std::unique_ptr<const FilledDomain> domain_;  // written once, before domain_ready_
+  mutable std::atomic<const FilledDomain*> domain_ready_{nullptr};
 };
 
 }  // namespace geodesic

@@ -4,11 +4,15 @@
 
 namespace geodesic {
 
-PreparedMesh::PreparedMesh(TriangleMesh mesh)
-    : mesh_(std::move(mesh)), analysis_(AnalyzeMesh(mesh_)), fmm_(mesh_), open_(fmm_, analysis_) {}
+PreparedMesh::PreparedMesh(TriangleMesh mesh, const FilledDomainOptions& domain_options)
+    : mesh_(std::move(mesh)),
+      analysis_(AnalyzeMesh(mesh_)),
+      fmm_(mesh_),
+      open_(fmm_, analysis_, domain_options) {}
 
-std::shared_ptr<const PreparedMesh> PreparedMesh::Create(TriangleMesh mesh) {
-  return std::shared_ptr<const PreparedMesh>(new PreparedMesh(std::move(mesh)));
+std::shared_ptr<const PreparedMesh> PreparedMesh::Create(
+    TriangleMesh mesh, const FilledDomainOptions& domain_options) {
+  return std::shared_ptr<const PreparedMesh>(new PreparedMesh(std::move(mesh), domain_options));
 }
 
 absl::StatusOr<DistanceResult> PreparedMesh::Compute(const DistanceQuery& query,

@@ -37,7 +37,10 @@ struct DistanceResult {
 
 class PreparedMesh {
  public:
-  static std::shared_ptr<const PreparedMesh> Create(TriangleMesh mesh);
+  // `domain_options` shape the holes' fills that open-boundary queries march across
+  // (PatchModel::kMarchedFill), built by the first query that needs them.
+  static std::shared_ptr<const PreparedMesh> Create(TriangleMesh mesh,
+                                                    const FilledDomainOptions& domain_options = {});
 
   const TriangleMesh& mesh() const { return mesh_; }
   const MeshAnalysis& analysis() const { return analysis_; }
@@ -55,7 +58,7 @@ class PreparedMesh {
   PreparedMesh& operator=(const PreparedMesh&) = delete;
 
  private:
-  explicit PreparedMesh(TriangleMesh mesh);
+  PreparedMesh(TriangleMesh mesh, const FilledDomainOptions& domain_options);
   TriangleMesh mesh_;
   MeshAnalysis analysis_;
   FastMarchingSolver fmm_;

@@ -242,4 +242,20 @@ std::size_t TriangleMesh::memory_bytes() const {
          corner_list_.capacity() * sizeof(HalfedgeId) + boundary_vertex_.capacity();
 }
 
+absl::StatusOr<TriangleMesh> TriangleMesh::WithScaledFaceMetric(
+    TriangleMesh mesh, std::span<const double> face_scale) {
+  if (face_scale.size() != mesh.num_faces()) {
+    return absl::InvalidArgumentError(absl::StrFormat("%d face scales for a mesh of %d faces",
+                                                      face_scale.size(), mesh.num_faces()));
+  }
+  for (std::size_t f = 0; f < face_scale.size(); ++f) {
+    if (!(face_scale[f] > 0) || !std::isfinite(face_scale[f])) {
+      return absl::InvalidArgumentError(absl::StrFormat(
+          "face %d has scale %g; scales must be finite and positive", f, face_scale[f]));
+    }
+    for (int k = 0; k < 3; ++k) mesh.edge_lengths_[3 * f + k] *= face_scale[f];
+  }
+  return mesh;
+}
+
 }  // namespace geodesic

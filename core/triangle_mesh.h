@@ -53,6 +53,13 @@ class TriangleMesh {
   static absl::StatusOr<TriangleMesh> Create(std::vector<Vec3> positions,
                                              std::vector<Triangle> triangles);
 
+  // The same mesh with each face f measured face_scale[f] times longer: the edge lengths the
+  // face's half-edges report (and fast marching reads) are multiplied, positions unchanged. A
+  // per-face metric, e.g. a hole's fill lengthened to match the surface around it.
+  // InvalidArgument unless there is one finite scale > 0 per face.
+  static absl::StatusOr<TriangleMesh> WithScaledFaceMetric(TriangleMesh mesh,
+                                                           std::span<const double> face_scale);
+
   std::size_t num_vertices() const { return positions_.size(); }
   std::size_t num_faces() const { return triangles_.size(); }
   std::size_t num_edges() const { return num_edges_; }

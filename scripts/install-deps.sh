@@ -10,7 +10,7 @@ set -euo pipefail
 build_packages=(
   build-essential cmake ninja-build pkg-config python3 libpng-dev
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler grpc-proto
-  libabsl-dev libopenmesh-dev libtbb-dev libxxhash-dev libssl-dev
+  libabsl-dev libopenmesh-dev libtbb-dev libxxhash-dev libssl-dev libeigen3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   openssl
   clang-14 libclang-rt-14-dev  # the libFuzzer targets and their smoke test (tests/fuzz)

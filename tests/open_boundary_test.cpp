@@ -29,12 +29,21 @@ struct Fields {
   OpenBoundaryField open;
 };
 
-Fields SolveBoth(const PreparedMesh& prepared, VertexId source, double lambda = 0.5) {
+// The pairwise crossing model whose tables several tests below are about.
+OpenBoundaryOptions TableModel() {
+  OpenBoundaryOptions options;
+  options.patch_model = PatchModel::kFairedFill;
+  return options;
+}
+
+Fields SolveBoth(const PreparedMesh& prepared, VertexId source, double lambda = 0.5,
+                 PatchModel model = OpenBoundaryOptions{}.patch_model) {
   const SurfacePoint s = SurfacePoint::AtVertex(source);
   absl::StatusOr<DistanceField> fmm = prepared.fast_marching().Compute({&s, 1});
   EXPECT_TRUE(fmm.ok()) << fmm.status();
   OpenBoundaryOptions options;
   options.lambda = lambda;
+  options.patch_model = model;
   absl::StatusOr<OpenBoundaryField> open = prepared.open_boundary().Compute({&s, 1}, *fmm, options);
   EXPECT_TRUE(open.ok()) << open.status();
   return {*std::move(fmm), *std::move(open)};
@@ -225,51 +234,63 @@ TEST(OpenBoundaryTest, PunchedBunnyStaysWithinBoundsForEveryLambda) {
   }
 }
 
-// Locks the accuracy the default options reach on the bundled meshes: E_hole ratio per
-// configuration (3 holes of radius 0.07 sqrt(area), seeds 1-4), each bound about 15 % above what
-// was measured, and the median. A change to the crossing model or the march that loses accuracy
-// fails here.
+// Locks the accuracy the default model (the marched fill) and the faired-fill tables reach on
+// the bundled meshes: E_hole ratio per configuration (3 holes of radius 0.07 sqrt(area), seeds
+// 1-4), each bound about 15 % above what was measured, and the median. A change to a crossing
+// model or the march that loses accuracy fails here.
 TEST(OpenBoundaryTest, PunchedMeshesKeepTheirMeasuredAccuracy) {
   struct Case {
     const char* file;
     VertexId source;
-    double bound[4];  // per seed 1-4
+    double marched_fill_bound[4];  // per seed 1-4, the default model
+    double faired_fill_bound[4];   // the pairwise tables
   };
   const Case cases[] = {
-      // Measured 0.522 0.099 0.190 0.075 (the conservative model: 0.657 0.467 0.181 0.268).
-      {"bunny.obj", 9631, {0.60, 0.115, 0.22, 0.09}},
-      // Measured 0.848 0.130 0.144 0.750 (conservative: 0.919 0.390 0.219 0.706).
-      {"max_planck.obj", 2000, {0.98, 0.155, 0.175, 0.86}},
+      // Marched fill measured 0.347 0.091 0.079 0.095; faired-fill tables 0.522 0.099 0.190
+      // 0.075 (the conservative model: 0.657 0.467 0.181 0.268).
+      {"bunny.obj", 9631, {0.40, 0.105, 0.091, 0.11}, {0.60, 0.115, 0.22, 0.09}},
+      // Marched fill measured 0.439 0.045 0.051 0.357; faired-fill tables 0.848 0.130 0.144
+      // 0.750 (conservative: 0.919 0.390 0.219 0.706).
+      {"max_planck.obj", 2000, {0.50, 0.052, 0.059, 0.41}, {0.98, 0.155, 0.175, 0.86}},
   };
-  std::vector<double> ratios;
-  for (const Case& c : cases) {
-    absl::StatusOr<TriangleMesh> mesh = LoadMesh(std::string(GEODESIC_DATA_DIR "/") + c.file);
-    ASSERT_TRUE(mesh.ok()) << mesh.status();
-    const SurfacePoint closed_source = SurfacePoint::AtVertex(c.source);
-    absl::StatusOr<DistanceField> closed = ComputeFastMarching(*mesh, {&closed_source, 1});
-    ASSERT_TRUE(closed.ok());
-    for (std::uint64_t seed = 1; seed <= 4; ++seed) {
-      HolePunchOptions punch;
-      punch.num_holes = 3;
-      punch.radius_fraction = 0.07;
-      punch.seed = seed;
-      punch.keep_vertex = c.source;
-      absl::StatusOr<PunchedMesh> holed = PunchHoles(*mesh, punch);
-      ASSERT_TRUE(holed.ok()) << holed.status();
-      auto prepared = PreparedMesh::Create(std::move(holed->mesh));
-      const Fields f = SolveBoth(*prepared, *holed->kept_vertex);
-      ExpectBoundsHold(prepared->mesh(), *holed->kept_vertex, f);
-      const double e_fmm =
-          MeanRelativeError(f.fmm.distance, closed->distance, holed->original_vertex).mean;
-      const double e_open =
-          MeanRelativeError(f.open.distance, closed->distance, holed->original_vertex).mean;
-      EXPECT_LT(e_open, c.bound[seed - 1] * e_fmm) << c.file << " seed " << seed;
-      ratios.push_back(e_open / e_fmm);
+  for (PatchModel model : {PatchModel::kMarchedFill, PatchModel::kFairedFill}) {
+    std::vector<double> ratios;
+    for (const Case& c : cases) {
+      absl::StatusOr<TriangleMesh> mesh = LoadMesh(std::string(GEODESIC_DATA_DIR "/") + c.file);
+      ASSERT_TRUE(mesh.ok()) << mesh.status();
+      const SurfacePoint closed_source = SurfacePoint::AtVertex(c.source);
+      absl::StatusOr<DistanceField> closed = ComputeFastMarching(*mesh, {&closed_source, 1});
+      ASSERT_TRUE(closed.ok());
+      const double* bound =
+          model == PatchModel::kMarchedFill ? c.marched_fill_bound : c.faired_fill_bound;
+      for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+        HolePunchOptions punch;
+        punch.num_holes = 3;
+        punch.radius_fraction = 0.07;
+        punch.seed = seed;
+        punch.keep_vertex = c.source;
+        absl::StatusOr<PunchedMesh> holed = PunchHoles(*mesh, punch);
+        ASSERT_TRUE(holed.ok()) << holed.status();
+        auto prepared = PreparedMesh::Create(std::move(holed->mesh));
+        const Fields f = SolveBoth(*prepared, *holed->kept_vertex, 0.5, model);
+        ExpectBoundsHold(prepared->mesh(), *holed->kept_vertex, f);
+        const double e_fmm =
+            MeanRelativeError(f.fmm.distance, closed->distance, holed->original_vertex).mean;
+        const double e_open =
+            MeanRelativeError(f.open.distance, closed->distance, holed->original_vertex).mean;
+        EXPECT_LT(e_open, bound[seed - 1] * e_fmm) << c.file << " seed " << seed;
+        ratios.push_back(e_open / e_fmm);
+      }
+    }
+    ASSERT_EQ(ratios.size(), 8u);
+    std::sort(ratios.begin(), ratios.end());
+    const double median = 0.5 * (ratios[3] + ratios[4]);
+    if (model == PatchModel::kMarchedFill) {
+      EXPECT_LT(median, 0.11);  // measured 0.093
+    } else {
+      EXPECT_LT(median, 0.195);  // measured 0.167 (conservative: 0.428)
     }
   }
-  ASSERT_EQ(ratios.size(), 8u);
-  std::sort(ratios.begin(), ratios.end());
-  EXPECT_LT(0.5 * (ratios[3] + ratios[4]), 0.195);  // measured 0.167 (conservative: 0.428)
 }
 
 // A holed mesh with its closed version (the same mesh without the hole) and one source.
@@ -299,7 +320,7 @@ HoleRun RunHoleCase(const HoleCase& c, const PreparedMesh& prepared,
   const SurfacePoint closed_source = SurfacePoint::AtVertex(c.holed.original_vertex[source]);
   absl::StatusOr<DistanceField> closed = ComputeFastMarching(c.closed, {&closed_source, 1});
   EXPECT_TRUE(closed.ok());
-  const Fields f = SolveBoth(prepared, source);
+  const Fields f = SolveBoth(prepared, source, 0.5, PatchModel::kFairedFill);
   ExpectBoundsHold(prepared.mesh(), source, f);
   run.crossed = f.open;
   const SurfacePoint s = SurfacePoint::AtVertex(source);
@@ -370,7 +391,7 @@ HoleCase SaddleWithCentralHole(double half, int cells) {
 }
 
 OpenBoundaryOptions WideGate(double curvature) {
-  OpenBoundaryOptions wide;
+  OpenBoundaryOptions wide = TableModel();
   wide.max_patch_curvature = 2 * std::abs(curvature);
   return wide;
 }
@@ -460,7 +481,8 @@ TEST(OpenBoundaryTest, CrossingTablesAreBuiltByTheFirstQueryThatCrossesTheHole) 
   ASSERT_TRUE(fmm.ok());
   for (const HoleModel& hole : holes) EXPECT_FALSE(hole.HasTable(PatchModel::kFairedFill));
 
-  absl::StatusOr<OpenBoundaryField> open = prepared->open_boundary().Compute({&s, 1}, *fmm);
+  absl::StatusOr<OpenBoundaryField> open =
+      prepared->open_boundary().Compute({&s, 1}, *fmm, TableModel());
   ASSERT_TRUE(open.ok()) << open.status();
   int built = 0;
   for (const HoleModel& hole : holes) {
@@ -476,8 +498,9 @@ TEST(OpenBoundaryTest, CrossingTablesAreBuiltByTheFirstQueryThatCrossesTheHole) 
 
   // A second mesh with every table built up front gives the same field.
   auto eager = PreparedMesh::Create(holed.mesh);
-  ASSERT_TRUE(eager->open_boundary().BuildHoleTables().ok());
-  absl::StatusOr<OpenBoundaryField> again = eager->open_boundary().Compute({&s, 1}, *fmm);
+  ASSERT_TRUE(eager->open_boundary().BuildHoleTables(TableModel()).ok());
+  absl::StatusOr<OpenBoundaryField> again =
+      eager->open_boundary().Compute({&s, 1}, *fmm, TableModel());
   ASSERT_TRUE(again.ok());
   EXPECT_EQ(again->distance, open->distance);
 }
@@ -491,7 +514,7 @@ TEST(OpenBoundaryTest, ACancelledTableBuildIsRedoneByTheNextQuery) {
   // The polls of the table builds: those of a first query minus those of a second one.
   auto count_polls = [&] {
     auto polls = std::make_shared<int>(0);
-    OpenBoundaryOptions counting;
+    OpenBoundaryOptions counting = TableModel();
     counting.cancel = [polls] { return ++*polls < 0; };
     absl::StatusOr<OpenBoundaryField> field =
         reference_mesh->open_boundary().Compute({&s, 1}, *fmm, counting);
@@ -504,7 +527,7 @@ TEST(OpenBoundaryTest, ACancelledTableBuildIsRedoneByTheNextQuery) {
 
   for (int after : {1, build / 2, build}) {
     auto prepared = PreparedMesh::Create(holed.mesh);
-    OpenBoundaryOptions options;
+    OpenBoundaryOptions options = TableModel();
     auto count = std::make_shared<int>(0);
     options.cancel = [count, after] { return ++*count >= after; };
     EXPECT_EQ(prepared->open_boundary().Compute({&s, 1}, *fmm, options).status().code(),
@@ -515,7 +538,8 @@ TEST(OpenBoundaryTest, ACancelledTableBuildIsRedoneByTheNextQuery) {
     EXPECT_TRUE(std::any_of(holes.begin(), holes.end(), [](const HoleModel& hole) {
       return hole.usable() && !hole.HasTable(PatchModel::kFairedFill);
     }));
-    absl::StatusOr<OpenBoundaryField> open = prepared->open_boundary().Compute({&s, 1}, *fmm);
+    absl::StatusOr<OpenBoundaryField> open =
+        prepared->open_boundary().Compute({&s, 1}, *fmm, TableModel());
     ASSERT_TRUE(open.ok()) << open.status();
     EXPECT_EQ(open->distance, expected) << "after a cancel at poll " << after;
     EXPECT_GT(open->corrected_count, 0u);

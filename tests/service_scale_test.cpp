@@ -317,17 +317,23 @@ TEST_F(ServiceStopTest, AnExpiredDeadlineStopsTheQuery) {
   EXPECT_LT(idle_ms, 30 + 50);
 }
 
-// The first open-boundary query on a mesh builds its holes' crossing tables, which takes longer
-// than the march itself on large holes; cancelled while it does, the worker is free within 50 ms,
-// and the next query builds the tables afresh and gets the right field.
-TEST_F(ServiceStopTest, ACancelledFirstQueryStopsWhileBuildingTheCrossingTables) {
+// The first open-boundary query on a mesh builds its filled domain (the mesh with its holes
+// filled, core/filled_domain.h). Cancelled while it does, the worker is free within 50 ms plus
+// the build's two steps that cannot stop half way (the domain's mesh and its stencils, about
+// what preparing the mesh itself takes: timed here on the same machine), and the next query
+// builds the domain afresh and gets the right field.
+TEST_F(ServiceStopTest, ACancelledFirstQueryStopsWhileBuildingTheFilledDomain) {
   constexpr double kStopBoundMs = 50;
   const TriangleMesh mesh = MakeHoledGrid(600);
+  const Clock::time_point prepare_start = Clock::now();
+  std::shared_ptr<const PreparedMesh> local = PreparedMesh::Create(mesh);
+  const double prepare_ms =
+      std::chrono::duration<double, std::milli>(Clock::now() - prepare_start).count();
   absl::StatusOr<v1::MeshInfo> info = client_->UploadMesh(mesh);
   ASSERT_TRUE(info.ok()) << info.status();
   RemoteDistanceRequest request = request_;
   request.mesh_id = info->mesh_id();
-  // The reference FMM comes first in the query; the tables are built right after it.
+  // The reference FMM comes first in the query; the domain is built right after it.
   request.method = DistanceMethod::kFastMarching;
   request.sources = {SurfacePoint::AtVertex(5)};
   absl::StatusOr<RemoteDistanceResult> reference = client_->ComputeDistance(request);
@@ -342,7 +348,7 @@ TEST_F(ServiceStopTest, ACancelledFirstQueryStopsWhileBuildingTheCrossingTables)
   std::thread cancel_later([&] {
     while (server_->tasks_in_flight() == 0) std::this_thread::yield();
     std::this_thread::sleep_for(std::chrono::milliseconds(static_cast<int>(reference->compute_ms) +
-                                                          150));  // into the table build
+                                                          20));  // into the domain's build
     cancelled_at = Clock::now();
     canceller.Cancel();
   });
@@ -351,14 +357,14 @@ TEST_F(ServiceStopTest, ACancelledFirstQueryStopsWhileBuildingTheCrossingTables)
   EXPECT_EQ(status.code(), absl::StatusCode::kCancelled) << status;
   const double stop_ms = MillisecondsUntilIdle(cancelled_at);
   std::printf(
-      "cancel in the table build: worker free %.1f ms after the cancel (reference %.0f ms)\n",
-      stop_ms, reference->compute_ms);
-  EXPECT_LT(stop_ms, kStopBoundMs);
+      "cancel in the domain build: worker free %.1f ms after the cancel (reference %.0f ms, "
+      "preparing the mesh %.0f ms)\n",
+      stop_ms, reference->compute_ms, prepare_ms);
+  EXPECT_LT(stop_ms, kStopBoundMs + prepare_ms);
 
   absl::StatusOr<RemoteDistanceResult> result = client_->ComputeDistance(request);
   ASSERT_TRUE(result.ok()) << result.status();
-  std::printf("the next query, building the tables: %.0f ms\n", result->compute_ms);
-  std::shared_ptr<const PreparedMesh> local = PreparedMesh::Create(mesh);
+  std::printf("the next query, building the domain: %.0f ms\n", result->compute_ms);
   EXPECT_TRUE(BitwiseEqual(result->distance, LocalCompute(*local, request).distance));
 }
 

@@ -1,0 +1,148 @@
+#include "core/filled_domain.h"
+
+#include <cmath>
+#include <numbers>
+#include <utility>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+
+namespace geodesic {
+
+FilledDomain::FilledDomain(TriangleMesh domain, std::size_t original_vertices,
+                           std::size_t original_faces, std::vector<DomainHole> holes,
+                           std::vector<int> fill_hole_of_vertex)
+    : domain_(std::move(domain)),
+      solver_(std::make_unique<FastMarchingSolver>(domain_)),
+      original_vertices_(original_vertices),
+      original_faces_(original_faces),
+      holes_(std::move(holes)),
+      fill_hole_of_vertex_(std::move(fill_hole_of_vertex)) {}
+
+absl::StatusOr<std::unique_ptr<const FilledDomain>> FilledDomain::Build(
+    const TriangleMesh& mesh, const MeshAnalysis& analysis, const FilledDomainOptions& options) {
+  const std::size_t n = mesh.num_vertices();
+  auto cancelled = [&] { return options.cancel && options.cancel(); };
+  std::vector<Vec3> positions(mesh.positions().begin(), mesh.positions().end());
+  std::vector<Triangle> triangles(mesh.triangles().begin(), mesh.triangles().end());
+  std::vector<DomainHole> holes;
+  std::vector<int> hole_of_vertex;
+  for (std::size_t loop = 0; loop < analysis.boundary_loops.size(); ++loop) {
+    const BoundaryLoop& rim = analysis.boundary_loops[loop];
+    DomainHole hole;
+    hole.loop = loop;
+    hole.first_vertex = static_cast<VertexId>(positions.size());
+    hole.first_face = static_cast<FaceId>(triangles.size());
+    double total_turning = 0;
+    for (double t : RimTurningAngles(mesh, rim.vertices)) total_turning += t;
+    hole.total_curvature = 2 * std::numbers::pi - total_turning;
+    if (rim.vertices.size() < 3) {
+      hole.open_reason = "the loop has fewer than 3 vertices";
+      holes.push_back(std::move(hole));
+      continue;
+    }
+    if (!options.fill_every_loop && !BoundsDiskLikeHole(total_turning)) {
+      hole.open_reason = "its rim does not turn like the boundary of a disk";
+      holes.push_back(std::move(hole));
+      continue;
+    }
+    // A disk spanning a rim of perimeter P has an area of about P^2 / 4 pi (less on a jagged
+    // rim): a loop whose rim is that long against the mesh is a border, not worth filling to
+    // find out.
+    if (rim.perimeter * rim.perimeter / (4 * std::numbers::pi) >
+        4 * options.max_fill_area_fraction * analysis.total_area) {
+      hole.open_reason =
+          "its rim is too long for a hole in this mesh: the border of an open "
+          "surface";
+      holes.push_back(std::move(hole));
+      continue;
+    }
+    if (cancelled()) return absl::CancelledError("hole fill cancelled");
+    HoleFillOptions fill_options;
+    fill_options.max_vertices = options.max_fill_vertices;
+    fill_options.direct_solve = true;
+    fill_options.continuity = options.continuity;
+    fill_options.cancel = options.cancel;
+    absl::StatusOr<HoleFill> fill = FillHole(mesh, rim, fill_options);
+    double fill_area = 0;
+    if (fill.ok()) {
+      // The fill alone must be a valid mesh (no degenerate triangle), or it is left out.
+      absl::StatusOr<TriangleMesh> patch = TriangleMesh::Create(fill->positions, fill->triangles);
+      if (!patch.ok()) {
+        fill = patch.status();
+      } else {
+        fill_area = AnalyzeMesh(*patch).total_area;
+      }
+    }
+    if (!fill.ok()) {
+      if (absl::IsCancelled(fill.status())) return fill.status();
+      hole.open_reason = absl::StrCat("its fill failed: ", fill.status().message());
+      holes.push_back(std::move(hole));
+      continue;
+    }
+    if (fill_area > options.max_fill_area_fraction * analysis.total_area) {
+      hole.open_reason = absl::StrFormat(
+          "its fill would cover %.0f %% of the mesh's area: the border of an open surface, not a "
+          "hole in it",
+          100 * fill_area / analysis.total_area);
+      holes.push_back(std::move(hole));
+      continue;
+    }
+    // Fill vertex i < rim size is rim vertex i; the others are appended to the domain.
+    const std::size_t rim_size = rim.vertices.size();
+    auto domain_vertex = [&](VertexId local) {
+      return local < rim_size ? rim.vertices[local]
+                              : static_cast<VertexId>(hole.first_vertex + (local - rim_size));
+    };
+    for (std::size_t i = rim_size; i < fill->positions.size(); ++i) {
+      positions.push_back(fill->positions[i]);
+      hole_of_vertex.push_back(static_cast<int>(holes.size()));
+    }
+    for (const Triangle& t : fill->triangles) {
+      triangles.push_back({domain_vertex(t[0]), domain_vertex(t[1]), domain_vertex(t[2])});
+    }
+    hole.filled = true;
+    hole.vertex_count = fill->positions.size() - rim_size;
+    hole.face_count = fill->triangles.size();
+    if (options.calibrate) {
+      FillStretchOptions stretch_options;
+      stretch_options.cancel = options.cancel;
+      stretch_options.threads = options.threads;
+      stretch_options.direct_solve_fills = true;
+      absl::StatusOr<FillStretch> stretch = MeasureFillStretch(mesh, rim, stretch_options);
+      if (!stretch.ok()) return stretch.status();
+      hole.stretch = stretch->factor;
+      hole.calibration_sites = stretch->sites;
+    }
+    holes.push_back(std::move(hole));
+  }
+  // The two steps left (the domain's mesh, then its stencils) cannot stop half way; the build
+  // polls before each.
+  if (cancelled()) return absl::CancelledError("hole fill cancelled");
+  const std::size_t face_total = triangles.size();
+  absl::StatusOr<TriangleMesh> domain =
+      TriangleMesh::Create(std::move(positions), std::move(triangles));
+  if (domain.ok()) {
+    std::vector<double> face_scale(face_total, 1.0);
+    for (const DomainHole& hole : holes) {
+      for (std::size_t k = 0; k < hole.face_count; ++k) {
+        face_scale[hole.first_face + k] = hole.stretch;
+      }
+    }
+    domain = TriangleMesh::WithScaledFaceMetric(*std::move(domain), face_scale);
+  }
+  if (!domain.ok()) {
+    return absl::InternalError(
+        absl::StrCat("the mesh with its holes filled is not valid: ", domain.status().message()));
+  }
+  if (cancelled()) return absl::CancelledError("hole fill cancelled");
+  return std::unique_ptr<const FilledDomain>(new FilledDomain(
+      *std::move(domain), n, mesh.num_faces(), std::move(holes), std::move(hole_of_vertex)));
+}
+
+std::size_t FilledDomain::memory_bytes() const {
+  return sizeof(*this) + domain_.memory_bytes() + solver_->memory_bytes() +
+         holes_.capacity() * sizeof(DomainHole) + fill_hole_of_vertex_.capacity() * sizeof(int);
+}
+
+}  // namespace geodesic

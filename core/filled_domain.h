@@ -1,0 +1,114 @@
+// The marching domain of hole-aware distance: the mesh with every disk-like hole filled by a
+// faired patch (hole_fill.h), as one triangle mesh.
+//
+// Instead of tabulating a crossing distance for every pair of rim vertices (n^2 per loop), a
+// query marches across the fills themselves: the wave enters a fill along the whole rim and
+// leaves it with its direction, one march over a few percent more vertices whatever the size
+// of the holes. The mesh's vertices keep their indices (0 .. original_vertices() - 1) and come
+// first; the fills' interior vertices follow, hole by hole, and are never output.
+#pragma once
+
+#include <cstddef>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "core/boundary_analysis.h"
+#include "core/cancellation.h"
+#include "core/fast_marching.h"
+#include "core/fill_calibration.h"
+#include "core/hole_fill.h"
+#include "core/triangle_mesh.h"
+
+namespace geodesic {
+
+struct FilledDomainOptions {
+  // A fill's vertex budget: beyond it the rings are spaced wider towards the centre
+  // (hole_fill.h), so a fill stays small whatever its rim.
+  std::size_t max_fill_vertices = 4096;
+  // How smoothly a fill joins the surface (HoleFillOptions::continuity): 1 continues the
+  // surface's tangent plane into the hole (a thin plate); 2 also its curvature. 2 measured a
+  // lower median on the shared meshes (setting B median E_hole ratio 0.144 against 0.174, the
+  // same mean) but bulges out of a sphere by 3-30 % where 1 stays within 2.5 %
+  // (docs/algorithm.md), so 1 is the default.
+  int continuity = 1;
+  // Fill every loop of at least 3 vertices. False: only those whose rim turns like a disk's
+  // boundary (BoundsDiskLikeHole), which keeps two rims of a cut through a tube from being
+  // capped, but also leaves open the holes over very curved or wrinkled parts, whose rims turn
+  // far from 2 pi.
+  bool fill_every_loop = true;
+  // A loop whose fill would cover more than this fraction of the mesh's area is left open: it
+  // is the border of an open surface (a scan's outer edge, a cut-off half), not a hole in it.
+  double max_fill_area_fraction = 0.25;
+  // Lengthen each fill by the shortfall a fill of the same kind shows on the visible surface
+  // beside its hole (fill_calibration.h), as a metric on the fill's faces. Measured worse with
+  // the curvature-continuous fill (setting B median 0.193 against 0.144), so off.
+  bool calibrate = false;
+  // Polled between the holes and inside each fill and calibration.
+  CancelCallback cancel;
+  // Threads for the calibration (parallel_for.h: 0 = one per hardware thread); the domain does
+  // not depend on it.
+  int threads = 1;
+};
+
+// One boundary loop of the mesh, filled or left open.
+struct DomainHole {
+  std::size_t loop = 0;  // index in MeshAnalysis::boundary_loops
+  bool filled = false;
+  // Why the loop was left open (empty when filled): not disk-like, or its fill failed.
+  std::string open_reason;
+  // 2 pi minus the rim's total turning: the total Gaussian curvature of the missing patch
+  // (Gauss-Bonnet), in steradians. NaN when the loop is too short to have one.
+  double total_curvature = 0;
+  // The fill's interior vertices [first_vertex, first_vertex + vertex_count) and faces
+  // [first_face, first_face + face_count) in the domain.
+  VertexId first_vertex = 0;
+  std::size_t vertex_count = 0;
+  FaceId first_face = 0;
+  std::size_t face_count = 0;
+  // The factor the fill's faces are measured longer by, and the calibration disks it was
+  // measured on (0: none fitted beside the hole, or calibration off; the factor is then 1).
+  double stretch = 1;
+  int calibration_sites = 0;
+};
+
+class FilledDomain {
+ public:
+  // Fills every disk-like loop of `analysis` (which must describe `mesh`). A loop whose fill
+  // fails is left open and says why; Cancelled when options.fill.cancel fired.
+  static absl::StatusOr<std::unique_ptr<const FilledDomain>> Build(
+      const TriangleMesh& mesh, const MeshAnalysis& analysis,
+      const FilledDomainOptions& options = {});
+
+  const TriangleMesh& mesh() const { return domain_; }
+  const FastMarchingSolver& fast_marching() const { return *solver_; }
+  std::size_t original_vertices() const { return original_vertices_; }
+  std::size_t original_faces() const { return original_faces_; }
+  // One entry per boundary loop, in the order of MeshAnalysis::boundary_loops.
+  const std::vector<DomainHole>& holes() const { return holes_; }
+  // For each domain vertex: the hole (index into holes()) whose fill it belongs to, or -1 for
+  // the mesh's own vertices.
+  int hole_of_vertex(VertexId v) const {
+    return v < original_vertices_ ? -1 : fill_hole_of_vertex_[v - original_vertices_];
+  }
+
+  // Bytes held beyond the original mesh: the domain mesh, its stencils and the bookkeeping.
+  std::size_t memory_bytes() const;
+
+  FilledDomain(const FilledDomain&) = delete;
+  FilledDomain& operator=(const FilledDomain&) = delete;
+
+ private:
+  FilledDomain(TriangleMesh domain, std::size_t original_vertices, std::size_t original_faces,
+               std::vector<DomainHole> holes, std::vector<int> fill_hole_of_vertex);
+
+  TriangleMesh domain_;
+  std::unique_ptr<FastMarchingSolver> solver_;  // over domain_ (which does not move)
+  std::size_t original_vertices_ = 0;
+  std::size_t original_faces_ = 0;
+  std::vector<DomainHole> holes_;
+  std::vector<int> fill_hole_of_vertex_;
+};
+
+}  // namespace geodesic

@@ -1,0 +1,274 @@
+// The filled domain: every hole of a mesh filled by a faired patch, as one marching domain, and
+// the open-boundary march across it (PatchModel::kMarchedFill, the default).
+#include "core/filled_domain.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <numbers>
+#include <utility>
+#include <vector>
+
+#include "core/error_metrics.h"
+#include "core/prepared_mesh.h"
+#include "gtest/gtest.h"
+#include "tests/analytic_meshes.h"
+
+namespace geodesic {
+namespace {
+
+using analytic::RemoveFacesWhere;
+using analytic::SubMesh;
+
+// The unit icosphere with round holes of angular radius `radius` around `centres`.
+SubMesh SphereWithHoles(int subdivisions, const std::vector<Vec3>& centres, double radius) {
+  const TriangleMesh sphere = analytic::MakeIcosphere(subdivisions);
+  absl::StatusOr<SubMesh> holed = RemoveFacesWhere(sphere, [&](const Vec3& c) {
+    for (const Vec3& h : centres) {
+      if (std::acos(std::clamp(Dot(c, h) / Norm(c) / Norm(h), -1.0, 1.0)) < radius) return true;
+    }
+    return false;
+  });
+  EXPECT_TRUE(holed.ok()) << holed.status();
+  return *std::move(holed);
+}
+
+TEST(FilledDomainTest, KeepsTheMeshVerticesFirstAndFillsEveryHole) {
+  const SubMesh holed = SphereWithHoles(4, {{1, 0.2, 0}, {-0.3, 1, 0.4}}, 0.35);
+  const TriangleMesh& mesh = holed.mesh;
+  const MeshAnalysis analysis = AnalyzeMesh(mesh);
+  ASSERT_EQ(analysis.boundary_loops.size(), 2u);
+  absl::StatusOr<std::unique_ptr<const FilledDomain>> domain = FilledDomain::Build(mesh, analysis);
+  ASSERT_TRUE(domain.ok()) << domain.status();
+  const TriangleMesh& filled = (*domain)->mesh();
+  EXPECT_EQ((*domain)->original_vertices(), mesh.num_vertices());
+  EXPECT_GT(filled.num_vertices(), mesh.num_vertices());
+  for (VertexId v = 0; v < mesh.num_vertices(); ++v) {
+    ASSERT_EQ(filled.position(v), mesh.position(v)) << v;
+    EXPECT_EQ((*domain)->hole_of_vertex(v), -1);
+  }
+  for (FaceId f = 0; f < mesh.num_faces(); ++f) ASSERT_EQ(filled.triangle(f), mesh.triangle(f));
+  EXPECT_FALSE(filled.has_boundary());  // both holes closed
+  ASSERT_EQ((*domain)->holes().size(), 2u);
+  for (const DomainHole& hole : (*domain)->holes()) {
+    EXPECT_TRUE(hole.filled) << hole.open_reason;
+    EXPECT_GT(hole.vertex_count, 0u);
+    for (std::size_t k = 0; k < hole.vertex_count; ++k) {
+      // A fill vertex lies close to the sphere it stands in for.
+      EXPECT_NEAR(Norm(filled.position(static_cast<VertexId>(hole.first_vertex + k))), 1.0, 0.02);
+    }
+  }
+}
+
+TEST(FilledDomainTest, AThinPlateFillStaysOnTheSphereAndACurvatureContinuousOneBulges) {
+  // The default (continuity 1) against the curvature-continuous option, on a cap of angular
+  // radius 0.5: the second is kept selectable because it measured a lower median on scanned
+  // meshes, and this records what it does on a sphere.
+  const SubMesh holed = SphereWithHoles(5, {{0.0, 0.6, 0.8}}, 0.5);
+  const MeshAnalysis analysis = AnalyzeMesh(holed.mesh);
+  auto worst_deviation = [&](int continuity) {
+    FilledDomainOptions options;
+    options.continuity = continuity;
+    absl::StatusOr<std::unique_ptr<const FilledDomain>> domain =
+        FilledDomain::Build(holed.mesh, analysis, options);
+    EXPECT_TRUE(domain.ok()) << domain.status();
+    double worst = 0;
+    for (VertexId v = static_cast<VertexId>(holed.mesh.num_vertices());
+         v < (*domain)->mesh().num_vertices(); ++v) {
+      worst = std::max(worst, std::abs(Norm((*domain)->mesh().position(v)) - 1));
+    }
+    return worst;
+  };
+  EXPECT_LT(worst_deviation(1), 0.03);  // measured 2.3 %
+  EXPECT_GT(worst_deviation(2), 0.05);  // measured 9 %
+}
+
+TEST(FilledDomainTest, BothContinuitiesFillAPlanarHoleInItsPlane) {
+  const TriangleMesh grid = analytic::MakeGrid(60, 60, 1.0);
+  absl::StatusOr<SubMesh> holed =
+      RemoveFacesWhere(grid, [](const Vec3& c) { return std::hypot(c.x - 0.5, c.y - 0.5) < 0.2; });
+  ASSERT_TRUE(holed.ok());
+  const MeshAnalysis analysis = AnalyzeMesh(holed->mesh);
+  for (int continuity : {1, 2}) {
+    FilledDomainOptions options;
+    options.continuity = continuity;
+    absl::StatusOr<std::unique_ptr<const FilledDomain>> domain =
+        FilledDomain::Build(holed->mesh, analysis, options);
+    ASSERT_TRUE(domain.ok()) << domain.status();
+    std::size_t filled = 0;
+    for (const DomainHole& hole : (*domain)->holes()) {
+      if (!hole.filled) {
+        // The grid's outer border would be filled over the whole grid: it is left open.
+        EXPECT_NE(hole.open_reason.find("border of an open surface"), std::string::npos)
+            << hole.open_reason;
+        continue;
+      }
+      ++filled;
+      for (std::size_t k = 0; k < hole.vertex_count; ++k) {
+        const Vec3& p = (*domain)->mesh().position(static_cast<VertexId>(hole.first_vertex + k));
+        EXPECT_NEAR(p.z, 0.0, 1e-12);
+        EXPECT_LT(std::hypot(p.x - 0.5, p.y - 0.5), 0.21);
+      }
+    }
+    EXPECT_EQ(filled, 1u);
+  }
+}
+
+// A flat annulus around a round hole of radius 1 with `around` vertices per ring, its rings
+// spaced geometrically out to radius 3 (so the hole is a small part of the surface).
+TriangleMesh MakeAnnulus(int around, int rings) {
+  std::vector<Vec3> positions;
+  std::vector<Triangle> triangles;
+  for (int r = 0; r <= rings; ++r) {
+    const double radius = std::pow(3.0, static_cast<double>(r) / rings);
+    for (int k = 0; k < around; ++k) {
+      const double angle = 2 * std::numbers::pi * k / around;
+      positions.push_back({radius * std::cos(angle), radius * std::sin(angle), 0});
+    }
+  }
+  auto vertex = [&](int r, int k) { return static_cast<VertexId>(r * around + k % around); };
+  for (int r = 0; r < rings; ++r) {
+    for (int k = 0; k < around; ++k) {
+      triangles.push_back({vertex(r, k), vertex(r, k + 1), vertex(r + 1, k)});
+      triangles.push_back({vertex(r, k + 1), vertex(r + 1, k + 1), vertex(r + 1, k)});
+    }
+  }
+  absl::StatusOr<TriangleMesh> mesh =
+      TriangleMesh::Create(std::move(positions), std::move(triangles));
+  EXPECT_TRUE(mesh.ok()) << mesh.status();
+  return *std::move(mesh);
+}
+
+TEST(FilledDomainTest, ALoopOfFiveThousandRimVerticesIsFilledWithinTheBudgetAndCrossed) {
+  // A round hole of 5000 rim vertices in a plane: it is filled within the vertex budget, and
+  // distance crosses it in a straight line instead of going half way round the rim.
+  auto prepared = PreparedMesh::Create(MakeAnnulus(5000, 12));
+  const SurfacePoint s = SurfacePoint::AtVertex(0);  // on the hole's rim, at angle 0
+  absl::StatusOr<DistanceField> fmm = prepared->fast_marching().Compute({&s, 1});
+  ASSERT_TRUE(fmm.ok());
+  absl::StatusOr<OpenBoundaryField> open = prepared->open_boundary().Compute({&s, 1}, *fmm);
+  ASSERT_TRUE(open.ok()) << open.status();
+  const FilledDomain* domain = prepared->open_boundary().filled_domain();
+  ASSERT_NE(domain, nullptr);
+  ASSERT_EQ(domain->holes().size(), 2u);
+  std::size_t filled = 0;
+  for (const DomainHole& hole : domain->holes()) {
+    if (!hole.filled) continue;  // the outer border
+    ++filled;
+    // Past the budget each ring inward is spaced up to twice as wide as the one outside it, so
+    // the fill stays within a small multiple of its rim (measured 9849 vertices).
+    EXPECT_LE(hole.vertex_count, 2 * 5000u);
+  }
+  EXPECT_EQ(filled, 1u);
+  const VertexId opposite = 2500;                                // the rim vertex across the hole
+  EXPECT_NEAR(fmm->distance[opposite], std::numbers::pi, 0.01);  // half way round
+  EXPECT_NEAR(open->distance[opposite], 2.0, 0.02);              // straight across
+  EXPECT_GE(open->distance[opposite], 2.0 * (1 - 1e-9));         // never below the chord
+  EXPECT_EQ(open->holes_crossed, 1u);
+}
+
+TEST(FilledDomainTest, MarchedFillOnASphereWithHolesRemovesMostOfTheHoleError) {
+  const TriangleMesh sphere = analytic::MakeIcosphere(5);
+  const SubMesh holed = SphereWithHoles(5, {{1, 0.2, 0}, {-0.3, 1, 0.4}}, 0.35);
+  auto prepared = PreparedMesh::Create(holed.mesh);
+  VertexId source = 0;
+  double best = -2;
+  for (VertexId v = 0; v < prepared->mesh().num_vertices(); ++v) {
+    const double along = Dot(prepared->mesh().position(v), Vec3{0.8, 0.0, -0.6});
+    if (along > best) best = along, source = v;
+  }
+  const SurfacePoint closed_source = SurfacePoint::AtVertex(holed.original_vertex[source]);
+  absl::StatusOr<DistanceField> closed = ComputeFastMarching(sphere, {&closed_source, 1});
+  ASSERT_TRUE(closed.ok());
+  const SurfacePoint s = SurfacePoint::AtVertex(source);
+  absl::StatusOr<DistanceField> fmm = prepared->fast_marching().Compute({&s, 1});
+  ASSERT_TRUE(fmm.ok());
+  for (double lambda : {0.0, 0.5, 1.0}) {
+    OpenBoundaryOptions options;
+    options.lambda = lambda;
+    absl::StatusOr<OpenBoundaryField> open =
+        prepared->open_boundary().Compute({&s, 1}, *fmm, options);
+    ASSERT_TRUE(open.ok()) << open.status();
+    const double e_fmm =
+        MeanRelativeError(fmm->distance, closed->distance, holed.original_vertex).mean;
+    const double e_open =
+        MeanRelativeError(open->distance, closed->distance, holed.original_vertex).mean;
+    EXPECT_GT(e_fmm, 3e-3);
+    EXPECT_LT(e_open, 0.05 * e_fmm) << lambda;  // measured 0.011 (faired-fill tables: 0.033)
+    for (VertexId v = 0; v < prepared->mesh().num_vertices(); ++v) {
+      ASSERT_FALSE(std::isnan(open->distance[v]));
+      ASSERT_LE(open->distance[v], fmm->distance[v]) << v;
+      ASSERT_GE(
+          open->distance[v],
+          Distance(prepared->mesh().position(v), prepared->mesh().position(source)) * (1 - 1e-12))
+          << v;
+    }
+    EXPECT_EQ(open->holes_crossed, 2u);
+    EXPECT_TRUE(open->holes_left_open.empty());
+  }
+}
+
+TEST(FilledDomainTest, AHoleBeyondTheGateIsLeftOpenAndSaysSo) {
+  const SubMesh holed = SphereWithHoles(4, {{1, 0.2, 0}}, 0.5);
+  auto prepared = PreparedMesh::Create(holed.mesh);
+  const SurfacePoint s = SurfacePoint::AtVertex(0);
+  absl::StatusOr<DistanceField> fmm = prepared->fast_marching().Compute({&s, 1});
+  ASSERT_TRUE(fmm.ok());
+  OpenBoundaryOptions gated;
+  gated.max_filled_curvature = 0.1;  // the cap's curvature is about 2 pi (1 - cos 0.5) = 0.77
+  absl::StatusOr<OpenBoundaryField> open = prepared->open_boundary().Compute({&s, 1}, *fmm, gated);
+  ASSERT_TRUE(open.ok()) << open.status();
+  EXPECT_EQ(open->holes_crossed, 0u);
+  ASSERT_EQ(open->holes_left_open.size(), 1u);
+  EXPECT_NE(open->holes_left_open[0].find("beyond the curvature gate"), std::string::npos)
+      << open->holes_left_open[0];
+  OpenBoundaryOptions bad = gated;
+  bad.max_filled_curvature = std::nan("");
+  EXPECT_EQ(prepared->open_boundary().Compute({&s, 1}, *fmm, bad).status().code(),
+            absl::StatusCode::kInvalidArgument);
+}
+
+TEST(FilledDomainTest, DistancesScaleWithTheMesh) {
+  const SubMesh holed = SphereWithHoles(3, {{1, 0.2, 0}, {-0.3, 1, 0.4}}, 0.4);
+  auto field_at_scale = [&](double scale) {
+    std::vector<Vec3> positions(holed.mesh.positions().begin(), holed.mesh.positions().end());
+    for (Vec3& p : positions) p = scale * p;
+    absl::StatusOr<TriangleMesh> scaled = TriangleMesh::Create(
+        std::move(positions), {holed.mesh.triangles().begin(), holed.mesh.triangles().end()});
+    EXPECT_TRUE(scaled.ok()) << scaled.status();
+    auto prepared = PreparedMesh::Create(*std::move(scaled));
+    const SurfacePoint sources[] = {SurfacePoint::AtVertex(3),
+                                    SurfacePoint::InFace(7, {0.2, 0.3, 0.5})};
+    DistanceQuery query;
+    query.sources = sources;
+    absl::StatusOr<DistanceResult> result = prepared->Compute(query);
+    EXPECT_TRUE(result.ok()) << result.status();
+    return result->distance;
+  };
+  const std::vector<double> unit = field_at_scale(1.0);
+  for (double scale : {1e-6, 1e-3, 1e3, 1e6}) {
+    const std::vector<double> scaled = field_at_scale(scale);
+    for (std::size_t v = 0; v < unit.size(); ++v) {
+      ASSERT_NEAR(scaled[v] / scale, unit[v], 1e-9 * std::max(1.0, unit[v])) << scale << " " << v;
+    }
+  }
+}
+
+TEST(FilledDomainTest, ACancelledBuildIsRedoneByTheNextQuery) {
+  const SubMesh holed = SphereWithHoles(4, {{1, 0.2, 0}}, 0.4);
+  auto prepared = PreparedMesh::Create(holed.mesh);
+  const SurfacePoint s = SurfacePoint::AtVertex(0);
+  absl::StatusOr<DistanceField> fmm = prepared->fast_marching().Compute({&s, 1});
+  ASSERT_TRUE(fmm.ok());
+  OpenBoundaryOptions cancelled;
+  cancelled.cancel = [] { return true; };
+  EXPECT_EQ(prepared->open_boundary().Compute({&s, 1}, *fmm, cancelled).status().code(),
+            absl::StatusCode::kCancelled);
+  EXPECT_EQ(prepared->open_boundary().filled_domain(), nullptr);
+  absl::StatusOr<OpenBoundaryField> open = prepared->open_boundary().Compute({&s, 1}, *fmm);
+  ASSERT_TRUE(open.ok()) << open.status();
+  EXPECT_NE(prepared->open_boundary().filled_domain(), nullptr);
+}
+
+}  // namespace
+}  // namespace geodesic
