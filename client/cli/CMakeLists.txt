@@ -14,6 +14,7 @@ add_executable(geodesic
   arguments.cpp
   command_helpers.cpp
   commands.cpp
+  fill_command.cpp
   local_commands.cpp
   main.cpp
   progress.cpp

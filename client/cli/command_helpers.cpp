@@ -3,15 +3,30 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <filesystem>
 
+#include "absl/strings/ascii.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
 #include "client/cli/commands.h"
+#include "client/cli/progress.h"
 #include "core/field_io.h"
+#include "core/mesh_io.h"
 
 namespace geodesic::cli {
+
+absl::StatusOr<TriangleMesh> LoadWithProgress(const std::string& path) {
+  ProgressLine progress(absl::StrCat("loading mesh ", path));
+  return LoadMesh(path);
+}
+
+std::string LowerCaseExtension(const std::string& path) {
+  std::string extension = std::filesystem::path(path).extension().string();
+  if (!extension.empty()) extension.erase(0, 1);  // the dot
+  return absl::AsciiStrToLower(extension);
+}
 
 double MillisecondsSince(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();

@@ -24,6 +24,11 @@ using Clock = std::chrono::steady_clock;
 
 double MillisecondsSince(Clock::time_point start);
 
+// LoadMesh with a progress line on stderr.
+absl::StatusOr<TriangleMesh> LoadWithProgress(const std::string& path);
+// The file name's extension without the dot, in lower case ("" when there is none).
+std::string LowerCaseExtension(const std::string& path);
+
 // Parses the command line; returns an exit status when the command must stop here (help shown
 // or a usage error reported), nothing when it should run.
 std::optional<int> ParseOrExit(ArgumentParser& parser, absl::string_view command,

@@ -19,6 +19,7 @@
 #include "client/cli/arguments.h"
 #include "client/cli/command_helpers.h"
 #include "client/cli/commands.h"
+#include "client/cli/fill_command.h"
 #include "client/cli/progress.h"
 #include "client/cli/render_command.h"
 #include "core/boundary_analysis.h"
@@ -31,17 +32,6 @@
 
 namespace geodesic::cli {
 namespace {
-
-absl::StatusOr<TriangleMesh> LoadWithProgress(const std::string& path) {
-  ProgressLine progress(absl::StrCat("loading mesh ", path));
-  return LoadMesh(path);
-}
-
-std::string LowerCaseExtension(const std::string& path) {
-  std::string extension = std::filesystem::path(path).extension().string();
-  if (!extension.empty()) extension.erase(0, 1);  // the dot
-  return absl::AsciiStrToLower(extension);
-}
 
 // ------------------------------------------------------------------------------------- info --
 
@@ -379,6 +369,7 @@ constexpr Command kLocalCommands[] = {
     {"compute", "compute geodesic distance from sources (fmm or open-boundary)", RunCompute},
     {"punch", "punch geodesic holes into a mesh, with a vertex map back to it", RunPunch},
     {"render", "draw fields on a mesh as a PNG: colour map, isolines, panels", RunRender},
+    {"fill", "fill a mesh's holes with faired patches and write the filled mesh", RunFill},
 };
 
 }  // namespace
