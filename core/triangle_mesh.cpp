@@ -33,9 +33,34 @@ absl::Status ValidateFace(FaceId f, const Triangle& t, std::span<const Vec3> pos
     return absl::InvalidArgumentError(
         absl::StrFormat("face %d (%d, %d, %d) repeats a vertex", f, t[0], t[1], t[2]));
   }
-  const Vec3 e0 = positions[t[1]] - positions[t[0]];
-  const Vec3 e1 = positions[t[2]] - positions[t[0]];
-  const Vec3 e2 = positions[t[2]] - positions[t[1]];
+  Vec3 e0 = positions[t[1]] - positions[t[0]];
+  Vec3 e1 = positions[t[2]] - positions[t[0]];
+  Vec3 e2 = positions[t[2]] - positions[t[1]];
+  if (e0 == Vec3{} || e1 == Vec3{} || e2 == Vec3{}) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "face %d (%d, %d, %d) has zero area (its vertices are collinear or coincide)", f, t[0],
+        t[1], t[2]));
+  }
+  const double shortest_squared = std::min({Dot(e0, e0), Dot(e1, e1), Dot(e2, e2)});
+  if (!(shortest_squared >= kMinEdgeLength * kMinEdgeLength)) {
+    const double shortest = std::sqrt(shortest_squared);
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "face %d (%d, %d, %d) has an edge of length %g, too short: edges must be at least %g "
+        "long, or their squares lose precision (scale the mesh up)",
+        f, t[0], t[1], t[2], shortest, kMinEdgeLength));
+  }
+  // The collinearity test is a ratio, so it must not depend on the face's scale: the edges are
+  // brought to unit size by a power of two (exact) first. With coordinates near the limits, the
+  // squares below would otherwise underflow to 0 (a tiny face called "collinear") or overflow.
+  const double largest_component =
+      std::max({std::abs(e0.x), std::abs(e0.y), std::abs(e0.z), std::abs(e1.x), std::abs(e1.y),
+                std::abs(e1.z), std::abs(e2.x), std::abs(e2.y), std::abs(e2.z)});
+  if (largest_component < 0x1p-100 || largest_component > 0x1p100) {
+    const double unit = std::ldexp(1.0, -std::ilogb(largest_component));
+    e0 = unit * e0;
+    e1 = unit * e1;
+    e2 = unit * e2;
+  }
   const double longest_squared = std::max({Dot(e0, e0), Dot(e1, e1), Dot(e2, e2)});
   // Twice the area relative to the squared longest edge is the sine of the largest angle's
   // supplement scale; 1e-12 only flags faces that are collinear up to round-off, never
@@ -108,10 +133,16 @@ absl::StatusOr<TriangleMesh> TriangleMesh::Create(std::vector<Vec3> positions,
     return absl::InvalidArgumentError("mesh is too large for 32-bit indices");
   }
   for (VertexId v = 0; v < positions.size(); ++v) {
-    if (!IsFinite(positions[v])) {
+    const Vec3& p = positions[v];
+    if (!IsFinite(p)) {
       return absl::InvalidArgumentError(
-          absl::StrFormat("vertex %d has a non-finite coordinate (%g, %g, %g)", v, positions[v].x,
-                          positions[v].y, positions[v].z));
+          absl::StrFormat("vertex %d has a non-finite coordinate (%g, %g, %g)", v, p.x, p.y, p.z));
+    }
+    if (std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)}) > kMaxCoordinateMagnitude) {
+      return absl::InvalidArgumentError(absl::StrFormat(
+          "vertex %d has coordinates too large: (%g, %g, %g) exceed +-%g, where squared lengths "
+          "and areas overflow (scale the mesh down)",
+          v, p.x, p.y, p.z, kMaxCoordinateMagnitude));
     }
   }
   for (FaceId f = 0; f < triangles.size(); ++f) {

@@ -37,14 +37,26 @@ double Distance(const Vec3& a, const Vec3& b);
 
 using Triangle = std::array<VertexId, 3>;
 
+// The range of scales a mesh may have. Within it every length, squared length and area the
+// solvers form stays a finite, normal double: coordinates up to 1e75 give squares up to about
+// 1e151 and edges of at least 1e-75 give squares of at least 1e-150, with a margin of 1e150
+// either side for the products of two squares. Past about 1e77 an area is +inf, and a mesh
+// whose squares overflow or underflow would answer with unreachable vertices or "collinear"
+// faces instead of distances.
+inline constexpr double kMaxCoordinateMagnitude = 1e75;
+inline constexpr double kMinEdgeLength = 1e-75;
+
 class TriangleMesh {
  public:
   // Validates and builds the mesh. Errors (absl::InvalidArgumentError unless noted) name the
   // first offender:
   //   - no vertices or no faces;
   //   - a non-finite coordinate ("vertex 12 has a non-finite coordinate (nan, 0, 1)");
+  //   - a coordinate beyond +-kMaxCoordinateMagnitude ("coordinates too large");
   //   - a face index out of range ("face 3 references vertex 99, but the mesh has 50 vertices");
-  //   - a face that repeats a vertex or has zero area;
+  //   - a face that repeats a vertex or has zero area (collinear up to round-off, judged
+  //     independently of the face's scale);
+  //   - a face with an edge shorter than kMinEdgeLength ("too short");
   //   - a duplicate face (same three vertices as an earlier face);
   //   - a non-manifold edge (used by more than two faces);
   //   - a non-manifold vertex (its faces form more than one fan).

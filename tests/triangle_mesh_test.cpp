@@ -192,6 +192,50 @@ TEST(TriangleMeshCreateTest, AllowsIsolatedVertices) {
   EXPECT_FALSE(mesh->is_boundary_vertex(4));
 }
 
+// Squared lengths and areas of coordinates past about 1e77 overflow to +inf (and at 1e153 the
+// marches lose reachable vertices): such coordinates are refused, naming the vertex.
+TEST(TriangleMeshCreateTest, RejectsCoordinatesWhoseSquaresWouldOverflowNamingTheVertex) {
+  for (double scale : {1e78, 1e153, -1e200}) {
+    std::vector<Vec3> positions = SquarePositions();
+    positions[2] = {scale, 1, 0};
+    absl::StatusOr<TriangleMesh> mesh = TriangleMesh::Create(positions, SquareTriangles());
+    EXPECT_EQ(mesh.status().code(), absl::StatusCode::kInvalidArgument) << scale;
+    EXPECT_THAT(MessageOf(mesh), AllOf(HasSubstr("vertex 2"), HasSubstr("too large"),
+                                       HasSubstr(absl::StrFormat("%g", kMaxCoordinateMagnitude))))
+        << scale;
+  }
+  // The largest accepted magnitude gives finite lengths and areas.
+  std::vector<Vec3> positions = SquarePositions();
+  for (Vec3& p : positions) p = kMaxCoordinateMagnitude * p;
+  absl::StatusOr<TriangleMesh> largest = TriangleMesh::Create(positions, SquareTriangles());
+  ASSERT_TRUE(largest.ok()) << largest.status();
+  EXPECT_TRUE(std::isfinite(largest->edge_length(TriangleMesh::halfedge(0, 2))));
+}
+
+// A well-shaped triangle is no less well-shaped when it is tiny or huge: neither overflow nor
+// underflow of its squared lengths may make it "collinear".
+TEST(TriangleMeshCreateTest, AWellShapedFaceIsAcceptedAtEveryScaleItsSquaresCanHold) {
+  for (double scale : {1e-70, 1e-30, 1e-9, 1.0, 1e9, 1e30, 1e70}) {
+    std::vector<Vec3> positions = SquarePositions();
+    for (Vec3& p : positions) p = scale * p;
+    absl::StatusOr<TriangleMesh> mesh = TriangleMesh::Create(positions, SquareTriangles());
+    EXPECT_TRUE(mesh.ok()) << scale << ": " << mesh.status();
+  }
+}
+
+// Edges too short to square without underflow are refused for what they are, not as collinear.
+TEST(TriangleMeshCreateTest, RejectsEdgesTooShortToSquareWithoutCallingThemCollinear) {
+  for (double scale : {1e-80, 1e-160, 1e-300}) {
+    std::vector<Vec3> positions = SquarePositions();
+    for (Vec3& p : positions) p = scale * p;
+    absl::StatusOr<TriangleMesh> mesh = TriangleMesh::Create(positions, SquareTriangles());
+    EXPECT_EQ(mesh.status().code(), absl::StatusCode::kInvalidArgument) << scale;
+    EXPECT_THAT(MessageOf(mesh), AllOf(HasSubstr("face 0"), HasSubstr("too short"),
+                                       ::testing::Not(HasSubstr("collinear"))))
+        << scale;
+  }
+}
+
 TEST(TriangleMeshCreateTest, AllowsSeveralComponents) {
   std::vector<Vec3> positions = SquarePositions();
   std::vector<Triangle> triangles = SquareTriangles();
