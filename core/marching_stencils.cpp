@@ -13,6 +13,13 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // ship, nearly all corners resolve within 3 steps, and corners that need more sit on slivers
 // whose strips curve away anyway.
 constexpr int kMaxUnfoldSteps = 12;
+// Relative slack of the sign tests below. Their thresholds are where a grid's geometry sits
+// exactly (a right angle, a source on the line of an edge), and there round-off, and so the
+// mesh's scale, decided: a flat grid scaled by 3 split other corners than the unit grid and its
+// distances moved by up to 2.5 %. With the slack a right angle is never split (splitting all
+// of a grid's corners more than doubled its prepared memory and slowed its march by 60 %); the
+// borderline cases go the same way at every scale.
+constexpr double kRelativeSlack = 1e-12;
 
 struct Point2 {
   double x = 0, y = 0;
@@ -95,8 +102,9 @@ TriangleUpdate UpdateFromEdge(const StencilGeometry& g, double dp, double dq, Up
     // The source S seen from edge pq: |Sp| = dp, |Sq| = dq, on the side away from c.
     const double sx = (dp * dp - dq * dq + g.pq * g.pq) / (2 * g.pq);
     const double sy_squared = dp * dp - sx * sx;
-    if (!(sy_squared >= 0)) return result;  // |dp - dq| > |pq|: no such point
-    const double sy = -std::sqrt(sy_squared);
+    // |dp - dq| > |pq|: no such point (up to round-off, which leaves S on the line pq).
+    if (!(sy_squared >= -kRelativeSlack * dp * dp)) return result;
+    const double sy = -std::sqrt(std::max(0.0, sy_squared));
     const double dx = g.cx - sx;
     const double dy = g.cy - sy;
     const double value = std::sqrt(dx * dx + dy * dy);
@@ -135,8 +143,8 @@ MarchingStencils::MarchingStencils(const TriangleMesh& mesh) {
     const Triangle& t = mesh.triangle(f);
     for (int k = 0; k < 3; ++k) {
       const StencilGeometry g = CornerGeometry(mesh, f, k);
-      // Obtuse at c: |pc|^2 + |qc|^2 < |pq|^2.
-      if (!(g.pc * g.pc + g.qc * g.qc < g.pq * g.pq)) continue;
+      // Obtuse at c: |pc|^2 + |qc|^2 < |pq|^2, by more than round-off (a right angle is not).
+      if (!(g.pc * g.pc + g.qc * g.qc < g.pq * g.pq * (1 - kRelativeSlack))) continue;
       ++num_obtuse_corners_;
       const VertexId c = t[k], p = t[(k + 1) % 3], q = t[(k + 2) % 3];
       const Point2 c2{g.cx, g.cy}, p2{0, 0}, q2{g.pq, 0};
@@ -154,8 +162,9 @@ MarchingStencils::MarchingStencils(const TriangleMesh& mesh) {
         const Point2 R2 = Unfold(P2, Q2, EdgeLengthInFace(mesh, next, P, R),
                                  EdgeLengthInFace(mesh, next, Q, R), behind);
         const Point2 u = R2 - c2;
-        const bool within_p = Dot2(u, p2 - c2) >= 0;  // angle(p c R) <= 90 degrees
-        const bool within_q = Dot2(u, q2 - c2) >= 0;  // angle(R c q) <= 90 degrees
+        const double slack = kRelativeSlack * Length2(u);
+        const bool within_p = Dot2(u, p2 - c2) >= -slack * g.pc;  // angle(p c R) <= 90 degrees
+        const bool within_q = Dot2(u, q2 - c2) >= -slack * g.qc;  // angle(R c q) <= 90 degrees
         if (within_p && within_q && Cross2(p2 - c2, u) * Cross2(u, q2 - c2) > 0) {
           virtual_.push_back({c, p, R, GeometryFromPoints(p2, R2, c2)});
           virtual_.push_back({c, R, q, GeometryFromPoints(R2, q2, c2)});
