@@ -80,6 +80,50 @@ std::vector<BoundaryLoop> TraceBoundaryLoops(const TriangleMesh& mesh) {
   return loops;
 }
 
+// Connected components of faces (across shared edges), and whether each can be oriented
+// consistently. A breadth-first search gives every face a flip bit so that each interior edge is
+// traversed in opposite directions by its two faces; an edge whose faces would need it both ways
+// proves the component non-orientable.
+struct FaceComponents {
+  std::vector<std::uint32_t> component_of_face;
+  std::vector<std::uint8_t> orientable;  // per component
+};
+
+FaceComponents OrientFaces(const TriangleMesh& mesh) {
+  const std::size_t nf = mesh.num_faces();
+  FaceComponents result;
+  result.component_of_face.assign(nf, kInvalidIndex);
+  std::vector<std::uint8_t> flipped(nf, 0);
+  std::vector<FaceId> queue;
+  for (FaceId seed = 0; seed < nf; ++seed) {
+    if (result.component_of_face[seed] != kInvalidIndex) continue;
+    const auto component = static_cast<std::uint32_t>(result.orientable.size());
+    result.orientable.push_back(1);
+    result.component_of_face[seed] = component;
+    queue.assign(1, seed);
+    for (std::size_t next = 0; next < queue.size(); ++next) {
+      const FaceId f = queue[next];
+      for (int k = 0; k < 3; ++k) {
+        const HalfedgeId o = mesh.opposite(TriangleMesh::halfedge(f, k));
+        if (o == kInvalidIndex) continue;
+        const FaceId g = TriangleMesh::face_of(o);
+        // As listed, the faces run along their shared edge in the same direction when both
+        // start it at the same vertex; then exactly one of them must be flipped.
+        const bool same_direction = mesh.triangle(f)[k] == mesh.triangle(g)[o % 3];
+        const std::uint8_t wanted = flipped[f] ^ (same_direction ? 1 : 0);
+        if (result.component_of_face[g] == kInvalidIndex) {
+          result.component_of_face[g] = component;
+          flipped[g] = wanted;
+          queue.push_back(g);
+        } else if (flipped[g] != wanted) {
+          result.orientable[component] = 0;
+        }
+      }
+    }
+  }
+  return result;
+}
+
 }  // namespace
 
 MeshAnalysis AnalyzeMesh(const TriangleMesh& mesh) {
@@ -113,15 +157,44 @@ MeshAnalysis AnalyzeMesh(const TriangleMesh& mesh) {
       result.boundary_loop_of_vertex[v] = static_cast<int>(i);
     }
   }
-  result.watertight = !mesh.has_boundary();
   result.euler_characteristic = static_cast<long long>(num_referenced) -
                                 static_cast<long long>(result.num_edges) +
                                 static_cast<long long>(result.num_faces);
-  // chi = 2c - 2g - b, summed over components.
-  result.genus =
-      (2 * static_cast<long long>(result.num_components) -
-       static_cast<long long>(result.boundary_loops.size()) - result.euler_characteristic) /
-      2;
+
+  // Per component: chi = V - E + F and its boundary loops; then chi = 2 - 2g - b for an
+  // orientable component and chi = 2 - k - b (k cross-caps) for a non-orientable one.
+  const FaceComponents components = OrientFaces(mesh);
+  const std::size_t nc = components.orientable.size();
+  std::vector<long long> chi(nc, 0), loops(nc, 0);
+  std::vector<std::uint32_t> component_of_vertex(nv, kInvalidIndex);
+  for (FaceId f = 0; f < mesh.num_faces(); ++f) {
+    const std::uint32_t c = components.component_of_face[f];
+    ++chi[c];  // the face
+    for (int k = 0; k < 3; ++k) {
+      const HalfedgeId h = TriangleMesh::halfedge(f, k);
+      const HalfedgeId o = mesh.opposite(h);
+      if (o == kInvalidIndex || h < o) --chi[c];  // each edge once
+      const VertexId v = mesh.triangle(f)[k];
+      if (component_of_vertex[v] == kInvalidIndex) {
+        component_of_vertex[v] = c;
+        ++chi[c];  // the vertex (a manifold vertex belongs to one component)
+      }
+    }
+  }
+  for (const BoundaryLoop& loop : result.boundary_loops) {
+    ++loops[component_of_vertex[loop.vertices.front()]];
+  }
+  result.orientable = true;
+  for (std::size_t c = 0; c < nc; ++c) {
+    const long long handles = 2 - loops[c] - chi[c];  // 2g, or k
+    if (components.orientable[c]) {
+      result.genus += handles / 2;
+    } else {
+      result.orientable = false;
+      result.nonorientable_genus += handles;
+    }
+  }
+  result.watertight = !mesh.has_boundary() && result.orientable;
 
   if (nv > 0) {
     result.bounding_box.min = result.bounding_box.max = mesh.position(0);

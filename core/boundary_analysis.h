@@ -28,9 +28,17 @@ struct MeshAnalysis {
   std::size_t num_components = 0;  // connected components of faces (isolated vertices excluded)
   // Euler characteristic V - E + F over referenced vertices.
   long long euler_characteristic = 0;
-  // Genus from chi = 2 * components - 2 * genus - loops; meaningful for orientable meshes.
+  // Whether the faces can be oriented consistently (every interior edge traversed in opposite
+  // directions by its two faces, after flipping whole faces): false for a Moebius strip or a
+  // Klein bottle. Listing faces with mixed orientations does not make a surface non-orientable.
+  bool orientable = true;
+  // Summed over the orientable components: their genus g from chi = 2 - 2g - loops.
   long long genus = 0;
-  bool watertight = false;                   // no boundary edges
+  // Summed over the non-orientable components: their number of cross-caps k from
+  // chi = 2 - k - loops (1 for a Moebius strip, 2 for a Klein bottle). 0 when orientable.
+  long long nonorientable_genus = 0;
+  // No boundary edges and orientable: a closed surface that can bound a volume.
+  bool watertight = false;
   std::vector<BoundaryLoop> boundary_loops;  // longest perimeter first
   BoundingBox bounding_box;
   double mean_edge_length = 0;

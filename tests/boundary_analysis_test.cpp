@@ -152,6 +152,121 @@ TEST(BoundaryAnalysisTest, TorusHasGenusOne) {
   EXPECT_NEAR(a.total_area, 4 * std::numbers::pi * std::numbers::pi * 2.0 * 0.5, 0.05 * 39.5);
 }
 
+// A Klein bottle (the figure-8 immersion) as an n x m grid of quads whose last column is glued to
+// the first with v -> -v: closed, Euler characteristic 0, not orientable.
+TriangleMesh MakeKleinBottle(int n, int m) {
+  std::vector<Vec3> positions;
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < m; ++j) {
+      // Half a step off v = 0 keeps the vertices off the immersion's self-intersection circle.
+      const double u = 2 * std::numbers::pi * i / n;
+      const double v = 2 * std::numbers::pi * (j + 0.5) / m;
+      const double r = 3 + std::cos(u / 2) * std::sin(v) - std::sin(u / 2) * std::sin(2 * v);
+      positions.push_back({r * std::cos(u), r * std::sin(u),
+                           std::sin(u / 2) * std::sin(v) + std::cos(u / 2) * std::sin(2 * v)});
+    }
+  }
+  const auto vertex = [&](int i, int j) {
+    if (i == n) {  // the glued column: (2 pi, v) is (0, -v)
+      i = 0;
+      j = m - 1 - j;
+    }
+    return static_cast<VertexId>(i * m + (j % m + m) % m);
+  };
+  std::vector<Triangle> triangles;
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < m; ++j) {
+      const VertexId a = vertex(i, j), b = vertex(i + 1, j), c = vertex(i + 1, j + 1),
+                     d = vertex(i, j + 1);
+      triangles.push_back({a, b, c});
+      triangles.push_back({a, c, d});
+    }
+  }
+  absl::StatusOr<TriangleMesh> mesh = TriangleMesh::Create(positions, triangles);
+  EXPECT_TRUE(mesh.ok()) << mesh.status();
+  return *std::move(mesh);
+}
+
+// A Moebius strip: n quads around a circle with a half twist, one boundary loop.
+TriangleMesh MakeMoebiusStrip(int n) {
+  std::vector<Vec3> positions;
+  for (int i = 0; i < n; ++i) {
+    const double u = 2 * std::numbers::pi * i / n;
+    for (double w : {-0.3, 0.3}) {
+      positions.push_back({(1 + w * std::cos(u / 2)) * std::cos(u),
+                           (1 + w * std::cos(u / 2)) * std::sin(u), w * std::sin(u / 2)});
+    }
+  }
+  std::vector<Triangle> triangles;
+  for (int i = 0; i < n; ++i) {
+    const VertexId a = 2 * i, b = 2 * i + 1;
+    // Across the seam the strip's two sides swap.
+    const VertexId c = i + 1 < n ? 2 * (i + 1) : 1, d = i + 1 < n ? 2 * (i + 1) + 1 : 0;
+    triangles.push_back({a, c, d});
+    triangles.push_back({a, d, b});
+  }
+  absl::StatusOr<TriangleMesh> mesh = TriangleMesh::Create(positions, triangles);
+  EXPECT_TRUE(mesh.ok()) << mesh.status();
+  return *std::move(mesh);
+}
+
+TEST(BoundaryAnalysisTest, AKleinBottleIsNotOrientableAndHasNoOrientableGenus) {
+  const MeshAnalysis a = AnalyzeMesh(MakeKleinBottle(24, 12));
+  EXPECT_FALSE(a.orientable);
+  EXPECT_FALSE(a.watertight) << "a Klein bottle encloses no volume";
+  EXPECT_EQ(a.euler_characteristic, 0);
+  EXPECT_EQ(a.genus, 0);
+  EXPECT_EQ(a.nonorientable_genus, 2);  // two cross-caps
+  EXPECT_TRUE(a.boundary_loops.empty());
+}
+
+TEST(BoundaryAnalysisTest, AMoebiusStripIsNotOrientable) {
+  const MeshAnalysis a = AnalyzeMesh(MakeMoebiusStrip(20));
+  EXPECT_FALSE(a.orientable);
+  EXPECT_EQ(a.boundary_loops.size(), 1u);
+  EXPECT_EQ(a.euler_characteristic, 0);
+  EXPECT_EQ(a.nonorientable_genus, 1);  // a disc with one cross-cap
+  EXPECT_EQ(a.genus, 0);
+}
+
+// Orientability is a property of the surface, not of how its faces happen to be listed: a
+// sphere with faces flipped is orientable (and watertight) all the same.
+TEST(BoundaryAnalysisTest, InconsistentlyListedFacesOfAnOrientableSurfaceAreOrientable) {
+  const TriangleMesh sphere = analytic::MakeIcosphere(2);
+  std::vector<Triangle> triangles(sphere.triangles().begin(), sphere.triangles().end());
+  for (std::size_t f = 0; f < triangles.size(); f += 3) std::swap(triangles[f][0], triangles[f][1]);
+  absl::StatusOr<TriangleMesh> flipped = TriangleMesh::Create(
+      std::vector<Vec3>(sphere.positions().begin(), sphere.positions().end()), triangles);
+  ASSERT_TRUE(flipped.ok()) << flipped.status();
+  const MeshAnalysis a = AnalyzeMesh(*flipped);
+  EXPECT_TRUE(a.orientable);
+  EXPECT_TRUE(a.watertight);
+  EXPECT_EQ(a.genus, 0);
+  EXPECT_EQ(a.nonorientable_genus, 0);
+  const MeshAnalysis torus = AnalyzeMesh(analytic::MakeTorus(2.0, 0.5, 24, 12));
+  EXPECT_TRUE(torus.orientable);
+  EXPECT_EQ(torus.genus, 1);
+}
+
+// Per component: a torus beside a Klein bottle has orientable genus 1 and two cross-caps.
+TEST(BoundaryAnalysisTest, GenusAndCrossCapsAreSummedOverTheirOwnComponents) {
+  const TriangleMesh torus = analytic::MakeTorus(2.0, 0.5, 12, 6);
+  const TriangleMesh klein = MakeKleinBottle(16, 8);
+  std::vector<Vec3> positions(torus.positions().begin(), torus.positions().end());
+  std::vector<Triangle> triangles(torus.triangles().begin(), torus.triangles().end());
+  const VertexId offset = static_cast<VertexId>(positions.size());
+  for (const Vec3& p : klein.positions()) positions.push_back(p + Vec3{20, 0, 0});
+  for (Triangle t : klein.triangles())
+    triangles.push_back({t[0] + offset, t[1] + offset, t[2] + offset});
+  absl::StatusOr<TriangleMesh> both = TriangleMesh::Create(positions, triangles);
+  ASSERT_TRUE(both.ok()) << both.status();
+  const MeshAnalysis a = AnalyzeMesh(*both);
+  EXPECT_EQ(a.num_components, 2u);
+  EXPECT_FALSE(a.orientable);
+  EXPECT_EQ(a.genus, 1);
+  EXPECT_EQ(a.nonorientable_genus, 2);
+}
+
 TEST(BoundaryAnalysisTest, TwoComponentsAndAnIsolatedVertex) {
   const TriangleMesh grid = analytic::MakeGrid(2, 2, 1.0);
   const TriangleMesh sphere = analytic::MakeIcosphere(0);
