@@ -1,5 +1,9 @@
 #include "core/file_bytes.h"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <cerrno>
 #include <filesystem>
 #include <fstream>
@@ -44,6 +48,55 @@ absl::StatusOr<std::string> ReadFileBytes(const std::string& path) {
     return absl::DataLossError(absl::StrFormat("cannot read '%s': %s", path,
                                                errno != 0 ? ErrnoMessage(errno) : "read failed"));
   }
+  return bytes;
+}
+
+absl::StatusOr<std::string> ReadRegularFileBytes(const std::string& path, std::uint64_t max_bytes) {
+  // O_NONBLOCK: opening a FIFO for reading would otherwise wait for a writer. It does not change
+  // how a regular file is read.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) {
+    const int error = errno;
+    const std::string message = absl::StrFormat("cannot open '%s': %s", path, ErrnoMessage(error));
+    if (error == EACCES || error == EPERM) return absl::PermissionDeniedError(message);
+    return absl::NotFoundError(message);
+  }
+  struct stat info;
+  if (::fstat(fd, &info) != 0) {
+    const int error = errno;
+    ::close(fd);
+    return absl::DataLossError(absl::StrFormat("cannot stat '%s': %s", path, ErrnoMessage(error)));
+  }
+  if (!S_ISREG(info.st_mode)) {
+    ::close(fd);
+    const char* kind = S_ISDIR(info.st_mode)    ? "a directory"
+                       : S_ISFIFO(info.st_mode) ? "a FIFO"
+                       : S_ISSOCK(info.st_mode) ? "a socket"
+                                                : "a device";
+    return absl::InvalidArgumentError(
+        absl::StrFormat("'%s' is not a regular file (it is %s)", path, kind));
+  }
+  const auto size = static_cast<std::uint64_t>(info.st_size);
+  if (size > max_bytes) {
+    ::close(fd);
+    return absl::InvalidArgumentError(
+        absl::StrFormat("'%s' has %d bytes, more than the %d it may have", path, size, max_bytes));
+  }
+  std::string bytes(static_cast<std::size_t>(size), '\0');
+  std::size_t done = 0;
+  while (done < bytes.size()) {
+    const ssize_t n = ::read(fd, bytes.data() + done, bytes.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      const int error = n < 0 ? errno : 0;
+      ::close(fd);
+      return absl::DataLossError(absl::StrFormat(
+          "cannot read '%s': %s", path,
+          error != 0 ? ErrnoMessage(error) : "the file became shorter while it was read"));
+    }
+    done += static_cast<std::size_t>(n);
+  }
+  ::close(fd);
   return bytes;
 }
 

@@ -1,6 +1,7 @@
 #include "server/mesh_store.h"
 
 #include <fcntl.h>
+#include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -28,8 +29,8 @@ constexpr char kMagic[8] = {'G', 'E', 'O', 'M', 'E', 'S', 'H', '\0'};
 constexpr std::uint32_t kVersion = 1;
 constexpr std::size_t kHeaderBytes = 32;
 constexpr std::size_t kChecksumBytes = 8;
-// A name longer than this in a header is damage, not a name (uploads carry short names).
-constexpr std::uint32_t kMaxNameBytes = 1 << 20;
+// A name longer than any upload may carry is damage, not a name.
+constexpr std::uint32_t kMaxNameBytes = kMaxMeshNameBytes;
 
 template <typename T>
 void Append(std::string* out, const T& value) {
@@ -78,6 +79,32 @@ bool IsStoredMeshFileName(std::string_view name, std::string* id) {
   }
   *id = std::string(name.substr(0, name.size() - suffix.size()));
   return IsWellFormedMeshId(*id);
+}
+
+// The single point that makes a store directory belong to one server: an exclusive flock on its
+// lock file, held until the store is destroyed (the kernel drops it when the process ends, so a
+// crash leaves no stale lock). Serving one directory from several replicas would replace this.
+absl::StatusOr<int> LockDirectory(const std::string& directory) {
+  const std::string path = absl::StrCat(directory, "/", MeshStore::kLockFileName);
+  const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);
+  if (fd < 0) {
+    const int error = errno;
+    return absl::FailedPreconditionError(absl::StrCat("store directory ", directory,
+                                                      ": cannot open its lock file ", path, ": ",
+                                                      std::strerror(error)));
+  }
+  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    const int error = errno;
+    ::close(fd);
+    if (error == EWOULDBLOCK) {
+      return absl::FailedPreconditionError(
+          absl::StrCat("store directory ", directory, " is in use by another server (", path,
+                       " is locked); give each server its own --store directory"));
+    }
+    return absl::FailedPreconditionError(absl::StrCat(
+        "store directory ", directory, ": cannot lock ", path, ": ", std::strerror(error)));
+  }
+  return fd;
 }
 
 }  // namespace
@@ -151,7 +178,17 @@ absl::StatusOr<StoredMesh> DecodeStoredMesh(std::string_view bytes,
   return StoredMesh{std::move(id), std::move(name), *std::move(mesh)};
 }
 
-absl::StatusOr<std::unique_ptr<MeshStore>> MeshStore::Open(const std::string& directory) {
+std::uint64_t MeshStore::MaxFileBytes(std::uint64_t max_vertices, std::uint64_t max_faces) {
+  return kHeaderBytes + kMaxNameBytes + max_vertices * sizeof(Vec3) + max_faces * sizeof(Triangle) +
+         kChecksumBytes;
+}
+
+MeshStore::~MeshStore() {
+  if (lock_fd_ >= 0) ::close(lock_fd_);
+}
+
+absl::StatusOr<std::unique_ptr<MeshStore>> MeshStore::Open(const std::string& directory,
+                                                           std::uint64_t max_file_bytes) {
   if (directory.empty()) return absl::InvalidArgumentError("store directory is empty");
   std::error_code error;
   std::filesystem::create_directories(directory, error);
@@ -164,7 +201,12 @@ absl::StatusOr<std::unique_ptr<MeshStore>> MeshStore::Open(const std::string& di
     return absl::FailedPreconditionError(
         absl::StrCat("store directory ", directory, " is not readable and writable"));
   }
-  std::unique_ptr<MeshStore> store(new MeshStore(directory));
+  std::unique_ptr<MeshStore> store(new MeshStore(directory, max_file_bytes));
+  // Before anything in the directory is touched: another server's temporary files are writes in
+  // flight, not leftovers.
+  absl::StatusOr<int> lock = LockDirectory(directory);
+  if (!lock.ok()) return lock.status();
+  store->lock_fd_ = *lock;
   // A temporary file is a write that never reached its rename: its upload was not acknowledged.
   for (const auto& entry : std::filesystem::directory_iterator(directory, error)) {
     const std::string name = entry.path().filename().string();
@@ -185,6 +227,12 @@ std::string MeshStore::PathOf(const std::string& id) const {
 
 absl::StatusOr<bool> MeshStore::Write(const std::string& id, const std::string& name,
                                       const TriangleMesh& mesh) {
+  if (name.size() > kMaxNameBytes) {
+    // The reader would take the file for damage: never write what cannot be read back.
+    return absl::InvalidArgumentError(absl::StrCat("mesh name has ", name.size(),
+                                                   " bytes; the store holds names of at most ",
+                                                   kMaxNameBytes, " bytes"));
+  }
   static std::atomic<std::uint64_t> counter{0};
   const std::string final_path = PathOf(id);
   const std::string temp_path =
@@ -227,8 +275,16 @@ absl::StatusOr<bool> MeshStore::Remove(const std::string& id) {
 
 absl::StatusOr<StoredMesh> MeshStore::ReadFile(const std::string& file_name,
                                                const std::string& expected_id) const {
-  absl::StatusOr<std::string> bytes = ReadFileBytes(absl::StrCat(directory_, "/", file_name));
-  if (!bytes.ok()) return bytes.status();
+  // Checked before reading: the file must be a regular file (a FIFO would block the start) no
+  // larger than a mesh within the limits (a huge file would be read into memory whole).
+  absl::StatusOr<std::string> bytes =
+      ReadRegularFileBytes(absl::StrCat(directory_, "/", file_name), max_file_bytes_);
+  if (!bytes.ok()) {
+    if (bytes.status().code() == absl::StatusCode::kInvalidArgument) {
+      return absl::DataLossError(bytes.status().message());
+    }
+    return bytes.status();
+  }
   return DecodeStoredMesh(*bytes, expected_id);
 }
 
@@ -249,6 +305,7 @@ void MeshStore::LoadAll(const std::function<void(StoredMesh)>& on_mesh,
   }
   std::sort(names.begin(), names.end());  // a deterministic load (and log) order
   for (const std::string& name : names) {
+    if (name == kLockFileName) continue;  // the store's own lock, not a foreign file
     std::string id;
     if (!IsStoredMeshFileName(name, &id)) {
       on_skip({name, absl::StrCat("not a stored mesh (expected <32 hex digit id>", kSuffix, ")")});

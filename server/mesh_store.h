@@ -19,6 +19,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <functional>
 #include <map>
 #include <memory>
@@ -32,6 +33,7 @@
 #include "absl/status/statusor.h"
 #include "core/triangle_mesh.h"
 #include "geodesic/v1/geodesic.pb.h"
+#include "server/mesh_upload.h"
 
 namespace geodesic::service {
 
@@ -54,9 +56,27 @@ class MeshStore {
   static constexpr char kSuffix[] = ".mesh";
   static constexpr char kTempPrefix[] = ".tmp-";
 
-  // Uses `directory`, creating it (and its parents) when absent. Removes the temporary files a
-  // crash mid-write left behind. FailedPrecondition when it is not a writable directory.
-  static absl::StatusOr<std::unique_ptr<MeshStore>> Open(const std::string& directory);
+  // The lock file Open holds (flock) while the store is open; it is not a stored mesh.
+  static constexpr char kLockFileName[] = ".lock";
+
+  // The largest file a mesh within these counts (and a name of kMaxMeshNameBytes) can have.
+  static std::uint64_t MaxFileBytes(std::uint64_t max_vertices, std::uint64_t max_faces);
+
+  // Uses `directory`, creating it (and its parents) when absent, and takes it for this store
+  // alone (see kLockFileName). Removes the temporary files a crash mid-write left behind.
+  // FailedPrecondition when it is not a writable directory, or "store directory ... is in use by
+  // another server" when another store holds it. A file larger than `max_file_bytes` is not
+  // read: loading skips it, Read reports it as DataLoss.
+  static absl::StatusOr<std::unique_ptr<MeshStore>> Open(const std::string& directory,
+                                                         std::uint64_t max_file_bytes);
+  static absl::StatusOr<std::unique_ptr<MeshStore>> Open(const std::string& directory) {
+    return Open(directory,
+                MaxFileBytes(UploadLimits{}.max_mesh_vertices, UploadLimits{}.max_mesh_faces));
+  }
+  // Releases the directory.
+  ~MeshStore();
+  MeshStore(const MeshStore&) = delete;
+  MeshStore& operator=(const MeshStore&) = delete;
 
   // Writes the mesh durably under `id` (replacing a file of the same id) and returns when the
   // file and its directory entry are on disk. Returns true when no file of that id existed.
@@ -85,12 +105,15 @@ class MeshStore {
   std::size_t temp_files_removed() const { return temp_files_removed_; }
 
  private:
-  explicit MeshStore(std::string directory) : directory_(std::move(directory)) {}
+  MeshStore(std::string directory, std::uint64_t max_file_bytes)
+      : directory_(std::move(directory)), max_file_bytes_(max_file_bytes) {}
   std::string PathOf(const std::string& id) const;
   absl::StatusOr<StoredMesh> ReadFile(const std::string& file_name,
                                       const std::string& expected_id) const;
 
   const std::string directory_;
+  const std::uint64_t max_file_bytes_;
+  int lock_fd_ = -1;  // the open lock file, held with flock(LOCK_EX) while the store is open
   std::size_t temp_files_removed_ = 0;
   mutable std::mutex mutex_;  // guards infos_
   std::map<std::string, v1::MeshInfo> infos_;

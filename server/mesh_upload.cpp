@@ -40,6 +40,12 @@ absl::Status MeshUploadAssembler::AbsorbHeader(const v1::MeshChunk& chunk) {
     return absl::InvalidArgumentError(
         "the first upload message must carry a header with a raw or file layout");
   }
+  if (chunk.header().name().size() > kMaxMeshNameBytes) {
+    // Refused before anything is stored: the store could not read the name back.
+    return absl::InvalidArgumentError(absl::StrCat("mesh name has ", chunk.header().name().size(),
+                                                   " bytes; the server accepts names of at most ",
+                                                   kMaxMeshNameBytes, " bytes"));
+  }
   header_ = chunk.header();
   if (header_->has_raw()) {
     const v1::RawMeshLayout& raw = header_->raw();

@@ -19,6 +19,11 @@
 
 namespace geodesic::service {
 
+// The longest mesh name (bytes of UTF-8) the server accepts and stores. The store's reader takes
+// any length up to this one, so every name an upload is acknowledged with can be read back;
+// a longer name is refused on the upload's header (INVALID_ARGUMENT).
+inline constexpr std::size_t kMaxMeshNameBytes = std::size_t{1} << 20;
+
 // What one upload may declare. Exceeding a limit is RESOURCE_EXHAUSTED. These are also the
 // defaults of ServiceLimits, whose --max-vertices and --max-faces flags the service passes here.
 struct UploadLimits {
@@ -43,9 +48,9 @@ class MeshUploadAssembler {
 
   // Appends one message of the stream. The first must carry a header with a raw or file layout;
   // later headers are ignored. Errors: INVALID_ARGUMENT (no header, data of the other kind,
-  // more data than declared, unsupported format), RESOURCE_EXHAUSTED (a declared size over the
-  // limits, or an undeclared file size growing past max_file_bytes). After an error the
-  // assembler must not be fed again.
+  // more data than declared, unsupported format, a name over kMaxMeshNameBytes), RESOURCE_EXHAUSTED
+  // (a declared size over the limits, or an undeclared file size growing past max_file_bytes).
+  // After an error the assembler must not be fed again.
   absl::Status Absorb(const v1::MeshChunk& chunk);
 
   // At the end of the stream: the header arrived and the data matches the declared sizes.

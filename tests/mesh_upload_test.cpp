@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "absl/strings/str_cat.h"
 #include "core/mesh_io.h"
 #include "gtest/gtest.h"
 #include "tests/analytic_meshes.h"
@@ -142,6 +143,28 @@ TEST(MeshUploadTest, ZeroFacesIsAValidationError) {
   chunks.back().add_positions(0);
   absl::StatusOr<TriangleMesh> mesh = AssembleUploadedMesh(chunks, {});
   EXPECT_EQ(mesh.status().code(), absl::StatusCode::kInvalidArgument);
+}
+
+// A name the store could not read back is refused on the header, for raw and file uploads alike;
+// the longest accepted name is kMaxMeshNameBytes.
+TEST(MeshUploadTest, ANameLongerThanTheStoreCanHoldIsRefusedOnTheHeader) {
+  const TriangleMesh mesh = analytic::MakeGrid(3, 3, 1.0);
+  std::vector<v1::MeshChunk> chunks = RawChunks(mesh, 100);
+  chunks[0].mutable_header()->set_name(std::string(kMaxMeshNameBytes, 'x'));
+  EXPECT_TRUE(AssembleUploadedMesh(chunks, {}).ok());
+  chunks[0].mutable_header()->set_name(std::string(kMaxMeshNameBytes + 1, 'x'));
+  MeshUploadAssembler raw({});
+  const absl::Status refused = raw.Absorb(chunks[0]);
+  EXPECT_EQ(refused.code(), absl::StatusCode::kInvalidArgument) << refused;
+  EXPECT_NE(refused.message().find(absl::StrCat(kMaxMeshNameBytes + 1, " bytes")),
+            std::string::npos)
+      << refused;
+  EXPECT_NE(refused.message().find(absl::StrCat(kMaxMeshNameBytes)), std::string::npos) << refused;
+
+  v1::MeshChunk file = FileHeader("obj", 0);
+  file.mutable_header()->set_name(std::string(kMaxMeshNameBytes + 1, 'x'));
+  MeshUploadAssembler from_file({});
+  EXPECT_EQ(from_file.Absorb(file).code(), absl::StatusCode::kInvalidArgument);
 }
 
 }  // namespace

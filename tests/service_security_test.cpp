@@ -2,7 +2,13 @@
 // (--auth-token-file): who can talk to the server, the errors for bad files, and that tokens
 // never reach the log or an error message. Certificates are made with openssl at test time
 // (self-signed, subjectAltName localhost and 127.0.0.1, valid for two days).
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <chrono>
 #include <cstdlib>
+#include <future>
 #include <memory>
 #include <sstream>
 #include <string>
@@ -321,6 +327,41 @@ TEST(ConstantTimeEqualsTest, EqualOnlyForTheSameBytes) {
   EXPECT_FALSE(ConstantTimeEquals("", "abc"));
   EXPECT_FALSE(ConstantTimeEquals("abc", ""));
   EXPECT_FALSE(ConstantTimeEquals(std::string("ab\0", 3), "ab"));
+}
+
+// A FIFO (or any file that is not a regular file) given as a token or TLS file is a clear start
+// error at once: reading it would block the start until something writes to it.
+TEST_F(ServiceSecurityTest, AFifoAsATokenOrTlsFileIsAClearStartErrorWithoutBlocking) {
+  const std::string fifo = *dir_ / "fifo";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  struct Case {
+    std::string token, cert, key;
+  };
+  const std::vector<Case> cases = {
+      {fifo, "", ""},
+      {"", fifo, server_cert_->key_file},
+      {"", server_cert_->cert_file, fifo},
+  };
+  for (const Case& c : cases) {
+    ServerOptions options;
+    options.listen_address = "127.0.0.1:0";
+    options.auth_token_file = c.token;
+    options.tls_cert_file = c.cert;
+    options.tls_key_file = c.key;
+    std::future<absl::StatusOr<std::unique_ptr<GeodesicServer>>> started =
+        std::async(std::launch::async, [&options] { return GeodesicServer::Start(options); });
+    if (started.wait_for(std::chrono::seconds(20)) != std::future_status::ready) {
+      ADD_FAILURE() << "the start blocks on the FIFO";
+      // A writer that closes at once gives the blocked reader end of file.
+      const int writer = ::open(fifo.c_str(), O_WRONLY | O_NONBLOCK);
+      if (writer >= 0) ::close(writer);
+    }
+    absl::StatusOr<std::unique_ptr<GeodesicServer>> server = started.get();
+    ASSERT_FALSE(server.ok()) << c.token << c.cert << c.key;
+    EXPECT_EQ(server.status().code(), absl::StatusCode::kInvalidArgument) << server.status();
+    EXPECT_THAT(std::string(server.status().message()), HasSubstr("not a regular file"));
+    EXPECT_THAT(std::string(server.status().message()), HasSubstr(fifo));
+  }
 }
 
 }  // namespace

@@ -1,14 +1,21 @@
 // The durable mesh store (--store): meshes survive a restart with identical answers, damaged or
 // foreign files are skipped with one log line each while the rest loads, deletes remove files,
 // a mesh evicted from memory comes back from the store, and crash leftovers are cleaned up.
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <future>
 #include <memory>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include "absl/strings/str_cat.h"
 #include "client/geodesic_client.h"
 #include "core/file_bytes.h"
 #include "core/prepared_mesh.h"
@@ -17,6 +24,7 @@
 #include "server/geodesic_server.h"
 #include "server/mesh_id.h"
 #include "server/mesh_store.h"
+#include "server/mesh_upload.h"
 #include "tests/analytic_meshes.h"
 #include "tests/service_test_fixture.h"
 
@@ -385,6 +393,108 @@ TEST_F(ServiceStoreTest, AStorePathThatIsAFileIsAClearStartError) {
   ASSERT_FALSE(server.ok());
   EXPECT_EQ(server.status().code(), absl::StatusCode::kFailedPrecondition);
   EXPECT_THAT(std::string(server.status().message()), HasSubstr(file));
+}
+
+// Whatever an upload is acknowledged with, the store can read back: a name of the largest
+// accepted length survives a restart, and one byte more is refused before anything is stored.
+TEST_F(ServiceStoreTest, TheLongestAcceptedNameSurvivesARestartAndALongerOneIsRefused) {
+  const TriangleMesh mesh = MakeHoledGrid(10);
+  const std::string longest(kMaxMeshNameBytes, 'n');
+  {
+    std::unique_ptr<GeodesicServer> server = StartOnStore();
+    ASSERT_NE(server, nullptr);
+    std::unique_ptr<client::GeodesicClient> client = ConnectTo(*server);
+    absl::StatusOr<v1::MeshInfo> too_long =
+        client->UploadMesh(analytic::MakeGrid(5, 5, 1.0), longest + "n");
+    ASSERT_FALSE(too_long.ok()) << "a name of " << longest.size() + 1 << " bytes was acknowledged";
+    EXPECT_EQ(too_long.status().code(), absl::StatusCode::kInvalidArgument);
+    EXPECT_THAT(std::string(too_long.status().message()),
+                HasSubstr(absl::StrCat(kMaxMeshNameBytes + 1, " bytes")));
+    EXPECT_FALSE(
+        std::filesystem::exists(store_ / FileOf(ComputeMeshId(analytic::MakeGrid(5, 5, 1.0)))));
+    absl::StatusOr<v1::MeshInfo> stored = client->UploadMesh(mesh, longest);
+    ASSERT_TRUE(stored.ok()) << stored.status();
+  }
+  std::unique_ptr<GeodesicServer> server = StartOnStore();
+  ASSERT_NE(server, nullptr);
+  EXPECT_EQ(server->store_report().loaded, 1u) << events_.str().substr(0, 2000);
+  EXPECT_EQ(server->store_report().skipped, 0u);
+  absl::StatusOr<v1::MeshInfo> info = ConnectTo(*server)->GetMeshInfo(ComputeMeshId(mesh));
+  ASSERT_TRUE(info.ok()) << info.status();
+  EXPECT_EQ(info->name(), longest);
+}
+
+// A huge file under a mesh's name (here a sparse 64 GiB one) is skipped on its size, before any
+// of it is read, with the usual skip line.
+TEST_F(ServiceStoreTest, AFileLargerThanAnyAcceptedMeshIsSkippedWithoutReadingIt) {
+  const TriangleMesh good = MakeHoledGrid(12);
+  WriteBytes(store_ / FileOf(ComputeMeshId(good)), EncodeStoredMesh("good", good));
+  const std::string huge_id(32, 'a');
+  {
+    const int fd = ::open((store_ / FileOf(huge_id)).c_str(), O_WRONLY | O_CREAT, 0644);
+    ASSERT_GE(fd, 0);
+    ASSERT_EQ(::ftruncate(fd, off_t{64} << 30), 0);
+    ::close(fd);
+  }
+  std::unique_ptr<GeodesicServer> server = StartOnStore();
+  ASSERT_NE(server, nullptr) << "an oversized file must not stop the server";
+  EXPECT_EQ(server->store_report().loaded, 1u);
+  EXPECT_EQ(server->store_report().skipped, 1u);
+  const std::vector<std::string> lines = LinesWith(events_.str(), "file=" + FileOf(huge_id) + " ");
+  ASSERT_EQ(lines.size(), 1u) << events_.str();
+  EXPECT_THAT(lines.front(), HasSubstr("event=store_skip"));
+  EXPECT_THAT(lines.front(), HasSubstr(absl::StrCat(std::uint64_t{64} << 30, " bytes")));
+}
+
+// Neither a FIFO nor a directory under a mesh's name blocks or fails the start: both are skipped.
+TEST_F(ServiceStoreTest, AFifoOrADirectoryInTheStoreIsSkippedWithoutBlockingTheStart) {
+  const TriangleMesh good = MakeHoledGrid(12);
+  WriteBytes(store_ / FileOf(ComputeMeshId(good)), EncodeStoredMesh("good", good));
+  const std::string fifo_id(32, 'b');
+  const std::string directory_id(32, 'c');
+  ASSERT_EQ(::mkfifo((store_ / FileOf(fifo_id)).c_str(), 0644), 0);
+  std::filesystem::create_directory(store_ / FileOf(directory_id));
+  std::future<std::unique_ptr<GeodesicServer>> started =
+      std::async(std::launch::async, [this] { return StartOnStore(); });
+  if (started.wait_for(std::chrono::seconds(20)) != std::future_status::ready) {
+    ADD_FAILURE() << "the start blocks on the FIFO";
+    // Unblock the reader (a writer that closes at once gives it end of file).
+    const int writer = ::open((store_ / FileOf(fifo_id)).c_str(), O_WRONLY | O_NONBLOCK);
+    if (writer >= 0) ::close(writer);
+  }
+  std::unique_ptr<GeodesicServer> server = started.get();
+  ASSERT_NE(server, nullptr);
+  EXPECT_EQ(server->store_report().loaded, 1u);
+  EXPECT_EQ(server->store_report().skipped, 2u);
+  for (const std::string& id : {fifo_id, directory_id}) {
+    const std::vector<std::string> lines = LinesWith(events_.str(), "file=" + FileOf(id) + " ");
+    ASSERT_EQ(lines.size(), 1u) << events_.str();
+    EXPECT_THAT(lines.front(), HasSubstr("not a regular file"));
+  }
+}
+
+// One server per store directory: a second one on the same directory is a clear start error
+// (it would otherwise remove the first one's files in flight) and leaves the directory alone.
+TEST_F(ServiceStoreTest, ASecondServerOnTheSameStoreDirectoryFailsToStart) {
+  std::unique_ptr<GeodesicServer> first = StartOnStore();
+  ASSERT_NE(first, nullptr);
+  // A write of the first server in flight (its temporary file).
+  const std::string temp =
+      store_ / (std::string(MeshStore::kTempPrefix) + std::string(32, 'a') + "-1-0");
+  WriteBytes(temp, "partial");
+  ServerOptions options;
+  options.listen_address = "127.0.0.1:0";
+  options.store_directory = store_.path();
+  absl::StatusOr<std::unique_ptr<GeodesicServer>> second = GeodesicServer::Start(options);
+  ASSERT_FALSE(second.ok()) << "two servers share " << store_.path();
+  EXPECT_EQ(second.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(
+      std::string(second.status().message()),
+      HasSubstr(absl::StrCat("store directory ", store_.path(), " is in use by another server")));
+  EXPECT_TRUE(std::filesystem::exists(temp)) << "the second server removed the first's file";
+  // Once the first server is gone, the directory can be used again.
+  first.reset();
+  EXPECT_NE(StartOnStore(), nullptr);
 }
 
 }  // namespace
