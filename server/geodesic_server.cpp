@@ -1,7 +1,10 @@
 #include "server/geodesic_server.h"
 
+#include <sys/stat.h>
+
 #include <chrono>
 #include <thread>
+#include <utility>
 
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
@@ -26,6 +29,23 @@ bool SplitHostPort(const std::string& address, std::string* host, std::string* p
   return true;
 }
 
+// A file the server reads at start-up must be a regular file: opening a FIFO for reading waits
+// for a writer, so one given by mistake would hang the start. (The client reads tokens and CA
+// certificates from pipes too; only the server refuses them.) A missing file is left to the
+// reader, whose error names it.
+absl::Status CheckRegularFile(const char* what, const std::string& path) {
+  struct stat info;
+  if (path.empty() || ::stat(path.c_str(), &info) != 0 || S_ISREG(info.st_mode)) {
+    return absl::OkStatus();
+  }
+  const char* kind = S_ISDIR(info.st_mode)    ? "a directory"
+                     : S_ISFIFO(info.st_mode) ? "a FIFO"
+                     : S_ISSOCK(info.st_mode) ? "a socket"
+                                              : "a device";
+  return absl::InvalidArgumentError(
+      absl::StrCat(what, " ", path, " is not a regular file (it is ", kind, ")"));
+}
+
 // Plaintext without TLS files; TLS with the certificate and key, checked before use.
 absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> MakeServerCredentials(
     const ServerOptions& options) {
@@ -35,6 +55,10 @@ absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> MakeServerCredentials(
   if (options.tls_cert_file.empty() || options.tls_key_file.empty()) {
     return absl::InvalidArgumentError(
         "TLS needs both a certificate and a private key (--tls-cert FILE --tls-key FILE)");
+  }
+  for (const auto& [what, path] : {std::pair{"TLS certificate", &options.tls_cert_file},
+                                   std::pair{"TLS private key", &options.tls_key_file}}) {
+    if (absl::Status status = CheckRegularFile(what, *path); !status.ok()) return status;
   }
   absl::StatusOr<PemKeyCertPair> pair =
       ReadPemKeyCertPair(options.tls_cert_file, options.tls_key_file);
@@ -73,6 +97,10 @@ absl::StatusOr<std::unique_ptr<GeodesicServer>> GeodesicServer::Start(
   server->options_ = options;
   ServiceConfig service_config = options.service;
   if (!options.auth_token_file.empty()) {
+    if (absl::Status status = CheckRegularFile("auth token file", options.auth_token_file);
+        !status.ok()) {
+      return status;
+    }
     absl::StatusOr<std::string> token = ReadAuthTokenFile(options.auth_token_file);
     if (!token.ok()) return token.status();
     service_config.auth_token = *std::move(token);
@@ -82,7 +110,10 @@ absl::StatusOr<std::unique_ptr<GeodesicServer>> GeodesicServer::Start(
   if (!credentials.ok()) return credentials.status();
   server->uses_tls_ = !options.tls_cert_file.empty();
   if (!options.store_directory.empty()) {
-    absl::StatusOr<std::unique_ptr<MeshStore>> store = MeshStore::Open(options.store_directory);
+    // A stored file larger than any mesh within the limits is skipped before it is read.
+    absl::StatusOr<std::unique_ptr<MeshStore>> store = MeshStore::Open(
+        options.store_directory, MeshStore::MaxFileBytes(options.service.limits.max_mesh_vertices,
+                                                         options.service.limits.max_mesh_faces));
     if (!store.ok()) return store.status();
     server->store_ = *std::move(store);
   }
@@ -114,6 +145,9 @@ absl::StatusOr<std::unique_ptr<GeodesicServer>> GeodesicServer::Start(
   builder.AddListeningPort(options.listen_address, *credentials, &server->port_);
   builder.RegisterService(server->service_.get());
   builder.SetMaxReceiveMessageSize(options.max_receive_message_bytes);
+  // gRPC binds with SO_REUSEPORT by default, so a second server on a port in use would start and
+  // take part of its connections; without it the bind fails and Start reports the address in use.
+  builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
   server->server_ = builder.BuildAndStart();
   if (server->server_ == nullptr || server->port_ == 0) {
     server->server_.reset();

@@ -6,8 +6,16 @@
 //                   [--max-vertices N] [--max-faces N] [--max-sources N]
 //                   [--max-concurrent-uploads N] [--max-message-bytes B]
 //
-// Per-request log lines go to stderr. On SIGTERM/SIGINT the health service turns NOT_SERVING,
-// running calls get --drain-seconds to finish, and the process exits with status 0.
+// Per-request log lines go to stderr. On SIGTERM, SIGINT or SIGHUP the health service turns
+// NOT_SERVING, running calls get --drain-seconds to finish, and the process exits with status 0.
+// SIGHUP drains like SIGTERM: the server has no configuration to reload, and a foreground
+// process whose terminal goes away should stop cleanly rather than die mid-call. A signal that
+// arrives while the server is still starting (loading its store) ends the process at once, by
+// that signal: nothing has been acknowledged yet. A start error (an address in use, a store
+// directory another server holds, unusable files) exits with status 1 and one line on stderr.
+// SIGPIPE is ignored: with stderr a pipe whose reader has gone, log lines are dropped and the
+// server keeps serving.
+#include <malloc.h>
 #include <pthread.h>
 #include <signal.h>
 
@@ -15,6 +23,7 @@
 #include <cstdlib>
 #include <iostream>
 #include <limits>
+#include <mutex>
 #include <string>
 #include <string_view>
 #include <thread>
@@ -53,7 +62,7 @@ constexpr char kHelp[] =
     "  --workers N                  compute threads (default: one per hardware thread)\n"
     "  --cache-bytes B              mesh cache budget (default 4G); suffixes K, M, G, T (x1024)\n"
     "  --reference-cache-bytes B    reference-field cache budget (default 1G)\n"
-    "  --drain-seconds S            on SIGTERM/SIGINT, time running calls get to finish\n"
+    "  --drain-seconds S            on SIGTERM/SIGINT/SIGHUP, time running calls get to finish\n"
     "                               (default 30)\n"
     "  --quiet                      no per-request log lines\n"
     "\n"
@@ -61,7 +70,8 @@ constexpr char kHelp[] =
     "  --store DIR                  keep every uploaded mesh in DIR (created if absent): written\n"
     "                               and fsynced before the upload is acknowledged, reloaded on\n"
     "                               start (damaged files are skipped with a log line), removed\n"
-    "                               by delete; a mesh evicted from memory is read back on use\n"
+    "                               by delete; a mesh evicted from memory is read back on use;\n"
+    "                               one server per DIR (it holds DIR/.lock while it runs)\n"
     "\n"
     "security (default: plaintext, no authentication, loopback only):\n"
     "  --tls-cert FILE              PEM certificate chain; serve TLS (needs --tls-key)\n"
@@ -235,19 +245,70 @@ int main(int argc, char** argv) {
     return 0;
   }
 
+  // A log write to a closed pipe must fail (the line is dropped) rather than end the process.
+  signal(SIGPIPE, SIG_IGN);
+
+  // Buffers of 256 KiB and more (upload chunks, meshes, fields) are mapped and unmapped on their
+  // own. By default glibc raises this threshold after the first large free, and from then on
+  // freed large buffers stay resident in the arena of whichever thread freed them: resident
+  // memory then grew with the number of threads that happened to run the work (about 18 MiB more
+  // on a loaded machine in ServiceProcessTest.ResidentMemoryStaysUnderTheCacheBudgets) rather
+  // than with what the caches hold. Setting the threshold fixes it and stops the adjustment.
+  mallopt(M_MMAP_THRESHOLD, 256 << 10);
+
   // Block the shutdown signals in every thread (gRPC's and TBB's threads inherit this mask) and
-  // take them synchronously on one thread, so the shutdown runs as ordinary code.
+  // take them synchronously on one thread, so the shutdown runs as ordinary code. That thread
+  // runs from the start, so a signal during start-up is not left pending until it is over.
   sigset_t shutdown_signals;
   sigemptyset(&shutdown_signals);
   sigaddset(&shutdown_signals, SIGTERM);
   sigaddset(&shutdown_signals, SIGINT);
+  sigaddset(&shutdown_signals, SIGHUP);
   pthread_sigmask(SIG_BLOCK, &shutdown_signals, nullptr);
 
   RequestLog events(&std::cerr);
+  std::mutex started_mutex;
+  GeodesicServer* started = nullptr;  // set once Start has succeeded
+  bool start_failed = false;
+  std::thread signal_thread([&] {
+    int signal_number = 0;
+    sigwait(&shutdown_signals, &signal_number);
+    std::lock_guard<std::mutex> lock(started_mutex);
+    if (start_failed) return;  // woken by main, which reports the error
+    const std::string_view name = signal_number == SIGTERM  ? "SIGTERM"
+                                  : signal_number == SIGINT ? "SIGINT"
+                                                            : "SIGHUP";
+    if (started == nullptr) {
+      // Still starting: nothing to drain. End the way the signal's default action would.
+      events.Write(RequestLog::Line("event", "shutdown")
+                       .Add("signal", name)
+                       .Add("during", std::string_view("start-up")));
+      signal(signal_number, SIG_DFL);
+      sigset_t just_this;
+      sigemptyset(&just_this);
+      sigaddset(&just_this, signal_number);
+      pthread_sigmask(SIG_UNBLOCK, &just_this, nullptr);
+      raise(signal_number);
+      std::_Exit(128 + signal_number);  // not reached
+    }
+    events.Write(RequestLog::Line("event", "shutdown").Add("signal", name));
+    started->Shutdown();
+  });
+
   absl::StatusOr<std::unique_ptr<GeodesicServer>> server = GeodesicServer::Start(flags->options);
   if (!server.ok()) {
+    {
+      std::lock_guard<std::mutex> lock(started_mutex);
+      start_failed = true;
+    }
+    pthread_kill(signal_thread.native_handle(), SIGTERM);
+    signal_thread.join();
     std::cerr << "geodesic-server: " << server.status().message() << "\n";
     return 1;
+  }
+  {
+    std::lock_guard<std::mutex> lock(started_mutex);
+    started = server->get();
   }
   events.Write(RequestLog::Line("event", "listening")
                    .Add("address", (*server)->address())
@@ -260,14 +321,6 @@ int main(int argc, char** argv) {
                                                       ? "none"
                                                       : flags->options.store_directory)));
 
-  std::thread signal_thread([&] {
-    int signal_number = 0;
-    sigwait(&shutdown_signals, &signal_number);
-    events.Write(
-        RequestLog::Line("event", "shutdown")
-            .Add("signal", std::string_view(signal_number == SIGTERM ? "SIGTERM" : "SIGINT")));
-    (*server)->Shutdown();
-  });
   (*server)->Wait();
   signal_thread.join();
   events.Write(RequestLog::Line("event", "stopped"));

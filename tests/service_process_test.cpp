@@ -2,6 +2,7 @@
 // shows: its resident memory under small cache budgets, and SIGTERM while clients are running
 // queries.
 #include <fcntl.h>
+#include <poll.h>
 #include <signal.h>
 #include <sys/types.h>
 #include <sys/wait.h>
@@ -20,8 +21,11 @@
 
 #include "absl/strings/str_cat.h"
 #include "client/geodesic_client.h"
+#include "core/file_bytes.h"
 #include "core/prepared_mesh.h"
 #include "gtest/gtest.h"
+#include "server/mesh_id.h"
+#include "server/mesh_store.h"
 #include "tests/analytic_meshes.h"
 #include "tests/service_test_fixture.h"
 
@@ -43,27 +47,17 @@ std::string ReadFile(const std::string& path) {
   return text.str();
 }
 
-// geodesic-server started with `args` (plus --listen 127.0.0.1:0), its stderr in a file.
+// geodesic-server started with `args` (plus --listen 127.0.0.1:0), its stderr in a file, or in a
+// pipe the test reads (StderrTo::kPipe).
 class ServerProcess {
  public:
-  static std::unique_ptr<ServerProcess> Start(const std::vector<std::string>& args) {
-    auto process = std::unique_ptr<ServerProcess>(new ServerProcess);
-    process->log_path_ =
-        absl::StrCat(::testing::TempDir(), "/geodesic_server_", getpid(), "_", next_id_++, ".log");
-    std::vector<std::string> argv_strings = {GEODESIC_SERVER, "--listen", "127.0.0.1:0"};
-    argv_strings.insert(argv_strings.end(), args.begin(), args.end());
-    std::vector<char*> argv;
-    for (std::string& s : argv_strings) argv.push_back(s.data());
-    argv.push_back(nullptr);
-    const pid_t pid = fork();
-    if (pid == 0) {
-      // Only async-signal-safe calls between fork and exec.
-      const int log = open(process->log_path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      if (log >= 0) dup2(log, STDERR_FILENO);
-      execv(argv[0], argv.data());
-      _exit(127);
-    }
-    process->pid_ = pid;
+  enum class StderrTo { kFile, kPipe };
+
+  // Starts the process and waits for its 'listening' line; nullptr (and a test failure) when it
+  // does not report one.
+  static std::unique_ptr<ServerProcess> Start(const std::vector<std::string>& args,
+                                              StderrTo stderr_to = StderrTo::kFile) {
+    std::unique_ptr<ServerProcess> process = Launch(args, stderr_to);
     const std::string marker = "event=listening address=";
     for (int i = 0; i < 400; ++i) {
       const std::string log = process->Log();
@@ -78,7 +72,41 @@ class ServerProcess {
     return nullptr;
   }
 
+  // Starts the process without waiting for anything.
+  static std::unique_ptr<ServerProcess> Launch(const std::vector<std::string>& args,
+                                               StderrTo stderr_to = StderrTo::kFile) {
+    auto process = std::unique_ptr<ServerProcess>(new ServerProcess);
+    process->log_path_ =
+        absl::StrCat(::testing::TempDir(), "/geodesic_server_", getpid(), "_", next_id_++, ".log");
+    std::vector<std::string> argv_strings = {GEODESIC_SERVER, "--listen", "127.0.0.1:0"};
+    argv_strings.insert(argv_strings.end(), args.begin(), args.end());
+    std::vector<char*> argv;
+    for (std::string& s : argv_strings) argv.push_back(s.data());
+    argv.push_back(nullptr);
+    int pipe_fds[2] = {-1, -1};
+    if (stderr_to == StderrTo::kPipe) EXPECT_EQ(pipe2(pipe_fds, O_CLOEXEC), 0);
+    const pid_t pid = fork();
+    if (pid == 0) {
+      // Only async-signal-safe calls between fork and exec.
+      if (stderr_to == StderrTo::kPipe) {
+        dup2(pipe_fds[1], STDERR_FILENO);
+      } else {
+        const int log = open(process->log_path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        if (log >= 0) dup2(log, STDERR_FILENO);
+      }
+      execv(argv[0], argv.data());
+      _exit(127);
+    }
+    process->pid_ = pid;
+    if (stderr_to == StderrTo::kPipe) {
+      close(pipe_fds[1]);
+      process->pipe_ = pipe_fds[0];
+    }
+    return process;
+  }
+
   ~ServerProcess() {
+    CloseStderrPipe();
     if (pid_ > 0) {
       kill(pid_, SIGKILL);
       waitpid(pid_, nullptr, 0);
@@ -86,7 +114,34 @@ class ServerProcess {
   }
 
   const std::string& address() const { return address_; }
-  std::string Log() const { return ReadFile(log_path_); }
+  // What the process wrote to stderr so far (from the pipe: what arrived since the last call,
+  // appended to what came before).
+  std::string Log() const {
+    if (pipe_ < 0) return ReadFile(log_path_);
+    char buffer[4096];
+    for (;;) {
+      pollfd ready{pipe_, POLLIN, 0};
+      if (poll(&ready, 1, 0) != 1) break;
+      const ssize_t n = read(pipe_, buffer, sizeof(buffer));
+      if (n <= 0) break;
+      piped_.append(buffer, static_cast<std::size_t>(n));
+    }
+    return piped_;
+  }
+  // Closes the read end of the stderr pipe: the process's next log write meets a broken pipe.
+  void CloseStderrPipe() {
+    if (pipe_ >= 0) close(pipe_);
+    pipe_ = -1;
+  }
+  // True while the process has not exited.
+  bool Running() {
+    if (pid_ <= 0) return false;
+    int status = 0;
+    if (waitpid(pid_, &status, WNOHANG) == 0) return true;
+    exited_by_signal_ = WIFSIGNALED(status) ? WTERMSIG(status) : 0;
+    pid_ = 0;
+    return false;
+  }
 
   // A field of /proc/PID/status in bytes ("VmRSS", "VmHWM").
   std::size_t StatusBytes(const std::string& field) const {
@@ -111,17 +166,23 @@ class ServerProcess {
       int status = 0;
       if (waitpid(pid_, &status, WNOHANG) == pid_) {
         pid_ = 0;
+        exited_by_signal_ = WIFSIGNALED(status) ? WTERMSIG(status) : 0;
         return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
     return -1;
   }
+  // The signal that ended the process, when WaitForExit saw it end by one (else 0).
+  int exited_by_signal() const { return exited_by_signal_; }
 
  private:
   ServerProcess() = default;
   static inline int next_id_ = 0;
   pid_t pid_ = 0;
+  int pipe_ = -1;
+  mutable std::string piped_;
+  int exited_by_signal_ = 0;
   std::string log_path_;
   std::string address_;
 };
@@ -179,7 +240,11 @@ TEST(ServiceProcessTest, ResidentMemoryStaysUnderTheCacheBudgets) {
 
   // The allowance over the idle server and the two budgets: the transient of one upload per
   // worker (received arrays, the mesh being validated and prepared: about twice the prepared
-  // size) and the workspace of one march per worker, plus 16 MiB of allocator slack.
+  // size) and the workspace of one march per worker, plus 16 MiB of allocator slack. The slack
+  // holds on a loaded machine too because geodesic-server fixes glibc's mmap threshold: with
+  // glibc's default, freed large buffers stayed in the arena of whichever thread freed them, and
+  // the peak grew with how many threads the load spread the work over (78-79 MiB measured with
+  // the machine busy against 60-67 MiB idle, and 88.9 MiB once under a parallel ctest).
   const std::size_t allowance = 2 * (2 * mesh_bytes + mesh_bytes) + (std::size_t{16} << 20);
   const std::size_t bound = idle_rss + kCacheBytes + kReferenceCacheBytes + allowance;
   std::printf(
@@ -309,6 +374,91 @@ TEST(ServiceProcessTest, SigtermUnderLoadDrainsRunningCallsAndRefusesNewOnes) {
   const std::string log = server->Log();
   EXPECT_NE(log.find("event=shutdown signal=SIGTERM"), std::string::npos) << log;
   EXPECT_NE(log.find("event=stopped"), std::string::npos) << log;
+}
+
+// The port of a "host:port" address.
+std::string PortOf(const std::string& address) { return address.substr(address.rfind(':') + 1); }
+
+// A second server on a port that a running server holds must not start (gRPC would otherwise
+// bind it with SO_REUSEPORT and share the traffic): it exits with status 1 and says why.
+TEST(ServiceProcessTest, ASecondServerOnAPortInUseFailsToStart) {
+  std::unique_ptr<ServerProcess> first = ServerProcess::Start({"--workers", "1"});
+  ASSERT_NE(first, nullptr);
+  std::unique_ptr<ServerProcess> second = ServerProcess::Launch(
+      {"--workers", "1", "--listen", absl::StrCat("127.0.0.1:", PortOf(first->address()))});
+  const int exit_status = second->WaitForExit(std::chrono::seconds(20));
+  EXPECT_EQ(exit_status, 1) << second->Log();
+  EXPECT_NE(second->Log().find("cannot listen on 127.0.0.1:" + PortOf(first->address())),
+            std::string::npos)
+      << second->Log();
+  EXPECT_EQ(second->Log().find("event=listening"), std::string::npos) << second->Log();
+  // The first server still has the port to itself.
+  EXPECT_TRUE(GeodesicClient::Connect(first->address())->CheckHealth().ok());
+}
+
+// With stderr a pipe whose reader has gone, every log line meets EPIPE: the server drops the
+// line (SIGPIPE is ignored) and keeps serving.
+TEST(ServiceProcessTest, AClosedStderrPipeDoesNotStopTheServer) {
+  std::unique_ptr<ServerProcess> server =
+      ServerProcess::Start({"--workers", "1"}, ServerProcess::StderrTo::kPipe);
+  ASSERT_NE(server, nullptr);
+  server->CloseStderrPipe();
+  std::unique_ptr<GeodesicClient> client = GeodesicClient::Connect(server->address());
+  for (int i = 0; i < 5; ++i) {
+    // Each call writes a request line to the broken pipe.
+    absl::StatusOr<v1::MeshInfo> info = client->UploadMesh(ShiftedHoledGrid(20, i));
+    ASSERT_TRUE(info.ok()) << "upload " << i << ": " << info.status();
+    RemoteDistanceRequest request;
+    request.mesh_id = info->mesh_id();
+    request.sources = {SurfacePoint::AtVertex(0)};
+    ASSERT_TRUE(client->ComputeDistance(request).ok()) << "query " << i;
+    ASSERT_TRUE(server->Running()) << "the server ended after call " << i;
+  }
+  EXPECT_TRUE(client->ListMeshes().ok());
+  EXPECT_TRUE(server->Running());
+  server->Signal(SIGTERM);
+  EXPECT_EQ(server->WaitForExit(std::chrono::seconds(20)), 0);
+}
+
+// SIGHUP (a closed terminal, or an operator's habit) drains and exits like SIGTERM.
+TEST(ServiceProcessTest, SighupDrainsAndExitsLikeSigterm) {
+  std::unique_ptr<ServerProcess> server = ServerProcess::Start({"--workers", "1"});
+  ASSERT_NE(server, nullptr);
+  ASSERT_TRUE(GeodesicClient::Connect(server->address())->CheckHealth().ok());
+  server->Signal(SIGHUP);
+  EXPECT_EQ(server->WaitForExit(std::chrono::seconds(20)), 0)
+      << "ended by signal " << server->exited_by_signal() << "; log:\n"
+      << server->Log();
+  const std::string log = server->Log();
+  EXPECT_NE(log.find("event=shutdown signal=SIGHUP"), std::string::npos) << log;
+  EXPECT_NE(log.find("event=stopped"), std::string::npos) << log;
+}
+
+// A signal while the server is still starting (here: loading a store that takes seconds) ends it
+// at once, by that signal, instead of waiting for the start to finish.
+TEST(ServiceProcessTest, SigtermDuringStartUpEndsTheProcessAtOnce) {
+  test_support::TemporaryDirectory store;
+  // 80 distinct meshes: preparing them takes seconds, on any machine this test runs on.
+  for (int i = 0; i < 80; ++i) {
+    const TriangleMesh mesh = ShiftedHoledGrid(150, i);
+    ASSERT_TRUE(WriteFileBytes(store / (ComputeMeshId(mesh) + MeshStore::kSuffix),
+                               EncodeStoredMesh("m", mesh))
+                    .ok());
+  }
+  std::unique_ptr<ServerProcess> server =
+      ServerProcess::Launch({"--workers", "1", "--store", store.path()});
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  ASSERT_EQ(server->Log().find("event=listening"), std::string::npos)
+      << "the store loaded within 300 ms; the test needs a slower start";
+  const Clock::time_point signalled_at = Clock::now();
+  server->Signal(SIGTERM);
+  server->WaitForExit(std::chrono::seconds(60));
+  const double exit_s = std::chrono::duration<double>(Clock::now() - signalled_at).count();
+  EXPECT_EQ(server->exited_by_signal(), SIGTERM) << server->Log();
+  EXPECT_LT(exit_s, 2.0) << "the start-up ran on after SIGTERM";
+  const std::string log = server->Log();
+  EXPECT_NE(log.find("event=shutdown signal=SIGTERM during=start-up"), std::string::npos) << log;
+  EXPECT_EQ(log.find("event=listening"), std::string::npos) << log;
 }
 
 }  // namespace
