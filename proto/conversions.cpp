@@ -94,6 +94,8 @@ void FillMeshInfo(const PreparedMesh& mesh, v1::MeshInfo* info) {
   info->set_euler_characteristic(analysis.euler_characteristic);
   info->set_genus(analysis.genus);
   info->set_watertight(analysis.watertight);
+  info->set_nonorientable(!analysis.orientable);
+  info->set_nonorientable_genus(analysis.nonorientable_genus);
   info->clear_boundary_loops();
   for (const BoundaryLoop& loop : analysis.boundary_loops) {
     v1::BoundaryLoopInfo* out = info->add_boundary_loops();

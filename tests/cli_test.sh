@@ -64,16 +64,37 @@ check "unwritable output: failure" \
 check "info exits 0" expect_status 0 info "$MESH"
 check "info reports vertices and watertightness" \
   bash -c 'grep -q "^vertices: " "$0" && grep -q "^watertight: yes" "$0"' "$T/out"
+check "info reports a closed mesh as orientable" grep -q "^orientable: yes" "$T/out"
+# A Moebius strip (8 quads, a half twist): one boundary loop, not orientable.
+python3 - "$T/moebius.obj" <<'PY'
+import math, sys
+n = 8
+with open(sys.argv[1], "w") as out:
+    for i in range(n):
+        u = 2 * math.pi * i / n
+        for w in (-0.3, 0.3):
+            r = 1 + w * math.cos(u / 2)
+            out.write(f"v {r * math.cos(u)} {r * math.sin(u)} {w * math.sin(u / 2)}\n")
+    for i in range(n):
+        a, b = 2 * i + 1, 2 * i + 2
+        c, d = (2 * i + 3, 2 * i + 4) if i + 1 < n else (2, 1)
+        out.write(f"f {a} {c} {d}\nf {a} {d} {b}\n")
+PY
+check "info reports a Moebius strip as not orientable with one cross-cap" \
+  bash -c '"$0" info "$1" >"$2/moebius_info" && grep -q "^orientable: no (non-orientable genus 1)" "$2/moebius_info" &&
+           grep -q "^watertight: no" "$2/moebius_info"' "$G" "$T/moebius.obj" "$T"
 check "info --json exits 0" expect_status 0 info "$MESH" --json
 cp "$T/out" "$T/info.json"
 check "info --json is one JSON object with the analysis" python3 - "$T/info.json" <<'PY'
 import json, sys
 info = json.load(open(sys.argv[1]))
 for key in ("num_vertices", "num_faces", "num_edges", "num_components", "euler_characteristic",
-            "genus", "watertight", "num_boundary_loops", "boundary_loops", "bounding_box",
+            "genus", "orientable", "nonorientable_genus", "watertight", "num_boundary_loops",
+            "boundary_loops", "bounding_box",
             "mean_edge_length", "total_area"):
     assert key in info, key
 assert info["watertight"] is True and info["num_boundary_loops"] == 0
+assert info["orientable"] is True and info["nonorientable_genus"] == 0
 assert info["num_vertices"] - info["num_edges"] + info["num_faces"] == info["euler_characteristic"]
 PY
 NV=$(python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["num_vertices"])' "$T/info.json")

@@ -61,6 +61,8 @@ void PrintAnalysisJson(const std::string& path, const MeshAnalysis& a) {
   absl::StrAppend(&out, "  \"num_components\": ", a.num_components, ",\n");
   absl::StrAppend(&out, "  \"euler_characteristic\": ", a.euler_characteristic, ",\n");
   absl::StrAppend(&out, "  \"genus\": ", a.genus, ",\n");
+  absl::StrAppend(&out, "  \"orientable\": ", a.orientable ? "true" : "false", ",\n");
+  absl::StrAppend(&out, "  \"nonorientable_genus\": ", a.nonorientable_genus, ",\n");
   absl::StrAppend(&out, "  \"watertight\": ", a.watertight ? "true" : "false", ",\n");
   absl::StrAppend(&out, "  \"num_boundary_loops\": ", a.boundary_loops.size(), ",\n");
   absl::StrAppend(&out, "  \"boundary_loops\": [");
@@ -92,6 +94,11 @@ void PrintAnalysisText(const std::string& path, const MeshAnalysis& a) {
   absl::StrAppendFormat(&out, "components: %d\n", a.num_components);
   absl::StrAppendFormat(&out, "euler characteristic: %d\n", a.euler_characteristic);
   absl::StrAppendFormat(&out, "genus: %d\n", a.genus);
+  absl::StrAppend(&out, "orientable: ",
+                  a.orientable
+                      ? std::string("yes")
+                      : absl::StrCat("no (non-orientable genus ", a.nonorientable_genus, ")"),
+                  "\n");
   absl::StrAppendFormat(&out, "watertight: %s\n", a.watertight ? "yes" : "no");
   absl::StrAppendFormat(&out, "boundary loops: %d\n", a.boundary_loops.size());
   for (std::size_t i = 0; i < a.boundary_loops.size() && i < kLoopsListed; ++i) {

@@ -158,6 +158,11 @@ void PrintInfoText(const v1::MeshInfo& info) {
   absl::StrAppendFormat(&out, "components: %d\n", info.num_components());
   absl::StrAppendFormat(&out, "euler characteristic: %d\n", info.euler_characteristic());
   absl::StrAppendFormat(&out, "genus: %d\n", info.genus());
+  absl::StrAppend(&out, "orientable: ",
+                  !info.nonorientable()
+                      ? std::string("yes")
+                      : absl::StrCat("no (non-orientable genus ", info.nonorientable_genus(), ")"),
+                  "\n");
   absl::StrAppendFormat(&out, "watertight: %s\n", info.watertight() ? "yes" : "no");
   absl::StrAppendFormat(&out, "boundary loops: %d\n", info.boundary_loops_size());
   for (int i = 0; i < info.boundary_loops_size() && i < kLoopsListed; ++i) {
@@ -189,6 +194,8 @@ void PrintInfoJson(const v1::MeshInfo& info) {
   absl::StrAppend(&out, "  \"num_components\": ", info.num_components(), ",\n");
   absl::StrAppend(&out, "  \"euler_characteristic\": ", info.euler_characteristic(), ",\n");
   absl::StrAppend(&out, "  \"genus\": ", info.genus(), ",\n");
+  absl::StrAppend(&out, "  \"orientable\": ", info.nonorientable() ? "false" : "true", ",\n");
+  absl::StrAppend(&out, "  \"nonorientable_genus\": ", info.nonorientable_genus(), ",\n");
   absl::StrAppend(&out, "  \"watertight\": ", info.watertight() ? "true" : "false", ",\n");
   absl::StrAppend(&out, "  \"num_boundary_loops\": ", info.boundary_loops_size(), ",\n");
   absl::StrAppend(&out, "  \"boundary_loops\": [");
