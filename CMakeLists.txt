@@ -73,6 +73,7 @@ find_package(TBB CONFIG REQUIRED)
 
 add_subdirectory(core)
 if(GEODESIC_BUILD_SERVICE)
+  add_subdirectory(common)
   add_subdirectory(proto)
   add_subdirectory(server)
 endif()

@@ -6,7 +6,8 @@ if(GEODESIC_BUILD_SERVICE)
   target_compile_options(geodesic_client PRIVATE -Wall -Wextra)
   target_link_libraries(geodesic_client
     PUBLIC geodesic::core geodesic::proto gRPC::grpc++ absl::time
-    PRIVATE geodesic::proto_conversions geodesic::mesh_id geodesic::security)
+    PUBLIC geodesic::common
+    PRIVATE geodesic::proto_conversions)
 endif()
 
 add_subdirectory(cli)

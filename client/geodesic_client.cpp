@@ -8,14 +8,14 @@
 
 #include "absl/strings/ascii.h"
 #include "absl/strings/str_cat.h"
+#include "common/auth_token.h"
+#include "common/mesh_id.h"
+#include "common/tls_files.h"
 #include "core/file_bytes.h"
 #include "core/mesh_io.h"
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "grpcpp/grpcpp.h"
 #include "proto/conversions.h"
-#include "server/auth_token.h"
-#include "server/mesh_id.h"
-#include "server/tls_files.h"
 
 namespace geodesic::client {
 namespace {
@@ -108,7 +108,7 @@ void CallCanceller::Detach() {
   context_ = nullptr;
 }
 
-bool IsWellFormedMeshId(std::string_view id) { return service::IsWellFormedMeshId(id); }
+bool IsWellFormedMeshId(std::string_view id) { return MeshId::IsWellFormed(id); }
 
 std::string_view ServingStatusName(ServingStatus status) {
   switch (status) {
@@ -153,7 +153,7 @@ std::unique_ptr<GeodesicClient> GeodesicClient::Connect(const std::string& addre
 }
 
 absl::Status UseTlsCaFile(const std::string& path, ClientOptions* options) {
-  absl::StatusOr<std::string> pem = service::ReadPemCertificates(path);
+  absl::StatusOr<std::string> pem = ReadPemCertificates(path);
   if (!pem.ok()) return pem.status();
   options->use_tls = true;
   options->tls_ca_pem = *std::move(pem);
@@ -161,7 +161,7 @@ absl::Status UseTlsCaFile(const std::string& path, ClientOptions* options) {
 }
 
 absl::Status UseAuthTokenFile(const std::string& path, ClientOptions* options) {
-  absl::StatusOr<std::string> token = service::ReadAuthTokenFile(path);
+  absl::StatusOr<std::string> token = ReadAuthTokenFile(path);
   if (!token.ok()) return token.status();
   options->auth_token = *std::move(token);
   return absl::OkStatus();
@@ -179,8 +179,7 @@ void GeodesicClient::Prepare(grpc::ClientContext* context, const CallOptions& ca
   context->set_deadline(std::chrono::system_clock::now() + absl::ToChronoMilliseconds(timeout));
   if (!mesh_id.empty()) context->AddMetadata(kMeshIdMetadataKey, mesh_id);
   if (!options_.auth_token.empty()) {
-    context->AddMetadata(service::kAuthorizationMetadataKey,
-                         service::BearerAuthorizationValue(options_.auth_token));
+    context->AddMetadata(kAuthorizationMetadataKey, BearerAuthorizationValue(options_.auth_token));
   }
 }
 
@@ -251,8 +250,8 @@ absl::StatusOr<v1::MeshInfo> GeodesicClient::UploadMesh(std::span<const Vec3> po
   header.set_name(name);
   header.mutable_raw()->set_num_vertices(positions.size());
   header.mutable_raw()->set_num_faces(triangles.size());
-  return Upload(header, positions, triangles, {},
-                service::ComputeMeshIdOfArrays(positions, triangles), call);
+  return Upload(header, positions, triangles, {}, MeshId::OfArrays(positions, triangles).str(),
+                call);
 }
 
 absl::StatusOr<v1::MeshInfo> GeodesicClient::UploadMesh(const TriangleMesh& mesh,

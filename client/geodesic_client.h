@@ -94,12 +94,10 @@ struct CallOptions {
   CallCanceller* canceller = nullptr;
 };
 
-struct RemoteDistanceRequest {
+// A query's options (method, lambda, max_distance: core/distance_query.h) on a stored mesh.
+struct RemoteDistanceRequest : DistanceOptions {
   std::string mesh_id;
   std::vector<SurfacePoint> sources;
-  DistanceMethod method = DistanceMethod::kOpenBoundary;
-  double lambda = 0.5;              // in [0, 1]
-  double max_distance = kInfinity;  // vertices farther report +inf
   // Also return the shadow mask: for open-boundary the re-marched shadow region, for FMM the
   // reference field's boundary shadow (all zeros on a closed mesh).
   bool return_shadow = false;

@@ -1,6 +1,7 @@
 # The geodesic engine: meshes, boundary analysis and solvers. No transport dependency.
 add_library(geodesic_core
   boundary_analysis.cpp
+  distance_query.cpp
   error_metrics.cpp
   fast_marching.cpp
   file_bytes.cpp

@@ -2,6 +2,8 @@
 
 #include <utility>
 
+#include "core/status_macros.h"
+
 namespace geodesic {
 
 PreparedMesh::PreparedMesh(TriangleMesh mesh)
@@ -11,34 +13,20 @@ std::shared_ptr<const PreparedMesh> PreparedMesh::Create(TriangleMesh mesh) {
   return std::shared_ptr<const PreparedMesh>(new PreparedMesh(std::move(mesh)));
 }
 
-absl::StatusOr<DistanceResult> PreparedMesh::Compute(const DistanceQuery& query,
-                                                     const DistanceField* reference) const {
+absl::StatusOr<DistanceResult> PreparedMesh::Compute(const DistanceQuery& query) const {
+  ASSIGN_OR_RETURN(DistanceAnswer answer, AnswerDistanceQuery(*this, query.sources, query,
+                                                              query.cancel, query.table_threads));
   DistanceResult result;
-  FastMarchingOptions fmm_options;
-  fmm_options.max_distance = query.max_distance;
-  fmm_options.cancel = query.cancel;
-  if (query.method == DistanceMethod::kFastMarching) {
-    absl::StatusOr<DistanceField> field = fmm_.Compute(query.sources, fmm_options);
-    if (!field.ok()) return field.status();
-    result.distance = std::move(field->distance);
-    result.shadow = std::move(field->boundary_shadow);
-    result.unreached_count = field->unreached_count;
-    return result;
+  if (answer.uses_reference_values) {
+    result.distance = answer.reference->distance;
+    result.shadow = answer.reference->boundary_shadow;
+  } else {
+    result.distance = std::move(answer.open_boundary.distance);
+    result.shadow = std::move(answer.open_boundary.shadow);
   }
-  OpenBoundaryOptions options;
-  options.lambda = query.lambda;
-  options.max_distance = query.max_distance;
-  options.cancel = query.cancel;
-  options.table_threads = query.table_threads;
-  absl::StatusOr<OpenBoundaryField> field = reference != nullptr
-                                                ? open_.Compute(query.sources, *reference, options)
-                                                : open_.Compute(query.sources, options);
-  if (!field.ok()) return field.status();
-  result.distance = std::move(field->distance);
-  result.shadow = std::move(field->shadow);
-  result.unreached_count = field->unreached_count;
-  result.shadow_count = field->shadow_count;
-  result.corrected_count = field->corrected_count;
+  result.unreached_count = answer.unreached_count;
+  result.shadow_count = answer.shadow_count;
+  result.corrected_count = answer.corrected_count;
   return result;
 }
 

@@ -7,19 +7,17 @@
 
 #include "absl/status/statusor.h"
 #include "core/boundary_analysis.h"
+#include "core/distance_query.h"
 #include "core/fast_marching.h"
 #include "core/open_boundary_fmm.h"
 #include "core/triangle_mesh.h"
 
 namespace geodesic {
 
-enum class DistanceMethod { kFastMarching, kOpenBoundary };
-
-struct DistanceQuery {
+// A query answered in one call: its options (method, lambda, max_distance; distance_query.h)
+// and sources.
+struct DistanceQuery : DistanceOptions {
   std::span<const SurfacePoint> sources;
-  DistanceMethod method = DistanceMethod::kOpenBoundary;
-  double lambda = 0.5;
-  double max_distance = kInfinity;
   CancelCallback cancel;
   // Threads for the crossing tables an open-boundary query may be the first to need
   // (OpenBoundaryOptions::table_threads; 0 = one per hardware thread).
@@ -44,10 +42,9 @@ class PreparedMesh {
   const FastMarchingSolver& fast_marching() const { return fmm_; }
   const OpenBoundarySolver& open_boundary() const { return open_; }
 
-  // Runs the query; for kOpenBoundary, `reference` (plain FMM for the same sources and
-  // max_distance) is used when given and computed otherwise.
-  absl::StatusOr<DistanceResult> Compute(const DistanceQuery& query,
-                                         const DistanceField* reference = nullptr) const;
+  // Runs the query (AnswerDistanceQuery) and copies the answer out. For FMM the shadow is the
+  // reference field's boundary shadow (empty on a closed mesh).
+  absl::StatusOr<DistanceResult> Compute(const DistanceQuery& query) const;
 
   std::size_t memory_bytes() const;
 

@@ -84,32 +84,34 @@ std::string_view MethodName(DistanceMethod method) {
   return method == DistanceMethod::kFastMarching ? "fmm" : "open_boundary";
 }
 
-void FillMeshInfo(const PreparedMesh& mesh, v1::MeshInfo* info) {
-  const MeshAnalysis& analysis = mesh.analysis();
-  info->set_num_vertices(analysis.num_vertices);
-  info->set_num_faces(analysis.num_faces);
-  info->set_num_edges(analysis.num_edges);
-  info->set_num_isolated_vertices(analysis.num_isolated_vertices);
-  info->set_num_components(analysis.num_components);
-  info->set_euler_characteristic(analysis.euler_characteristic);
-  info->set_genus(analysis.genus);
-  info->set_watertight(analysis.watertight);
-  info->clear_boundary_loops();
-  for (const BoundaryLoop& loop : analysis.boundary_loops) {
-    v1::BoundaryLoopInfo* out = info->add_boundary_loops();
-    out->set_num_vertices(loop.vertices.size());
-    out->set_perimeter(loop.perimeter);
+v1::MeshInfo ToProto(const MeshInfo& info) {
+  v1::MeshInfo out;
+  out.set_mesh_id(info.id.str());
+  out.set_name(info.name);
+  out.set_num_vertices(info.num_vertices);
+  out.set_num_faces(info.num_faces);
+  out.set_num_edges(info.num_edges);
+  out.set_num_isolated_vertices(info.num_isolated_vertices);
+  out.set_num_components(info.num_components);
+  out.set_euler_characteristic(info.euler_characteristic);
+  out.set_genus(info.genus);
+  out.set_watertight(info.watertight);
+  for (const MeshInfo::Loop& loop : info.boundary_loops) {
+    v1::BoundaryLoopInfo* loop_out = out.add_boundary_loops();
+    loop_out->set_num_vertices(loop.num_vertices);
+    loop_out->set_perimeter(loop.perimeter);
   }
-  const auto set_vec = [](const Vec3& v, v1::Vec3* out) {
-    out->set_x(v.x);
-    out->set_y(v.y);
-    out->set_z(v.z);
+  const auto set_vec = [](const Vec3& v, v1::Vec3* vec_out) {
+    vec_out->set_x(v.x);
+    vec_out->set_y(v.y);
+    vec_out->set_z(v.z);
   };
-  set_vec(analysis.bounding_box.min, info->mutable_bounding_box_min());
-  set_vec(analysis.bounding_box.max, info->mutable_bounding_box_max());
-  info->set_mean_edge_length(analysis.mean_edge_length);
-  info->set_total_area(analysis.total_area);
-  info->set_memory_bytes(mesh.memory_bytes());
+  set_vec(info.bounding_box.min, out.mutable_bounding_box_min());
+  set_vec(info.bounding_box.max, out.mutable_bounding_box_max());
+  out.set_mean_edge_length(info.mean_edge_length);
+  out.set_total_area(info.total_area);
+  out.set_memory_bytes(info.memory_bytes);
+  return out;
 }
 
 }  // namespace geodesic::service

@@ -9,6 +9,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "common/mesh_info.h"
 #include "core/prepared_mesh.h"
 #include "core/surface_point.h"
 #include "geodesic/v1/geodesic.pb.h"
@@ -36,7 +37,7 @@ absl::StatusOr<DistanceMethod> FromProto(v1::Method method);
 // "fmm" or "open_boundary", the spelling the CLI and the logs use.
 std::string_view MethodName(DistanceMethod method);
 
-// Fills the mesh's sizes and boundary analysis (not the id, name or already_stored).
-void FillMeshInfo(const PreparedMesh& mesh, v1::MeshInfo* info);
+// The wire form of a mesh summary (already_stored left false: it describes a call, not a mesh).
+v1::MeshInfo ToProto(const MeshInfo& info);
 
 }  // namespace geodesic::service

@@ -9,8 +9,8 @@
 #include "grpcpp/grpcpp.h"
 #include "grpcpp/health_check_service_interface.h"
 #include "grpcpp/security/server_credentials.h"
-#include "server/auth_token.h"
-#include "server/tls_files.h"
+#include "common/auth_token.h"
+#include "common/tls_files.h"
 
 namespace geodesic::service {
 namespace {

@@ -42,7 +42,7 @@ struct ServerOptions {
   // --tls-cert / --tls-key: PEM files; both or neither. Without them the port is plaintext.
   std::string tls_cert_file;
   std::string tls_key_file;
-  // --auth-token-file: when set, its token (server/auth_token.h) replaces service.auth_token.
+  // --auth-token-file: when set, its token (common/auth_token.h) replaces service.auth_token.
   std::string auth_token_file;
 };
 

@@ -3,17 +3,14 @@
 #include <utility>
 
 #include "absl/strings/str_cat.h"
-#include "proto/conversions.h"
 
 namespace geodesic::service {
 
 absl::StatusOr<MeshCache::InsertResult> MeshCache::Insert(
-    std::string id, std::string name, std::shared_ptr<const PreparedMesh> mesh) {
+    MeshId id, std::string name, std::shared_ptr<const PreparedMesh> mesh) {
   auto entry = std::make_shared<CachedMesh>();
   entry->bytes = mesh->memory_bytes();
-  FillMeshInfo(*mesh, &entry->info);
-  entry->info.set_mesh_id(id);
-  entry->info.set_name(name);
+  entry->info = MeshInfo::Describe(id, name, *mesh);
   entry->id = std::move(id);
   entry->name = std::move(name);
   entry->mesh = std::move(mesh);
@@ -63,7 +60,7 @@ absl::StatusOr<MeshCache::InsertResult> MeshCache::Insert(
   return result;
 }
 
-std::shared_ptr<const CachedMesh> MeshCache::Find(const std::string& id) {
+std::shared_ptr<const CachedMesh> MeshCache::Find(const MeshId& id) {
   std::lock_guard<std::mutex> lock(mutex_);
   auto it = index_.find(id);
   if (it == index_.end()) return nullptr;
@@ -71,12 +68,12 @@ std::shared_ptr<const CachedMesh> MeshCache::Find(const std::string& id) {
   return *it->second;
 }
 
-bool MeshCache::Contains(const std::string& id) const {
+bool MeshCache::Contains(const MeshId& id) const {
   std::lock_guard<std::mutex> lock(mutex_);
   return index_.contains(id);
 }
 
-std::optional<std::size_t> MeshCache::Erase(const std::string& id) {
+std::optional<std::size_t> MeshCache::Erase(const MeshId& id) {
   std::lock_guard<std::mutex> lock(mutex_);
   auto it = index_.find(id);
   if (it == index_.end()) return std::nullopt;

@@ -12,19 +12,20 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "common/mesh_id.h"
+#include "common/mesh_info.h"
 #include "core/prepared_mesh.h"
-#include "geodesic/v1/geodesic.pb.h"
 
 namespace geodesic::service {
 
 // One stored mesh. Immutable once built; requests hold a shared_ptr to it for as long as they
 // run, which is what keeps it from being evicted.
 struct CachedMesh {
-  std::string id;
+  MeshId id;
   std::string name;
   std::shared_ptr<const PreparedMesh> mesh;
   std::size_t bytes = 0;  // mesh->memory_bytes()
-  v1::MeshInfo info;      // filled once at insertion (already_stored false)
+  MeshInfo info;          // filled once at insertion
 };
 
 class MeshCache {
@@ -34,23 +35,23 @@ class MeshCache {
   struct InsertResult {
     std::shared_ptr<const CachedMesh> entry;
     bool inserted = false;  // false: the id was present and the stored entry is returned
-    std::vector<std::string> evicted_ids;
+    std::vector<MeshId> evicted_ids;
   };
 
   // Stores `mesh` under `id`, evicting least recently used meshes that no request holds until
   // the budget is met. When the id is present already, returns the stored entry and changes
   // nothing but its recency. ResourceExhausted when the mesh alone exceeds the budget, or when
   // the meshes in use leave no room for it (nothing is evicted in that case).
-  absl::StatusOr<InsertResult> Insert(std::string id, std::string name,
+  absl::StatusOr<InsertResult> Insert(MeshId id, std::string name,
                                       std::shared_ptr<const PreparedMesh> mesh);
 
   // The entry, marked most recently used; nullptr when absent.
-  std::shared_ptr<const CachedMesh> Find(const std::string& id);
+  std::shared_ptr<const CachedMesh> Find(const MeshId& id);
   // Whether the id is stored, without touching its recency.
-  bool Contains(const std::string& id) const;
+  bool Contains(const MeshId& id) const;
   // Removes the entry; requests holding it finish normally. Returns the bytes it accounted for,
   // or nullopt when absent.
-  std::optional<std::size_t> Erase(const std::string& id);
+  std::optional<std::size_t> Erase(const MeshId& id);
   // All entries, most recently used first.
   std::vector<std::shared_ptr<const CachedMesh>> List() const;
 
@@ -64,7 +65,7 @@ class MeshCache {
   const std::size_t budget_bytes_;
   mutable std::mutex mutex_;
   LruList lru_;
-  std::unordered_map<std::string, LruList::iterator> index_;
+  std::unordered_map<MeshId, LruList::iterator> index_;
   std::size_t bytes_used_ = 0;
 };
 

@@ -15,7 +15,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "core/file_bytes.h"
-#include "server/mesh_id.h"
+#include "common/mesh_id.h"
 #include "xxhash.h"
 
 namespace geodesic::service {
@@ -77,7 +77,7 @@ bool IsStoredMeshFileName(std::string_view name, std::string* id) {
     return false;
   }
   *id = std::string(name.substr(0, name.size() - suffix.size()));
-  return IsWellFormedMeshId(*id);
+  return MeshId::IsWellFormed(*id);
 }
 
 }  // namespace
@@ -137,7 +137,7 @@ absl::StatusOr<StoredMesh> DecodeStoredMesh(std::string_view bytes,
   offset += num_vertices * sizeof(Vec3);
   std::vector<Triangle> triangles(num_faces);
   std::memcpy(triangles.data(), bytes.data() + offset, num_faces * sizeof(Triangle));
-  std::string id = ComputeMeshIdOfArrays(positions, triangles);
+  std::string id = MeshId::OfArrays(positions, triangles).str();
   if (id != expected_id) {
     return absl::DataLossError(
         absl::StrCat("content id ", id, " does not match the file name's id ", expected_id));
@@ -263,11 +263,9 @@ void MeshStore::LoadAll(const std::function<void(StoredMesh)>& on_mesh,
   }
 }
 
-void MeshStore::RecordInfo(const v1::MeshInfo& info) {
+void MeshStore::RecordInfo(const MeshInfo& info) {
   std::lock_guard<std::mutex> lock(mutex_);
-  v1::MeshInfo& recorded = infos_[info.mesh_id()];
-  recorded = info;
-  recorded.set_already_stored(false);
+  infos_[info.id.str()] = info;
 }
 
 bool MeshStore::Contains(const std::string& id) const {
@@ -275,16 +273,16 @@ bool MeshStore::Contains(const std::string& id) const {
   return infos_.contains(id);
 }
 
-std::optional<v1::MeshInfo> MeshStore::Info(const std::string& id) const {
+std::optional<MeshInfo> MeshStore::Info(const std::string& id) const {
   std::lock_guard<std::mutex> lock(mutex_);
   const auto it = infos_.find(id);
   if (it == infos_.end()) return std::nullopt;
   return it->second;
 }
 
-std::vector<v1::MeshInfo> MeshStore::Infos() const {
+std::vector<MeshInfo> MeshStore::Infos() const {
   std::lock_guard<std::mutex> lock(mutex_);
-  std::vector<v1::MeshInfo> infos;
+  std::vector<MeshInfo> infos;
   infos.reserve(infos_.size());
   for (const auto& [id, info] : infos_) infos.push_back(info);
   return infos;

@@ -30,8 +30,8 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "common/mesh_info.h"
 #include "core/triangle_mesh.h"
-#include "geodesic/v1/geodesic.pb.h"
 
 namespace geodesic::service {
 
@@ -74,11 +74,11 @@ class MeshStore {
 
   // The catalogue of what the store holds, for listing meshes that are not in memory: the
   // server records each mesh's info when it stores or loads it.
-  void RecordInfo(const v1::MeshInfo& info);
+  void RecordInfo(const MeshInfo& info);
   bool Contains(const std::string& id) const;
   // The recorded info of a stored mesh; nullopt when the store does not hold it.
-  std::optional<v1::MeshInfo> Info(const std::string& id) const;
-  std::vector<v1::MeshInfo> Infos() const;
+  std::optional<MeshInfo> Info(const std::string& id) const;
+  std::vector<MeshInfo> Infos() const;
 
   const std::string& directory() const { return directory_; }
   // The temporary files Open removed.
@@ -93,7 +93,7 @@ class MeshStore {
   const std::string directory_;
   std::size_t temp_files_removed_ = 0;
   mutable std::mutex mutex_;  // guards infos_
-  std::map<std::string, v1::MeshInfo> infos_;
+  std::map<std::string, MeshInfo> infos_;
 };
 
 // The serialized form of a mesh (the file format above); exposed for tests that damage files.

@@ -7,10 +7,10 @@
 #include <thread>
 #include <vector>
 
+#include "common/mesh_id.h"
 #include "core/prepared_mesh.h"
 #include "gtest/gtest.h"
 #include "server/mesh_cache.h"
-#include "server/mesh_id.h"
 #include "server/reference_cache.h"
 #include "server/worker_pool.h"
 #include "tests/analytic_meshes.h"
@@ -23,39 +23,52 @@ TEST(MeshIdTest, IsContentDerivedAndWellFormed) {
   const TriangleMesh b = analytic::MakeGrid(4, 4, 1.0);
   const TriangleMesh c = analytic::MakeGrid(4, 4, 2.0);  // same connectivity, other positions
   const TriangleMesh d = analytic::MakeGrid(4, 5, 1.0);
-  const std::string id = ComputeMeshId(a);
-  EXPECT_TRUE(IsWellFormedMeshId(id)) << id;
-  EXPECT_EQ(id, ComputeMeshId(b));
-  EXPECT_NE(id, ComputeMeshId(c));
-  EXPECT_NE(id, ComputeMeshId(d));
+  const MeshId id = MeshId::Of(a);
+  EXPECT_TRUE(MeshId::IsWellFormed(id.str())) << id.str();
+  EXPECT_EQ(id, MeshId::Of(b));
+  EXPECT_NE(id, MeshId::Of(c));
+  EXPECT_NE(id, MeshId::Of(d));
   // From the raw arrays, before validation: the same id.
   std::vector<double> coordinates;
   for (const Vec3& p : a.positions()) coordinates.insert(coordinates.end(), {p.x, p.y, p.z});
   std::vector<std::uint32_t> indices;
   for (const Triangle& t : a.triangles()) indices.insert(indices.end(), t.begin(), t.end());
-  EXPECT_EQ(ComputeMeshIdOfArrays(coordinates, indices), id);
-  EXPECT_FALSE(IsWellFormedMeshId(""));
-  EXPECT_FALSE(IsWellFormedMeshId(id.substr(1)));
-  EXPECT_FALSE(IsWellFormedMeshId(std::string(32, 'G')));
+  EXPECT_EQ(MeshId::OfArrays(coordinates, indices), id);
+  EXPECT_EQ(MeshId::OfArrays(a.positions(), a.triangles()), id);
+  EXPECT_FALSE(MeshId::IsWellFormed(""));
+  EXPECT_FALSE(MeshId::IsWellFormed(id.str().substr(1)));
+  EXPECT_FALSE(MeshId::IsWellFormed(std::string(32, 'G')));
+  // Parsing is the one way from text to an id, and it checks the format.
+  absl::StatusOr<MeshId> parsed = MeshId::Parse(id.str());
+  ASSERT_TRUE(parsed.ok()) << parsed.status();
+  EXPECT_EQ(*parsed, id);
+  EXPECT_EQ(MeshId::Parse("").status().message(), "mesh_id is empty");
+  EXPECT_EQ(MeshId::Parse(std::string(32, 'G'), "--mesh-id").status().code(),
+            absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(MeshId::Parse(std::string(32, 'G'), "--mesh-id").status().message().find("--mesh-id"),
+            std::string::npos);
 }
 
 std::shared_ptr<const PreparedMesh> Prepared(int n) {
   return PreparedMesh::Create(analytic::MakeGrid(n, n, 1.0));
 }
 
+// The cache keys meshes by id; the tests name them by the grid they hold.
+MeshId IdOf(const std::shared_ptr<const PreparedMesh>& mesh) { return MeshId::Of(mesh->mesh()); }
+
 TEST(MeshCacheTest, EvictsLeastRecentlyUsedWithinBudget) {
   const auto a = Prepared(10), b = Prepared(11), c = Prepared(12);
   const std::size_t budget = a->memory_bytes() + b->memory_bytes() + c->memory_bytes() / 2;
   MeshCache cache(budget);
-  ASSERT_TRUE(cache.Insert("a", "", a).ok());
-  ASSERT_TRUE(cache.Insert("b", "", b).ok());
-  ASSERT_NE(cache.Find("a"), nullptr);  // a is now the most recent, b the least
-  absl::StatusOr<MeshCache::InsertResult> inserted = cache.Insert("c", "", c);
+  ASSERT_TRUE(cache.Insert(IdOf(a), "", a).ok());
+  ASSERT_TRUE(cache.Insert(IdOf(b), "", b).ok());
+  ASSERT_NE(cache.Find(IdOf(a)), nullptr);  // a is now the most recent, b the least
+  absl::StatusOr<MeshCache::InsertResult> inserted = cache.Insert(IdOf(c), "", c);
   ASSERT_TRUE(inserted.ok()) << inserted.status();
   EXPECT_TRUE(inserted->inserted);
-  EXPECT_EQ(inserted->evicted_ids, std::vector<std::string>{"b"});
-  EXPECT_EQ(cache.Find("b"), nullptr);
-  EXPECT_NE(cache.Find("a"), nullptr);
+  EXPECT_EQ(inserted->evicted_ids, std::vector<MeshId>{IdOf(b)});
+  EXPECT_EQ(cache.Find(IdOf(b)), nullptr);
+  EXPECT_NE(cache.Find(IdOf(a)), nullptr);
   EXPECT_LE(cache.bytes_used(), budget);
   EXPECT_EQ(cache.bytes_used(), a->memory_bytes() + c->memory_bytes());
 }
@@ -63,33 +76,33 @@ TEST(MeshCacheTest, EvictsLeastRecentlyUsedWithinBudget) {
 TEST(MeshCacheTest, NeverEvictsAMeshInUse) {
   const auto a = Prepared(10), b = Prepared(11);
   MeshCache cache(a->memory_bytes() + b->memory_bytes() / 2);
-  ASSERT_TRUE(cache.Insert("a", "", a).ok());
-  std::shared_ptr<const CachedMesh> in_use = cache.Find("a");  // a running query holds it
-  absl::StatusOr<MeshCache::InsertResult> rejected = cache.Insert("b", "", b);
+  ASSERT_TRUE(cache.Insert(IdOf(a), "", a).ok());
+  std::shared_ptr<const CachedMesh> in_use = cache.Find(IdOf(a));  // a running query holds it
+  absl::StatusOr<MeshCache::InsertResult> rejected = cache.Insert(IdOf(b), "", b);
   EXPECT_EQ(rejected.status().code(), absl::StatusCode::kResourceExhausted);
-  EXPECT_NE(cache.Find("a"), nullptr);
+  EXPECT_NE(cache.Find(IdOf(a)), nullptr);
   in_use.reset();
-  absl::StatusOr<MeshCache::InsertResult> accepted = cache.Insert("b", "", b);
+  absl::StatusOr<MeshCache::InsertResult> accepted = cache.Insert(IdOf(b), "", b);
   ASSERT_TRUE(accepted.ok()) << accepted.status();
-  EXPECT_EQ(accepted->evicted_ids, std::vector<std::string>{"a"});
+  EXPECT_EQ(accepted->evicted_ids, std::vector<MeshId>{IdOf(a)});
 }
 
 TEST(MeshCacheTest, RejectsAMeshLargerThanTheBudgetAndKeepsTheFirstName) {
   const auto a = Prepared(10);
   MeshCache small(a->memory_bytes() - 1);
-  EXPECT_EQ(small.Insert("a", "", a).status().code(), absl::StatusCode::kResourceExhausted);
+  EXPECT_EQ(small.Insert(IdOf(a), "", a).status().code(), absl::StatusCode::kResourceExhausted);
   EXPECT_EQ(small.size(), 0u);
 
   MeshCache cache(a->memory_bytes());
-  ASSERT_TRUE(cache.Insert("a", "first", a).ok());
-  absl::StatusOr<MeshCache::InsertResult> again = cache.Insert("a", "second", a);
+  ASSERT_TRUE(cache.Insert(IdOf(a), "first", a).ok());
+  absl::StatusOr<MeshCache::InsertResult> again = cache.Insert(IdOf(a), "second", a);
   ASSERT_TRUE(again.ok());
   EXPECT_FALSE(again->inserted);
   EXPECT_EQ(again->entry->name, "first");
   EXPECT_EQ(cache.size(), 1u);
   EXPECT_EQ(cache.bytes_used(), a->memory_bytes());
-  EXPECT_EQ(cache.Erase("a"), a->memory_bytes());
-  EXPECT_EQ(cache.Erase("a"), std::nullopt);
+  EXPECT_EQ(cache.Erase(IdOf(a)), a->memory_bytes());
+  EXPECT_EQ(cache.Erase(IdOf(a)), std::nullopt);
   EXPECT_EQ(cache.bytes_used(), 0u);
 }
 

@@ -13,9 +13,9 @@
 #include "gmock/gmock.h"
 #include "grpcpp/grpcpp.h"
 #include "gtest/gtest.h"
-#include "server/auth_token.h"
+#include "common/auth_token.h"
 #include "server/geodesic_server.h"
-#include "server/tls_files.h"
+#include "common/tls_files.h"
 #include "tests/analytic_meshes.h"
 #include "tests/service_test_fixture.h"
 

@@ -10,12 +10,12 @@
 #include <vector>
 
 #include "client/geodesic_client.h"
+#include "common/mesh_id.h"
 #include "core/file_bytes.h"
 #include "core/prepared_mesh.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "server/geodesic_server.h"
-#include "server/mesh_id.h"
 #include "server/mesh_store.h"
 #include "tests/analytic_meshes.h"
 #include "tests/service_test_fixture.h"
@@ -162,8 +162,8 @@ TEST_F(ServiceStoreTest, MeshesSurviveARestartWithIdenticalInfoAndResults) {
 TEST_F(ServiceStoreTest, DamagedAndForeignFilesAreSkippedWithOneLineEachAndTheRestLoads) {
   const TriangleMesh good = MakeHoledGrid(16);
   const TriangleMesh other = analytic::MakeGrid(6, 6, 1.0);
-  const std::string good_id = ComputeMeshId(good);
-  const std::string other_id = ComputeMeshId(other);
+  const std::string good_id = MeshId::Of(good).str();
+  const std::string other_id = MeshId::Of(other).str();
   const std::string good_bytes = EncodeStoredMesh("good", good);
   const std::string other_bytes = EncodeStoredMesh("other", other);
   WriteBytes(store_ / FileOf(good_id), good_bytes);
@@ -227,7 +227,7 @@ TEST_F(ServiceStoreTest, DamagedAndForeignFilesAreSkippedWithOneLineEachAndTheRe
 
 TEST_F(ServiceStoreTest, EveryBitFlipOfAStoredFileIsDetected) {
   const TriangleMesh mesh = analytic::MakeGrid(3, 3, 1.0);
-  const std::string id = ComputeMeshId(mesh);
+  const std::string id = MeshId::Of(mesh).str();
   const std::string bytes = EncodeStoredMesh("grid", mesh);
   ASSERT_TRUE(DecodeStoredMesh(bytes, id).ok());
   for (std::size_t i = 0; i < bytes.size(); ++i) {
@@ -308,7 +308,7 @@ TEST_F(ServiceStoreTest, AMeshEvictedFromMemoryIsReadBackFromTheStoreOnItsNextUs
   ASSERT_EQ(two.server->stats().meshes, 1u);
   absl::StatusOr<TriangleMesh> geometry = client->GetMeshGeometry(two.evicted_id);
   ASSERT_TRUE(geometry.ok()) << geometry.status();
-  EXPECT_EQ(ComputeMeshId(*geometry), two.evicted_id);
+  EXPECT_EQ(MeshId::Of(*geometry).str(), two.evicted_id);
   EXPECT_EQ(two.server->stats().store_reloads, 3u);
 }
 
@@ -360,7 +360,7 @@ TEST_F(ServiceStoreTest, AnEvictedMeshWhoseFileWasDamagedIsDataLossAndTheRestIsS
 
 TEST_F(ServiceStoreTest, TemporaryFilesOfAnInterruptedWriteAreRemovedOnStart) {
   const TriangleMesh mesh = MakeHoledGrid(10);
-  const std::string id = ComputeMeshId(mesh);
+  const std::string id = MeshId::Of(mesh).str();
   const std::string bytes = EncodeStoredMesh("kept", mesh);
   WriteBytes(store_ / FileOf(id), bytes);
   const std::string temp = store_ / (std::string(MeshStore::kTempPrefix) + id + "-123-0");

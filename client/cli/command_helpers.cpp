@@ -104,23 +104,23 @@ void AddComputeFlags(ArgumentParser& parser, ComputeFlags& flags) {
   parser.AddDouble("--lambda", "L",
                    "open-boundary: weight of the reference field in the queue priority, in [0, 1] "
                    "(default 0.5; ignored by fmm)",
-                   &flags.lambda);
+                   &flags.options.lambda);
   parser.AddDouble("--max-distance", "D",
                    "stop marching beyond this distance; farther vertices are 'inf' (default: no "
                    "limit)",
-                   &flags.max_distance);
+                   &flags.options.max_distance);
   parser.AddString("--output", "FILE", "distance output (.txt, .csv, .npy or .ply)",
                    &flags.output_path, /*required=*/true);
   parser.AddString("--shadow-output", "FILE", "shadow mask output, one 0/1 per line",
                    &flags.shadow_path);
 }
 
-absl::StatusOr<DistanceMethod> CheckComputeFlags(const ComputeFlags& flags) {
-  DistanceMethod method;
+absl::StatusOr<DistanceOptions> CheckComputeFlags(const ComputeFlags& flags) {
+  DistanceOptions options = flags.options;
   if (flags.method_name == "fmm") {
-    method = DistanceMethod::kFastMarching;
+    options.method = DistanceMethod::kFastMarching;
   } else if (flags.method_name == "open-boundary") {
-    method = DistanceMethod::kOpenBoundary;
+    options.method = DistanceMethod::kOpenBoundary;
   } else {
     return absl::InvalidArgumentError(absl::StrCat("bad value for --method: '", flags.method_name,
                                                    "' is not 'fmm' or 'open-boundary'"));
@@ -129,19 +129,20 @@ absl::StatusOr<DistanceMethod> CheckComputeFlags(const ComputeFlags& flags) {
     return absl::InvalidArgumentError(
         "no source given: use --source V or --source-point F:b0,b1,b2");
   }
-  if (!(flags.lambda >= 0 && flags.lambda <= 1)) {
+  // The core's checks, worded with the flag's name.
+  if (!ValidateLambda(options.lambda).ok()) {
     return absl::InvalidArgumentError(
-        absl::StrCat("bad value for --lambda: ", flags.lambda, " is not in [0, 1]"));
+        absl::StrCat("bad value for --lambda: ", options.lambda, " is not in [0, 1]"));
   }
-  if (!(flags.max_distance > 0)) {
+  if (!ValidateMaxDistance(options.max_distance).ok()) {
     return absl::InvalidArgumentError(
-        absl::StrCat("bad value for --max-distance: ", flags.max_distance, " is not positive"));
+        absl::StrCat("bad value for --max-distance: ", options.max_distance, " is not positive"));
   }
   if (absl::StatusOr<FieldFormat> format = FieldFormatFromPath(flags.output_path); !format.ok()) {
     return absl::InvalidArgumentError(
         absl::StrCat("bad value for --output: ", format.status().message()));
   }
-  return method;
+  return options;
 }
 
 std::string DescribeSources(const std::vector<std::uint64_t>& vertices,
@@ -164,10 +165,10 @@ std::string FormatComputeSummary(const ComputeSummary& s, const ComputeFlags& fl
     if (std::isfinite(d)) max_finite = std::max(max_finite, d);
   }
   std::string out;
-  if (s.method == DistanceMethod::kFastMarching) {
+  if (s.options.method == DistanceMethod::kFastMarching) {
     absl::StrAppend(&out, "method: fmm\n");
   } else {
-    absl::StrAppendFormat(&out, "method: open-boundary (lambda %g)\n", s.lambda);
+    absl::StrAppendFormat(&out, "method: open-boundary (lambda %g)\n", s.options.lambda);
   }
   absl::StrAppendFormat(&out, "mesh: %s (%d vertices, %d faces)\n", s.mesh, s.num_vertices,
                         s.num_faces);
@@ -176,7 +177,7 @@ std::string FormatComputeSummary(const ComputeSummary& s, const ComputeFlags& fl
   absl::StrAppend(&out, s.time_line, "\n");
   absl::StrAppendFormat(&out, "max finite distance: %.9g\n", max_finite);
   absl::StrAppendFormat(&out, "unreached: %d\n", s.unreached_count);
-  if (s.method == DistanceMethod::kFastMarching) {
+  if (s.options.method == DistanceMethod::kFastMarching) {
     absl::StrAppendFormat(&out, "shadow: %d vertices (boundary shadow of the fmm field)\n",
                           s.shadow_count);
   } else {

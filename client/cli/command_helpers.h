@@ -15,7 +15,7 @@
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
 #include "client/cli/arguments.h"
-#include "core/prepared_mesh.h"
+#include "core/distance_query.h"
 #include "core/surface_point.h"
 
 namespace geodesic::cli {
@@ -44,8 +44,7 @@ struct ComputeFlags {
   std::vector<std::string> face_point_texts;   // --source-point, as typed (for the summary)
   std::vector<SurfacePoint> face_points;       // --source-point, parsed
   std::string method_name;                     // --method (required)
-  double lambda = 0.5;                         // --lambda
-  double max_distance = kInfinity;             // --max-distance: no limit
+  DistanceOptions options;                     // --lambda, --max-distance; the method once checked
   std::string output_path;                     // --output (required)
   std::string shadow_path;                     // --shadow-output: empty for none
 };
@@ -54,9 +53,9 @@ struct ComputeFlags {
 void AddComputeFlags(ArgumentParser& parser, ComputeFlags& flags);
 
 // The checks that need no mesh, in the order they are reported: the method, that there is a
-// source, --lambda, --max-distance and the --output format. Returns the method, or an
-// InvalidArgument error whose message is the usage error to print.
-absl::StatusOr<DistanceMethod> CheckComputeFlags(const ComputeFlags& flags);
+// source, --lambda, --max-distance and the --output format. Returns the query's options (the
+// method from --method), or an InvalidArgument error whose message is the usage error to print.
+absl::StatusOr<DistanceOptions> CheckComputeFlags(const ComputeFlags& flags);
 
 // "N (vertex 3, face point 7:0.2,0.3,0.5, ...)": the sources as typed, the first few listed.
 std::string DescribeSources(const std::vector<std::uint64_t>& vertices,
@@ -65,8 +64,7 @@ std::string DescribeSources(const std::vector<std::uint64_t>& vertices,
 // What a finished `compute` prints to stdout. `time_line` is the one line that differs between
 // a local and a remote run (without its newline).
 struct ComputeSummary {
-  DistanceMethod method = DistanceMethod::kFastMarching;
-  double lambda = 0.5;
+  DistanceOptions options;
   std::string mesh;  // the file path or the mesh id
   std::size_t num_vertices = 0;
   std::size_t num_faces = 0;

@@ -22,6 +22,7 @@
 #include "client/cli/progress.h"
 #include "client/cli/render_command.h"
 #include "core/boundary_analysis.h"
+#include "core/distance_query.h"
 #include "core/fast_marching.h"
 #include "core/field_io.h"
 #include "core/hole_punching.h"
@@ -171,11 +172,9 @@ int RunCompute(const GlobalOptions&, std::span<const std::string> args) {
   auto usage = [&](std::string message) {
     return ReportUsageError(kCompute, absl::InvalidArgumentError(message), parser.UsageLine());
   };
-  absl::StatusOr<DistanceMethod> checked = CheckComputeFlags(flags);
+  absl::StatusOr<DistanceOptions> checked = CheckComputeFlags(flags);
   if (!checked.ok()) return usage(std::string(checked.status().message()));
-  const DistanceMethod method = *checked;
-  const double lambda = flags.lambda;
-  const double max_distance = flags.max_distance;
+  const DistanceOptions options = *checked;
 
   const Clock::time_point start = Clock::now();
   absl::StatusOr<TriangleMesh> loaded = LoadWithProgress(mesh_path);
@@ -208,51 +207,38 @@ int RunCompute(const GlobalOptions&, std::span<const std::string> args) {
   const double prepare_ms = MillisecondsSince(phase);
   const TriangleMesh& mesh = prepared->mesh();
 
-  // The plain FMM reference: the answer for fmm, and the input open-boundary refines.
+  // The two steps of every query (core/distance_query.h), timed apart: the plain FMM
+  // reference, then the answer from it (for open-boundary, the correction of its shadow).
   phase = Clock::now();
-  FastMarchingOptions reference_options;
-  reference_options.max_distance = max_distance;
   absl::StatusOr<DistanceField> reference;
   {
     ProgressLine progress("computing fast marching");
-    reference = prepared->fast_marching().Compute(sources, reference_options);
+    reference = ComputeReferenceField(*prepared, sources, options.max_distance);
   }
   if (!reference.ok()) return ReportFailure(kCompute, reference.status());
   const double reference_ms = MillisecondsSince(phase);
 
-  DistanceResult result;
-  double open_ms = 0;
-  if (method == DistanceMethod::kFastMarching) {
-    result.distance = reference->distance;
-    result.unreached_count = reference->unreached_count;
-    result.shadow = reference->boundary_shadow;
-    if (result.shadow.empty()) result.shadow.assign(mesh.num_vertices(), 0);
-    result.shadow_count =
-        static_cast<std::size_t>(std::count(result.shadow.begin(), result.shadow.end(), 1));
-  } else {
-    phase = Clock::now();
-    DistanceQuery query;
-    query.sources = sources;
-    query.method = DistanceMethod::kOpenBoundary;
-    query.lambda = lambda;
-    query.max_distance = max_distance;
-    absl::StatusOr<DistanceResult> computed;
-    {
-      ProgressLine progress("computing open-boundary distance");
-      computed = prepared->Compute(query, &*reference);
+  phase = Clock::now();
+  absl::StatusOr<DistanceAnswer> answer;
+  {
+    std::optional<ProgressLine> progress;
+    if (options.method == DistanceMethod::kOpenBoundary) {
+      progress.emplace("computing open-boundary distance");
     }
-    if (!computed.ok()) return ReportFailure(kCompute, computed.status());
-    result = *std::move(computed);
-    open_ms = MillisecondsSince(phase);
+    answer = AnswerFromReference(*prepared, sources, options,
+                                 std::make_shared<const DistanceField>(*std::move(reference)));
   }
+  if (!answer.ok()) return ReportFailure(kCompute, answer.status());
+  const double open_ms = MillisecondsSince(phase);
 
   {
     ProgressLine progress(absl::StrCat("writing ", flags.output_path));
-    if (absl::Status status = WriteField(flags.output_path, result.distance, &mesh); !status.ok()) {
+    if (absl::Status status = WriteField(flags.output_path, answer->distance(), &mesh);
+        !status.ok()) {
       return ReportFailure(kCompute, status);
     }
     if (!flags.shadow_path.empty()) {
-      if (absl::Status status = WriteMask(flags.shadow_path, result.shadow); !status.ok()) {
+      if (absl::Status status = WriteMask(flags.shadow_path, answer->shadow()); !status.ok()) {
         return ReportFailure(kCompute, status);
       }
     }
@@ -260,19 +246,18 @@ int RunCompute(const GlobalOptions&, std::span<const std::string> args) {
 
   std::string time_line = absl::StrFormat("time: load %.1f ms, prepare %.1f ms, fmm %.1f ms",
                                           load_ms, prepare_ms, reference_ms);
-  if (method == DistanceMethod::kOpenBoundary) {
+  if (options.method == DistanceMethod::kOpenBoundary) {
     absl::StrAppendFormat(&time_line, ", open-boundary %.1f ms", open_ms);
   }
-  const std::string summary = FormatComputeSummary({.method = method,
-                                                    .lambda = lambda,
+  const std::string summary = FormatComputeSummary({.options = options,
                                                     .mesh = mesh_path,
                                                     .num_vertices = mesh.num_vertices(),
                                                     .num_faces = mesh.num_faces(),
                                                     .time_line = time_line,
-                                                    .distance = result.distance,
-                                                    .unreached_count = result.unreached_count,
-                                                    .shadow_count = result.shadow_count,
-                                                    .corrected_count = result.corrected_count},
+                                                    .distance = answer->distance(),
+                                                    .unreached_count = answer->unreached_count,
+                                                    .shadow_count = answer->shadow_count,
+                                                    .corrected_count = answer->corrected_count},
                                                    flags);
   std::cout << summary;
   return kExitSuccess;

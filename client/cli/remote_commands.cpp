@@ -344,9 +344,8 @@ int RunCompute(const GlobalOptions& global, std::span<const std::string> args) {
   if (absl::Status status = CheckMeshIdArgument("--mesh-id", mesh_id); !status.ok()) {
     return usage(std::string(status.message()));
   }
-  absl::StatusOr<DistanceMethod> checked = CheckComputeFlags(flags);
+  absl::StatusOr<DistanceOptions> checked = CheckComputeFlags(flags);
   if (!checked.ok()) return usage(std::string(checked.status().message()));
-  const DistanceMethod method = *checked;
   const bool write_ply =
       FieldFormatFromPath(flags.output_path).value_or(FieldFormat::kText) == FieldFormat::kPly;
   absl::StatusOr<std::unique_ptr<GeodesicClient>> connected = MakeClient(global, timeout);
@@ -367,9 +366,7 @@ int RunCompute(const GlobalOptions& global, std::span<const std::string> args) {
   // Face points first, then vertices: the order the local command builds its sources in.
   client::RemoteDistanceRequest request;
   request.mesh_id = mesh_id;
-  request.method = method;
-  request.lambda = flags.lambda;
-  request.max_distance = flags.max_distance;
+  static_cast<DistanceOptions&>(request) = *checked;
   request.return_shadow = !flags.shadow_path.empty();
   request.sources = flags.face_points;
   for (std::uint64_t v : flags.source_vertices) {
@@ -406,8 +403,7 @@ int RunCompute(const GlobalOptions& global, std::span<const std::string> args) {
   }
 
   const std::string summary = FormatComputeSummary(
-      {.method = method,
-       .lambda = flags.lambda,
+      {.options = *checked,
        .mesh = mesh_id,
        .num_vertices = info->num_vertices(),
        .num_faces = info->num_faces(),

@@ -1,11 +1,11 @@
-#include "server/auth_token.h"
+#include "common/auth_token.h"
 
 #include "absl/strings/ascii.h"
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "core/file_bytes.h"
 
-namespace geodesic::service {
+namespace geodesic {
 
 absl::StatusOr<std::string> ReadAuthTokenFile(const std::string& path) {
   absl::StatusOr<std::string> bytes = ReadFileBytes(path);
@@ -65,4 +65,4 @@ absl::Status CheckBearerAuthorization(std::optional<std::string_view> authorizat
   return absl::OkStatus();
 }
 
-}  // namespace geodesic::service
+}  // namespace geodesic

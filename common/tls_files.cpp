@@ -1,4 +1,4 @@
-#include "server/tls_files.h"
+#include "common/tls_files.h"
 
 #include <openssl/bio.h>
 #include <openssl/err.h>
@@ -11,7 +11,7 @@
 #include "absl/strings/str_cat.h"
 #include "core/file_bytes.h"
 
-namespace geodesic::service {
+namespace geodesic {
 namespace {
 
 struct BioDeleter {
@@ -91,4 +91,4 @@ absl::StatusOr<std::string> ReadPemCertificates(const std::string& file) {
   return pem;
 }
 
-}  // namespace geodesic::service
+}  // namespace geodesic

@@ -10,7 +10,7 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 
-namespace geodesic::service {
+namespace geodesic {
 
 // gRPC metadata keys are lower case; the value is "Bearer <token>".
 inline constexpr char kAuthorizationMetadataKey[] = "authorization";
@@ -33,4 +33,4 @@ bool ConstantTimeEquals(std::string_view presented, std::string_view expected);
 absl::Status CheckBearerAuthorization(std::optional<std::string_view> authorization,
                                       std::string_view expected_token);
 
-}  // namespace geodesic::service
+}  // namespace geodesic

@@ -7,7 +7,7 @@
 
 #include "absl/status/statusor.h"
 
-namespace geodesic::service {
+namespace geodesic {
 
 struct PemKeyCertPair {
   std::string certificate_chain;  // PEM, leaf first
@@ -22,4 +22,4 @@ absl::StatusOr<PemKeyCertPair> ReadPemKeyCertPair(const std::string& cert_file,
 // Reads one or more PEM certificates (the roots a client trusts) and checks that they parse.
 absl::StatusOr<std::string> ReadPemCertificates(const std::string& file);
 
-}  // namespace geodesic::service
+}  // namespace geodesic

@@ -1,0 +1,80 @@
+// Admission: the checks every call passes before its handler does any work (the bearer token),
+// and the shapes a refused or a unary call finishes with. Each RPC of the service is one
+// ServeUnary or AdmitStreaming call (geodesic_service.cpp).
+#pragma once
+
+#include <string>
+#include <string_view>
+
+#include "absl/status/status.h"
+#include "grpcpp/grpcpp.h"
+#include "server/reactor_support.h"
+#include "server/service_state.h"
+
+namespace geodesic::service {
+
+// OK when the server needs no token or the call carries the right one. The token is compared
+// in constant time and never copied into a message or a log line.
+absl::Status Authenticate(const ServiceState& state, const grpc::CallbackServerContext* context);
+
+// A streaming call refused before its handler ran: finishes at once and logs one line.
+template <typename Reactor>
+class RefusedCall final : public Reactor {
+ public:
+  RefusedCall(ServiceState& state, grpc::CallbackServerContext* context, std::string_view rpc,
+              const absl::Status& status)
+      : state_(state), context_(context), rpc_(rpc), status_(status) {
+    BeforeHandingToGrpc(this);
+    this->Finish(ToGrpcStatus(status));
+  }
+
+  void OnDone() override {
+    AfterGrpcCallsBack(this);
+    RequestLog::Line line("rpc", rpc_);
+    line.Add("peer", context_->peer());
+    line.Status(status_);
+    state_.log->Write(line);
+    delete this;
+  }
+
+ private:
+  ServiceState& state_;
+  grpc::CallbackServerContext* const context_;
+  const std::string rpc_;
+  const absl::Status status_;
+};
+
+// A streaming RPC: `start()` builds its reactor once the call is authenticated (and may itself
+// return a RefusedCall, for a limit of its own); an unauthenticated call is refused.
+template <typename Reactor, typename Start>
+Reactor* AdmitStreaming(ServiceState& state, grpc::CallbackServerContext* context,
+                        std::string_view rpc, Start start) {
+  if (absl::Status status = Authenticate(state, context); !status.ok()) {
+    return new RefusedCall<Reactor>(state, context, rpc, status);
+  }
+  return start();
+}
+
+// Logs a unary call's line and finishes it.
+void FinishUnary(ServiceState& state, grpc::CallbackServerContext* context, std::string_view rpc,
+                 std::string_view mesh_id, Clock::time_point start, const absl::Status& status);
+
+// A unary RPC answered on the gRPC thread: `answer()` fills the response and returns the
+// status, once the call is authenticated. `mesh_id` (from the request; may be empty) goes into
+// the log line.
+template <typename Answer>
+grpc::ServerUnaryReactor* ServeUnary(ServiceState& state, grpc::CallbackServerContext* context,
+                                     std::string_view rpc, std::string_view mesh_id,
+                                     Answer answer) {
+  const Clock::time_point start = Clock::now();
+  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+  if (absl::Status status = Authenticate(state, context); !status.ok()) {
+    FinishUnary(state, context, rpc, "", start, status);
+    return reactor;
+  }
+  const absl::Status status = answer();
+  FinishUnary(state, context, rpc, mesh_id, start, status);
+  return reactor;
+}
+
+}  // namespace geodesic::service

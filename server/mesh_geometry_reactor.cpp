@@ -1,0 +1,117 @@
+#include "server/mesh_geometry_reactor.h"
+
+#include <algorithm>
+#include <cstring>
+#include <memory>
+#include <string>
+#include <utility>
+
+#include "server/mesh_repository.h"
+#include "server/reactor_support.h"
+
+namespace geodesic::service {
+namespace {
+
+// GetMeshGeometry: copying out of the immutable mesh is cheap, so it streams from gRPC's
+// threads; only a mesh evicted from memory goes through a worker first, to be read back.
+
+class MeshGeometryReactor final : public StreamingWriteReactor<v1::MeshChunk> {
+ public:
+  MeshGeometryReactor(ServiceState& state, grpc::CallbackServerContext* context,
+                      const v1::GetMeshInfoRequest& request)
+      : state_(state), context_(context), mesh_id_(request.mesh_id().substr(0, 64)) {
+    absl::StatusOr<MeshRepository::Location> location = state_.repository.Locate(request.mesh_id());
+    if (!location.ok()) {
+      FinishWith(location.status());
+      return;
+    }
+    if (location->cached != nullptr) {
+      mesh_ = std::move(location->cached);
+      WriteNext();
+      return;
+    }
+    location_ = *std::move(location);
+    state_.pool->Submit([this] {
+      absl::StatusOr<std::shared_ptr<const CachedMesh>> mesh =
+          state_.repository.Get(std::move(location_));
+      if (!mesh.ok()) return FinishWith(mesh.status());
+      mesh_ = *std::move(mesh);
+      WriteNext();
+    });
+  }
+
+  void OnWriteDone(bool ok) override {
+    AfterGrpcCallsBack(this);
+    if (finished_) return;
+    if (!ok) return FinishWith(absl::CancelledError("the client stopped reading the stream"));
+    WriteNext();
+  }
+
+  void OnDone() override {
+    AfterGrpcCallsBack(this);
+    RequestLog::Line line("rpc", "GetMeshGeometry");
+    line.Add("peer", context_->peer());
+    line.Add("mesh", mesh_id_);
+    line.Add("ms", MillisecondsSince(start_));
+    line.Status(status_);
+    state_.log->Write(line);
+    delete this;
+  }
+
+ private:
+  static constexpr std::size_t kChunkBytes = std::size_t{1} << 20;
+
+  void WriteNext() {
+    const TriangleMesh& mesh = mesh_->mesh->mesh();
+    chunk_.Clear();
+    if (!header_sent_) {
+      v1::MeshUploadHeader* header = chunk_.mutable_header();
+      header->set_name(mesh_->name);
+      header->mutable_raw()->set_num_vertices(mesh.num_vertices());
+      header->mutable_raw()->set_num_faces(mesh.num_faces());
+      header_sent_ = true;
+    }
+    if (next_vertex_ < mesh.num_vertices()) {
+      const std::size_t end =
+          std::min(mesh.num_vertices(), next_vertex_ + kChunkBytes / sizeof(Vec3));
+      google::protobuf::RepeatedField<double>* out = chunk_.mutable_positions();
+      out->Reserve(static_cast<int>(3 * (end - next_vertex_)));
+      for (std::size_t v = next_vertex_; v < end; ++v) {
+        const Vec3& p = mesh.position(static_cast<VertexId>(v));
+        out->AddAlreadyReserved(p.x);
+        out->AddAlreadyReserved(p.y);
+        out->AddAlreadyReserved(p.z);
+      }
+      next_vertex_ = end;
+    } else {
+      const std::size_t end =
+          std::min(mesh.num_faces(), next_face_ + kChunkBytes / sizeof(Triangle));
+      google::protobuf::RepeatedField<std::uint32_t>* out = chunk_.mutable_triangles();
+      out->Resize(static_cast<int>(3 * (end - next_face_)), 0);
+      std::memcpy(out->mutable_data(), mesh.triangles().data() + next_face_,
+                  (end - next_face_) * sizeof(Triangle));
+      next_face_ = end;
+    }
+    WriteChunk(next_vertex_ == mesh.num_vertices() && next_face_ == mesh.num_faces());
+  }
+
+  ServiceState& state_;
+  grpc::CallbackServerContext* const context_;
+  const Clock::time_point start_ = Clock::now();
+  std::string mesh_id_;
+  MeshRepository::Location location_;  // of an evicted mesh, until a worker has read it back
+  std::shared_ptr<const CachedMesh> mesh_;
+  bool header_sent_ = false;
+  std::size_t next_vertex_ = 0;
+  std::size_t next_face_ = 0;
+};
+
+}  // namespace
+
+grpc::ServerWriteReactor<v1::MeshChunk>* StartMeshGeometry(ServiceState& state,
+                                                           grpc::CallbackServerContext* context,
+                                                           const v1::GetMeshInfoRequest& request) {
+  return new MeshGeometryReactor(state, context, request);
+}
+
+}  // namespace geodesic::service

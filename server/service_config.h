@@ -1,0 +1,46 @@
+// What a GeodesicService is configured with: the cache budgets, the request limits and the
+// bearer token (geodesic-server's flags of the same names).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+#include "server/mesh_upload.h"
+
+namespace geodesic::service {
+
+// Request limits; exceeding one is RESOURCE_EXHAUSTED with the limit in the message. The
+// defaults keep one request within a few GiB of server memory (a prepared 10M-vertex mesh
+// takes about 3.3 GiB) and are raised by the geodesic-server flags of the same names.
+struct ServiceLimits {
+  UploadLimits upload_limits() const {
+    return {.max_mesh_vertices = max_mesh_vertices,
+            .max_mesh_faces = max_mesh_faces,
+            .max_file_bytes = max_file_bytes};
+  }
+  // What one upload may carry; the defaults are UploadLimits' (server/mesh_upload.h).
+  std::uint64_t max_mesh_vertices = UploadLimits{}.max_mesh_vertices;  // --max-vertices
+  std::uint64_t max_mesh_faces = UploadLimits{}.max_mesh_faces;        // --max-faces
+  std::uint64_t max_file_bytes = UploadLimits{}.max_file_bytes;
+  std::size_t max_sources = 100'000;  // --max-sources, per request (and per batch item)
+  std::size_t max_batch_requests = 1024;
+  // Uploads being received or prepared at once (--max-concurrent-uploads): each holds its whole
+  // mesh in memory until it is stored, so this bounds upload memory. One more is refused at once.
+  std::size_t max_concurrent_uploads = 4;
+  // Distance values per streamed chunk when the request leaves it at 0 (1 MiB of doubles), and
+  // the largest a request may ask for (keeps every message under gRPC's default 4 MiB limit).
+  std::uint32_t default_values_per_chunk = 131072;
+  std::uint32_t max_values_per_chunk = 393216;
+};
+
+struct ServiceConfig {
+  std::size_t cache_bytes = std::size_t{4} << 30;            // mesh cache budget
+  std::size_t reference_cache_bytes = std::size_t{1} << 30;  // reference-field cache budget
+  ServiceLimits limits;
+  // When not empty, every GeodesicService call must carry "authorization: Bearer <token>"
+  // with this token, or it fails with UNAUTHENTICATED (health and reflection stay open).
+  std::string auth_token;
+};
+
+}  // namespace geodesic::service
