@@ -47,6 +47,13 @@ add_test(NAME cli_test
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:geodesic>
           ${PROJECT_SOURCE_DIR}/data/max_planck.obj)
 set_tests_properties(cli_test PROPERTIES TIMEOUT ${GEODESIC_TIMEOUT_300})
+# --- layering: no file includes from a layer above its own (docs/architecture.md) ---
+find_package(Python3 COMPONENTS Interpreter REQUIRED)
+add_test(NAME layering_test
+  COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/layering_test.py ${PROJECT_SOURCE_DIR})
+add_test(NAME layering_test_self_test
+  COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/layering_test.py --self-test)
+
 # `geodesic render` and its rasterizer; the PNG is decoded with libpng.
 geodesic_add_test(render_test render_test.cpp LIBS geodesic_mesh_renderer)
 target_compile_definitions(render_test PRIVATE GEODESIC_CLI="$<TARGET_FILE:geodesic>")
