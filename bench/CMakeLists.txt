@@ -18,7 +18,8 @@ set(GEODESIC_BENCH_CACHE_DIR "${CMAKE_BINARY_DIR}/exact-geodesics-cache" CACHE P
 add_library(geodesic_bench_common STATIC bench_common.cpp process_memory.cpp)
 target_link_libraries(geodesic_bench_common PUBLIC geodesic::core)
 target_compile_definitions(geodesic_bench_common
-  PRIVATE GEODESIC_BENCH_CACHE_DIR="${GEODESIC_BENCH_CACHE_DIR}")
+  PRIVATE GEODESIC_BENCH_CACHE_DIR="${GEODESIC_BENCH_CACHE_DIR}"
+          GEODESIC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # Warnings for every program here.
 function(geodesic_bench_warnings target)

@@ -46,7 +46,7 @@ namespace {
 
 constexpr const char* kUsage = R"(usage: accuracy_harness [options]
 
-  --meshes DIR          folder of closed meshes (default /work/shared/meshes)
+  --meshes DIR          folder of closed meshes (default $GEODESIC_MESHES, else ../shared/meshes)
   --meshes-list A,B     only these meshes (file names without extension), in this order
   --seeds N             seeds first-seed .. first-seed + N - 1 (default 8)
   --first-seed S        (default 1)

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -14,6 +15,15 @@
 #include "core/mesh_io.h"
 
 namespace geodesic::bench {
+
+std::string DefaultMeshDir() {
+  if (const char* env = std::getenv("GEODESIC_MESHES"); env != nullptr && *env != '\0') return env;
+#ifdef GEODESIC_SOURCE_DIR
+  return (std::filesystem::path(GEODESIC_SOURCE_DIR).parent_path() / "shared" / "meshes").string();
+#else
+  return "../shared/meshes";
+#endif
+}
 
 std::string DefaultExactCacheDir() {
 #ifdef GEODESIC_BENCH_CACHE_DIR

@@ -16,8 +16,10 @@
 
 namespace geodesic::bench {
 
-// Where the shared test meshes live unless --meshes says otherwise.
-inline constexpr const char* kDefaultMeshDir = "/work/shared/meshes";
+// Where the shared test meshes live unless --meshes says otherwise: $GEODESIC_MESHES when set,
+// else ../shared/meshes beside the checkout (resolved from the source directory at build time).
+std::string DefaultMeshDir();
+inline const std::string kDefaultMeshDir = DefaultMeshDir();
 
 // The directory for cached exact fields chosen at configure time (inside the build directory).
 std::string DefaultExactCacheDir();

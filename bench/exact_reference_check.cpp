@@ -5,7 +5,7 @@
 //   exact_reference_check [--reference-dir DIR] [--cache-dir DIR] [--no-cache] [--markdown OUT]
 //
 // For every NAME.ref with a NAME.source in the reference folder (default
-// /work/shared/meshes/reference), the mesh is NAME.obj in the folder above it.
+// ../shared/meshes/reference beside the checkout), the mesh is NAME.obj in the folder above it.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>

@@ -50,7 +50,7 @@ namespace {
 
 constexpr const char* kUsage = R"(usage: paper_table [options]
 
-  --meshes DIR          folder of closed meshes (default /work/shared/meshes)
+  --meshes DIR          folder of closed meshes (default $GEODESIC_MESHES, else ../shared/meshes)
   --meshes-list A,B     only these meshes (file names without extension), in this order
   --seeds N             seeds first-seed .. first-seed + N - 1 (default 3)
   --first-seed S        (default 1)
@@ -170,7 +170,9 @@ absl::StatusOr<Options> ParseOptions(int argc, char** argv) {
     if (!status.ok()) return status;
   }
   if (o.work_dir.empty()) {
-    o.work_dir = absl::StrFormat("/tmp/paper_table.%d", static_cast<int>(::getpid()));
+    o.work_dir = (std::filesystem::temp_directory_path() /
+                  absl::StrFormat("paper_table.%d", static_cast<int>(::getpid())))
+                     .string();
   }
   return o;
 }

@@ -7,7 +7,7 @@ parse_bench_args() {
   shift
   root="$(cd "$(dirname "${BASH_SOURCE[1]}")/.." && pwd)"
   build="$root/build-bench"
-  meshes="/work/shared/meshes"
+  meshes="$(realpath -m "${GEODESIC_MESHES:-$root/../shared/meshes}")"
   jobs="$(nproc)"
   quick=0
   while [ $# -gt 0 ]; do

@@ -11,7 +11,8 @@
 #                  BUILD/bench-results/, docs/ untouched, no figures (they are always written to
 #                  docs/)
 #   --build-dir    build directory (default: build-bench in the repository)
-#   --meshes       folder of closed meshes (default: /work/shared/meshes)
+#   --meshes       folder of closed meshes (default: $GEODESIC_MESHES, else ../shared/meshes
+#                  beside the checkout)
 #   --jobs N       threads for the build and for exact fields not cached yet (default: nproc)
 #
 # A full run took 12 minutes on 2 shared cores with the exact fields of the closed meshes cached

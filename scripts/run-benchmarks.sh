@@ -7,7 +7,8 @@
 #   --quick        bunny and camel, 3 seeds (2 for Table 1), no lambda sweep, short speed runs
 #                  (a few minutes); writes BUILD/bench-results/benchmarks.md and leaves docs/ alone
 #   --build-dir    build directory (default: build-bench in the repository)
-#   --meshes       folder of closed meshes (default: /work/shared/meshes)
+#   --meshes       folder of closed meshes (default: $GEODESIC_MESHES, else ../shared/meshes
+#                  beside the checkout)
 #   --jobs N       threads for the build and for exact fields not cached yet (default: nproc)
 #
 # Exact geodesic fields (CGAL, the E_exact ground truth) are cached in BUILD/exact-geodesics-cache;
