@@ -24,14 +24,10 @@ struct DistanceQuery : DistanceOptions {
   int table_threads = 0;
 };
 
-struct DistanceResult {
-  std::vector<double> distance;
-  // The shadow region (DistanceField::boundary_shadow); empty on meshes without boundary.
-  std::vector<std::uint8_t> shadow;
-  std::size_t unreached_count = 0;
-  std::size_t shadow_count = 0;
-  std::size_t corrected_count = 0;
-};
+// The answer copied out of a DistanceAnswer: an open-boundary field's members. For FMM the
+// distance is the reference's, the shadow its boundary shadow (empty on a mesh without
+// boundary) and corrected_count is 0.
+using DistanceResult = OpenBoundaryField;
 
 class PreparedMesh {
  public:

@@ -17,12 +17,9 @@ absl::Status Authenticate(const ServiceState& state, const grpc::CallbackServerC
 
 void FinishUnary(ServiceState& state, grpc::CallbackServerContext* context, std::string_view rpc,
                  std::string_view mesh_id, Clock::time_point start, const absl::Status& status) {
-  RequestLog::Line line("rpc", rpc);
-  line.Add("peer", context->peer());
+  RequestLog::Line line = StartCallLine(rpc, context);
   if (!mesh_id.empty()) line.Add("mesh", mesh_id.substr(0, 64));
-  line.Add("ms", MillisecondsSince(start));
-  line.Status(status);
-  state.log->Write(line);
+  WriteCallLine(state.log, line, start, status);
   context->DefaultReactor()->Finish(ToGrpcStatus(status));
 }
 

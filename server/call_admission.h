@@ -30,8 +30,7 @@ class RefusedCall final : public Reactor {
 
   void OnDone() override {
     AfterGrpcCallsBack(this);
-    RequestLog::Line line("rpc", rpc_);
-    line.Add("peer", context_->peer());
+    RequestLog::Line line = StartCallLine(rpc_, context_);
     line.Status(status_);
     state_.log->Write(line);
     delete this;

@@ -35,25 +35,16 @@ class ComputeDistanceReactor final : public StreamingWriteReactor<v1::DistanceCh
   void OnWriteDone(bool ok) override {
     AfterGrpcCallsBack(this);
     if (finished_) return;
-    if (!ok) {
-      // The stream broke: the client went away or the call was cancelled.
-      FinishWith(cancellation_.ShouldStop()
-                     ? cancellation_.StopStatus()
-                     : absl::CancelledError("the client stopped reading the stream"));
-      return;
-    }
+    // A broken stream: the client went away or the call was cancelled.
+    if (!ok) return FinishWith(cancellation_.BrokenStreamStatus());
     WriteNext();
   }
 
-  void OnCancel() override {
-    cancellation_.Cancel();
-    BeforeHandingToGrpc(this);
-  }
+  void OnCancel() override { cancellation_.CancelFromGrpc(this); }
 
   void OnDone() override {
     AfterGrpcCallsBack(this);
-    RequestLog::Line line("rpc", "ComputeDistance");
-    line.Add("peer", context_->peer());
+    RequestLog::Line line = StartCallLine("ComputeDistance", context_);
     line.Add("mesh", mesh_id_);
     line.Add("sources", num_sources_);
     line.Add("method", MethodName(request_.options.method));
@@ -62,9 +53,7 @@ class ComputeDistanceReactor final : public StreamingWriteReactor<v1::DistanceCh
       line.Add("compute_ms", outcome_->compute_ms);
     }
     line.Add("queue_ms", queue_ms_);
-    line.Add("ms", MillisecondsSince(start_));
-    line.Status(status_);
-    state_.log->Write(line);
+    WriteCallLine(state_.log, line, start_, status_);
     delete this;
   }
 
@@ -145,29 +134,21 @@ class BatchComputeReactor final : public grpc::ServerWriteReactor<v1::BatchCompu
       std::lock_guard<std::mutex> lock(mutex_);
       writing_ = false;
       if (!ok && !failed_.has_value()) {
-        failed_ = cancellation_.ShouldStop()
-                      ? cancellation_.StopStatus()
-                      : absl::CancelledError("the client stopped reading the stream");
+        failed_ = cancellation_.BrokenStreamStatus();
         cancellation_.Cancel();  // stop the items still computing
       }
     }
     Pump();
   }
 
-  void OnCancel() override {
-    cancellation_.Cancel();
-    BeforeHandingToGrpc(this);
-  }
+  void OnCancel() override { cancellation_.CancelFromGrpc(this); }
 
   void OnDone() override {
     AfterGrpcCallsBack(this);
-    RequestLog::Line line("rpc", "BatchCompute");
-    line.Add("peer", context_->peer());
+    RequestLog::Line line = StartCallLine("BatchCompute", context_);
     line.Add("requests", num_requests_);
     line.Add("failed_requests", failed_items_);
-    line.Add("ms", MillisecondsSince(start_));
-    line.Status(status_);
-    state_.log->Write(line);
+    WriteCallLine(state_.log, line, start_, status_);
     delete this;
   }
 

@@ -3,6 +3,7 @@
 #include <string>
 
 #include "absl/strings/str_cat.h"
+#include "core/status_macros.h"
 #include "proto/conversions.h"
 #include "server/call_admission.h"
 #include "server/distance_reactors.h"
@@ -45,9 +46,8 @@ grpc::ServerUnaryReactor* GeodesicServiceImpl::GetMeshInfo(grpc::CallbackServerC
                                                            v1::MeshInfo* response) {
   return ServeUnary(state_, context, "GetMeshInfo", request->mesh_id(), [&]() -> absl::Status {
     // An evicted mesh is answered from the store's record of it: no file is read on this thread.
-    absl::StatusOr<MeshInfo> info = state_.repository.Info(request->mesh_id());
-    if (!info.ok()) return info.status();
-    *response = ToProto(*info);
+    ASSIGN_OR_RETURN(const MeshInfo info, state_.repository.Info(request->mesh_id()));
+    *response = ToProto(info);
     return absl::OkStatus();
   });
 }
@@ -67,9 +67,8 @@ grpc::ServerUnaryReactor* GeodesicServiceImpl::DeleteMesh(grpc::CallbackServerCo
                                                           const v1::DeleteMeshRequest* request,
                                                           v1::DeleteMeshResponse* response) {
   return ServeUnary(state_, context, "DeleteMesh", request->mesh_id(), [&]() -> absl::Status {
-    absl::StatusOr<std::size_t> freed = state_.repository.Erase(request->mesh_id());
-    if (!freed.ok()) return freed.status();
-    response->set_freed_bytes(*freed);
+    ASSIGN_OR_RETURN(const std::size_t freed, state_.repository.Erase(request->mesh_id()));
+    response->set_freed_bytes(freed);
     return absl::OkStatus();
   });
 }

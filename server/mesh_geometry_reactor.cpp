@@ -49,12 +49,9 @@ class MeshGeometryReactor final : public StreamingWriteReactor<v1::MeshChunk> {
 
   void OnDone() override {
     AfterGrpcCallsBack(this);
-    RequestLog::Line line("rpc", "GetMeshGeometry");
-    line.Add("peer", context_->peer());
+    RequestLog::Line line = StartCallLine("GetMeshGeometry", context_);
     line.Add("mesh", mesh_id_);
-    line.Add("ms", MillisecondsSince(start_));
-    line.Status(status_);
-    state_.log->Write(line);
+    WriteCallLine(state_.log, line, start_, status_);
     delete this;
   }
 

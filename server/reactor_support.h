@@ -4,11 +4,13 @@
 
 #include <atomic>
 #include <chrono>
+#include <string_view>
 
 #include "absl/status/status.h"
 #include "core/cancellation.h"
 #include "grpcpp/grpcpp.h"
 #include "proto/conversions.h"
+#include "server/request_log.h"
 #include "server/tsan_annotations.h"
 
 namespace geodesic::service {
@@ -17,6 +19,21 @@ using Clock = std::chrono::steady_clock;
 
 inline double MillisecondsSince(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+// Every call logs one line: it starts with the RPC and the peer, the reactor adds its own
+// fields, and it ends with the call's duration and status.
+inline RequestLog::Line StartCallLine(std::string_view rpc,
+                                      const grpc::CallbackServerContext* context) {
+  RequestLog::Line line("rpc", rpc);
+  line.Add("peer", context->peer());
+  return line;
+}
+inline void WriteCallLine(RequestLog* log, RequestLog::Line& line, Clock::time_point start,
+                          const absl::Status& status) {
+  line.Add("ms", MillisecondsSince(start));
+  line.Status(status);
+  log->Write(line);
 }
 
 // ThreadSanitizer and the callback API. gRPC runs a reactor's reactions on its own threads and
@@ -55,6 +72,11 @@ class CallCancellation {
       : deadline_(context->deadline()) {}
 
   void Cancel() { cancelled_.store(true, std::memory_order_relaxed); }
+  // A reactor's OnCancel: flips the flag, then states the hand-over to gRPC (see above).
+  void CancelFromGrpc(const void* reactor) {
+    Cancel();
+    BeforeHandingToGrpc(reactor);
+  }
   bool DeadlinePassed() const { return std::chrono::system_clock::now() >= deadline_; }
   bool ShouldStop() const { return cancelled_.load(std::memory_order_relaxed) || DeadlinePassed(); }
   CancelCallback AsCallback() const {
@@ -65,6 +87,12 @@ class CallCancellation {
     if (DeadlinePassed())
       return absl::DeadlineExceededError("deadline exceeded; computation stopped");
     return absl::CancelledError("call cancelled; computation stopped");
+  }
+  // The status to finish a call whose stream broke: the stop, if there was one, or else the
+  // client going away.
+  absl::Status BrokenStreamStatus() const {
+    if (ShouldStop()) return StopStatus();
+    return absl::CancelledError("the client stopped reading the stream");
   }
   // The core reports any stop as Cancelled; say which one it was.
   absl::Status Translate(const absl::Status& status) const {

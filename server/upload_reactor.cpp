@@ -44,15 +44,11 @@ class UploadMeshReactor final : public grpc::ServerReadReactor<v1::MeshChunk> {
     StartRead(&chunk_);
   }
 
-  void OnCancel() override {
-    cancellation_.Cancel();
-    BeforeHandingToGrpc(this);
-  }
+  void OnCancel() override { cancellation_.CancelFromGrpc(this); }
 
   void OnDone() override {
     AfterGrpcCallsBack(this);
-    RequestLog::Line line("rpc", "UploadMesh");
-    line.Add("peer", context_->peer());
+    RequestLog::Line line = StartCallLine("UploadMesh", context_);
     if (!mesh_id_.empty()) line.Add("mesh", mesh_id_.str());
     if (const std::optional<v1::MeshUploadHeader>& header = upload_.header(); header.has_value()) {
       line.Add("kind", std::string_view(header->has_file() ? "file" : "raw"));
@@ -65,9 +61,7 @@ class UploadMeshReactor final : public grpc::ServerReadReactor<v1::MeshChunk> {
     line.Add("validate_ms", validate_ms_);
     line.Add("prepare_ms", prepare_ms_);
     if (state_.repository.has_store()) line.Add("store_ms", store_ms_);
-    line.Add("ms", MillisecondsSince(start_));
-    line.Status(status_);
-    state_.log->Write(line);
+    WriteCallLine(state_.log, line, start_, status_);
     state_.active_uploads.fetch_sub(1, std::memory_order_relaxed);
     delete this;
   }

@@ -29,14 +29,9 @@
 namespace geodesic::service {
 namespace {
 
-using client::GeodesicClient;
-using client::RemoteDistanceRequest;
-using client::RemoteDistanceResult;
-using test_support::BitwiseEqual;
-using test_support::ConnectTo;
-using test_support::LocalCompute;
-using test_support::MakeHoledGrid;
-using test_support::StartTestServer;
+// The client library and the test fixture (tests/service_test_fixture.h), throughout.
+using namespace client;        // NOLINT(google-build-using-namespace)
+using namespace test_support;  // NOLINT(google-build-using-namespace)
 using ::testing::HasSubstr;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();

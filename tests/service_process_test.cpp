@@ -28,12 +28,9 @@
 namespace geodesic::service {
 namespace {
 
-using client::GeodesicClient;
-using client::RemoteDistanceRequest;
-using client::RemoteDistanceResult;
-using test_support::BitwiseEqual;
-using test_support::LocalCompute;
-using test_support::MakeHoledGrid;
+// The client library and the test fixture (tests/service_test_fixture.h), throughout.
+using namespace client;        // NOLINT(google-build-using-namespace)
+using namespace test_support;  // NOLINT(google-build-using-namespace)
 using Clock = std::chrono::steady_clock;
 
 std::string ReadFile(const std::string& path) {
