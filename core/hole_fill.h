@@ -25,13 +25,11 @@ namespace geodesic {
 struct HoleFillOptions {
   // The rings keep the rim's spacing (a fill of about n^2 / 4 pi vertices for a loop of n)
   // while that stays within this many vertices; beyond it each ring inward is spaced wider than
-  // the one outside it, by the smallest factor that fits. A finer fill measured better: on the
-  // 64 configurations of setting B (docs/algorithm.md) the median E_hole ratio is 0.287 with a
-  // growth of 1.15 per ring and 0.256 with this budget.
+  // the one outside it, by the smallest factor that fits. A finer fill measured better
+  // (docs/algorithm.md, "The faired fill", has the measurements).
   std::size_t max_vertices = 4096;
   // Conjugate-gradient stopping rule for the fairing: relative gradient norm and iteration cap.
-  // Tighter settings (1e-9, 4000) changed no E_hole ratio of setting B by more than 0.006 and
-  // took a quarter more preparation time.
+  // Tighter settings measured no better and slower (docs/algorithm.md, "The faired fill").
   double fairing_tolerance = 1e-4;
   std::size_t max_fairing_iterations = 1000;
   // Polled between fairing iterations and between the fill's marches; the fill then returns

@@ -41,7 +41,7 @@ struct OpenBoundaryOptions {
   // hole (at least one disk). docs/algorithm.md has the measurements.
   double max_patch_curvature = 1.5;
   // False: saddles beyond max_patch_curvature are not crossed either, calibrated or not (the
-  // strict gate; setting B median E_hole ratio 0.255 against 0.196, the same worst case).
+  // strict gate, measured worse in docs/algorithm.md).
   bool cross_calibrated_saddles = true;
   double max_distance = kInfinity;
   CancelCallback cancel;
