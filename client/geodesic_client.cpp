@@ -13,6 +13,7 @@
 #include "common/tls_files.h"
 #include "core/file_bytes.h"
 #include "core/mesh_io.h"
+#include "core/status_macros.h"
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "grpcpp/grpcpp.h"
 #include "proto/conversions.h"
@@ -153,17 +154,13 @@ std::unique_ptr<GeodesicClient> GeodesicClient::Connect(const std::string& addre
 }
 
 absl::Status UseTlsCaFile(const std::string& path, ClientOptions* options) {
-  absl::StatusOr<std::string> pem = ReadPemCertificates(path);
-  if (!pem.ok()) return pem.status();
+  ASSIGN_OR_RETURN(options->tls_ca_pem, ReadPemCertificates(path));
   options->use_tls = true;
-  options->tls_ca_pem = *std::move(pem);
   return absl::OkStatus();
 }
 
 absl::Status UseAuthTokenFile(const std::string& path, ClientOptions* options) {
-  absl::StatusOr<std::string> token = ReadAuthTokenFile(path);
-  if (!token.ok()) return token.status();
-  options->auth_token = *std::move(token);
+  ASSIGN_OR_RETURN(options->auth_token, ReadAuthTokenFile(path));
   return absl::OkStatus();
 }
 
@@ -284,9 +281,8 @@ absl::StatusOr<v1::MeshInfo> GeodesicClient::UploadMeshFile(const std::string& p
     return absl::InvalidArgumentError(absl::StrCat("cannot tell the mesh format of \"", path,
                                                    "\" (expected .obj, .off, .ply or .stl)"));
   }
-  absl::StatusOr<std::string> bytes = ReadFileBytes(path);
-  if (!bytes.ok()) return bytes.status();
-  return UploadMeshBytes(*bytes, format, name, call);
+  ASSIGN_OR_RETURN(const std::string bytes, ReadFileBytes(path));
+  return UploadMeshBytes(bytes, format, name, call);
 }
 
 template <typename Request, typename Response>
