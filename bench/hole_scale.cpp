@@ -150,7 +150,7 @@ int Run(int cells, int repeats) {
     absl::StatusOr<DistanceField> reference = prepared->fast_marching().Compute({&s, 1});
     if (!reference.ok()) return 1;
     t0 = Clock::now();
-    if (!prepared->Compute(later, &*reference).ok()) return 1;
+    if (!prepared->open_boundary().Compute({&s, 1}, *reference).ok()) return 1;
     pass_ms = std::min(pass_ms, Ms(t0, Clock::now()));
   }
   const std::size_t domain_bytes = domain != nullptr ? domain->memory_bytes() : 0;

@@ -24,7 +24,7 @@
 #include "core/file_bytes.h"
 #include "core/prepared_mesh.h"
 #include "gtest/gtest.h"
-#include "server/mesh_id.h"
+#include "common/mesh_id.h"
 #include "server/mesh_store.h"
 #include "tests/analytic_meshes.h"
 #include "tests/service_test_fixture.h"
@@ -32,12 +32,9 @@
 namespace geodesic::service {
 namespace {
 
-using client::GeodesicClient;
-using client::RemoteDistanceRequest;
-using client::RemoteDistanceResult;
-using test_support::BitwiseEqual;
-using test_support::LocalCompute;
-using test_support::MakeHoledGrid;
+// The client library and the test fixture (tests/service_test_fixture.h), throughout.
+using namespace client;        // NOLINT(google-build-using-namespace)
+using namespace test_support;  // NOLINT(google-build-using-namespace)
 using Clock = std::chrono::steady_clock;
 
 std::string ReadFile(const std::string& path) {
@@ -441,7 +438,7 @@ TEST(ServiceProcessTest, SigtermDuringStartUpEndsTheProcessAtOnce) {
   // 80 distinct meshes: preparing them takes seconds, on any machine this test runs on.
   for (int i = 0; i < 80; ++i) {
     const TriangleMesh mesh = ShiftedHoledGrid(150, i);
-    ASSERT_TRUE(WriteFileBytes(store / (ComputeMeshId(mesh) + MeshStore::kSuffix),
+    ASSERT_TRUE(WriteFileBytes(store / (MeshId::Of(mesh).str() + MeshStore::kSuffix),
                                EncodeStoredMesh("m", mesh))
                     .ok());
   }

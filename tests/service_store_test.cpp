@@ -17,12 +17,12 @@
 
 #include "absl/strings/str_cat.h"
 #include "client/geodesic_client.h"
+#include "common/mesh_id.h"
 #include "core/file_bytes.h"
 #include "core/prepared_mesh.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "server/geodesic_server.h"
-#include "server/mesh_id.h"
 #include "server/mesh_store.h"
 #include "server/mesh_upload.h"
 #include "tests/analytic_meshes.h"
@@ -170,8 +170,8 @@ TEST_F(ServiceStoreTest, MeshesSurviveARestartWithIdenticalInfoAndResults) {
 TEST_F(ServiceStoreTest, DamagedAndForeignFilesAreSkippedWithOneLineEachAndTheRestLoads) {
   const TriangleMesh good = MakeHoledGrid(16);
   const TriangleMesh other = analytic::MakeGrid(6, 6, 1.0);
-  const std::string good_id = ComputeMeshId(good);
-  const std::string other_id = ComputeMeshId(other);
+  const std::string good_id = MeshId::Of(good).str();
+  const std::string other_id = MeshId::Of(other).str();
   const std::string good_bytes = EncodeStoredMesh("good", good);
   const std::string other_bytes = EncodeStoredMesh("other", other);
   WriteBytes(store_ / FileOf(good_id), good_bytes);
@@ -235,7 +235,7 @@ TEST_F(ServiceStoreTest, DamagedAndForeignFilesAreSkippedWithOneLineEachAndTheRe
 
 TEST_F(ServiceStoreTest, EveryBitFlipOfAStoredFileIsDetected) {
   const TriangleMesh mesh = analytic::MakeGrid(3, 3, 1.0);
-  const std::string id = ComputeMeshId(mesh);
+  const std::string id = MeshId::Of(mesh).str();
   const std::string bytes = EncodeStoredMesh("grid", mesh);
   ASSERT_TRUE(DecodeStoredMesh(bytes, id).ok());
   for (std::size_t i = 0; i < bytes.size(); ++i) {
@@ -316,7 +316,7 @@ TEST_F(ServiceStoreTest, AMeshEvictedFromMemoryIsReadBackFromTheStoreOnItsNextUs
   ASSERT_EQ(two.server->stats().meshes, 1u);
   absl::StatusOr<TriangleMesh> geometry = client->GetMeshGeometry(two.evicted_id);
   ASSERT_TRUE(geometry.ok()) << geometry.status();
-  EXPECT_EQ(ComputeMeshId(*geometry), two.evicted_id);
+  EXPECT_EQ(MeshId::Of(*geometry).str(), two.evicted_id);
   EXPECT_EQ(two.server->stats().store_reloads, 3u);
 }
 
@@ -368,7 +368,7 @@ TEST_F(ServiceStoreTest, AnEvictedMeshWhoseFileWasDamagedIsDataLossAndTheRestIsS
 
 TEST_F(ServiceStoreTest, TemporaryFilesOfAnInterruptedWriteAreRemovedOnStart) {
   const TriangleMesh mesh = MakeHoledGrid(10);
-  const std::string id = ComputeMeshId(mesh);
+  const std::string id = MeshId::Of(mesh).str();
   const std::string bytes = EncodeStoredMesh("kept", mesh);
   WriteBytes(store_ / FileOf(id), bytes);
   const std::string temp = store_ / (std::string(MeshStore::kTempPrefix) + id + "-123-0");
@@ -411,7 +411,7 @@ TEST_F(ServiceStoreTest, TheLongestAcceptedNameSurvivesARestartAndALongerOneIsRe
     EXPECT_THAT(std::string(too_long.status().message()),
                 HasSubstr(absl::StrCat(kMaxMeshNameBytes + 1, " bytes")));
     EXPECT_FALSE(
-        std::filesystem::exists(store_ / FileOf(ComputeMeshId(analytic::MakeGrid(5, 5, 1.0)))));
+        std::filesystem::exists(store_ / FileOf(MeshId::Of(analytic::MakeGrid(5, 5, 1.0)).str())));
     absl::StatusOr<v1::MeshInfo> stored = client->UploadMesh(mesh, longest);
     ASSERT_TRUE(stored.ok()) << stored.status();
   }
@@ -419,7 +419,7 @@ TEST_F(ServiceStoreTest, TheLongestAcceptedNameSurvivesARestartAndALongerOneIsRe
   ASSERT_NE(server, nullptr);
   EXPECT_EQ(server->store_report().loaded, 1u) << events_.str().substr(0, 2000);
   EXPECT_EQ(server->store_report().skipped, 0u);
-  absl::StatusOr<v1::MeshInfo> info = ConnectTo(*server)->GetMeshInfo(ComputeMeshId(mesh));
+  absl::StatusOr<v1::MeshInfo> info = ConnectTo(*server)->GetMeshInfo(MeshId::Of(mesh).str());
   ASSERT_TRUE(info.ok()) << info.status();
   EXPECT_EQ(info->name(), longest);
 }
@@ -428,7 +428,7 @@ TEST_F(ServiceStoreTest, TheLongestAcceptedNameSurvivesARestartAndALongerOneIsRe
 // of it is read, with the usual skip line.
 TEST_F(ServiceStoreTest, AFileLargerThanAnyAcceptedMeshIsSkippedWithoutReadingIt) {
   const TriangleMesh good = MakeHoledGrid(12);
-  WriteBytes(store_ / FileOf(ComputeMeshId(good)), EncodeStoredMesh("good", good));
+  WriteBytes(store_ / FileOf(MeshId::Of(good).str()), EncodeStoredMesh("good", good));
   const std::string huge_id(32, 'a');
   {
     const int fd = ::open((store_ / FileOf(huge_id)).c_str(), O_WRONLY | O_CREAT, 0644);
@@ -449,7 +449,7 @@ TEST_F(ServiceStoreTest, AFileLargerThanAnyAcceptedMeshIsSkippedWithoutReadingIt
 // Neither a FIFO nor a directory under a mesh's name blocks or fails the start: both are skipped.
 TEST_F(ServiceStoreTest, AFifoOrADirectoryInTheStoreIsSkippedWithoutBlockingTheStart) {
   const TriangleMesh good = MakeHoledGrid(12);
-  WriteBytes(store_ / FileOf(ComputeMeshId(good)), EncodeStoredMesh("good", good));
+  WriteBytes(store_ / FileOf(MeshId::Of(good).str()), EncodeStoredMesh("good", good));
   const std::string fifo_id(32, 'b');
   const std::string directory_id(32, 'c');
   ASSERT_EQ(::mkfifo((store_ / FileOf(fifo_id)).c_str(), 0644), 0);
