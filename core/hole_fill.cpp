@@ -173,6 +173,18 @@ absl::Status SolveDirectly(const SparseRows& a, const std::vector<Vec3>& constan
   return absl::OkStatus();
 }
 
+// Each fill vertex's neighbours within the fill (with repeats).
+std::vector<std::vector<std::size_t>> FillNeighbours(const HoleFill& fill) {
+  std::vector<std::vector<std::size_t>> neighbours(fill.positions.size());
+  for (const Triangle& t : fill.triangles) {
+    for (int k = 0; k < 3; ++k) {
+      neighbours[t[k]].push_back(t[(k + 1) % 3]);
+      neighbours[t[k]].push_back(t[(k + 2) % 3]);
+    }
+  }
+  return neighbours;
+}
+
 // Fairs the fill's interior so that L^3 x = 0 at every interior vertex, L the uniform graph
 // Laplacian ((L x)_v = x_v - mean of v's neighbours) over the fill and the surface around it.
 // L^3 at an interior vertex reaches three steps: through the rim into two rings of the surface,
@@ -183,13 +195,7 @@ absl::Status FairCurvatureContinuous(const TriangleMesh& mesh, const std::vector
   const std::size_t n = rim.size(), patch_size = fill.positions.size();
   if (patch_size == n) return absl::OkStatus();
   // Nodes: the patch (rim first), then the surface's first and second rings around the rim.
-  std::vector<std::vector<std::size_t>> neighbours(patch_size);
-  for (const Triangle& t : fill.triangles) {
-    for (int k = 0; k < 3; ++k) {
-      neighbours[t[k]].push_back(t[(k + 1) % 3]);
-      neighbours[t[k]].push_back(t[(k + 2) % 3]);
-    }
-  }
+  std::vector<std::vector<std::size_t>> neighbours = FillNeighbours(fill);
   std::unordered_map<VertexId, std::size_t> node_of_mesh_vertex;
   for (std::size_t i = 0; i < n; ++i) node_of_mesh_vertex.emplace(rim[i], i);
   std::vector<Vec3> positions(fill.positions);
@@ -397,13 +403,7 @@ absl::StatusOr<HoleFill> FillHole(const TriangleMesh& mesh, const BoundaryLoop& 
   }
   // Fairing. Nodes: the patch's vertices, then the mesh vertices around the rim (fixed).
   const std::size_t patch_size = fill.positions.size();
-  std::vector<std::vector<std::size_t>> neighbours(patch_size);
-  for (const Triangle& t : fill.triangles) {
-    for (int k = 0; k < 3; ++k) {
-      neighbours[t[k]].push_back(t[(k + 1) % 3]);
-      neighbours[t[k]].push_back(t[(k + 2) % 3]);
-    }
-  }
+  std::vector<std::vector<std::size_t>> neighbours = FillNeighbours(fill);
   std::unordered_map<VertexId, std::size_t> node_of_mesh_vertex;
   for (std::size_t i = 0; i < n; ++i) node_of_mesh_vertex.emplace(rim[i], i);
   std::vector<Vec3> outer_positions;

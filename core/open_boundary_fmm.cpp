@@ -23,6 +23,25 @@ constexpr std::size_t kMaxPopsPerShadowVertex = 16;
 // often.
 constexpr int kCancelWaitMs = 5;
 
+// Pops the front until it is empty, accepting each vertex and handing it to `relax`; polls the
+// cancel callback every kCancelPollInterval pops and stops after `max_pops` (label correction
+// that does not settle keeps what is known).
+template <typename Relax>
+absl::Status MarchWithLabelCorrection(MarchingFront& front, std::size_t max_pops,
+                                      const CancelCallback& cancel, Relax&& relax) {
+  std::size_t pops = 0;
+  while (true) {
+    const VertexId v = front.PopNext();
+    if (v == kInvalidIndex) return absl::OkStatus();
+    front.Accept(v);
+    if ((++pops & (kCancelPollInterval - 1)) == 0 && cancel && cancel()) {
+      return absl::CancelledError("distance computation cancelled");
+    }
+    if (pops > max_pops) return absl::OkStatus();
+    relax(v);
+  }
+}
+
 }  // namespace
 
 OpenBoundarySolver::OpenBoundarySolver(const FastMarchingSolver& fmm, const MeshAnalysis& analysis,
@@ -303,19 +322,12 @@ absl::StatusOr<OpenBoundaryField> OpenBoundarySolver::Compute(
     if (mesh.is_boundary_vertex(v)) bridge(v);
   }
 
-  const std::size_t max_pops = kMaxPopsPerShadowVertex * result.shadow_count + 1024;
-  std::size_t pops = 0;
-  while (true) {
-    const VertexId v = front.PopNext();
-    if (v == kInvalidIndex) break;
-    front.Accept(v);
-    if ((++pops & (kCancelPollInterval - 1)) == 0 && options.cancel && options.cancel()) {
-      return absl::CancelledError("distance computation cancelled");
-    }
-    if (pops > max_pops) break;  // label correction did not settle; keep what is known
-    relax(v);
-    if (mesh.is_boundary_vertex(v)) bridge(v);
-  }
+  const absl::Status marched = MarchWithLabelCorrection(
+      front, kMaxPopsPerShadowVertex * result.shadow_count + 1024, options.cancel, [&](VertexId v) {
+        relax(v);
+        if (mesh.is_boundary_vertex(v)) bridge(v);
+      });
+  if (!marched.ok()) return marched;
 
   for (VertexId v = 0; v < nv; ++v) {
     if (!shadow[v]) continue;
@@ -416,26 +428,19 @@ absl::Status OpenBoundarySolver::MarchFilledDomain(std::span<const SurfacePoint>
     front.Offer(t, value, key);
   };
 
-  const std::size_t max_pops = kMaxPopsPerShadowVertex * nd + 1024;
-  std::size_t pops = 0;
-  while (true) {
-    const VertexId v = front.PopNext();
-    if (v == kInvalidIndex) break;
-    front.Accept(v);
-    if ((++pops & (kCancelPollInterval - 1)) == 0 && options.cancel && options.cancel()) {
-      return absl::CancelledError("distance computation cancelled");
-    }
-    if (pops > max_pops) break;  // label correction did not settle; keep what is known
-    front.RelaxNeighbours<true>(v, [&](VertexId t, const Candidate& c) {
-      // Adaptation 1 at the holes left open: the wave goes on straight past their rim.
-      if (c.pivot != kInvalidIndex && c.pivot < nv && open_rim[c.pivot] &&
-          !front.is_frozen(c.pivot)) {
-        guarded_offer(t, c.wavefront_value);
-        return;
-      }
-      guarded_offer(t, c.value);
-    });
-  }
+  const absl::Status marched = MarchWithLabelCorrection(
+      front, kMaxPopsPerShadowVertex * nd + 1024, options.cancel, [&](VertexId v) {
+        front.RelaxNeighbours<true>(v, [&](VertexId t, const Candidate& c) {
+          // Adaptation 1 at the holes left open: the wave goes on straight past their rim.
+          if (c.pivot != kInvalidIndex && c.pivot < nv && open_rim[c.pivot] &&
+              !front.is_frozen(c.pivot)) {
+            guarded_offer(t, c.wavefront_value);
+            return;
+          }
+          guarded_offer(t, c.value);
+        });
+      });
+  if (!marched.ok()) return marched;
 
   result.corrected_count = 0;
   for (VertexId v = 0; v < nv; ++v) {
