@@ -40,9 +40,9 @@ bool InHole(double x, double y) {
   for (const auto& h : kRound) {
     if (std::hypot(x - h[0], y - h[1]) < h[2]) return true;
   }
-  // The slot: a band 0.006 wide along y = 0.6 + 0.05 sin(6 pi x) for x in [0.08, 0.92].
+  // The slot: a band 0.006 wide along y = 0.6 + 0.12 sin(8 pi x) for x in [0.08, 0.92].
   return x > 0.08 && x < 0.92 &&
-         std::abs(y - (0.6 + 0.05 * std::sin(6 * std::numbers::pi * x))) < 0.003;
+         std::abs(y - (0.6 + 0.12 * std::sin(8 * std::numbers::pi * x))) < 0.003;
 }
 
 absl::StatusOr<TriangleMesh> MakeHoledSurface(int cells) {
@@ -104,7 +104,7 @@ int Run(int cells, int repeats) {
               mesh.num_vertices(), mesh.num_faces(), analysis.boundary_loops.size());
   for (const BoundaryLoop& loop : analysis.boundary_loops)
     std::printf(" %zu", loop.vertices.size());
-  std::printf(" (the first is the outer border)\n");
+  std::printf(" (4000: the outer border)\n");
 
   const std::vector<VertexId> sources = {VertexId{17},
                                          static_cast<VertexId>(mesh.num_vertices() / 2),
@@ -136,6 +136,10 @@ int Run(int cells, int repeats) {
     for (const DomainHole& h : domain->holes()) {
       filled += h.filled;
       fill_vertices += h.vertex_count;
+      if (!h.filled) {
+        std::printf("left open: loop of %zu rim vertices, %s\n",
+                    analysis.boundary_loops[h.loop].vertices.size(), h.open_reason.c_str());
+      }
     }
   }
 

@@ -46,14 +46,17 @@ absl::StatusOr<std::unique_ptr<const FilledDomain>> FilledDomain::Build(
       holes.push_back(std::move(hole));
       continue;
     }
-    // A disk spanning a rim of perimeter P has an area of about P^2 / 4 pi (less on a jagged
-    // rim): a loop whose rim is that long against the mesh is a border, not worth filling to
-    // find out.
+    // A disk spanning a rim of perimeter P has an area of at most P^2 / 4 pi. A loop whose rim
+    // is so long that such a disk would cover the whole mesh is left open unfilled: the border of
+    // an open surface, or a long winding slot, which the ring layout of hole_fill.h (star-shaped
+    // around the rim's centroid) would span with a membrane over the surface between its bends
+    // (measured on bench/hole_scale's slot: a fill across the land, and a march 8.5 x plain FMM
+    // as label correction chased the shortcuts it offered).
     if (rim.perimeter * rim.perimeter / (4 * std::numbers::pi) >
         4 * options.max_fill_area_fraction * analysis.total_area) {
       hole.open_reason =
-          "its rim is too long for a hole in this mesh: the border of an open "
-          "surface";
+          "its rim is too long for a hole in this mesh: the border of an open surface, or a "
+          "long winding slot";
       holes.push_back(std::move(hole));
       continue;
     }

@@ -34,7 +34,8 @@ fi
 bench_seconds=$((SECONDS - start))
 # make-figures.sh builds its two programs in the same (already configured) build directory; it
 # runs from the repository root and prints BUILD_DIR in docs/figures.md, hence a relative path.
-BUILD_DIR="$(realpath -m --relative-to="$root" "$build")" MESHES="$meshes" \
+BUILD_DIR="$(realpath -m --relative-to="$root" "$build")" \
+  MESHES="$(realpath -m --relative-to="$root" "$meshes")" \
   "$root/scripts/make-figures.sh"
 echo "reproduce-evaluation: done in $((SECONDS - start)) s (benchmarks $bench_seconds s," \
   "figures $((SECONDS - start - bench_seconds)) s): docs/benchmarks.md, docs/figures.md," \

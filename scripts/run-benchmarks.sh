@@ -57,6 +57,7 @@ declare -A step_command step_seconds step_status
 run_step() {
   local name="$1"; shift
   local shown="${*//$bin/$rel_bin}"
+  shown="${shown//$meshes/$(realpath -m --relative-to="$root" "$meshes")}"
   shown="${shown//$out/$(realpath -m --relative-to="$root" "$out")}"
   echo "== $name: $shown" >&2
   local start=$SECONDS status=0
@@ -139,7 +140,7 @@ section="$out/section.md"
   echo "| date | $(date -u '+%Y-%m-%d %H:%M UTC') |"
   echo "| compiler | $(c++ --version | head -1) |"
   echo "| commit | $commit$dirty |"
-  echo "| meshes | \`$meshes\` |"
+  echo "| meshes | \`$(realpath -m --relative-to="$root" "$meshes")\` |"
   echo
   echo "Metrics (docs/algorithm.md): E_hole(X) = mean over the holed mesh M' of"
   echo "|D_X(M') - D_fmm(M)| / D_fmm(M), against plain FMM on the closed mesh M; E_exact(X) = the same"
