@@ -57,7 +57,8 @@ std::vector<Variant> DesignVariants() {
       {"faired fill, |K| <= 1.5 strictly", strict(1.5)},
       {"faired fill, |K| <= 1 or calibrated saddle", with(PatchModel::kFairedFill, 1.0)},
       {"faired fill, |K| <= 2 or calibrated saddle", with(PatchModel::kFairedFill, 2.0)},
-      {"faired fill, |K| <= 1.5 or calibrated saddle (default)", OpenBoundaryOptions{}},
+      {"faired fill, |K| <= 1.5 or calibrated saddle", with(PatchModel::kFairedFill, 1.5)},
+      {"marched fill (default)", OpenBoundaryOptions{}},
   };
 }
 

@@ -159,6 +159,10 @@ with open(sys.argv[2], "w") as out:
                   " ".join(f"{mean(fmm_error[m]):.5f}" for m in meshes) + "\n")
 PY
 num_meshes=$(head -1 "$WORK/fig10.dat" | awk '{ print (NF - 1) / 2 }')
+# The y range spans every series (open-boundary and plain fmm of every mesh), with a margin on
+# the log scale, so no line falls outside the picture.
+read -r y_low y_high < <(awk 'NR > 1 { for (i = 2; i <= NF; ++i) { if (lo == "" || $i < lo) lo = $i;
+  if (hi == "" || $i > hi) hi = $i } } END { printf "%g %g\n", lo / 1.5, hi * 1.5 }' "$WORK/fig10.dat")
 gnuplot <<GP
 set encoding utf8
 set terminal pngcairo size 900,560 font "sans,12"
@@ -167,7 +171,7 @@ set title "Mean E_{hole} against λ (3 holes of radius 0.07 sqrt(area), 6 seeds 
 set xlabel "λ (queue priority: λ D_1 + (1 − λ) D)"
 set ylabel "mean E_{hole} (%)"
 set logscale y
-set yrange [0.1:2]
+set yrange [$y_low:$y_high]
 set xrange [-0.05:1.3]
 set xtics 0,0.25,1
 set key right center title "solid: open-boundary\ndashed: plain fmm" font ",10"
