@@ -179,4 +179,26 @@ for a, b in zip(f, o):
 assert set(shadow) <= {0, 1} and sum(shadow) > 0
 PY
 
+# --- fill ---
+check "fill without --output: usage error" expect_status 2 fill "$T/holed.off"
+check "fill --continuity 3: usage error" \
+  expect_status 2 fill "$T/holed.off" --continuity 3 --output "$T/filled.off"
+check "fill exits 0" expect_status 0 fill "$T/holed.off" --output "$T/filled.off"
+check "fill reports every loop filled" grep -q "^filled 3 of 3 boundary loops" "$T/out"
+check "the filled mesh keeps the holed mesh's vertices first, in order, and has no boundary" \
+  python3 - "$T/holed.off" "$T/filled.off" "$G" <<'PY'
+import subprocess, sys
+def vertices(path):
+    lines = [l for l in open(path) if l.strip() and not l.startswith("#")]
+    nv = int(lines[1].split()[0]) if lines[0].strip() == "OFF" else int(lines[0].split()[1])
+    start = 2 if lines[0].strip() == "OFF" else 1
+    return [tuple(float(x) for x in l.split()[:3]) for l in lines[start:start + nv]]
+holed, filled = vertices(sys.argv[1]), vertices(sys.argv[2])
+assert len(filled) > len(holed), (len(filled), len(holed))
+for a, b in zip(holed, filled):
+    assert max(abs(x - y) for x, y in zip(a, b)) <= 1e-9 * max(1.0, max(map(abs, a))), (a, b)
+info = subprocess.run([sys.argv[3], "info", sys.argv[2]], capture_output=True, text=True).stdout
+assert "watertight: yes" in info and "boundary loops: 0" in info, info
+PY
+
 finish cli_test
