@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <string>
 #include <utility>
 
 #include "absl/strings/str_cat.h"
@@ -27,6 +28,10 @@ absl::StatusOr<std::unique_ptr<const FilledDomain>> FilledDomain::Build(
   std::vector<Triangle> triangles(mesh.triangles().begin(), mesh.triangles().end());
   std::vector<DomainHole> holes;
   std::vector<int> hole_of_vertex;
+  auto leave_open = [&](DomainHole& hole, std::string reason) {
+    hole.open_reason = std::move(reason);
+    holes.push_back(std::move(hole));
+  };
   for (std::size_t loop = 0; loop < analysis.boundary_loops.size(); ++loop) {
     const BoundaryLoop& rim = analysis.boundary_loops[loop];
     DomainHole hole;
@@ -37,13 +42,11 @@ absl::StatusOr<std::unique_ptr<const FilledDomain>> FilledDomain::Build(
     for (double t : RimTurningAngles(mesh, rim.vertices)) total_turning += t;
     hole.total_curvature = 2 * std::numbers::pi - total_turning;
     if (rim.vertices.size() < 3) {
-      hole.open_reason = "the loop has fewer than 3 vertices";
-      holes.push_back(std::move(hole));
+      leave_open(hole, "the loop has fewer than 3 vertices");
       continue;
     }
     if (!options.fill_every_loop && !BoundsDiskLikeHole(total_turning)) {
-      hole.open_reason = "its rim does not turn like the boundary of a disk";
-      holes.push_back(std::move(hole));
+      leave_open(hole, "its rim does not turn like the boundary of a disk");
       continue;
     }
     // A disk spanning a rim of perimeter P has an area of at most P^2 / 4 pi. A loop whose rim
@@ -54,10 +57,9 @@ absl::StatusOr<std::unique_ptr<const FilledDomain>> FilledDomain::Build(
     // as label correction chased the shortcuts it offered).
     if (rim.perimeter * rim.perimeter / (4 * std::numbers::pi) >
         4 * options.max_fill_area_fraction * analysis.total_area) {
-      hole.open_reason =
-          "its rim is too long for a hole in this mesh: the border of an open surface, or a "
-          "long winding slot";
-      holes.push_back(std::move(hole));
+      leave_open(hole,
+                 "its rim is too long for a hole in this mesh: the border of an open surface, "
+                 "or a long winding slot");
       continue;
     }
     if (cancelled()) return absl::CancelledError("hole fill cancelled");
@@ -79,16 +81,13 @@ absl::StatusOr<std::unique_ptr<const FilledDomain>> FilledDomain::Build(
     }
     if (!fill.ok()) {
       if (absl::IsCancelled(fill.status())) return fill.status();
-      hole.open_reason = absl::StrCat("its fill failed: ", fill.status().message());
-      holes.push_back(std::move(hole));
+      leave_open(hole, absl::StrCat("its fill failed: ", fill.status().message()));
       continue;
     }
     if (fill_area > options.max_fill_area_fraction * analysis.total_area) {
-      hole.open_reason = absl::StrFormat(
-          "its fill would cover %.0f %% of the mesh's area: the border of an open surface, not a "
-          "hole in it",
-          100 * fill_area / analysis.total_area);
-      holes.push_back(std::move(hole));
+      leave_open(hole, absl::StrFormat("its fill would cover %.0f %% of the mesh's area: the "
+                                       "border of an open surface, not a hole in it",
+                                       100 * fill_area / analysis.total_area));
       continue;
     }
     // Fill vertex i < rim size is rim vertex i; the others are appended to the domain.

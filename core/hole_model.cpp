@@ -1,7 +1,6 @@
 #include "core/hole_model.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -19,8 +18,6 @@ constexpr double kPi = std::numbers::pi;
 constexpr std::size_t kMaxCrossedLoopVertices = 4096;
 // Loops up to this size keep a table of the default model's crossing distances (n^2 doubles).
 constexpr std::size_t kMaxTabulatedLoopVertices = 1024;
-// A caller waiting for another's table build checks its own cancellation this often.
-constexpr int kCancelWaitMs = 5;
 // Below this |total curvature| the intrinsic patch is flat.
 constexpr double kFlatCurvature = 1e-6;
 
@@ -93,7 +90,7 @@ HoleModel::HoleModel(const TriangleMesh& mesh, const BoundaryLoop& loop)
   tabulated_ = n <= kMaxTabulatedLoopVertices;
 }
 
-HoleModel::Table* HoleModel::TableOf(PatchModel model) const {
+const HoleModel::Table* HoleModel::TableOf(PatchModel model) const {
   if (!tabulated_) return nullptr;
   if (model == PatchModel::kConservative) return &conservative_table_;
   if (model == PatchModel::kFairedFill) return &faired_fill_table_;
@@ -102,42 +99,32 @@ HoleModel::Table* HoleModel::TableOf(PatchModel model) const {
 
 bool HoleModel::HasTable(PatchModel model) const {
   const Table* table = TableOf(model);
-  return table != nullptr && table->ready.load(std::memory_order_acquire);
+  return table != nullptr && table->get() != nullptr;
 }
 
 const double* HoleModel::TableRow(std::size_t i, PatchModel model) const {
-  return HasTable(model) ? TableOf(model)->values.data() + i * vertices_.size() : nullptr;
+  return HasTable(model) ? TableOf(model)->get()->data() + i * vertices_.size() : nullptr;
 }
 
 absl::Status HoleModel::BuildTable(PatchModel model, const CancelCallback& cancel,
                                    int threads) const {
-  Table* table = TableOf(model);
-  if (table == nullptr || table->ready.load(std::memory_order_acquire)) return absl::OkStatus();
-  std::unique_lock lock(table->mutex);
-  while (table->building) {
-    // Another query builds it. Waiting is cancellable too: that build may take a while.
-    if (cancel && cancel()) return absl::CancelledError("distance computation cancelled");
-    table->build_ended.wait_for(lock, std::chrono::milliseconds(kCancelWaitMs));
-  }
-  if (table->ready.load(std::memory_order_relaxed)) return absl::OkStatus();
-  table->building = true;
-  lock.unlock();
-  absl::StatusOr<std::vector<double>> values =
-      model == PatchModel::kFairedFill ? FairedFillTable(cancel, threads) : ConservativeTable();
-  lock.lock();
-  table->building = false;
-  if (values.ok()) {
-    table->values = *std::move(values);
-    table->ready.store(true, std::memory_order_release);
-  }
-  lock.unlock();
-  table->build_ended.notify_all();
-  return values.status();
+  const Table* table = TableOf(model);
+  if (table == nullptr) return absl::OkStatus();
+  return table
+      ->GetOrBuild(cancel,
+                   [&]() -> absl::StatusOr<std::unique_ptr<const std::vector<double>>> {
+                     absl::StatusOr<std::vector<double>> values =
+                         model == PatchModel::kFairedFill ? FairedFillTable(cancel, threads)
+                                                          : ConservativeTable();
+                     if (!values.ok()) return values.status();
+                     return std::make_unique<const std::vector<double>>(*std::move(values));
+                   })
+      .status();
 }
 
 std::size_t HoleModel::TableCount() const {
-  const int ready = (conservative_table_.ready.load(std::memory_order_acquire) ? 1 : 0) +
-                    (faired_fill_table_.ready.load(std::memory_order_acquire) ? 1 : 0);
+  const int ready = (conservative_table_.get() != nullptr ? 1 : 0) +
+                    (faired_fill_table_.get() != nullptr ? 1 : 0);
   return std::max(ready, 1);
 }
 
@@ -194,7 +181,7 @@ double HoleModel::PatchDistance(std::size_t i, std::size_t j, PatchModel model) 
     case PatchModel::kFairedFill:
       if (!tabulated_) return ConservativeDistance(i, j);
       if (!HasTable(model)) (void)BuildTable(model);  // cannot fail without a cancel callback
-      return TableOf(model)->values[i * vertices_.size() + j];
+      return (*TableOf(model)->get())[i * vertices_.size() + j];
   }
   return std::numeric_limits<double>::infinity();
 }

@@ -6,14 +6,13 @@
 #pragma once
 
 #include <atomic>
-#include <condition_variable>
 #include <cstddef>
-#include <mutex>
 #include <vector>
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "core/boundary_analysis.h"
+#include "core/built_once.h"
 #include "core/cancellation.h"
 #include "core/triangle_mesh.h"
 
@@ -116,20 +115,14 @@ class HoleModel {
   double total_curvature_ = 0;
   double cap_radius_ = 0;  // radius of curvature of the cap; 0 for a flat patch
   // A model's distance (i, j) at [i * n + j], built once, on first need, for loops short enough
-  // to tabulate (tabulated_). `values` is written once, before `ready` is set, and never again.
-  struct Table {
-    std::mutex mutex;
-    std::condition_variable build_ended;
-    bool building = false;  // guarded by mutex
-    std::atomic<bool> ready{false};
-    std::vector<double> values;
-  };
-  Table* TableOf(PatchModel model) const;  // nullptr when `model` is not tabulated here
-  std::size_t TableCount() const;          // tables counted by memory_bytes (1 or 2)
+  // to tabulate (tabulated_).
+  using Table = BuiltOnce<std::vector<double>>;
+  const Table* TableOf(PatchModel model) const;  // nullptr when `model` is not tabulated here
+  std::size_t TableCount() const;                // tables counted by memory_bytes (1 or 2)
 
   const TriangleMesh* mesh_;  // for the faired fill, made when its table is first needed
   bool tabulated_ = false;
-  mutable Table conservative_table_, faired_fill_table_;
+  Table conservative_table_, faired_fill_table_;
   mutable std::atomic<double> fill_stretch_{1.0};
   mutable std::atomic<int> fill_sites_{0};
   bool usable_ = false;

@@ -1,7 +1,6 @@
 #include "core/open_boundary_fmm.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <numbers>
 #include <utility>
@@ -19,9 +18,29 @@ constexpr std::size_t kMaxSourcesForChordGuard = 1024;
 // Label correction may revisit a vertex; this bounds the total work to a multiple of the
 // shadow's size whatever the priority blend does.
 constexpr std::size_t kMaxPopsPerShadowVertex = 16;
-// A caller waiting for another's build of the filled domain checks its own cancellation this
-// often.
-constexpr int kCancelWaitMs = 5;
+
+// Straight-line distance to the nearest source at every vertex of `mesh` where `mask` is set
+// (0 elsewhere): no surface path is shorter. All zeros above kMaxSourcesForChordGuard sources.
+std::vector<double> ChordToNearestSource(const TriangleMesh& mesh,
+                                         std::span<const SurfacePoint> sources,
+                                         const std::vector<std::uint8_t>& mask) {
+  std::vector<double> chord(mesh.num_vertices(), 0.0);
+  if (sources.size() > kMaxSourcesForChordGuard) return chord;
+  std::vector<Vec3> source_positions;
+  for (const SurfacePoint& s : sources) source_positions.push_back(PositionOf(mesh, s));
+  for (VertexId v = 0; v < mesh.num_vertices(); ++v) {
+    if (!mask[v]) continue;
+    double best = kInfinity;
+    for (const Vec3& s : source_positions) best = std::min(best, Distance(s, mesh.position(v)));
+    chord[v] = best;
+  }
+  return chord;
+}
+
+// Whether any vertex of a rim is in the shadow.
+bool AnyInShadow(const std::vector<VertexId>& rim, const std::vector<std::uint8_t>& shadow) {
+  return std::any_of(rim.begin(), rim.end(), [&](VertexId v) { return shadow[v] != 0; });
+}
 
 // Pops the front until it is empty, accepting each vertex and handing it to `relax`; polls the
 // cancel callback every kCancelPollInterval pops and stops after `max_pops` (label correction
@@ -67,31 +86,12 @@ OpenBoundarySolver::Crossing OpenBoundarySolver::CrossingOf(const HoleModel& hol
 
 absl::StatusOr<const FilledDomain*> OpenBoundarySolver::BuildDomain(const CancelCallback& cancel,
                                                                     int threads) const {
-  if (const FilledDomain* built = domain_ready_.load(std::memory_order_acquire)) return built;
-  std::unique_lock lock(domain_mutex_);
-  while (domain_building_) {
-    // Another query builds it; waiting is cancellable too.
-    if (cancel && cancel()) return absl::CancelledError("distance computation cancelled");
-    domain_build_ended_.wait_for(lock, std::chrono::milliseconds(kCancelWaitMs));
-  }
-  if (const FilledDomain* built = domain_ready_.load(std::memory_order_relaxed)) return built;
-  domain_building_ = true;
-  lock.unlock();
-  FilledDomainOptions domain_options = domain_options_;
-  domain_options.cancel = cancel;
-  domain_options.threads = threads;
-  absl::StatusOr<std::unique_ptr<const FilledDomain>> domain =
-      FilledDomain::Build(fmm_.mesh(), analysis_, domain_options);
-  lock.lock();
-  domain_building_ = false;
-  if (domain.ok()) {
-    domain_ = *std::move(domain);
-    domain_ready_.store(domain_.get(), std::memory_order_release);
-  }
-  lock.unlock();
-  domain_build_ended_.notify_all();
-  if (!domain.ok()) return domain.status();
-  return domain_ready_.load(std::memory_order_acquire);
+  return domain_.GetOrBuild(cancel, [&] {
+    FilledDomainOptions domain_options = domain_options_;
+    domain_options.cancel = cancel;
+    domain_options.threads = threads;
+    return FilledDomain::Build(fmm_.mesh(), analysis_, domain_options);
+  });
 }
 
 bool OpenBoundarySolver::CrossesFilledHole(const DomainHole& hole,
@@ -209,18 +209,7 @@ absl::StatusOr<OpenBoundaryField> OpenBoundarySolver::Compute(
 
   if (result.shadow_count == 0) return result;
 
-  // Straight-line distance to the nearest source, per shadow vertex: no surface path is shorter.
-  std::vector<double> chord(nv, 0.0);
-  if (sources.size() <= kMaxSourcesForChordGuard) {
-    std::vector<Vec3> source_positions;
-    for (const SurfacePoint& s : sources) source_positions.push_back(PositionOf(mesh, s));
-    for (VertexId v = 0; v < nv; ++v) {
-      if (!shadow[v]) continue;
-      double best = kInfinity;
-      for (const Vec3& s : source_positions) best = std::min(best, Distance(s, mesh.position(v)));
-      chord[v] = best;
-    }
-  }
+  const std::vector<double> chord = ChordToNearestSource(mesh, sources, shadow);
 
   // The holes whose rim the shadow reaches are the ones this query crosses (crossing offers
   // only to shadow vertices); their tables are built first, if this is the first query to need
@@ -228,8 +217,7 @@ absl::StatusOr<OpenBoundaryField> OpenBoundarySolver::Compute(
   std::vector<std::size_t> reached;
   for (std::size_t loop = 0; loop < holes_.size(); ++loop) {
     const std::vector<VertexId>& rim = holes_[loop].vertices();
-    if (CrossingOf(holes_[loop], options) != Crossing::kNever &&
-        std::any_of(rim.begin(), rim.end(), [&](VertexId v) { return shadow[v] != 0; })) {
+    if (CrossingOf(holes_[loop], options) != Crossing::kNever && AnyInShadow(rim, shadow)) {
       reached.push_back(loop);
     }
   }
@@ -245,7 +233,7 @@ absl::StatusOr<OpenBoundaryField> OpenBoundarySolver::Compute(
   }
   for (std::size_t loop = 0; loop < holes_.size(); ++loop) {
     const std::vector<VertexId>& rim = holes_[loop].vertices();
-    if (!std::any_of(rim.begin(), rim.end(), [&](VertexId v) { return shadow[v] != 0; })) continue;
+    if (!AnyInShadow(rim, shadow)) continue;
     if (crossed[loop]) {
       ++result.holes_crossed;
     } else if (options.patch_model != PatchModel::kNone) {
@@ -347,10 +335,6 @@ absl::Status OpenBoundarySolver::MarchFilledDomain(std::span<const SurfacePoint>
   const std::size_t nv = mesh.num_vertices();
   const std::vector<double>& reference_distance = reference.distance;
   const std::vector<std::uint8_t>& shadow = result.shadow;
-  auto rim_in_shadow = [&](std::size_t loop) {
-    const std::vector<VertexId>& rim = analysis_.boundary_loops[loop].vertices;
-    return std::any_of(rim.begin(), rim.end(), [&](VertexId v) { return shadow[v] != 0; });
-  };
   absl::StatusOr<const FilledDomain*> built = BuildDomain(options.cancel, options.table_threads);
   if (!built.ok()) return built.status();
   const FilledDomain& domain = **built;
@@ -362,7 +346,7 @@ absl::Status OpenBoundarySolver::MarchFilledDomain(std::span<const SurfacePoint>
   for (std::size_t h = 0; h < domain.holes().size(); ++h) {
     const DomainHole& hole = domain.holes()[h];
     crossed[h] = CrossesFilledHole(hole, options);
-    if (!rim_in_shadow(hole.loop)) continue;
+    if (!AnyInShadow(analysis_.boundary_loops[hole.loop].vertices, shadow)) continue;
     if (crossed[h]) {
       ++result.holes_crossed;
       continue;
@@ -386,21 +370,10 @@ absl::Status OpenBoundarySolver::MarchFilledDomain(std::span<const SurfacePoint>
     const DomainHole& hole = domain.holes()[h];
     for (std::size_t k = 0; k < hole.vertex_count; ++k) target[hole.first_vertex + k] = 1;
   }
-  // Straight-line distance to the nearest source at every target, fill vertices included; the
-  // reference bounds only the mesh's own vertices.
-  std::vector<double> chord(nd, 0.0);
-  if (sources.size() <= kMaxSourcesForChordGuard) {
-    std::vector<Vec3> source_positions;
-    for (const SurfacePoint& s : sources) source_positions.push_back(PositionOf(mesh, s));
-    for (std::size_t v = 0; v < nd; ++v) {
-      if (!target[v]) continue;
-      double best = kInfinity;
-      for (const Vec3& s : source_positions) {
-        best = std::min(best, Distance(s, march_mesh.position(static_cast<VertexId>(v))));
-      }
-      chord[v] = best;
-    }
-  }
+  // The chord guard holds at every target, fill vertices included (the domain keeps the mesh's
+  // vertices and faces, so the sources are the same points); the reference bounds only the
+  // mesh's own vertices.
+  const std::vector<double> chord = ChordToNearestSource(march_mesh, sources, target);
   // A rim vertex of a hole left open is still a boundary vertex: adaptation 1 applies there.
   std::vector<std::uint8_t> open_rim(nv, 0);
   for (std::size_t h = 0; h < domain.holes().size(); ++h) {

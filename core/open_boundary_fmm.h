@@ -13,19 +13,17 @@
 // every choice. On a mesh without boundary the result equals the reference bit for bit.
 #pragma once
 
-#include <atomic>
-#include <condition_variable>
 #include <cstddef>
 #include <cstdint>
 #include <deque>
 #include <memory>
-#include <mutex>
 #include <span>
 #include <string>
 #include <vector>
 
 #include "absl/status/statusor.h"
 #include "core/boundary_analysis.h"
+#include "core/built_once.h"
 #include "core/cancellation.h"
 #include "core/fast_marching.h"
 #include "core/filled_domain.h"
@@ -113,9 +111,7 @@ class OpenBoundarySolver {
   // The mesh with its holes filled (PatchModel::kMarchedFill), built by the first query that
   // needs it (or BuildHoleTables) and kept; concurrent first queries wait for one build, which
   // is cancellable. nullptr until built.
-  const FilledDomain* filled_domain() const {
-    return domain_ready_.load(std::memory_order_acquire);
-  }
+  const FilledDomain* filled_domain() const { return domain_.get(); }
 
  private:
   // Whether queries with `options` carry distance across `hole`: never, always, or only once
@@ -141,11 +137,7 @@ class OpenBoundarySolver {
   const MeshAnalysis& analysis_;
   std::deque<HoleModel> holes_;         // not movable (each builds its tables once, on first need)
   FilledDomainOptions domain_options_;  // its cancel and threads come from each build's caller
-  mutable std::mutex domain_mutex_;
-  mutable std::condition_variable domain_build_ended_;
-  mutable bool domain_building_ = false;                // guarded by domain_mutex_
-  mutable std::unique_ptr<const FilledDomain> domain_;  // written once, before domain_ready_
-  mutable std::atomic<const FilledDomain*> domain_ready_{nullptr};
+  BuiltOnce<FilledDomain> domain_;
 };
 
 }  // namespace geodesic
