@@ -173,37 +173,28 @@ absl::Status SolveDirectly(const SparseRows& a, const std::vector<Vec3>& constan
   return absl::OkStatus();
 }
 
-// Each fill vertex's neighbours within the fill (with repeats).
-std::vector<std::vector<std::size_t>> FillNeighbours(const HoleFill& fill) {
-  std::vector<std::vector<std::size_t>> neighbours(fill.positions.size());
-  for (const Triangle& t : fill.triangles) {
-    for (int k = 0; k < 3; ++k) {
-      neighbours[t[k]].push_back(t[(k + 1) % 3]);
-      neighbours[t[k]].push_back(t[(k + 2) % 3]);
+// The graph a fairing runs on: the fill's vertices (rim first, at their fill positions), then
+// the surface's vertices around the rim that AddSurfaceRing adds, each node with its
+// neighbours (repeats allowed).
+struct FairingGraph {
+  FairingGraph(const TriangleMesh& mesh, const std::vector<VertexId>& rim, const HoleFill& fill)
+      : mesh(mesh),
+        neighbours(fill.positions.size()),
+        positions(fill.positions),
+        mesh_vertex_of_node(rim.begin(), rim.end()) {
+    for (const Triangle& t : fill.triangles) {
+      for (int k = 0; k < 3; ++k) {
+        neighbours[t[k]].push_back(t[(k + 1) % 3]);
+        neighbours[t[k]].push_back(t[(k + 2) % 3]);
+      }
     }
+    mesh_vertex_of_node.resize(fill.positions.size(), kInvalidIndex);
+    for (std::size_t i = 0; i < rim.size(); ++i) node_of_mesh_vertex.emplace(rim[i], i);
   }
-  return neighbours;
-}
 
-// Fairs the fill's interior so that L^3 x = 0 at every interior vertex, L the uniform graph
-// Laplacian ((L x)_v = x_v - mean of v's neighbours) over the fill and the surface around it.
-// L^3 at an interior vertex reaches three steps: through the rim into two rings of the surface,
-// whose positions are held fixed, so the fill continues the surface's curvature. Solved
-// directly (sparse LU: the system is not symmetric).
-absl::Status FairCurvatureContinuous(const TriangleMesh& mesh, const std::vector<VertexId>& rim,
-                                     HoleFill& fill) {
-  const std::size_t n = rim.size(), patch_size = fill.positions.size();
-  if (patch_size == n) return absl::OkStatus();
-  // Nodes: the patch (rim first), then the surface's first and second rings around the rim.
-  std::vector<std::vector<std::size_t>> neighbours = FillNeighbours(fill);
-  std::unordered_map<VertexId, std::size_t> node_of_mesh_vertex;
-  for (std::size_t i = 0; i < n; ++i) node_of_mesh_vertex.emplace(rim[i], i);
-  std::vector<Vec3> positions(fill.positions);
-  std::vector<VertexId> mesh_vertex_of_node(rim.begin(), rim.end());
-  mesh_vertex_of_node.resize(patch_size, kInvalidIndex);
-  // Adds the surface neighbours of the nodes [begin, end) to their neighbour lists, as new
-  // nodes where they are not nodes yet.
-  auto add_surface_ring = [&](std::size_t begin, std::size_t end) {
+  // Adds the surface neighbours of the nodes [begin, end) (rim or surface nodes) to their
+  // neighbour lists, as new nodes where they are not nodes yet.
+  void AddSurfaceRing(std::size_t begin, std::size_t end) {
     for (std::size_t node = begin; node < end; ++node) {
       const VertexId v = mesh_vertex_of_node[node];
       for (HalfedgeId corner : mesh.vertex_corners(v)) {
@@ -219,12 +210,33 @@ absl::Status FairCurvatureContinuous(const TriangleMesh& mesh, const std::vector
         }
       }
     }
-  };
-  // Ring 1: the rim's surface neighbours (added to the rim nodes' fill neighbours); ring 2:
-  // theirs. L is needed at the interior, the rim and ring 1, never at ring 2.
-  add_surface_ring(0, n);
-  const std::size_t ring1_end = positions.size();
-  add_surface_ring(patch_size, ring1_end);
+  }
+
+  const TriangleMesh& mesh;
+  std::vector<std::vector<std::size_t>> neighbours;
+  std::vector<Vec3> positions;
+  std::vector<VertexId> mesh_vertex_of_node;  // kInvalidIndex for the fill's interior
+  std::unordered_map<VertexId, std::size_t> node_of_mesh_vertex;
+};
+
+// Fairs the fill's interior so that L^3 x = 0 at every interior vertex, L the uniform graph
+// Laplacian ((L x)_v = x_v - mean of v's neighbours) over the fill and the surface around it.
+// L^3 at an interior vertex reaches three steps: through the rim into two rings of the surface,
+// whose positions are held fixed, so the fill continues the surface's curvature. Solved
+// directly (sparse LU: the system is not symmetric).
+absl::Status FairCurvatureContinuous(const TriangleMesh& mesh, const std::vector<VertexId>& rim,
+                                     HoleFill& fill) {
+  const std::size_t n = rim.size(), patch_size = fill.positions.size();
+  if (patch_size == n) return absl::OkStatus();
+  // Nodes: the patch (rim first), then the surface's first ring around the rim (the rim's
+  // surface neighbours) and its second; L is needed at the interior, the rim and ring 1, never
+  // at ring 2.
+  FairingGraph graph(mesh, rim, fill);
+  graph.AddSurfaceRing(0, n);
+  const std::size_t ring1_end = graph.positions.size();
+  graph.AddSurfaceRing(patch_size, ring1_end);
+  std::vector<std::vector<std::size_t>>& neighbours = graph.neighbours;
+  const std::vector<Vec3>& positions = graph.positions;
   const std::size_t nodes = positions.size();
   std::vector<Eigen::Triplet<double>> entries;
   for (std::size_t v = 0; v < ring1_end; ++v) {
@@ -403,23 +415,10 @@ absl::StatusOr<HoleFill> FillHole(const TriangleMesh& mesh, const BoundaryLoop& 
   }
   // Fairing. Nodes: the patch's vertices, then the mesh vertices around the rim (fixed).
   const std::size_t patch_size = fill.positions.size();
-  std::vector<std::vector<std::size_t>> neighbours = FillNeighbours(fill);
-  std::unordered_map<VertexId, std::size_t> node_of_mesh_vertex;
-  for (std::size_t i = 0; i < n; ++i) node_of_mesh_vertex.emplace(rim[i], i);
-  std::vector<Vec3> outer_positions;
-  for (std::size_t i = 0; i < n; ++i) {
-    for (HalfedgeId corner : mesh.vertex_corners(rim[i])) {
-      for (VertexId u : mesh.triangle(TriangleMesh::face_of(corner))) {
-        if (u == rim[i]) continue;
-        auto [it, inserted] = node_of_mesh_vertex.emplace(u, patch_size + outer_positions.size());
-        if (inserted) outer_positions.push_back(mesh.position(u));
-        neighbours[i].push_back(it->second);
-      }
-    }
-  }
-  auto node_position = [&](std::size_t node) {
-    return node < patch_size ? fill.positions[node] : outer_positions[node - patch_size];
-  };
+  FairingGraph graph(mesh, rim, fill);
+  graph.AddSurfaceRing(0, n);
+  std::vector<std::vector<std::size_t>>& neighbours = graph.neighbours;
+  auto node_position = [&](std::size_t node) { return graph.positions[node]; };
   // Rows: the umbrella vector of every patch vertex (rim included); columns: interior vertices.
   SparseRows rows;
   std::vector<Vec3> constant;  // the fixed nodes' part of each row
