@@ -70,7 +70,7 @@ void BM_Prepare(benchmark::State& state, const Case* c) {
 // Wall time (UseRealTime): the build runs on `threads` threads.
 void BM_HoleTables(benchmark::State& state, const Case* c, int threads) {
   OpenBoundaryOptions options;
-  options.table_threads = threads;
+  options.execution.threads = threads;
   for (auto _ : state) {
     const OpenBoundarySolver solver(c->prepared->fast_marching(), c->prepared->analysis());
     if (absl::Status status = solver.BuildHoleTables(options); !status.ok()) {

@@ -3,6 +3,7 @@ add_library(geodesic_core
   boundary_analysis.cpp
   distance_query.cpp
   error_metrics.cpp
+  execution_context.cpp
   fast_marching.cpp
   file_bytes.cpp
   field_io.cpp

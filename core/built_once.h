@@ -12,7 +12,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
-#include "core/cancellation.h"
+#include "core/execution_context.h"
 
 namespace geodesic {
 
@@ -24,14 +24,14 @@ class BuiltOnce {
 
   // The value, built with `build` (returning absl::StatusOr<std::unique_ptr<const T>>) unless
   // it is built already or another caller is building it, whose build this call then waits for
-  // (polling `cancel` every few milliseconds: that build may take a while). Cancelled when
-  // `cancel` fired while waiting; `build`'s error when it failed.
+  // (polling `execution`'s cancel hook every few milliseconds: that build may take a while).
+  // Cancelled when it fired while waiting; `build`'s error when it failed.
   template <typename Build>
-  absl::StatusOr<const T*> GetOrBuild(const CancelCallback& cancel, Build&& build) const {
+  absl::StatusOr<const T*> GetOrBuild(const ExecutionContext& execution, Build&& build) const {
     if (const T* built = get()) return built;
     std::unique_lock lock(mutex_);
     while (building_) {
-      if (cancel && cancel()) return absl::CancelledError("distance computation cancelled");
+      if (execution.cancelled()) return absl::CancelledError("distance computation cancelled");
       build_ended_.wait_for(lock, std::chrono::milliseconds(kCancelWaitMs));
     }
     if (const T* built = ready_.load(std::memory_order_relaxed)) return built;

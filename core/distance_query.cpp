@@ -11,14 +11,6 @@
 
 namespace geodesic {
 
-absl::Status ValidateLambda(double lambda) {
-  if (std::isnan(lambda) || lambda < 0 || lambda > 1) {
-    // Worded as the open-boundary solver words it, so every path fails with the same message.
-    return absl::InvalidArgumentError(absl::StrFormat("lambda must lie in [0, 1], got %g", lambda));
-  }
-  return absl::OkStatus();
-}
-
 absl::Status DistanceOptions::Validate() const {
   RETURN_IF_ERROR(ValidateLambda(lambda));
   if (std::isnan(max_distance) || max_distance <= 0) {
@@ -51,10 +43,10 @@ absl::Status CheckSourcesCanPropagate(const TriangleMesh& mesh,
 absl::StatusOr<DistanceField> ComputeReferenceField(const PreparedMesh& mesh,
                                                     std::span<const SurfacePoint> sources,
                                                     double max_distance,
-                                                    const CancelCallback& cancel) {
+                                                    const ExecutionContext& execution) {
   FastMarchingOptions options;
   options.max_distance = max_distance;
-  options.cancel = cancel;
+  options.execution = execution;
   return mesh.fast_marching().Compute(sources, options);
 }
 
@@ -73,8 +65,7 @@ absl::StatusOr<DistanceAnswer> AnswerFromReference(const PreparedMesh& mesh,
                                                    std::span<const SurfacePoint> sources,
                                                    const DistanceOptions& options,
                                                    std::shared_ptr<const DistanceField> reference,
-                                                   const CancelCallback& cancel,
-                                                   int table_threads) {
+                                                   const ExecutionContext& execution) {
   DistanceAnswer answer;
   answer.reference = std::move(reference);
   if (options.method == DistanceMethod::kFastMarching) {
@@ -89,8 +80,7 @@ absl::StatusOr<DistanceAnswer> AnswerFromReference(const PreparedMesh& mesh,
   OpenBoundaryOptions open_options;
   open_options.lambda = options.lambda;
   open_options.max_distance = options.max_distance;
-  open_options.cancel = cancel;
-  open_options.table_threads = table_threads;
+  open_options.execution = execution;
   ASSIGN_OR_RETURN(answer.open_boundary,
                    mesh.open_boundary().Compute(sources, *answer.reference, open_options));
   answer.unreached_count = answer.open_boundary.unreached_count;
@@ -102,14 +92,13 @@ absl::StatusOr<DistanceAnswer> AnswerFromReference(const PreparedMesh& mesh,
 absl::StatusOr<DistanceAnswer> AnswerDistanceQuery(const PreparedMesh& mesh,
                                                    std::span<const SurfacePoint> sources,
                                                    const DistanceOptions& options,
-                                                   const CancelCallback& cancel,
-                                                   int table_threads) {
+                                                   const ExecutionContext& execution) {
   RETURN_IF_ERROR(options.Validate());
   ASSIGN_OR_RETURN(DistanceField reference,
-                   ComputeReferenceField(mesh, sources, options.max_distance, cancel));
+                   ComputeReferenceField(mesh, sources, options.max_distance, execution));
   return AnswerFromReference(mesh, sources, options,
-                             std::make_shared<const DistanceField>(std::move(reference)), cancel,
-                             table_threads);
+                             std::make_shared<const DistanceField>(std::move(reference)),
+                             execution);
 }
 
 }  // namespace geodesic

@@ -12,7 +12,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
-#include "core/cancellation.h"
+#include "core/execution_context.h"
 #include "core/fast_marching.h"
 #include "core/open_boundary_fmm.h"
 #include "core/surface_point.h"
@@ -38,11 +38,6 @@ struct DistanceOptions {
   absl::Status Validate() const;
 };
 
-// The lambda check of DistanceOptions::Validate, for callers that word their own message (the
-// CLI names its flag; for max_distance it uses ValidateMaxDistance of fast_marching.h, the same
-// test).
-absl::Status ValidateLambda(double lambda);
-
 // FailedPrecondition when every source is an isolated vertex (one no face uses): on this mesh
 // such a query cannot reach anything, which is a property of the mesh rather than a malformed
 // request. Sources the solvers would reject are left for them to report.
@@ -55,7 +50,7 @@ absl::Status CheckSourcesCanPropagate(const TriangleMesh& mesh,
 absl::StatusOr<DistanceField> ComputeReferenceField(const PreparedMesh& mesh,
                                                     std::span<const SurfacePoint> sources,
                                                     double max_distance,
-                                                    const CancelCallback& cancel = {});
+                                                    const ExecutionContext& execution = {});
 
 // The answer to a query. FMM answers straight from the (possibly shared) reference field;
 // open-boundary owns its result.
@@ -78,25 +73,23 @@ struct DistanceAnswer {
                                                             std::span<const SurfacePoint>,
                                                             const DistanceOptions&,
                                                             std::shared_ptr<const DistanceField>,
-                                                            const CancelCallback&, int);
+                                                            const ExecutionContext&);
   std::vector<std::uint8_t> zero_shadow_;  // FMM on a closed mesh
 };
 
 // Step 2: answers from `reference` (ComputeReferenceField for the same sources and
-// options.max_distance). `table_threads` builds the crossing tables an open-boundary query may
-// be the first to need (OpenBoundaryOptions::table_threads; 0 = one per hardware thread).
+// options.max_distance). `execution`'s threads build what an open-boundary query may be the
+// first to need (OpenBoundaryOptions::execution).
 absl::StatusOr<DistanceAnswer> AnswerFromReference(const PreparedMesh& mesh,
                                                    std::span<const SurfacePoint> sources,
                                                    const DistanceOptions& options,
                                                    std::shared_ptr<const DistanceField> reference,
-                                                   const CancelCallback& cancel = {},
-                                                   int table_threads = 0);
+                                                   const ExecutionContext& execution = {});
 
 // Both steps: validation, the reference, the answer.
 absl::StatusOr<DistanceAnswer> AnswerDistanceQuery(const PreparedMesh& mesh,
                                                    std::span<const SurfacePoint> sources,
                                                    const DistanceOptions& options,
-                                                   const CancelCallback& cancel = {},
-                                                   int table_threads = 0);
+                                                   const ExecutionContext& execution = {});
 
 }  // namespace geodesic

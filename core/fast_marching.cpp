@@ -5,6 +5,7 @@
 
 #include "absl/strings/str_format.h"
 #include "core/marching_front.h"
+#include "core/status_macros.h"
 
 namespace geodesic {
 
@@ -93,8 +94,8 @@ absl::StatusOr<DistanceField> FastMarchingSolver::Compute(
     }
     front.Accept(v);
     if (awaited_count > 0 && awaited[v] && --awaited_count == 0) break;
-    if ((++accepted & (kCancelPollInterval - 1)) == 0 && options.cancel && options.cancel()) {
-      return absl::CancelledError("distance computation cancelled");
+    if ((++accepted & (kCancelPollInterval - 1)) == 0) {
+      RETURN_IF_ERROR(options.execution.CheckNotCancelled("distance computation"));
     }
     front.RelaxNeighbours(v, [&](VertexId target, const Candidate& candidate) {
       if (front.Offer(target, candidate.value)) on_improve(target, candidate);

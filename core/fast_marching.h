@@ -17,7 +17,7 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
-#include "core/cancellation.h"
+#include "core/execution_context.h"
 #include "core/marching_stencils.h"
 #include "core/surface_point.h"
 #include "core/triangle_mesh.h"
@@ -39,8 +39,9 @@ struct FastMarchingOptions {
   // max_distance. For distances to a few vertices (point to point), where a full run would
   // march the whole mesh. Every entry must be a vertex of the mesh.
   std::span<const VertexId> stop_when_accepted;
-  // Checked every kCancelPollInterval accepted vertices; see cancellation.h.
-  CancelCallback cancel;
+  // Its cancel hook is polled every kCancelPollInterval accepted vertices; the march is
+  // single-threaded (execution_context.h).
+  ExecutionContext execution;
 };
 
 struct DistanceField {
@@ -63,7 +64,7 @@ class FastMarchingSolver {
   explicit FastMarchingSolver(const TriangleMesh& mesh);
 
   // InvalidArgument for no sources, a source not on the mesh, a bad max_distance or a
-  // stop_when_accepted entry that is not a vertex; Cancelled when options.cancel fired.
+  // stop_when_accepted entry that is not a vertex; Cancelled when options.execution.cancel fired.
   absl::StatusOr<DistanceField> Compute(std::span<const SurfacePoint> sources,
                                         const FastMarchingOptions& options = {}) const;
 

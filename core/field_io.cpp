@@ -18,6 +18,7 @@
 #include "absl/strings/str_format.h"
 #include "core/file_bytes.h"
 #include "core/little_endian.h"
+#include "core/status_macros.h"
 
 namespace geodesic {
 namespace {
@@ -268,9 +269,8 @@ absl::StatusOr<FieldFormat> FieldFormatFromPath(const std::string& path) {
 
 absl::Status WriteField(const std::string& path, std::span<const double> values,
                         const TriangleMesh* mesh) {
-  const absl::StatusOr<FieldFormat> format = FieldFormatFromPath(path);
-  if (!format.ok()) return format.status();
-  switch (*format) {
+  ASSIGN_OR_RETURN(const FieldFormat format, FieldFormatFromPath(path));
+  switch (format) {
     case FieldFormat::kText:
       return WriteFileBytes(path, EncodeText(values));
     case FieldFormat::kCsv:
@@ -306,10 +306,9 @@ absl::StatusOr<std::vector<double>> ReadField(const std::string& path) {
         "'%s': cannot read field format %s; readable formats are .txt and .npy", path,
         ext.empty() ? std::string("(no extension)") : absl::StrCat("'", ext, "'")));
   }
-  absl::StatusOr<std::string> bytes = ReadFileBytes(path);
-  if (!bytes.ok()) return bytes.status();
-  if (ext == ".txt") return DecodeText(path, *bytes);
-  return DecodeNpy(path, *bytes);
+  ASSIGN_OR_RETURN(const std::string bytes, ReadFileBytes(path));
+  if (ext == ".txt") return DecodeText(path, bytes);
+  return DecodeNpy(path, bytes);
 }
 
 }  // namespace geodesic

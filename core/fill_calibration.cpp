@@ -12,6 +12,7 @@
 #include "core/fast_marching.h"
 #include "core/hole_fill.h"
 #include "core/parallel_for.h"
+#include "core/status_macros.h"
 
 namespace geodesic {
 namespace {
@@ -29,7 +30,7 @@ constexpr std::size_t kMarchedRimVertices = 8;
 // outside the geodesic ball of one radius), so marching farther measures nothing more.
 constexpr double kTruthReach = 3;
 
-absl::Status Cancelled() { return absl::CancelledError("hole fill calibration cancelled"); }
+constexpr char kWhat[] = "hole fill calibration";
 
 // The surface within `reach` of the loop (graph distance along edges, which is never shorter
 // than the geodesic one), as a mesh of its own, renumbered, with the loop in that numbering.
@@ -40,7 +41,7 @@ struct LocalSurface {
 
 absl::StatusOr<LocalSurface> CopyNeighbourhood(const TriangleMesh& mesh,
                                                const std::vector<VertexId>& loop, double reach,
-                                               const CancelCallback& cancel) {
+                                               const ExecutionContext& execution) {
   std::vector<double> distance(mesh.num_vertices(), kInfinity);
   using Entry = std::pair<double, VertexId>;
   std::priority_queue<Entry, std::vector<Entry>, std::greater<>> queue;
@@ -53,7 +54,9 @@ absl::StatusOr<LocalSurface> CopyNeighbourhood(const TriangleMesh& mesh,
     const auto [d, v] = queue.top();
     queue.pop();
     if (d > distance[v]) continue;
-    if ((reached.size() & (kCancelPollInterval - 1)) == 0 && cancel && cancel()) return Cancelled();
+    if ((reached.size() & (kCancelPollInterval - 1)) == 0) {
+      RETURN_IF_ERROR(execution.CheckNotCancelled(kWhat));
+    }
     reached.push_back(v);
     for (HalfedgeId corner : mesh.vertex_corners(v)) {
       const Triangle& t = mesh.triangle(TriangleMesh::face_of(corner));
@@ -80,10 +83,9 @@ absl::StatusOr<LocalSurface> CopyNeighbourhood(const TriangleMesh& mesh,
       triangles.push_back({local_of[t[0]], local_of[t[1]], local_of[t[2]]});
     }
   }
-  absl::StatusOr<TriangleMesh> local =
-      TriangleMesh::Create(std::move(positions), std::move(triangles));
-  if (!local.ok()) return local.status();
-  LocalSurface surface{*std::move(local), {}};
+  ASSIGN_OR_RETURN(TriangleMesh local,
+                   TriangleMesh::Create(std::move(positions), std::move(triangles)));
+  LocalSurface surface{std::move(local), {}};
   for (VertexId v : loop) surface.rim.push_back(local_of[v]);
   return surface;
 }
@@ -93,13 +95,13 @@ absl::StatusOr<LocalSurface> CopyNeighbourhood(const TriangleMesh& mesh,
 // The only error is Cancelled.
 absl::StatusOr<std::vector<double>> MeasureDisk(const TriangleMesh& surface,
                                                 const FastMarchingSolver& solver, VertexId centre,
-                                                double radius, const CancelCallback& cancel,
-                                                int threads, bool direct_solve) {
+                                                double radius, const ExecutionContext& execution,
+                                                bool direct_solve) {
   const std::vector<double> does_not_fit;
   const SurfacePoint c = SurfacePoint::AtVertex(centre);
   FastMarchingOptions ball_options;
   ball_options.max_distance = radius;
-  ball_options.cancel = cancel;
+  ball_options.execution = execution;
   const absl::StatusOr<DistanceField> ball = solver.Compute({&c, 1}, ball_options);
   if (absl::IsCancelled(ball.status())) return ball.status();
   if (!ball.ok()) return does_not_fit;
@@ -117,7 +119,7 @@ absl::StatusOr<std::vector<double>> MeasureDisk(const TriangleMesh& surface,
   const absl::StatusOr<TriangleMesh> cut =
       TriangleMesh::Create(std::move(positions), std::move(kept));
   if (!cut.ok()) return does_not_fit;
-  if (cancel && cancel()) return Cancelled();  // copying the surface took a while
+  RETURN_IF_ERROR(execution.CheckNotCancelled(kWhat));  // copying the surface took a while
   // The disk's rim: the one loop of the cut made of vertices that were interior before.
   const MeshAnalysis analysis = AnalyzeMesh(*cut);
   const BoundaryLoop* disk_rim = nullptr;
@@ -136,8 +138,7 @@ absl::StatusOr<std::vector<double>> MeasureDisk(const TriangleMesh& surface,
     marched.push_back(i);
   }
   HoleFillOptions fill_options;
-  fill_options.cancel = cancel;
-  fill_options.threads = threads;
+  fill_options.execution = execution;
   fill_options.direct_solve = direct_solve;
   const absl::StatusOr<std::vector<double>> fill =
       FillDistancesFrom(*cut, *disk_rim, marched, fill_options);
@@ -147,11 +148,11 @@ absl::StatusOr<std::vector<double>> MeasureDisk(const TriangleMesh& surface,
   truth_options.max_distance = kTruthReach * radius;
   // Only the rim's values are read: each march can stop once it has them all.
   truth_options.stop_when_accepted = rim;
-  truth_options.cancel = cancel;
+  truth_options.execution = execution;
   // One march per marched rim vertex, each writing its own ratios, joined in rim order.
   std::vector<std::vector<double>> ratios_from(marched.size());
   std::vector<std::uint8_t> failed(marched.size(), 0);
-  const absl::Status status = ParallelFor(marched.size(), threads, [&](std::size_t k) {
+  RETURN_IF_ERROR(ParallelFor(marched.size(), execution.threads, [&](std::size_t k) {
     const std::size_t i = marched[k];
     const SurfacePoint p = SurfacePoint::AtVertex(rim[i]);
     const absl::StatusOr<DistanceField> truth = solver.Compute({&p, 1}, truth_options);
@@ -167,8 +168,7 @@ absl::StatusOr<std::vector<double>> MeasureDisk(const TriangleMesh& surface,
       ratios_from[k].push_back(true_distance / across);
     }
     return absl::OkStatus();
-  });
-  if (!status.ok()) return status;
+  }));
   if (std::any_of(failed.begin(), failed.end(), [](std::uint8_t f) { return f != 0; })) {
     return does_not_fit;
   }
@@ -191,7 +191,7 @@ absl::StatusOr<FillStretch> MeasureFillStretch(const TriangleMesh& mesh, const B
   const double radius = perimeter / (2 * std::numbers::pi);
   if (n < 3 || !(radius > 0)) return stretch;
   const absl::StatusOr<LocalSurface> local =
-      CopyNeighbourhood(mesh, loop.vertices, kRegionReach * radius, options.cancel);
+      CopyNeighbourhood(mesh, loop.vertices, kRegionReach * radius, options.execution);
   if (absl::IsCancelled(local.status())) return local.status();
   if (!local.ok()) return stretch;
   const TriangleMesh& surface = local->mesh;
@@ -200,7 +200,7 @@ absl::StatusOr<FillStretch> MeasureFillStretch(const TriangleMesh& mesh, const B
   for (VertexId v : local->rim) rim_points.push_back(SurfacePoint::AtVertex(v));
   FastMarchingOptions reach;
   reach.max_distance = (kSiteDistance + kSiteBand) * radius;
-  reach.cancel = options.cancel;
+  reach.execution = options.execution;
   const absl::StatusOr<DistanceField> from_rim = solver.Compute(rim_points, reach);
   if (absl::IsCancelled(from_rim.status())) return from_rim.status();
   if (!from_rim.ok()) return stretch;
@@ -219,7 +219,8 @@ absl::StatusOr<FillStretch> MeasureFillStretch(const TriangleMesh& mesh, const B
   // one not measured yet, the next few it would need if that one (and each after it) did not
   // fit are measured too, side by side. The replay that meets no unmeasured disk is the rule's
   // result, whatever was measured ahead in vain.
-  const std::size_t threads = static_cast<std::size_t>(ResolveThreadCount(options.threads));
+  const std::size_t threads =
+      static_cast<std::size_t>(ResolveThreadCount(options.execution.threads));
   std::vector<std::optional<std::vector<double>>> measured(candidates.size());
   std::vector<double> ratios;
   while (true) {
@@ -250,17 +251,14 @@ absl::StatusOr<FillStretch> MeasureFillStretch(const TriangleMesh& mesh, const B
     if (to_measure.empty()) break;
     const int threads_per_disk =
         static_cast<int>(std::max<std::size_t>(1, threads / to_measure.size()));
-    const absl::Status status = ParallelFor(
+    RETURN_IF_ERROR(ParallelFor(
         to_measure.size(), static_cast<int>(to_measure.size()), [&](std::size_t i) -> absl::Status {
           const std::size_t k = to_measure[i];
-          absl::StatusOr<std::vector<double>> disk =
-              MeasureDisk(surface, solver, candidates[k].second, radius, options.cancel,
-                          threads_per_disk, options.direct_solve_fills);
-          if (!disk.ok()) return disk.status();
-          measured[k] = *std::move(disk);
+          ASSIGN_OR_RETURN(measured[k], MeasureDisk(surface, solver, candidates[k].second, radius,
+                                                    options.execution.WithThreads(threads_per_disk),
+                                                    options.direct_solve_fills));
           return absl::OkStatus();
-        });
-    if (!status.ok()) return status;
+        }));
   }
   if (ratios.empty()) return stretch;
   const std::size_t rank =

@@ -13,7 +13,7 @@
 
 #include "absl/status/statusor.h"
 #include "core/boundary_analysis.h"
-#include "core/cancellation.h"
+#include "core/execution_context.h"
 #include "core/triangle_mesh.h"
 
 namespace geodesic {
@@ -30,11 +30,10 @@ struct FillStretchOptions {
   double confidence = 0.5;
   // The factor never shortens the fill and never lengthens it by more than this.
   double max_factor = 1.5;
-  // Polled between the calibration's steps and inside its marches and fills.
-  CancelCallback cancel;
-  // Threads for the calibration (parallel_for.h: 0 = one per hardware thread): candidate disks
-  // measured ahead side by side, and each disk's marches. The factor does not depend on it.
-  int threads = 1;
+  // Its cancel hook is polled between the calibration's steps and inside its marches and fills;
+  // its threads measure candidate disks ahead side by side, and each disk's marches. The factor
+  // does not depend on the thread count.
+  ExecutionContext execution;
   // Fair the calibration disks' fills exactly (HoleFillOptions::direct_solve), as the fills
   // that are marched on are.
   bool direct_solve_fills = false;
@@ -51,7 +50,7 @@ struct FillStretch {
 // Disks are centred 1.5 hole radii (perimeter / 2 pi) from the rim, have the hole's radius, and
 // must not touch any boundary; they are cut from a local copy of the surface within 3.5 radii of
 // the rim, so the cost scales with the hole, not with the mesh. A surface with no room for a disk
-// gives the factor 1; the only error is Cancelled, when options.cancel fired.
+// gives the factor 1; the only error is Cancelled, when options.execution.cancel fired.
 absl::StatusOr<FillStretch> MeasureFillStretch(const TriangleMesh& mesh, const BoundaryLoop& loop,
                                                const FillStretchOptions& options = {});
 

@@ -7,6 +7,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "core/status_macros.h"
 
 namespace geodesic {
 
@@ -23,7 +24,6 @@ FilledDomain::FilledDomain(TriangleMesh domain, std::size_t original_vertices,
 absl::StatusOr<std::unique_ptr<const FilledDomain>> FilledDomain::Build(
     const TriangleMesh& mesh, const MeshAnalysis& analysis, const FilledDomainOptions& options) {
   const std::size_t n = mesh.num_vertices();
-  auto cancelled = [&] { return options.cancel && options.cancel(); };
   std::vector<Vec3> positions(mesh.positions().begin(), mesh.positions().end());
   std::vector<Triangle> triangles(mesh.triangles().begin(), mesh.triangles().end());
   std::vector<DomainHole> holes;
@@ -62,12 +62,12 @@ absl::StatusOr<std::unique_ptr<const FilledDomain>> FilledDomain::Build(
                  "or a long winding slot");
       continue;
     }
-    if (cancelled()) return absl::CancelledError("hole fill cancelled");
+    RETURN_IF_ERROR(options.execution.CheckNotCancelled("hole fill"));
     HoleFillOptions fill_options;
     fill_options.max_vertices = options.max_fill_vertices;
     fill_options.direct_solve = true;
     fill_options.continuity = options.continuity;
-    fill_options.cancel = options.cancel;
+    fill_options.execution = options.execution;
     absl::StatusOr<HoleFill> fill = FillHole(mesh, rim, fill_options);
     double fill_area = 0;
     if (fill.ok()) {
@@ -108,19 +108,17 @@ absl::StatusOr<std::unique_ptr<const FilledDomain>> FilledDomain::Build(
     hole.face_count = fill->triangles.size();
     if (options.calibrate) {
       FillStretchOptions stretch_options;
-      stretch_options.cancel = options.cancel;
-      stretch_options.threads = options.threads;
+      stretch_options.execution = options.execution;
       stretch_options.direct_solve_fills = true;
-      absl::StatusOr<FillStretch> stretch = MeasureFillStretch(mesh, rim, stretch_options);
-      if (!stretch.ok()) return stretch.status();
-      hole.stretch = stretch->factor;
-      hole.calibration_sites = stretch->sites;
+      ASSIGN_OR_RETURN(const FillStretch stretch, MeasureFillStretch(mesh, rim, stretch_options));
+      hole.stretch = stretch.factor;
+      hole.calibration_sites = stretch.sites;
     }
     holes.push_back(std::move(hole));
   }
   // The two steps left (the domain's mesh, then its stencils) cannot stop half way; the build
   // polls before each.
-  if (cancelled()) return absl::CancelledError("hole fill cancelled");
+  RETURN_IF_ERROR(options.execution.CheckNotCancelled("hole fill"));
   const std::size_t face_total = triangles.size();
   absl::StatusOr<TriangleMesh> domain =
       TriangleMesh::Create(std::move(positions), std::move(triangles));
@@ -137,7 +135,7 @@ absl::StatusOr<std::unique_ptr<const FilledDomain>> FilledDomain::Build(
     return absl::InternalError(
         absl::StrCat("the mesh with its holes filled is not valid: ", domain.status().message()));
   }
-  if (cancelled()) return absl::CancelledError("hole fill cancelled");
+  RETURN_IF_ERROR(options.execution.CheckNotCancelled("hole fill"));
   return std::unique_ptr<const FilledDomain>(new FilledDomain(
       *std::move(domain), n, mesh.num_faces(), std::move(holes), std::move(hole_of_vertex)));
 }

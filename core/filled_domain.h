@@ -15,7 +15,7 @@
 
 #include "absl/status/statusor.h"
 #include "core/boundary_analysis.h"
-#include "core/cancellation.h"
+#include "core/execution_context.h"
 #include "core/fast_marching.h"
 #include "core/fill_calibration.h"
 #include "core/hole_fill.h"
@@ -45,11 +45,9 @@ struct FilledDomainOptions {
   // beside its hole (fill_calibration.h), as a metric on the fill's faces. Measured worse with
   // the curvature-continuous fill (setting B median 0.193 against 0.144), so off.
   bool calibrate = false;
-  // Polled between the holes and inside each fill and calibration.
-  CancelCallback cancel;
-  // Threads for the calibration (parallel_for.h: 0 = one per hardware thread); the domain does
-  // not depend on it.
-  int threads = 1;
+  // Its cancel hook is polled between the holes and inside each fill and calibration; its threads
+  // run the calibration. The domain does not depend on the thread count.
+  ExecutionContext execution;
 };
 
 // One boundary loop of the mesh, filled or left open.
@@ -76,7 +74,7 @@ struct DomainHole {
 class FilledDomain {
  public:
   // Fills every disk-like loop of `analysis` (which must describe `mesh`). A loop whose fill
-  // fails is left open and says why; Cancelled when options.fill.cancel fired.
+  // fails is left open and says why; Cancelled when options.execution.cancel fired.
   static absl::StatusOr<std::unique_ptr<const FilledDomain>> Build(
       const TriangleMesh& mesh, const MeshAnalysis& analysis,
       const FilledDomainOptions& options = {});

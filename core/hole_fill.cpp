@@ -13,6 +13,7 @@
 #include "absl/strings/str_format.h"
 #include "core/fast_marching.h"
 #include "core/parallel_for.h"
+#include "core/status_macros.h"
 
 namespace geodesic {
 namespace {
@@ -84,7 +85,7 @@ struct SparseRows {
 absl::StatusOr<std::size_t> SolveLeastSquares(const SparseRows& a, const std::vector<double>& b,
                                               std::vector<double>& u, double tolerance,
                                               std::size_t max_iterations,
-                                              const CancelCallback& cancel) {
+                                              const ExecutionContext& execution) {
   const std::size_t rows = a.offsets.size() - 1, cols = u.size();
   auto multiply = [&](const std::vector<double>& x, std::vector<double>& y) {
     for (std::size_t r = 0; r < rows; ++r) {
@@ -116,8 +117,8 @@ absl::StatusOr<std::size_t> SolveLeastSquares(const SparseRows& a, const std::ve
   std::size_t iteration = 0;
   while (iteration < max_iterations && gamma > stop && gamma > 0) {
     // An iteration costs two passes over the rows: about 0.1 ms at the vertex budget.
-    if (iteration % kCancelPollIterations == 0 && cancel && cancel()) {
-      return absl::CancelledError("hole fill cancelled");
+    if (iteration % kCancelPollIterations == 0) {
+      RETURN_IF_ERROR(execution.CheckNotCancelled("hole fill"));
     }
     ++iteration;
     multiply(direction, image);
@@ -410,7 +411,7 @@ absl::StatusOr<HoleFill> FillHole(const TriangleMesh& mesh, const BoundaryLoop& 
   }
 
   if (options.continuity == 2) {
-    if (absl::Status s = FairCurvatureContinuous(mesh, rim, fill); !s.ok()) return s;
+    RETURN_IF_ERROR(FairCurvatureContinuous(mesh, rim, fill));
     return fill;
   }
   // Fairing. Nodes: the patch's vertices, then the mesh vertices around the rim (fixed).
@@ -443,17 +444,17 @@ absl::StatusOr<HoleFill> FillHole(const TriangleMesh& mesh, const BoundaryLoop& 
   }
   const std::size_t unknowns = patch_size - n;
   if (options.direct_solve) {
-    if (absl::Status s = SolveDirectly(rows, constant, n, fill.positions); !s.ok()) return s;
+    RETURN_IF_ERROR(SolveDirectly(rows, constant, n, fill.positions));
     return fill;
   }
   std::vector<double> rhs(patch_size), u(unknowns);
   for (int axis = 0; axis < 3; ++axis) {
     for (std::size_t r = 0; r < patch_size; ++r) rhs[r] = -Component(constant[r], axis);
     for (std::size_t i = 0; i < unknowns; ++i) u[i] = Component(fill.positions[n + i], axis);
-    absl::StatusOr<std::size_t> iterations = SolveLeastSquares(
-        rows, rhs, u, options.fairing_tolerance, options.max_fairing_iterations, options.cancel);
-    if (!iterations.ok()) return iterations.status();
-    fill.fairing_iterations += *iterations;
+    ASSIGN_OR_RETURN(const std::size_t iterations,
+                     SolveLeastSquares(rows, rhs, u, options.fairing_tolerance,
+                                       options.max_fairing_iterations, options.execution));
+    fill.fairing_iterations += iterations;
     for (std::size_t i = 0; i < unknowns; ++i) SetComponent(fill.positions[n + i], axis, u[i]);
   }
   return fill;
@@ -463,10 +464,9 @@ absl::StatusOr<std::vector<double>> FillDistancesFrom(const TriangleMesh& mesh,
                                                       const BoundaryLoop& loop,
                                                       std::span<const std::size_t> from,
                                                       const HoleFillOptions& options) {
-  absl::StatusOr<HoleFill> fill = FillHole(mesh, loop, options);
-  if (!fill.ok()) return fill.status();
+  ASSIGN_OR_RETURN(HoleFill fill, FillHole(mesh, loop, options));
   absl::StatusOr<TriangleMesh> patch =
-      TriangleMesh::Create(std::move(fill->positions), std::move(fill->triangles));
+      TriangleMesh::Create(std::move(fill.positions), std::move(fill.triangles));
   if (!patch.ok()) {
     return absl::InvalidArgumentError(
         absl::StrCat("the faired fill is degenerate: ", patch.status().message()));
@@ -475,20 +475,18 @@ absl::StatusOr<std::vector<double>> FillDistancesFrom(const TriangleMesh& mesh,
   std::vector<double> rows(from.size() * n);
   const FastMarchingSolver solver(*patch);
   FastMarchingOptions march;
-  march.cancel = options.cancel;
+  march.execution = options.execution;
   for (std::size_t k : from) {
     if (k >= n) return absl::InvalidArgumentError("loop position out of range");
   }
   // Each march writes its own row.
-  absl::Status marched = ParallelFor(from.size(), options.threads, [&](std::size_t k) {
-    if (options.cancel && options.cancel()) return absl::CancelledError("hole fill cancelled");
+  RETURN_IF_ERROR(ParallelFor(from.size(), options.execution.threads, [&](std::size_t k) {
+    RETURN_IF_ERROR(options.execution.CheckNotCancelled("hole fill"));
     const SurfacePoint source = SurfacePoint::AtVertex(static_cast<VertexId>(from[k]));
-    absl::StatusOr<DistanceField> field = solver.Compute({&source, 1}, march);
-    if (!field.ok()) return field.status();
-    std::copy(field->distance.begin(), field->distance.begin() + n, rows.begin() + k * n);
+    ASSIGN_OR_RETURN(const DistanceField field, solver.Compute({&source, 1}, march));
+    std::copy(field.distance.begin(), field.distance.begin() + n, rows.begin() + k * n);
     return absl::OkStatus();
-  });
-  if (!marched.ok()) return marched;
+  }));
   return rows;
 }
 
@@ -498,15 +496,14 @@ absl::StatusOr<std::vector<double>> FillCrossingDistances(const TriangleMesh& me
   const std::size_t n = loop.vertices.size();
   std::vector<std::size_t> every(n);
   for (std::size_t i = 0; i < n; ++i) every[i] = i;
-  absl::StatusOr<std::vector<double>> table = FillDistancesFrom(mesh, loop, every, options);
-  if (!table.ok()) return table.status();
+  ASSIGN_OR_RETURN(std::vector<double> table, FillDistancesFrom(mesh, loop, every, options));
   // The shorter of the two directions (fast marching errs long). The mean of the two, which is
   // what the calibration's one-direction rows estimate, measured slightly worse: setting B
   // median E_hole ratio 0.263 against 0.255 (docs/algorithm.md).
   for (std::size_t i = 0; i < n; ++i) {
     for (std::size_t j = i + 1; j < n; ++j) {
-      const double d = std::min((*table)[i * n + j], (*table)[j * n + i]);
-      (*table)[i * n + j] = (*table)[j * n + i] = d;
+      const double d = std::min(table[i * n + j], table[j * n + i]);
+      table[i * n + j] = table[j * n + i] = d;
     }
   }
   return table;

@@ -17,7 +17,7 @@
 
 #include "absl/status/statusor.h"
 #include "core/boundary_analysis.h"
-#include "core/cancellation.h"
+#include "core/execution_context.h"
 #include "core/triangle_mesh.h"
 
 namespace geodesic {
@@ -44,12 +44,9 @@ struct HoleFillOptions {
   // rim), so a fill over a curved part keeps curving like the surface around it. 2 requires
   // direct_solve.
   int continuity = 1;
-  // Polled between fairing iterations and between the fill's marches; the fill then returns
-  // Cancelled.
-  CancelCallback cancel;
-  // Threads for the marches on the fill (parallel_for.h: 0 = one per hardware thread). The
-  // distances do not depend on it.
-  int threads = 1;
+  // Its cancel hook is polled between fairing iterations and between the fill's marches (the
+  // fill then returns Cancelled); its threads run the marches on the fill side by side.
+  ExecutionContext execution;
 };
 
 struct HoleFill {
@@ -61,7 +58,7 @@ struct HoleFill {
 };
 
 // InvalidArgument for a loop of fewer than 3 vertices or with zero perimeter; Cancelled when
-// options.cancel fired.
+// options.execution.cancel fired.
 absl::StatusOr<HoleFill> FillHole(const TriangleMesh& mesh, const BoundaryLoop& loop,
                                   const HoleFillOptions& options = {});
 
@@ -75,8 +72,8 @@ inline bool AcrossTheLoop(std::size_t i, std::size_t j, std::size_t n) {
 
 // The distances between the loop's vertices across its faired fill, row-major n x n: fast
 // marching on the fill from every rim vertex, symmetrised by taking the shorter of the two
-// directions. InvalidArgument when the fill fails or is degenerate, Cancelled when options.cancel
-// fired.
+// directions. InvalidArgument when the fill fails or is degenerate, Cancelled when
+// options.execution.cancel fired.
 absl::StatusOr<std::vector<double>> FillCrossingDistances(const TriangleMesh& mesh,
                                                           const BoundaryLoop& loop,
                                                           const HoleFillOptions& options = {});

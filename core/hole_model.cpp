@@ -7,6 +7,7 @@
 
 #include "core/fill_calibration.h"
 #include "core/hole_fill.h"
+#include "core/status_macros.h"
 
 namespace geodesic {
 
@@ -106,18 +107,18 @@ const double* HoleModel::TableRow(std::size_t i, PatchModel model) const {
   return HasTable(model) ? TableOf(model)->get()->data() + i * vertices_.size() : nullptr;
 }
 
-absl::Status HoleModel::BuildTable(PatchModel model, const CancelCallback& cancel,
-                                   int threads) const {
+absl::Status HoleModel::BuildTable(PatchModel model, const ExecutionContext& execution) const {
   const Table* table = TableOf(model);
   if (table == nullptr) return absl::OkStatus();
   return table
-      ->GetOrBuild(cancel,
+      ->GetOrBuild(execution,
                    [&]() -> absl::StatusOr<std::unique_ptr<const std::vector<double>>> {
-                     absl::StatusOr<std::vector<double>> values =
-                         model == PatchModel::kFairedFill ? FairedFillTable(cancel, threads)
-                                                          : ConservativeTable();
-                     if (!values.ok()) return values.status();
-                     return std::make_unique<const std::vector<double>>(*std::move(values));
+                     ASSIGN_OR_RETURN(
+                         std::vector<double> values,
+                         model == PatchModel::kFairedFill
+                             ? FairedFillTable(execution)
+                             : absl::StatusOr<std::vector<double>>(ConservativeTable()));
+                     return std::make_unique<const std::vector<double>>(std::move(values));
                    })
       .status();
 }
@@ -137,12 +138,11 @@ std::vector<double> HoleModel::ConservativeTable() const {
   return table;
 }
 
-absl::StatusOr<std::vector<double>> HoleModel::FairedFillTable(const CancelCallback& cancel,
-                                                               int threads) const {
+absl::StatusOr<std::vector<double>> HoleModel::FairedFillTable(
+    const ExecutionContext& execution) const {
   const BoundaryLoop loop{vertices_, perimeter_};
   HoleFillOptions fill_options;
-  fill_options.cancel = cancel;
-  fill_options.threads = threads;
+  fill_options.execution = execution;
   absl::StatusOr<std::vector<double>> table = FillCrossingDistances(*mesh_, loop, fill_options);
   if (absl::IsCancelled(table.status())) return table.status();
   // A fill that fails (a degenerate triangle) measures nothing reliable.
@@ -150,13 +150,11 @@ absl::StatusOr<std::vector<double>> HoleModel::FairedFillTable(const CancelCallb
   // The fill is smoother than the surface it stands in for; lengthen it by the shortfall
   // measured on the visible surface beside the hole.
   FillStretchOptions stretch_options;
-  stretch_options.cancel = cancel;
-  stretch_options.threads = threads;
-  const absl::StatusOr<FillStretch> stretch = MeasureFillStretch(*mesh_, loop, stretch_options);
-  if (!stretch.ok()) return stretch.status();
-  fill_stretch_.store(stretch->factor, std::memory_order_relaxed);
-  fill_sites_.store(stretch->sites, std::memory_order_relaxed);
-  for (double& d : *table) d *= stretch->factor;
+  stretch_options.execution = execution;
+  ASSIGN_OR_RETURN(const FillStretch stretch, MeasureFillStretch(*mesh_, loop, stretch_options));
+  fill_stretch_.store(stretch.factor, std::memory_order_relaxed);
+  fill_sites_.store(stretch.sites, std::memory_order_relaxed);
+  for (double& d : *table) d *= stretch.factor;
   return table;
 }
 

@@ -13,7 +13,7 @@
 #include "absl/status/statusor.h"
 #include "core/boundary_analysis.h"
 #include "core/built_once.h"
-#include "core/cancellation.h"
+#include "core/execution_context.h"
 #include "core/triangle_mesh.h"
 
 namespace geodesic {
@@ -73,12 +73,10 @@ class HoleModel {
   // Builds the table of `model` unless it is built already; a no-op for the models that are not
   // tabulated and for loops over the table limit. Concurrent callers wait for one build. The
   // faired fill's table takes a few to a few hundred milliseconds (hole size), so it is built on
-  // first need, not with the mesh. Cancelled when `cancel` fires first, while building or
-  // waiting for another caller's build; the table is then left for the next caller to build.
-  // The faired fill's marches run on `threads` threads (parallel_for.h: 0 = one per hardware
-  // thread); the table does not depend on it.
-  absl::Status BuildTable(PatchModel model, const CancelCallback& cancel = {},
-                          int threads = 1) const;
+  // first need, not with the mesh. Cancelled when `execution`'s cancel hook fires first, while
+  // building or waiting for another caller's build; the table is then left for the next caller
+  // to build. The faired fill's marches run on its threads; the table does not depend on them.
+  absl::Status BuildTable(PatchModel model, const ExecutionContext& execution = {}) const;
   // True once the table of `model` is built (false for the models that are not tabulated).
   bool HasTable(PatchModel model) const;
   // Row i of the built table of `model` (PatchDistance(i, j, model) at [j]); nullptr while
@@ -103,10 +101,9 @@ class HoleModel {
   double TangentHingeDistance(std::size_t i, std::size_t j) const;
   double ConservativeDistance(std::size_t i, std::size_t j) const;
   // Row-major n x n tables: ConservativeDistance, and the crossing distances on the faired fill
-  // (the conservative ones if the fill fails; Cancelled only when `cancel` fired).
+  // (the conservative ones if the fill fails; Cancelled only when the cancel hook fired).
   std::vector<double> ConservativeTable() const;
-  absl::StatusOr<std::vector<double>> FairedFillTable(const CancelCallback& cancel,
-                                                      int threads) const;
+  absl::StatusOr<std::vector<double>> FairedFillTable(const ExecutionContext& execution) const;
 
   std::vector<VertexId> vertices_;
   double perimeter_ = 0;                     // the loop's, as given

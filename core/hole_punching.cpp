@@ -35,6 +35,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "core/fast_marching.h"
+#include "core/status_macros.h"
 
 namespace geodesic {
 namespace {
@@ -172,9 +173,8 @@ absl::StatusOr<Placement> PlaceCenters(const PunchContext& ctx, std::mt19937_64&
     if (!ctx.keep_distance.empty() && ctx.keep_distance[c] < keep_clearance) continue;
 
     const SurfacePoint source = SurfacePoint::AtVertex(c);
-    absl::StatusOr<DistanceField> field = ctx.solver.Compute({&source, 1}, fmm_options);
-    if (!field.ok()) return field.status();
-    const std::vector<double>& d = field->distance;
+    ASSIGN_OR_RETURN(const DistanceField field, ctx.solver.Compute({&source, 1}, fmm_options));
+    const std::vector<double>& d = field.distance;
 
     bool accepted = true;
     for (VertexId earlier : placement.centers) {
@@ -416,9 +416,8 @@ absl::StatusOr<PunchedMesh> PunchHoles(const TriangleMesh& mesh, const HolePunch
     FastMarchingOptions keep_options;
     keep_options.max_distance = ctx.radius + ctx.margin;
     const SurfacePoint source = SurfacePoint::AtVertex(keep);
-    absl::StatusOr<DistanceField> field = ctx.solver.Compute({&source, 1}, keep_options);
-    if (!field.ok()) return field.status();
-    ctx.keep_distance = std::move(field->distance);
+    ASSIGN_OR_RETURN(DistanceField field, ctx.solver.Compute({&source, 1}, keep_options));
+    ctx.keep_distance = std::move(field.distance);
     ctx.keep_ring.push_back(keep);
     for (HalfedgeId corner : mesh.vertex_corners(keep)) {
       for (VertexId u : mesh.triangle(TriangleMesh::face_of(corner))) {

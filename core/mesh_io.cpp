@@ -987,9 +987,8 @@ absl::StatusOr<TriangleMesh> LoadMesh(const std::string& path) {
   const std::optional<MeshFormat> format = MeshFormatFromName(extension);
   if (!format) return UnsupportedFormat(absl::StrCat("cannot load '", path, "'"), extension);
 
-  absl::StatusOr<std::string> bytes = ReadFileBytes(path);
-  if (!bytes.ok()) return bytes.status();
-  return ParseAndBuild(*bytes, *format, absl::StrCat("'", path, "'"));
+  ASSIGN_OR_RETURN(const std::string bytes, ReadFileBytes(path));
+  return ParseAndBuild(bytes, *format, absl::StrCat("'", path, "'"));
 }
 
 absl::StatusOr<TriangleMesh> LoadMeshFromBytes(std::string_view bytes, std::string_view format) {

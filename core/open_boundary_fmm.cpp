@@ -8,6 +8,7 @@
 #include "absl/strings/str_format.h"
 #include "core/marching_front.h"
 #include "core/parallel_for.h"
+#include "core/status_macros.h"
 
 namespace geodesic {
 namespace {
@@ -47,14 +48,14 @@ bool AnyInShadow(const std::vector<VertexId>& rim, const std::vector<std::uint8_
 // that does not settle keeps what is known).
 template <typename Relax>
 absl::Status MarchWithLabelCorrection(MarchingFront& front, std::size_t max_pops,
-                                      const CancelCallback& cancel, Relax&& relax) {
+                                      const ExecutionContext& execution, Relax&& relax) {
   std::size_t pops = 0;
   while (true) {
     const VertexId v = front.PopNext();
     if (v == kInvalidIndex) return absl::OkStatus();
     front.Accept(v);
-    if ((++pops & (kCancelPollInterval - 1)) == 0 && cancel && cancel()) {
-      return absl::CancelledError("distance computation cancelled");
+    if ((++pops & (kCancelPollInterval - 1)) == 0) {
+      RETURN_IF_ERROR(execution.CheckNotCancelled("distance computation"));
     }
     if (pops > max_pops) return absl::OkStatus();
     relax(v);
@@ -62,6 +63,13 @@ absl::Status MarchWithLabelCorrection(MarchingFront& front, std::size_t max_pops
 }
 
 }  // namespace
+
+absl::Status ValidateLambda(double lambda) {
+  if (!(lambda >= 0 && lambda <= 1)) {
+    return absl::InvalidArgumentError(absl::StrFormat("lambda must lie in [0, 1], got %g", lambda));
+  }
+  return absl::OkStatus();
+}
 
 OpenBoundarySolver::OpenBoundarySolver(const FastMarchingSolver& fmm, const MeshAnalysis& analysis,
                                        FilledDomainOptions domain_options)
@@ -84,12 +92,11 @@ OpenBoundarySolver::Crossing OpenBoundarySolver::CrossingOf(const HoleModel& hol
              : Crossing::kNever;
 }
 
-absl::StatusOr<const FilledDomain*> OpenBoundarySolver::BuildDomain(const CancelCallback& cancel,
-                                                                    int threads) const {
-  return domain_.GetOrBuild(cancel, [&] {
+absl::StatusOr<const FilledDomain*> OpenBoundarySolver::BuildDomain(
+    const ExecutionContext& execution) const {
+  return domain_.GetOrBuild(execution, [&] {
     FilledDomainOptions domain_options = domain_options_;
-    domain_options.cancel = cancel;
-    domain_options.threads = threads;
+    domain_options.execution = execution;
     return FilledDomain::Build(fmm_.mesh(), analysis_, domain_options);
   });
 }
@@ -101,12 +108,8 @@ bool OpenBoundarySolver::CrossesFilledHole(const DomainHole& hole,
 
 absl::Status OpenBoundarySolver::BuildHoleTables(const OpenBoundaryOptions& options) const {
   if (options.patch_model == PatchModel::kMarchedFill) {
-    if (!analysis_.boundary_loops.empty()) {
-      absl::StatusOr<const FilledDomain*> domain =
-          BuildDomain(options.cancel, options.table_threads);
-      if (!domain.ok()) return domain.status();
-    }
-    return absl::OkStatus();
+    if (analysis_.boundary_loops.empty()) return absl::OkStatus();
+    return BuildDomain(options.execution).status();
   }
   std::vector<std::size_t> loops;
   for (std::size_t loop = 0; loop < holes_.size(); ++loop) {
@@ -124,11 +127,13 @@ absl::Status OpenBoundarySolver::BuildTables(const std::vector<std::size_t>& loo
   if (missing.empty()) return absl::OkStatus();
   // One table per thread while there are more tables than threads; the threads left over share
   // each table's marches.
-  const std::size_t threads = static_cast<std::size_t>(ResolveThreadCount(options.table_threads));
+  const std::size_t threads =
+      static_cast<std::size_t>(ResolveThreadCount(options.execution.threads));
   const std::size_t side_by_side = std::min(threads, missing.size());
   const int per_table = static_cast<int>(std::max<std::size_t>(1, threads / side_by_side));
   return ParallelFor(missing.size(), static_cast<int>(side_by_side), [&](std::size_t i) {
-    return holes_[missing[i]].BuildTable(options.patch_model, options.cancel, per_table);
+    return holes_[missing[i]].BuildTable(options.patch_model,
+                                         options.execution.WithThreads(per_table));
   });
 }
 
@@ -156,22 +161,18 @@ absl::StatusOr<OpenBoundaryField> OpenBoundarySolver::Compute(
     std::span<const SurfacePoint> sources, const OpenBoundaryOptions& options) const {
   FastMarchingOptions reference_options;
   reference_options.max_distance = options.max_distance;
-  reference_options.cancel = options.cancel;
-  absl::StatusOr<DistanceField> reference = fmm_.Compute(sources, reference_options);
-  if (!reference.ok()) return reference.status();
-  return Compute(sources, *reference, options);
+  reference_options.execution = options.execution;
+  ASSIGN_OR_RETURN(const DistanceField reference, fmm_.Compute(sources, reference_options));
+  return Compute(sources, reference, options);
 }
 
 absl::StatusOr<OpenBoundaryField> OpenBoundarySolver::Compute(
     std::span<const SurfacePoint> sources, const DistanceField& reference,
     const OpenBoundaryOptions& options) const {
   const TriangleMesh& mesh = fmm_.mesh();
-  if (absl::Status s = ValidateSources(mesh, sources); !s.ok()) return s;
-  if (absl::Status s = ValidateMaxDistance(options.max_distance); !s.ok()) return s;
-  if (!(options.lambda >= 0 && options.lambda <= 1)) {
-    return absl::InvalidArgumentError(
-        absl::StrFormat("lambda must lie in [0, 1], got %g", options.lambda));
-  }
+  RETURN_IF_ERROR(ValidateSources(mesh, sources));
+  RETURN_IF_ERROR(ValidateMaxDistance(options.max_distance));
+  RETURN_IF_ERROR(ValidateLambda(options.lambda));
   if (std::isnan(options.max_filled_curvature) || options.max_filled_curvature < 0) {
     return absl::InvalidArgumentError(absl::StrFormat(
         "max filled curvature must be >= 0 (or +inf), got %g", options.max_filled_curvature));
@@ -201,9 +202,7 @@ absl::StatusOr<OpenBoundaryField> OpenBoundarySolver::Compute(
   }
   // The whole mesh is marched across the fills, so this runs even when nothing is in shadow.
   if (options.patch_model == PatchModel::kMarchedFill) {
-    if (absl::Status s = MarchFilledDomain(sources, reference, options, result); !s.ok()) {
-      return s;
-    }
+    RETURN_IF_ERROR(MarchFilledDomain(sources, reference, options, result));
     return result;
   }
 
@@ -221,7 +220,7 @@ absl::StatusOr<OpenBoundaryField> OpenBoundarySolver::Compute(
       reached.push_back(loop);
     }
   }
-  if (absl::Status s = BuildTables(reached, options); !s.ok()) return s;
+  RETURN_IF_ERROR(BuildTables(reached, options));
   std::vector<std::uint8_t> crossed(holes_.size(), 0);
   for (std::size_t loop : reached) {
     const HoleModel& hole = holes_[loop];
@@ -298,8 +297,8 @@ absl::StatusOr<OpenBoundaryField> OpenBoundarySolver::Compute(
   // Seed the shadow from its border and from every known rim vertex. This scans the whole mesh
   // (and bridges every rim vertex outside the shadow), so it polls too.
   for (VertexId v = 0; v < nv; ++v) {
-    if ((v & (kCancelPollInterval - 1)) == 0 && options.cancel && options.cancel()) {
-      return absl::CancelledError("distance computation cancelled");
+    if ((v & (kCancelPollInterval - 1)) == 0) {
+      RETURN_IF_ERROR(options.execution.CheckNotCancelled("distance computation"));
     }
     if (shadow[v] || !std::isfinite(reference_distance[v])) continue;
     bool borders_shadow = false;
@@ -310,12 +309,12 @@ absl::StatusOr<OpenBoundaryField> OpenBoundarySolver::Compute(
     if (mesh.is_boundary_vertex(v)) bridge(v);
   }
 
-  const absl::Status marched = MarchWithLabelCorrection(
-      front, kMaxPopsPerShadowVertex * result.shadow_count + 1024, options.cancel, [&](VertexId v) {
-        relax(v);
-        if (mesh.is_boundary_vertex(v)) bridge(v);
-      });
-  if (!marched.ok()) return marched;
+  RETURN_IF_ERROR(MarchWithLabelCorrection(front,
+                                           kMaxPopsPerShadowVertex * result.shadow_count + 1024,
+                                           options.execution, [&](VertexId v) {
+                                             relax(v);
+                                             if (mesh.is_boundary_vertex(v)) bridge(v);
+                                           }));
 
   for (VertexId v = 0; v < nv; ++v) {
     if (!shadow[v]) continue;
@@ -335,9 +334,8 @@ absl::Status OpenBoundarySolver::MarchFilledDomain(std::span<const SurfacePoint>
   const std::size_t nv = mesh.num_vertices();
   const std::vector<double>& reference_distance = reference.distance;
   const std::vector<std::uint8_t>& shadow = result.shadow;
-  absl::StatusOr<const FilledDomain*> built = BuildDomain(options.cancel, options.table_threads);
-  if (!built.ok()) return built.status();
-  const FilledDomain& domain = **built;
+  ASSIGN_OR_RETURN(const FilledDomain* built, BuildDomain(options.execution));
+  const FilledDomain& domain = *built;
   const TriangleMesh& march_mesh = domain.mesh();
   const std::size_t nd = march_mesh.num_vertices();
 
@@ -401,8 +399,8 @@ absl::Status OpenBoundarySolver::MarchFilledDomain(std::span<const SurfacePoint>
     front.Offer(t, value, key);
   };
 
-  const absl::Status marched = MarchWithLabelCorrection(
-      front, kMaxPopsPerShadowVertex * nd + 1024, options.cancel, [&](VertexId v) {
+  RETURN_IF_ERROR(MarchWithLabelCorrection(
+      front, kMaxPopsPerShadowVertex * nd + 1024, options.execution, [&](VertexId v) {
         front.RelaxNeighbours<true>(v, [&](VertexId t, const Candidate& c) {
           // Adaptation 1 at the holes left open: the wave goes on straight past their rim.
           if (c.pivot != kInvalidIndex && c.pivot < nv && open_rim[c.pivot] &&
@@ -412,8 +410,7 @@ absl::Status OpenBoundarySolver::MarchFilledDomain(std::span<const SurfacePoint>
           }
           guarded_offer(t, c.value);
         });
-      });
-  if (!marched.ok()) return marched;
+      }));
 
   result.corrected_count = 0;
   for (VertexId v = 0; v < nv; ++v) {

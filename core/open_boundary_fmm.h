@@ -24,7 +24,7 @@
 #include "absl/status/statusor.h"
 #include "core/boundary_analysis.h"
 #include "core/built_once.h"
-#include "core/cancellation.h"
+#include "core/execution_context.h"
 #include "core/fast_marching.h"
 #include "core/filled_domain.h"
 #include "core/hole_model.h"
@@ -53,13 +53,16 @@ struct OpenBoundaryOptions {
   // strict gate, measured worse in docs/algorithm.md).
   bool cross_calibrated_saddles = true;
   double max_distance = kInfinity;
-  CancelCallback cancel;
-  // Threads that build the crossing tables a query is the first to need (parallel_for.h: 0 =
-  // one per hardware thread): the holes' tables side by side, and within a table its marches
-  // and its calibration disks. The tables, and so the field, do not depend on it. The march
-  // itself is single-threaded.
-  int table_threads = 0;
+  // Its threads build what a query is the first to need: the filled domain, or the crossing
+  // tables (the holes' tables side by side, and within a table its marches and its calibration
+  // disks). Neither, and so the field, depends on the thread count; the march itself is
+  // single-threaded.
+  ExecutionContext execution;
 };
+
+// InvalidArgument unless 0 <= lambda <= 1 (NaN included): the one check of lambda, whichever
+// layer a query enters by.
+absl::Status ValidateLambda(double lambda);
 
 struct OpenBoundaryField {
   // Per vertex; never above the reference, never below the straight-line distance to the
@@ -89,7 +92,7 @@ class OpenBoundarySolver {
   // `reference` must be FastMarchingSolver::Compute for the same sources and max_distance with
   // the default update rule; it can be reused across lambda values.
   // InvalidArgument for bad sources, lambda outside [0, 1] or NaN, or a reference of the wrong
-  // size; Cancelled when options.cancel fired.
+  // size; Cancelled when options.execution.cancel fired.
   absl::StatusOr<OpenBoundaryField> Compute(std::span<const SurfacePoint> sources,
                                             const DistanceField& reference,
                                             const OpenBoundaryOptions& options = {}) const;
@@ -101,7 +104,7 @@ class OpenBoundarySolver {
   // Builds now the crossing tables of every hole that queries with `options` may cross, which
   // Compute otherwise builds on first need (for the holes its shadow reaches). For a server that
   // prefers paying at upload, and for benchmarks that time the correction pass alone.
-  // Cancelled when options.cancel fired.
+  // Cancelled when options.execution.cancel fired.
   absl::Status BuildHoleTables(const OpenBoundaryOptions& options = {}) const;
 
   std::size_t memory_bytes() const;
@@ -120,12 +123,12 @@ class OpenBoundarySolver {
   enum class Crossing { kNever, kAlways, kIfCalibrated };
   static Crossing CrossingOf(const HoleModel& hole, const OpenBoundaryOptions& options);
   // Builds the tables of these holes (loop indices) that are not built yet, side by side on
-  // options.table_threads threads.
+  // options.execution's threads.
   absl::Status BuildTables(const std::vector<std::size_t>& loops,
                            const OpenBoundaryOptions& options) const;
 
   // The filled domain, built once (Cancelled leaves it for the next caller to build).
-  absl::StatusOr<const FilledDomain*> BuildDomain(const CancelCallback& cancel, int threads) const;
+  absl::StatusOr<const FilledDomain*> BuildDomain(const ExecutionContext& execution) const;
   // Whether queries with `options` carry distance across the filled hole `hole`.
   static bool CrossesFilledHole(const DomainHole& hole, const OpenBoundaryOptions& options);
   // The march across the filled holes (PatchModel::kMarchedFill).
@@ -136,7 +139,7 @@ class OpenBoundarySolver {
   const FastMarchingSolver& fmm_;
   const MeshAnalysis& analysis_;
   std::deque<HoleModel> holes_;         // not movable (each builds its tables once, on first need)
-  FilledDomainOptions domain_options_;  // its cancel and threads come from each build's caller
+  FilledDomainOptions domain_options_;  // its execution context comes from each build's caller
   BuiltOnce<FilledDomain> domain_;
 };
 

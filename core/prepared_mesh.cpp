@@ -18,8 +18,8 @@ std::shared_ptr<const PreparedMesh> PreparedMesh::Create(
 }
 
 absl::StatusOr<DistanceResult> PreparedMesh::Compute(const DistanceQuery& query) const {
-  ASSIGN_OR_RETURN(DistanceAnswer answer, AnswerDistanceQuery(*this, query.sources, query,
-                                                              query.cancel, query.table_threads));
+  ASSIGN_OR_RETURN(DistanceAnswer answer,
+                   AnswerDistanceQuery(*this, query.sources, query, query.execution));
   DistanceResult result;
   if (answer.uses_reference_values) {
     result.distance = answer.reference->distance;

@@ -18,10 +18,9 @@ namespace geodesic {
 // and sources.
 struct DistanceQuery : DistanceOptions {
   std::span<const SurfacePoint> sources;
-  CancelCallback cancel;
-  // Threads for the crossing tables an open-boundary query may be the first to need
-  // (OpenBoundaryOptions::table_threads; 0 = one per hardware thread).
-  int table_threads = 0;
+  // Its threads build what an open-boundary query may be the first to need
+  // (OpenBoundaryOptions::execution).
+  ExecutionContext execution;
 };
 
 // The answer copied out of a DistanceAnswer: an open-boundary field's members. For FMM the

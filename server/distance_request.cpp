@@ -47,9 +47,8 @@ absl::StatusOr<DistanceOutcome> ComputeParsed(ServiceState& state, ParsedDistanc
   // A query that is the first to need a hole's crossing table builds it on its own worker's
   // thread plus the workers idle right now, so that first queries arriving together share the
   // cores instead of starting --workers threads each.
-  const int table_threads = 1 + state.pool->idle_threads();
-  return state.repository.Compute(*mesh, request.sources, request.options,
-                                  cancellation.AsCallback(), table_threads);
+  const ExecutionContext execution{cancellation.AsCallback(), 1 + state.pool->idle_threads()};
+  return state.repository.Compute(*mesh, request.sources, request.options, execution);
 }
 
 std::size_t FillDistanceChunk(const DistanceOutcome& outcome, const ParsedDistanceRequest& request,

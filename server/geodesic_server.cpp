@@ -8,12 +8,13 @@
 
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
+#include "common/auth_token.h"
+#include "common/tls_files.h"
+#include "core/status_macros.h"
 #include "grpcpp/ext/proto_server_reflection_plugin.h"
 #include "grpcpp/grpcpp.h"
 #include "grpcpp/health_check_service_interface.h"
 #include "grpcpp/security/server_credentials.h"
-#include "common/auth_token.h"
-#include "common/tls_files.h"
 
 namespace geodesic::service {
 namespace {
@@ -60,11 +61,10 @@ absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> MakeServerCredentials(
                                    std::pair{"TLS private key", &options.tls_key_file}}) {
     if (absl::Status status = CheckRegularFile(what, *path); !status.ok()) return status;
   }
-  absl::StatusOr<PemKeyCertPair> pair =
-      ReadPemKeyCertPair(options.tls_cert_file, options.tls_key_file);
-  if (!pair.ok()) return pair.status();
+  ASSIGN_OR_RETURN(const PemKeyCertPair pair,
+                   ReadPemKeyCertPair(options.tls_cert_file, options.tls_key_file));
   grpc::SslServerCredentialsOptions ssl;
-  ssl.pem_key_cert_pairs.push_back({pair->private_key, pair->certificate_chain});
+  ssl.pem_key_cert_pairs.push_back({pair.private_key, pair.certificate_chain});
   return grpc::SslServerCredentials(ssl);
 }
 
@@ -101,9 +101,7 @@ absl::StatusOr<std::unique_ptr<GeodesicServer>> GeodesicServer::Start(
         !status.ok()) {
       return status;
     }
-    absl::StatusOr<std::string> token = ReadAuthTokenFile(options.auth_token_file);
-    if (!token.ok()) return token.status();
-    service_config.auth_token = *std::move(token);
+    ASSIGN_OR_RETURN(service_config.auth_token, ReadAuthTokenFile(options.auth_token_file));
   }
   absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> credentials =
       MakeServerCredentials(options);
@@ -111,11 +109,10 @@ absl::StatusOr<std::unique_ptr<GeodesicServer>> GeodesicServer::Start(
   server->uses_tls_ = !options.tls_cert_file.empty();
   if (!options.store_directory.empty()) {
     // A stored file larger than any mesh within the limits is skipped before it is read.
-    absl::StatusOr<std::unique_ptr<MeshStore>> store = MeshStore::Open(
-        options.store_directory, MeshStore::MaxFileBytes(options.service.limits.max_mesh_vertices,
-                                                         options.service.limits.max_mesh_faces));
-    if (!store.ok()) return store.status();
-    server->store_ = *std::move(store);
+    ASSIGN_OR_RETURN(server->store_, MeshStore::Open(options.store_directory,
+                                                     MeshStore::MaxFileBytes(
+                                                         options.service.limits.max_mesh_vertices,
+                                                         options.service.limits.max_mesh_faces)));
   }
 
   const int workers = options.workers > 0

@@ -3,7 +3,7 @@
 // Handlers run on gRPC's threads and only parse, look up and stream; every mesh build and every
 // march is handed to the WorkerPool, and the reactor is finished from the worker task. Client
 // cancellation and deadlines flip a flag that the marches poll every kCancelPollInterval steps
-// (core/cancellation.h), so they stop within a few milliseconds.
+// (core/execution_context.h), so they stop within a few milliseconds.
 #pragma once
 
 #include <cstddef>

@@ -178,8 +178,7 @@ absl::StatusOr<std::size_t> MeshRepository::Erase(std::string_view mesh_id) {
 absl::StatusOr<DistanceOutcome> MeshRepository::Compute(const CachedMesh& mesh,
                                                         std::span<const SurfacePoint> sources,
                                                         const DistanceOptions& options,
-                                                        const CancelCallback& cancel,
-                                                        int table_threads) {
+                                                        const ExecutionContext& execution) {
   RETURN_IF_ERROR(options.Validate());
   const Clock::time_point start = Clock::now();
   const PreparedMesh& prepared = *mesh.mesh;
@@ -191,7 +190,7 @@ absl::StatusOr<DistanceOutcome> MeshRepository::Compute(const CachedMesh& mesh,
   outcome.reference_cache_hit = reference != nullptr;
   if (!outcome.reference_cache_hit) {
     ASSIGN_OR_RETURN(DistanceField field,
-                     ComputeReferenceField(prepared, sources, options.max_distance, cancel));
+                     ComputeReferenceField(prepared, sources, options.max_distance, execution));
     reference = std::make_shared<const DistanceField>(std::move(field));
     references_.Insert(key, reference);
     // Erase and eviction drop the mesh, then its fields. Checking after the insert covers every
@@ -199,9 +198,8 @@ absl::StatusOr<DistanceOutcome> MeshRepository::Compute(const CachedMesh& mesh,
     // is already gone here and this query removes it.
     if (!meshes_.Contains(mesh.id)) references_.EraseMesh(mesh.id.str());
   }
-  ASSIGN_OR_RETURN(
-      outcome.answer,
-      AnswerFromReference(prepared, sources, options, std::move(reference), cancel, table_threads));
+  ASSIGN_OR_RETURN(outcome.answer, AnswerFromReference(prepared, sources, options,
+                                                       std::move(reference), execution));
   outcome.compute_ms = MillisecondsSince(start);
   return outcome;
 }

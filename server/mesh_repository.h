@@ -25,8 +25,8 @@
 #include "absl/status/statusor.h"
 #include "common/mesh_id.h"
 #include "common/mesh_info.h"
-#include "core/cancellation.h"
 #include "core/distance_query.h"
+#include "core/execution_context.h"
 #include "core/prepared_mesh.h"
 #include "server/mesh_cache.h"
 #include "server/mesh_store.h"
@@ -93,11 +93,12 @@ class MeshRepository {
   absl::StatusOr<std::size_t> Erase(std::string_view mesh_id);
 
   // Answers a query on a mesh the caller holds, taking the reference field from the reference
-  // cache or computing (and caching) it. On a worker; `cancel` is polled by the marches.
+  // cache or computing (and caching) it. On a worker; `execution`'s cancel hook is polled by the
+  // marches.
   absl::StatusOr<DistanceOutcome> Compute(const CachedMesh& mesh,
                                           std::span<const SurfacePoint> sources,
                                           const DistanceOptions& options,
-                                          const CancelCallback& cancel, int table_threads);
+                                          const ExecutionContext& execution);
 
   // Reads every mesh of the store into memory (past the cache budget the least recently loaded
   // stay on disk only). Each file that cannot be loaded goes to `on_skip` (file, reason).

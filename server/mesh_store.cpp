@@ -15,8 +15,9 @@
 #include <utility>
 
 #include "absl/strings/str_cat.h"
-#include "core/file_bytes.h"
 #include "common/mesh_id.h"
+#include "core/file_bytes.h"
+#include "core/status_macros.h"
 #include "xxhash.h"
 
 namespace geodesic::service {
@@ -204,9 +205,7 @@ absl::StatusOr<std::unique_ptr<MeshStore>> MeshStore::Open(const std::string& di
   std::unique_ptr<MeshStore> store(new MeshStore(directory, max_file_bytes));
   // Before anything in the directory is touched: another server's temporary files are writes in
   // flight, not leftovers.
-  absl::StatusOr<int> lock = LockDirectory(directory);
-  if (!lock.ok()) return lock.status();
-  store->lock_fd_ = *lock;
+  ASSIGN_OR_RETURN(store->lock_fd_, LockDirectory(directory));
   // A temporary file is a write that never reached its rename: its upload was not acknowledged.
   for (const auto& entry : std::filesystem::directory_iterator(directory, error)) {
     const std::string name = entry.path().filename().string();

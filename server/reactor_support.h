@@ -7,7 +7,7 @@
 #include <string_view>
 
 #include "absl/status/status.h"
-#include "core/cancellation.h"
+#include "core/execution_context.h"
 #include "grpcpp/grpcpp.h"
 #include "proto/conversions.h"
 #include "server/request_log.h"

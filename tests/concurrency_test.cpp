@@ -139,8 +139,8 @@ TEST(ConcurrencyTest, CrossingTablesBuiltOnOneOrFourThreadsGiveTheSameFields) {
   const std::shared_ptr<const PreparedMesh> one = PreparedMesh::Create(*holed);
   const std::shared_ptr<const PreparedMesh> four = PreparedMesh::Create(*holed);
   OpenBoundaryOptions serial, parallel;
-  serial.table_threads = 1;
-  parallel.table_threads = 4;
+  serial.execution.threads = 1;
+  parallel.execution.threads = 4;
   ASSERT_TRUE(one->open_boundary().BuildHoleTables(serial).ok());
   std::size_t corrected = 0;
   for (VertexId v : {VertexId{1777}, VertexId{42}, VertexId{9000}}) {

@@ -280,7 +280,7 @@ TEST(FastMarchingTest, CancellationStopsTheMarch) {
   const TriangleMesh sphere = MakeIcosphere(5);
   int polls = 0;
   FastMarchingOptions options;
-  options.cancel = [&polls] { return ++polls >= 1; };
+  options.execution.cancel = [&polls] { return ++polls >= 1; };
   const SurfacePoint source = SurfacePoint::AtVertex(0);
   EXPECT_EQ(ComputeFastMarching(sphere, {&source, 1}, options).status().code(),
             absl::StatusCode::kCancelled);

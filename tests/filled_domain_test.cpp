@@ -261,7 +261,7 @@ TEST(FilledDomainTest, ACancelledBuildIsRedoneByTheNextQuery) {
   absl::StatusOr<DistanceField> fmm = prepared->fast_marching().Compute({&s, 1});
   ASSERT_TRUE(fmm.ok());
   OpenBoundaryOptions cancelled;
-  cancelled.cancel = [] { return true; };
+  cancelled.execution.cancel = [] { return true; };
   EXPECT_EQ(prepared->open_boundary().Compute({&s, 1}, *fmm, cancelled).status().code(),
             absl::StatusCode::kCancelled);
   EXPECT_EQ(prepared->open_boundary().filled_domain(), nullptr);

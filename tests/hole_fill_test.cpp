@@ -162,8 +162,8 @@ TEST(FillCalibrationTest, TheFactorDoesNotDependOnTheThreadCount) {
     const analytic::SubMesh holed = GridWithRoundHole(cells, radius, Bumps);
     const BoundaryLoop loop = HoleLoop(holed.mesh);
     FillStretchOptions serial, parallel;
-    serial.threads = 1;
-    parallel.threads = 4;
+    serial.execution.threads = 1;
+    parallel.execution.threads = 4;
     const absl::StatusOr<FillStretch> a = MeasureFillStretch(holed.mesh, loop, serial);
     const absl::StatusOr<FillStretch> b = MeasureFillStretch(holed.mesh, loop, parallel);
     ASSERT_TRUE(a.ok() && b.ok());
@@ -210,7 +210,7 @@ TEST(HoleFillTest, ACancelledFillReportsCancelled) {
   const BoundaryLoop loop = HoleLoop(holed.mesh);
   ExpectCancelledAtEveryStage([&](CancelCallback cancel) {
     HoleFillOptions options;
-    options.cancel = std::move(cancel);
+    options.execution.cancel = std::move(cancel);
     return FillCrossingDistances(holed.mesh, loop, options);
   });
 }
@@ -220,7 +220,7 @@ TEST(FillCalibrationTest, ACancelledCalibrationReportsCancelled) {
   const BoundaryLoop loop = HoleLoop(holed.mesh);
   ExpectCancelledAtEveryStage([&](CancelCallback cancel) {
     FillStretchOptions options;
-    options.cancel = std::move(cancel);
+    options.execution.cancel = std::move(cancel);
     return MeasureFillStretch(holed.mesh, loop, options);
   });
 }

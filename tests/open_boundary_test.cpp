@@ -515,7 +515,7 @@ TEST(OpenBoundaryTest, ACancelledTableBuildIsRedoneByTheNextQuery) {
   auto count_polls = [&] {
     auto polls = std::make_shared<int>(0);
     OpenBoundaryOptions counting = TableModel();
-    counting.cancel = [polls] { return ++*polls < 0; };
+    counting.execution.cancel = [polls] { return ++*polls < 0; };
     absl::StatusOr<OpenBoundaryField> field =
         reference_mesh->open_boundary().Compute({&s, 1}, *fmm, counting);
     EXPECT_TRUE(field.ok());
@@ -529,7 +529,7 @@ TEST(OpenBoundaryTest, ACancelledTableBuildIsRedoneByTheNextQuery) {
     auto prepared = PreparedMesh::Create(holed.mesh);
     OpenBoundaryOptions options = TableModel();
     auto count = std::make_shared<int>(0);
-    options.cancel = [count, after] { return ++*count >= after; };
+    options.execution.cancel = [count, after] { return ++*count >= after; };
     EXPECT_EQ(prepared->open_boundary().Compute({&s, 1}, *fmm, options).status().code(),
               absl::StatusCode::kCancelled)
         << "cancelled at poll " << after << " of " << build;

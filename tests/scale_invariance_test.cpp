@@ -59,7 +59,7 @@ std::vector<double> Distances(const PreparedMesh& mesh, const std::vector<Surfac
   DistanceQuery query;
   query.sources = sources;
   query.method = method;
-  query.table_threads = 1;
+  query.execution.threads = 1;
   absl::StatusOr<DistanceResult> result = mesh.Compute(query);
   EXPECT_TRUE(result.ok()) << result.status();
   return result.ok() ? result->distance : std::vector<double>{};
