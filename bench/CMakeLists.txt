@@ -51,10 +51,11 @@ if(CGAL_FOUND)
   target_link_libraries(update_rule_accuracy PRIVATE geodesic_bench_common geodesic_exact_geodesics)
   geodesic_bench_warnings(update_rule_accuracy)
 
-  # The paper's Table 1: exact, plain FMM and open-boundary FMM on holed meshes, each in a
-  # measured child process.
+  # The paper's Table 1: exact, plain FMM, open-boundary FMM and the CGAL fill baseline on holed
+  # meshes, each in a measured child process.
   add_executable(paper_table paper_table.cpp)
-  target_link_libraries(paper_table PRIVATE geodesic_bench_common geodesic_exact_geodesics)
+  target_link_libraries(paper_table PRIVATE geodesic_bench_common geodesic_exact_geodesics
+                        geodesic_cgal_fill)
   geodesic_bench_warnings(paper_table)
 else()
   message(STATUS "CGAL not found: skipping exact_reference_check, update_rule_accuracy and paper_table; "

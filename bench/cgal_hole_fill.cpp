@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "absl/strings/str_format.h"
+#include "core/fast_marching.h"
 
 namespace geodesic::bench {
 namespace {
@@ -80,6 +81,17 @@ absl::StatusOr<CgalFilledMesh> FillHolesWithCgal(const TriangleMesh& mesh) {
   }
   return CgalFilledMesh{*std::move(filled), mesh.num_vertices(), loops_filled, loops_failed,
                         fill_ms};
+}
+
+absl::StatusOr<std::vector<double>> MarchOnCgalFill(const TriangleMesh& mesh,
+                                                    std::span<const SurfacePoint> sources) {
+  absl::StatusOr<CgalFilledMesh> filled = FillHolesWithCgal(mesh);
+  if (!filled.ok()) return filled.status();
+  const FastMarchingSolver solver(filled->mesh);
+  absl::StatusOr<DistanceField> field = solver.Compute(sources);
+  if (!field.ok()) return field.status();
+  field->distance.resize(mesh.num_vertices());  // the fills' vertices dropped
+  return std::move(field->distance);
 }
 
 }  // namespace geodesic::bench

@@ -6,8 +6,11 @@
 #pragma once
 
 #include <cstddef>
+#include <span>
+#include <vector>
 
 #include "absl/status/statusor.h"
+#include "core/surface_point.h"
 #include "core/triangle_mesh.h"
 
 namespace geodesic::bench {
@@ -24,5 +27,11 @@ struct CgalFilledMesh {
 // FailedPrecondition when CGAL cannot build a halfedge mesh from `mesh` (faces not consistently
 // oriented); a loop CGAL cannot triangulate stays open and is counted.
 absl::StatusOr<CgalFilledMesh> FillHolesWithCgal(const TriangleMesh& mesh);
+
+// The baseline's answer: plain fast marching from `sources` (on the mesh's own vertices and
+// faces, which the filled mesh keeps with their numbers) across the mesh filled by
+// FillHolesWithCgal, read at the mesh's vertices.
+absl::StatusOr<std::vector<double>> MarchOnCgalFill(const TriangleMesh& mesh,
+                                                    std::span<const SurfacePoint> sources);
 
 }  // namespace geodesic::bench

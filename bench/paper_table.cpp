@@ -1,4 +1,4 @@
-// The paper's Table 1 on this engine: time, measured RAM and mean error of three ways to get
+// The paper's Table 1 on this engine: time, measured RAM and mean error of four ways to get
 // distance on a mesh with holes.
 //
 //   exact  exact polyhedral distance on the holed mesh (CGAL Surface_mesh_shortest_path,
@@ -6,6 +6,9 @@
 //   fmm    plain fast marching on the holed mesh,
 //   open   open-boundary fast marching on the holed mesh, timed as the paper does it:
 //          reference (the plain FMM field) + correction (the rest of the open-boundary solve).
+//   fill   the baseline a user assembles: every hole filled with CGAL's refine-and-fair fill
+//          (bench/cgal_hole_fill.h), then plain fast marching on the filled mesh, timed as
+//          fill + march.
 //
 // For every mesh and seed the holes are punched with bench_common.h PunchHolesForSeed (fixed
 // count and radius, placement and source from the seed), the holed mesh is written to the work
@@ -36,6 +39,7 @@
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_format.h"
 #include "bench/bench_common.h"
+#include "bench/cgal_hole_fill.h"
 #include "bench/exact_geodesics.h"
 #include "bench/process_memory.h"
 #include "core/boundary_analysis.h"
@@ -66,11 +70,11 @@ constexpr const char* kUsage = R"(usage: paper_table [options]
   --csv OUT             every (mesh, seed, method) at full precision
   --markdown OUT        the tables for docs/benchmarks.md
 
-Internal (the measured child): --measure exact|fmm|open --mesh FILE --source V.
+Internal (the measured child): --measure exact|fmm|open|fill --mesh FILE --source V.
 )";
 
-enum class Method { kExact, kFmm, kOpen };
-constexpr Method kMethods[] = {Method::kExact, Method::kFmm, Method::kOpen};
+enum class Method { kExact, kFmm, kOpen, kFill };
+constexpr Method kMethods[] = {Method::kExact, Method::kFmm, Method::kOpen, Method::kFill};
 
 const char* MethodName(Method m) {
   switch (m) {
@@ -80,6 +84,8 @@ const char* MethodName(Method m) {
       return "fmm";
     case Method::kOpen:
       return "open";
+    case Method::kFill:
+      return "fill";
   }
   return "?";
 }
@@ -188,9 +194,11 @@ double SecondsSince(std::chrono::steady_clock::time_point start) {
 // stencils; the boundary analysis and hole models), since a one-shot query pays for it.
 struct ChildRun {
   double total_seconds = 0;
-  double reference_seconds = 0;   // open: the plain FMM reference, stencils included
-  double correction_seconds = 0;  // open: analysis, hole models and the correction pass
-  std::vector<double> distance;   // kept only from the last run of the exact method
+  double reference_seconds =
+      0;  // open: the plain FMM reference, stencils included; fill: CGAL's fill
+  double correction_seconds =
+      0;  // open: analysis, hole models and the correction pass; fill: the march
+  std::vector<double> distance;  // kept only from the last run of the exact method
 };
 
 absl::StatusOr<ChildRun> RunOnce(Method method, const TriangleMesh& mesh, VertexId source,
@@ -203,6 +211,17 @@ absl::StatusOr<ChildRun> RunOnce(Method method, const TriangleMesh& mesh, Vertex
     if (!field.ok()) return field.status();
     run.total_seconds = SecondsSince(start);
     if (keep_field) run.distance = *std::move(field);
+    return run;
+  }
+  if (method == Method::kFill) {
+    absl::StatusOr<CgalFilledMesh> filled = FillHolesWithCgal(mesh);
+    if (!filled.ok()) return filled.status();
+    run.reference_seconds = SecondsSince(start);
+    const FastMarchingSolver fmm(filled->mesh);
+    absl::StatusOr<DistanceField> field = fmm.Compute({&s, 1});
+    if (!field.ok()) return field.status();
+    run.total_seconds = SecondsSince(start);
+    run.correction_seconds = run.total_seconds - run.reference_seconds;
     return run;
   }
   const FastMarchingSolver fmm(mesh);
@@ -231,8 +250,10 @@ int RunChild(const Options& o) {
     method = Method::kFmm;
   } else if (o.measure == "open") {
     method = Method::kOpen;
+  } else if (o.measure == "fill") {
+    method = Method::kFill;
   } else {
-    std::cerr << "paper_table: --measure must be exact, fmm or open\n";
+    std::cerr << "paper_table: --measure must be exact, fmm, open or fill\n";
     return 2;
   }
   absl::StatusOr<MeasuredWindow> window = MeasuredWindow::FromEnvironment();
@@ -488,6 +509,7 @@ class PaperTable {
       return std::move(field->distance);
     }
     const SurfacePoint s = SurfacePoint::AtVertex(source);
+    if (method == Method::kFill) return MarchOnCgalFill(holed, {&s, 1});
     const FastMarchingSolver fmm(holed);
     absl::StatusOr<DistanceField> reference = fmm.Compute({&s, 1});
     if (!reference.ok()) return reference.status();
@@ -509,7 +531,9 @@ class PaperTable {
   static std::string Ram(const Measurement& m) {
     return Fixed(m.average_mib, 1) + " / " + Fixed(m.peak_mib, 1);
   }
-  static std::string OpenTime(const Measurement& m) {
+  // Open-boundary (reference + correction) and the fill baseline (fill + march) in two parts.
+  static std::string Time(Method method, const Measurement& m) {
+    if (method != Method::kOpen && method != Method::kFill) return Ms(m.total_seconds);
     return Ms(m.reference_seconds) + " + " + Ms(m.correction_seconds);
   }
 
@@ -528,9 +552,8 @@ class PaperTable {
       std::cout << absl::StrFormat(
           "  %-5s %s ms (%d runs)  RSS baseline %.1f, avg %.1f, peak %.1f MiB (%u samples)  "
           "E_exact %s %%  E_hole %s %%\n",
-          MethodName(method), method == Method::kOpen ? OpenTime(m) : Ms(m.total_seconds), m.runs,
-          m.baseline_mib, m.average_mib, m.peak_mib, m.samples, PercentSignificant(m.e_exact),
-          PercentSignificant(m.e_hole));
+          MethodName(method), Time(method, m), m.runs, m.baseline_mib, m.average_mib, m.peak_mib,
+          m.samples, PercentSignificant(m.e_exact), PercentSignificant(m.e_hole));
     }
     std::cout << std::flush;
   }
@@ -602,38 +625,44 @@ class PaperTable {
   Table MainTable(const std::vector<MeshSummary>& summaries) const {
     Table table({"mesh", "V / F", "V' / F' (holed)", "exact ms", "exact RAM MiB", "exact E_exact %",
                  "fmm ms", "fmm RAM MiB", "fmm E_exact %", "open ms (ref + corr)", "open RAM MiB",
-                 "open E_exact %"});
+                 "open E_exact %", "CGAL fill + fmm ms (fill + march)", "fill RAM MiB",
+                 "fill E_exact %"});
     for (const MeshSummary& s : summaries) {
       const Measurement& e = s.methods.at(Method::kExact);
       const Measurement& f = s.methods.at(Method::kFmm);
       const Measurement& b = s.methods.at(Method::kOpen);
+      const Measurement& c = s.methods.at(Method::kFill);
       table.AddRow({s.mesh, absl::StrFormat("%u / %u", s.vertices, s.faces),
                     absl::StrFormat("%.0f / %.0f", s.vertices_holed, s.faces_holed),
                     Ms(e.total_seconds), Ram(e), PercentSignificant(e.e_exact), Ms(f.total_seconds),
-                    Ram(f), PercentSignificant(f.e_exact), OpenTime(b), Ram(b),
-                    PercentSignificant(b.e_exact)});
+                    Ram(f), PercentSignificant(f.e_exact), Time(Method::kOpen, b), Ram(b),
+                    PercentSignificant(b.e_exact), Time(Method::kFill, c), Ram(c),
+                    PercentSignificant(c.e_exact)});
     }
     return table;
   }
 
   Table DetailTable(const std::vector<MeshSummary>& summaries) const {
-    Table table({"mesh", "seeds", "baseline RSS MiB (exact / fmm / open)",
-                 "peak while loading MiB (exact / fmm / open)",
-                 "runs per child (exact / fmm / open)", "E_exact fmm(M) %", "E_hole exact %",
-                 "E_hole fmm %", "E_hole open %"});
+    Table table({"mesh", "seeds", "baseline RSS MiB (exact / fmm / open / fill)",
+                 "peak while loading MiB (exact / fmm / open / fill)",
+                 "runs per child (exact / fmm / open / fill)", "E_exact fmm(M) %", "E_hole exact %",
+                 "E_hole fmm %", "E_hole open %", "E_hole fill %"});
     for (const MeshSummary& s : summaries) {
       const Measurement& e = s.methods.at(Method::kExact);
       const Measurement& f = s.methods.at(Method::kFmm);
       const Measurement& b = s.methods.at(Method::kOpen);
+      const Measurement& c = s.methods.at(Method::kFill);
       const double k = static_cast<double>(std::max<std::size_t>(s.seeds, 1));
-      table.AddRow(
-          {s.mesh, absl::StrFormat("%u", s.seeds),
-           absl::StrFormat("%.1f / %.1f / %.1f", e.baseline_mib, f.baseline_mib, b.baseline_mib),
-           absl::StrFormat("%.1f / %.1f / %.1f", e.loading_peak_mib, f.loading_peak_mib,
-                           b.loading_peak_mib),
-           absl::StrFormat("%.0f / %.0f / %.0f", e.runs / k, f.runs / k, b.runs / k),
-           PercentSignificant(s.e_exact_fmm_closed), PercentSignificant(e.e_hole),
-           PercentSignificant(f.e_hole), PercentSignificant(b.e_hole)});
+      table.AddRow({s.mesh, absl::StrFormat("%u", s.seeds),
+                    absl::StrFormat("%.1f / %.1f / %.1f / %.1f", e.baseline_mib, f.baseline_mib,
+                                    b.baseline_mib, c.baseline_mib),
+                    absl::StrFormat("%.1f / %.1f / %.1f / %.1f", e.loading_peak_mib,
+                                    f.loading_peak_mib, b.loading_peak_mib, c.loading_peak_mib),
+                    absl::StrFormat("%.0f / %.0f / %.0f / %.0f", e.runs / k, f.runs / k, b.runs / k,
+                                    c.runs / k),
+                    PercentSignificant(s.e_exact_fmm_closed), PercentSignificant(e.e_hole),
+                    PercentSignificant(f.e_hole), PercentSignificant(b.e_hole),
+                    PercentSignificant(c.e_hole)});
     }
     return table;
   }
@@ -653,10 +682,9 @@ class PaperTable {
         if (!m.error.empty()) {
           cells.push_back("error: " + m.error);
         } else {
-          cells.insert(cells.end(), {method == Method::kOpen ? OpenTime(m) : Ms(m.total_seconds),
-                                     absl::StrFormat("%d", m.runs), Fixed(m.baseline_mib, 1),
-                                     Fixed(m.average_mib, 1), Fixed(m.peak_mib, 1),
-                                     absl::StrFormat("%u", m.samples),
+          cells.insert(cells.end(), {Time(method, m), absl::StrFormat("%d", m.runs),
+                                     Fixed(m.baseline_mib, 1), Fixed(m.average_mib, 1),
+                                     Fixed(m.peak_mib, 1), absl::StrFormat("%u", m.samples),
                                      PercentSignificant(m.e_exact), PercentSignificant(m.e_hole)});
         }
         table.AddRow(std::move(cells));
@@ -720,7 +748,8 @@ class PaperTable {
                 "the holed mesh (PLY). **ms**: wall time of one computation from the loaded mesh "
                 "to the distance field, precomputation included (CGAL's halfedge mesh and "
                 "sequence tree; the marching stencils; for open, the boundary analysis and hole "
-                "models are in the correction); each child repeats it until %g s have passed and "
+                "models are in the correction; for fill, CGAL's halfedge mesh and its fills, then "
+                "the march on the filled mesh); each child repeats it until %g s have passed and "
                 "the median run counts; mesh loading is not timed. **RAM avg / peak**: RSS of "
                 "the whole child process (code, libraries, the loaded mesh and what the "
                 "computation allocates) during the repeated computation: the mean of samples of "
