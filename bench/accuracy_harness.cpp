@@ -69,10 +69,15 @@ constexpr const char* kUsage = R"(usage: accuracy_harness [options]
                         saddles
   --max-filled-curvature K  marched-fill: filled holes with more |total curvature| are not
                         crossed (default: no gate)
-  --fill-continuity C   marched-fill: 1 (tangent-continuous fills) or 2 (curvature-continuous,
-                        the default)
+  --max-fill-crease C   marched-fill: filled holes whose fill leaves more curvature than C on
+                        its rim are not crossed (default 2 pi; inf: no gate)
+  --fill-continuity C   marched-fill: 1 (tangent-continuous fills, the default) or 2
+                        (curvature-continuous)
   --fill-disk-like-only marched-fill: fill only loops whose rim turns like a disk's boundary
-  --calibrate-fills     marched-fill: lengthen each fill by its calibration (fill_calibration.h)
+  --uncalibrated-fills  marched-fill: do not lengthen the fills by their calibration
+                        (fill_calibration.h)
+  --calibration-quantile Q  marched-fill: the calibration pairs' quantile that becomes a fill's
+                        stretch (default 0.25)
   --exact               also E_exact against CGAL exact geodesics on the closed mesh
   --cache-dir DIR       cache of exact fields (default: in the build directory)
   --exact-jobs N        compute missing exact fields on N threads (default 1)
@@ -162,10 +167,14 @@ std::string PatchModelName(PatchModel model) {
 std::string DescribeOpenOptions(const Options& o) {
   if (o.open.patch_model == PatchModel::kMarchedFill) {
     return absl::StrFormat(
-        "lambda %g, patch model marched-fill (continuity %d, %s, %s), max filled curvature %g",
+        "lambda %g, patch model marched-fill (continuity %d, %s, %s), max filled curvature %g, "
+        "max fill crease %.3g",
         o.lambda, o.domain.continuity,
         o.domain.fill_every_loop ? "every loop filled" : "disk-like loops filled",
-        o.domain.calibrate ? "calibrated" : "uncalibrated", o.open.max_filled_curvature);
+        o.domain.calibrate
+            ? absl::StrFormat("calibrated at quantile %g", o.domain.calibration_quantile)
+            : "uncalibrated",
+        o.open.max_filled_curvature, o.open.max_fill_crease);
   }
   return absl::StrFormat(
       "lambda %g, patch model %s, max patch curvature %g%s", o.lambda,
@@ -277,8 +286,12 @@ absl::StatusOr<Options> ParseOptions(int argc, char** argv) {
       o.domain.continuity = static_cast<int>(c);
     } else if (arg == "--fill-disk-like-only") {
       o.domain.fill_every_loop = false;
-    } else if (arg == "--calibrate-fills") {
-      o.domain.calibrate = true;
+    } else if (arg == "--uncalibrated-fills") {
+      o.domain.calibrate = false;
+    } else if (arg == "--calibration-quantile") {
+      status = number(o.domain.calibration_quantile);
+    } else if (arg == "--max-fill-crease") {
+      status = number(o.open.max_fill_crease);
     } else if (arg == "--exact") {
       o.exact = true;
     } else if (arg == "--quiet") {

@@ -4,11 +4,34 @@
 #include <numbers>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 
 namespace geodesic {
+namespace {
+
+// The total angle defect (2 pi minus the angles around it) of the fill's interior vertices (those
+// after the rim's `rim_size`): the fill's own share of the patch's Gaussian curvature.
+double InteriorCurvature(const HoleFill& fill, std::size_t rim_size) {
+  std::vector<double> angle_sum(fill.positions.size(), 0.0);
+  for (const Triangle& t : fill.triangles) {
+    for (int k = 0; k < 3; ++k) {
+      const Vec3& corner = fill.positions[t[k]];
+      const Vec3 a = fill.positions[t[(k + 1) % 3]] - corner;
+      const Vec3 b = fill.positions[t[(k + 2) % 3]] - corner;
+      angle_sum[t[k]] += std::atan2(Norm(Cross(a, b)), Dot(a, b));
+    }
+  }
+  double curvature = 0;
+  for (std::size_t v = rim_size; v < angle_sum.size(); ++v) {
+    curvature += 2 * std::numbers::pi - angle_sum[v];
+  }
+  return curvature;
+}
+
+}  // namespace
 
 FilledDomain::FilledDomain(TriangleMesh domain, std::size_t original_vertices,
                            std::size_t original_faces, std::vector<DomainHole> holes,
@@ -22,6 +45,10 @@ FilledDomain::FilledDomain(TriangleMesh domain, std::size_t original_vertices,
 
 absl::StatusOr<std::unique_ptr<const FilledDomain>> FilledDomain::Build(
     const TriangleMesh& mesh, const MeshAnalysis& analysis, const FilledDomainOptions& options) {
+  if (!(options.calibration_quantile >= 0 && options.calibration_quantile <= 1)) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "the calibration quantile must lie in [0, 1], got %g", options.calibration_quantile));
+  }
   const std::size_t n = mesh.num_vertices();
   auto cancelled = [&] { return options.cancel && options.cancel(); };
   std::vector<Vec3> positions(mesh.positions().begin(), mesh.positions().end());
@@ -106,11 +133,13 @@ absl::StatusOr<std::unique_ptr<const FilledDomain>> FilledDomain::Build(
     hole.filled = true;
     hole.vertex_count = fill->positions.size() - rim_size;
     hole.face_count = fill->triangles.size();
+    hole.rim_crease = hole.total_curvature - InteriorCurvature(*fill, rim_size);
     if (options.calibrate) {
       FillStretchOptions stretch_options;
       stretch_options.cancel = options.cancel;
       stretch_options.threads = options.threads;
       stretch_options.direct_solve_fills = true;
+      stretch_options.confidence = options.calibration_quantile;
       absl::StatusOr<FillStretch> stretch = MeasureFillStretch(mesh, rim, stretch_options);
       if (!stretch.ok()) return stretch.status();
       hole.stretch = stretch->factor;

@@ -42,9 +42,16 @@ struct FilledDomainOptions {
   // is the border of an open surface (a scan's outer edge, a cut-off half), not a hole in it.
   double max_fill_area_fraction = 0.25;
   // Lengthen each fill by the shortfall a fill of the same kind shows on the visible surface
-  // beside its hole (fill_calibration.h), as a metric on the fill's faces. Measured worse with
-  // the curvature-continuous fill (setting B median 0.193 against 0.144), so off.
-  bool calibrate = false;
+  // beside its hole (fill_calibration.h), as a metric on the fill's faces: a faired fill is
+  // smoother than the surface it stands in for, and fast marching runs shorter on its regular
+  // triangles than on the mesh's, so distances across it come out short almost everywhere.
+  bool calibrate = true;
+  // The quantile of true / fill distance over the calibration pairs that becomes the factor
+  // (FillStretchOptions::confidence). A low quantile keeps the shortfall nearly every pair
+  // shows (the fill's systematic one) and leaves out the detail that only some pairs cross,
+  // which the hole's own surface need not have: 0.25 measured a lower median than the pairs'
+  // median (setting B 0.144 against 0.171, docs/algorithm.md).
+  double calibration_quantile = 0.25;
   // Polled between the holes and inside each fill and calibration.
   CancelCallback cancel;
   // Threads for the calibration (parallel_for.h: 0 = one per hardware thread); the domain does
@@ -71,6 +78,12 @@ struct DomainHole {
   // measured on (0: none fitted beside the hole, or calibration off; the factor is then 1).
   double stretch = 1;
   int calibration_sites = 0;
+  // The part of total_curvature that the fill leaves on its rim, in steradians: total_curvature
+  // minus the angle defects of the fill's interior vertices (Gauss-Bonnet on the fill). A fill
+  // that continued the surface's tangent planes would carry the patch's curvature inside; a
+  // positive crease is a convex fold along the rim, a fill lying flatter than the surface around
+  // it, whose crossings come out short. 0 for a loop left open.
+  double rim_crease = 0;
 };
 
 class FilledDomain {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <string>
 #include <utility>
 
 #include "absl/strings/str_format.h"
@@ -96,7 +97,8 @@ absl::StatusOr<const FilledDomain*> OpenBoundarySolver::BuildDomain(const Cancel
 
 bool OpenBoundarySolver::CrossesFilledHole(const DomainHole& hole,
                                            const OpenBoundaryOptions& options) {
-  return hole.filled && !(std::abs(hole.total_curvature) > options.max_filled_curvature);
+  return hole.filled && !(std::abs(hole.total_curvature) > options.max_filled_curvature) &&
+         !(hole.rim_crease > options.max_fill_crease);
 }
 
 absl::Status OpenBoundarySolver::BuildHoleTables(const OpenBoundaryOptions& options) const {
@@ -175,6 +177,9 @@ absl::StatusOr<OpenBoundaryField> OpenBoundarySolver::Compute(
   if (std::isnan(options.max_filled_curvature) || options.max_filled_curvature < 0) {
     return absl::InvalidArgumentError(absl::StrFormat(
         "max filled curvature must be >= 0 (or +inf), got %g", options.max_filled_curvature));
+  }
+  if (std::isnan(options.max_fill_crease)) {
+    return absl::InvalidArgumentError("max fill crease must be a number (or +inf), got NaN");
   }
   const std::size_t nv = mesh.num_vertices();
   if (reference.distance.size() != nv) {
@@ -351,10 +356,18 @@ absl::Status OpenBoundarySolver::MarchFilledDomain(std::span<const SurfacePoint>
       ++result.holes_crossed;
       continue;
     }
-    result.holes_left_open.push_back(
-        absl::StrFormat("loop %d (%d rim vertices, total curvature %.2f sr): %s", hole.loop,
-                        analysis_.boundary_loops[hole.loop].vertices.size(), hole.total_curvature,
-                        hole.filled ? "beyond the curvature gate" : hole.open_reason));
+    std::string reason = hole.open_reason;
+    if (hole.filled) {
+      reason = hole.rim_crease > options.max_fill_crease
+                   ? absl::StrFormat(
+                         "its fill leaves %.2f sr of curvature on its rim (beyond "
+                         "%.2f): it lies flatter than the surface around it",
+                         hole.rim_crease, options.max_fill_crease)
+                   : "beyond the curvature gate";
+    }
+    result.holes_left_open.push_back(absl::StrFormat(
+        "loop %d (%d rim vertices, total curvature %.2f sr): %s", hole.loop,
+        analysis_.boundary_loops[hole.loop].vertices.size(), hole.total_curvature, reason));
   }
 
   // The march covers the whole domain, not only the shadow: a path across a fill can be

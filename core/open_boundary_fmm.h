@@ -17,6 +17,7 @@
 #include <cstdint>
 #include <deque>
 #include <memory>
+#include <numbers>
 #include <span>
 #include <string>
 #include <vector>
@@ -43,6 +44,11 @@ struct OpenBoundaryOptions {
   // (absolute value, steradians) are not crossed. No gate by default: with the
   // curvature-continuous fill every gate tried made setting B worse (docs/algorithm.md).
   double max_filled_curvature = kInfinity;
+  // kMarchedFill: filled holes whose fill leaves more of the patch's curvature than this on its
+  // rim (DomainHole::rim_crease, steradians) are not crossed: the fill lies flatter than the
+  // surface around it (a lid over a bump), and crossing it is a shortcut the surface does not
+  // have. 2 pi, a hemisphere's worth of curvature folded into the rim, by default.
+  double max_fill_crease = 2 * std::numbers::pi;
   // The pairwise models: holes whose missing patch has more total Gaussian curvature than this (in
   // absolute value, steradians, from Gauss-Bonnet on the rim) are not crossed: over a tip or a deep
   // fold every model undershoots the true distance. The exception is a saddle (negative curvature)

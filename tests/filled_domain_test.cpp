@@ -228,6 +228,70 @@ TEST(FilledDomainTest, AHoleBeyondTheGateIsLeftOpenAndSaysSo) {
             absl::StatusCode::kInvalidArgument);
 }
 
+// The rim crease (the part of the patch's curvature a fill leaves on its rim) is near zero for a
+// fill that continues the surface, and a fill whose crease is beyond the gate is not crossed.
+TEST(FilledDomainTest, AFillThatFoldsAtItsRimIsNotCrossedAndSaysSo) {
+  const TriangleMesh grid = analytic::MakeGrid(40, 40, 1.0);
+  absl::StatusOr<SubMesh> planar =
+      RemoveFacesWhere(grid, [](const Vec3& c) { return std::hypot(c.x - 0.5, c.y - 0.5) < 0.2; });
+  ASSERT_TRUE(planar.ok());
+  absl::StatusOr<std::unique_ptr<const FilledDomain>> flat =
+      FilledDomain::Build(planar->mesh, AnalyzeMesh(planar->mesh));
+  ASSERT_TRUE(flat.ok()) << flat.status();
+  for (const DomainHole& hole : (*flat)->holes()) {
+    if (hole.filled) EXPECT_NEAR(hole.rim_crease, 0.0, 1e-9);
+  }
+
+  const SubMesh holed = SphereWithHoles(4, {{1, 0.2, 0}}, 0.5);
+  auto prepared = PreparedMesh::Create(holed.mesh);
+  const SurfacePoint s = SurfacePoint::AtVertex(0);
+  absl::StatusOr<DistanceField> fmm = prepared->fast_marching().Compute({&s, 1});
+  ASSERT_TRUE(fmm.ok());
+  absl::StatusOr<OpenBoundaryField> crossed = prepared->open_boundary().Compute({&s, 1}, *fmm);
+  ASSERT_TRUE(crossed.ok()) << crossed.status();
+  EXPECT_EQ(crossed->holes_crossed, 1u);
+  const FilledDomain* domain = prepared->open_boundary().filled_domain();
+  ASSERT_NE(domain, nullptr);
+  ASSERT_EQ(domain->holes().size(), 1u);
+  const DomainHole& cap = domain->holes()[0];
+  ASSERT_TRUE(cap.filled);
+  // The cap's curvature is about 2 pi (1 - cos 0.5) = 0.77 sr; the thin plate carries most of
+  // it inside.
+  EXPECT_LT(std::abs(cap.rim_crease), 0.25 * cap.total_curvature) << cap.rim_crease;
+
+  OpenBoundaryOptions gated;
+  gated.max_fill_crease = cap.rim_crease - 0.01;
+  absl::StatusOr<OpenBoundaryField> open = prepared->open_boundary().Compute({&s, 1}, *fmm, gated);
+  ASSERT_TRUE(open.ok()) << open.status();
+  EXPECT_EQ(open->holes_crossed, 0u);
+  ASSERT_EQ(open->holes_left_open.size(), 1u);
+  EXPECT_NE(open->holes_left_open[0].find("curvature on its rim"), std::string::npos)
+      << open->holes_left_open[0];
+  // Left open, the field bends around the hole again: behind it the values are higher than
+  // where the fill was crossed.
+  double lowered = 0;
+  for (std::size_t v = 0; v < open->distance.size(); ++v) {
+    lowered = std::max(lowered, open->distance[v] - crossed->distance[v]);
+  }
+  EXPECT_GT(lowered, 0.0);
+  OpenBoundaryOptions bad = gated;
+  bad.max_fill_crease = std::nan("");
+  EXPECT_EQ(prepared->open_boundary().Compute({&s, 1}, *fmm, bad).status().code(),
+            absl::StatusCode::kInvalidArgument);
+}
+
+TEST(FilledDomainTest, RejectsACalibrationQuantileOutsideZeroToOne) {
+  const SubMesh holed = SphereWithHoles(3, {{1, 0.2, 0}}, 0.4);
+  const MeshAnalysis analysis = AnalyzeMesh(holed.mesh);
+  for (double quantile : {-0.1, 1.5, std::nan("")}) {
+    FilledDomainOptions options;
+    options.calibration_quantile = quantile;
+    EXPECT_EQ(FilledDomain::Build(holed.mesh, analysis, options).status().code(),
+              absl::StatusCode::kInvalidArgument)
+        << quantile;
+  }
+}
+
 TEST(FilledDomainTest, DistancesScaleWithTheMesh) {
   const SubMesh holed = SphereWithHoles(3, {{1, 0.2, 0}, {-0.3, 1, 0.4}}, 0.4);
   auto field_at_scale = [&](double scale) {

@@ -246,12 +246,13 @@ TEST(OpenBoundaryTest, PunchedMeshesKeepTheirMeasuredAccuracy) {
     double faired_fill_bound[4];   // the pairwise tables
   };
   const Case cases[] = {
-      // Marched fill measured 0.347 0.091 0.079 0.095; faired-fill tables 0.522 0.099 0.190
+      // Marched fill measured 0.341 0.091 0.072 0.075; faired-fill tables 0.522 0.099 0.190
       // 0.075 (the conservative model: 0.657 0.467 0.181 0.268).
-      {"bunny.obj", 9631, {0.40, 0.105, 0.091, 0.11}, {0.60, 0.115, 0.22, 0.09}},
-      // Marched fill measured 0.439 0.045 0.051 0.357; faired-fill tables 0.848 0.130 0.144
-      // 0.750 (conservative: 0.919 0.390 0.219 0.706).
-      {"max_planck.obj", 2000, {0.50, 0.052, 0.059, 0.41}, {0.98, 0.155, 0.175, 0.86}},
+      {"bunny.obj", 9631, {0.39, 0.105, 0.083, 0.086}, {0.60, 0.115, 0.22, 0.09}},
+      // Marched fill measured 0.439 0.046 0.054 0.766 (seed 4: a hole whose fill folds at its
+      // rim is left open, 0.352 when crossed); faired-fill tables 0.848 0.130 0.144 0.750
+      // (conservative: 0.919 0.390 0.219 0.706).
+      {"max_planck.obj", 2000, {0.50, 0.052, 0.062, 0.88}, {0.98, 0.155, 0.175, 0.86}},
   };
   for (PatchModel model : {PatchModel::kMarchedFill, PatchModel::kFairedFill}) {
     std::vector<double> ratios;
@@ -286,7 +287,7 @@ TEST(OpenBoundaryTest, PunchedMeshesKeepTheirMeasuredAccuracy) {
     std::sort(ratios.begin(), ratios.end());
     const double median = 0.5 * (ratios[3] + ratios[4]);
     if (model == PatchModel::kMarchedFill) {
-      EXPECT_LT(median, 0.11);  // measured 0.093
+      EXPECT_LT(median, 0.095);  // measured 0.083
     } else {
       EXPECT_LT(median, 0.195);  // measured 0.167 (conservative: 0.428)
     }
