@@ -210,7 +210,8 @@ TEST(HoleFillTest, ACancelledFillReportsCancelled) {
   const BoundaryLoop loop = HoleLoop(holed.mesh);
   ExpectCancelledAtEveryStage([&](CancelCallback cancel) {
     HoleFillOptions options;
-    options.execution.cancel = std::move(cancel);
+    // One thread: the polls then come in a fixed order, so "the last poll" is well defined.
+    options.execution = {std::move(cancel), 1};
     return FillCrossingDistances(holed.mesh, loop, options);
   });
 }
@@ -220,7 +221,8 @@ TEST(FillCalibrationTest, ACancelledCalibrationReportsCancelled) {
   const BoundaryLoop loop = HoleLoop(holed.mesh);
   ExpectCancelledAtEveryStage([&](CancelCallback cancel) {
     FillStretchOptions options;
-    options.execution.cancel = std::move(cancel);
+    // One thread: the polls then come in a fixed order, so "the last poll" is well defined.
+    options.execution = {std::move(cancel), 1};
     return MeasureFillStretch(holed.mesh, loop, options);
   });
 }
