@@ -16,6 +16,13 @@
 namespace geodesic::service {
 namespace {
 
+// How an upload whose stream did not end with the client's half-close is finished (no client
+// hears it; the request log does).
+absl::Status StreamBroke() {
+  return absl::CancelledError(
+      "the upload stream broke before the client finished it; nothing stored");
+}
+
 class UploadMeshReactor final : public grpc::ServerReadReactor<v1::MeshChunk> {
  public:
   UploadMeshReactor(ServiceState& state, grpc::CallbackServerContext* context,
@@ -32,16 +39,27 @@ class UploadMeshReactor final : public grpc::ServerReadReactor<v1::MeshChunk> {
   void OnReadDone(bool ok) override {
     AfterGrpcCallsBack(this);
     if (!ok) {
-      // End of the client's stream (or a broken call: then OnCancel has fired).
+      // The stream ended: the client's half-close, or a broken call. A broken call reads the
+      // same as a half-close here, and OnCancel may not have run yet (a client killed after
+      // sending a message that parses on its own, in an upload of undeclared size, was stored).
       if (cancellation_.ShouldStop()) return FinishWith(cancellation_.StopStatus());
       if (absl::Status status = upload_.CheckComplete(); !status.ok()) return FinishWith(status);
       receive_ms_ = MillisecondsSince(start_);
-      state_.pool->Submit([this] { Build(); });
+      // So ask the transport: sending the initial metadata fails on a stream it has closed,
+      // which it did before reporting the end of a broken stream; after a half-close it succeeds.
+      BeforeHandingToGrpc(this);
+      StartSendInitialMetadata();
       return;
     }
     if (absl::Status status = upload_.Absorb(chunk_); !status.ok()) return FinishWith(status);
     BeforeHandingToGrpc(this);
     StartRead(&chunk_);
+  }
+
+  void OnSendInitialMetadataDone(bool ok) override {
+    AfterGrpcCallsBack(this);
+    if (!ok) return FinishWith(StreamBroke());
+    state_.pool->Submit([this] { Build(); });
   }
 
   void OnCancel() override { cancellation_.CancelFromGrpc(this); }
@@ -92,6 +110,9 @@ class UploadMeshReactor final : public grpc::ServerReadReactor<v1::MeshChunk> {
     phase = Clock::now();
     std::shared_ptr<const PreparedMesh> prepared = PreparedMesh::Create(*std::move(mesh));
     prepare_ms_ = MillisecondsSince(phase);
+    // The last point before anything is stored: a call cancelled since its stream ended (the
+    // client went away) stores nothing.
+    if (context_->IsCancelled()) return FinishWith(StreamBroke());
     // Durable before acknowledged (MeshRepository::Put).
     absl::StatusOr<MeshRepository::PutResult> inserted =
         state_.repository.Put(mesh_id_, upload_.header()->name(), std::move(prepared));

@@ -80,10 +80,14 @@ if(GEODESIC_BUILD_SERVICE)
                     LIBS geodesic::server geodesic::client)
   # GEODESIC_TEST_TIME_SCALE: the drain period of the SIGTERM test grows with the timeouts in a
   # sanitizer build, where four queries on two workers take most of the normal 20 s.
+  # The client that is killed mid-upload (truncated uploads are never stored).
+  add_executable(truncated_upload_child truncated_upload_child.cpp)
+  target_link_libraries(truncated_upload_child PRIVATE geodesic::client)
   target_compile_definitions(service_process_test
                              PRIVATE GEODESIC_SERVER="$<TARGET_FILE:geodesic-server>"
+                                     TRUNCATED_UPLOAD_CHILD="$<TARGET_FILE:truncated_upload_child>"
                                      GEODESIC_TEST_TIME_SCALE=${GEODESIC_TEST_TIMEOUT_SCALE})
-  add_dependencies(service_process_test geodesic-server)
+  add_dependencies(service_process_test geodesic-server truncated_upload_child)
   geodesic_add_test(service_store_test service_store_test.cpp
                     LIBS geodesic::server geodesic::client)
   geodesic_add_test(service_security_test service_security_test.cpp

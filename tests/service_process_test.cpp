@@ -12,6 +12,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <memory>
 #include <sstream>
@@ -21,10 +22,10 @@
 
 #include "absl/strings/str_cat.h"
 #include "client/geodesic_client.h"
+#include "common/mesh_id.h"
 #include "core/file_bytes.h"
 #include "core/prepared_mesh.h"
 #include "gtest/gtest.h"
-#include "common/mesh_id.h"
 #include "server/mesh_store.h"
 #include "tests/analytic_meshes.h"
 #include "tests/service_test_fixture.h"
@@ -456,6 +457,86 @@ TEST(ServiceProcessTest, SigtermDuringStartUpEndsTheProcessAtOnce) {
   const std::string log = server->Log();
   EXPECT_NE(log.find("event=shutdown signal=SIGTERM during=start-up"), std::string::npos) << log;
   EXPECT_EQ(log.find("event=listening"), std::string::npos) << log;
+}
+
+// Runs truncated_upload_child against `address`: it sends a complete mesh in a file upload that
+// declares no size, and is killed with SIGKILL (no cancel, no half-close) once the message is
+// written. Returns when the child is gone.
+void KillAnUploadMidStream(const std::string& address, int shift) {
+  int out[2] = {-1, -1};
+  ASSERT_EQ(pipe2(out, O_CLOEXEC), 0);
+  std::string program = TRUNCATED_UPLOAD_CHILD;
+  std::string address_arg = address;
+  std::string shift_arg = std::to_string(shift);
+  char* argv[] = {program.data(), address_arg.data(), shift_arg.data(), nullptr};
+  const pid_t pid = fork();
+  if (pid == 0) {
+    dup2(out[1], STDOUT_FILENO);
+    execv(argv[0], argv);
+    _exit(127);
+  }
+  close(out[1]);
+  char said[8] = {};
+  const ssize_t n = read(out[0], said, sizeof(said) - 1);  // "sent", or EOF if it failed
+  close(out[0]);
+  EXPECT_EQ(std::string(said, n > 0 ? static_cast<std::size_t>(n) : 0), "sent\n");
+  kill(pid, SIGKILL);
+  waitpid(pid, nullptr, 0);
+}
+
+// How many UploadMesh calls the server has logged, and how many of them ended OK.
+struct UploadLines {
+  int calls = 0;
+  int ok = 0;
+};
+UploadLines CountUploadLines(const std::string& log) {
+  UploadLines lines;
+  std::istringstream in(log);
+  for (std::string line; std::getline(in, line);) {
+    if (line.find("rpc=UploadMesh") == std::string::npos) continue;
+    ++lines.calls;
+    if (line.find("status=OK") != std::string::npos) ++lines.ok;
+  }
+  return lines;
+}
+
+// A stream that ends without the client's half-close did not finish, even when what arrived
+// parses as a mesh: a file upload of unknown size whose client is killed mid-stream (SIGKILL,
+// so no cancel) is never stored, in memory or in the store. Before, 9 of 20 such uploads were
+// stored, and 8 of 8 with --store.
+TEST(ServiceProcessTest, AnUploadWhoseClientIsKilledMidStreamIsNeverStored) {
+  constexpr int kTries = 20;
+  test_support::TemporaryDirectory store;
+  for (const bool with_store : {false, true}) {
+    SCOPED_TRACE(with_store ? "--store" : "in memory only");
+    std::vector<std::string> args = {"--workers", "2"};
+    if (with_store) args.insert(args.end(), {"--store", store.path()});
+    std::unique_ptr<ServerProcess> server = ServerProcess::Start(args);
+    ASSERT_NE(server, nullptr);
+    for (int i = 0; i < kTries; ++i) KillAnUploadMidStream(server->address(), i);
+    // Every killed upload has ended (each call logs one line when it is done).
+    UploadLines lines;
+    for (int wait = 0; wait < 800 && (lines = CountUploadLines(server->Log())).calls < kTries;
+         ++wait) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(25));
+    }
+    ASSERT_EQ(lines.calls, kTries) << server->Log();
+    EXPECT_EQ(lines.ok, 0) << "uploads acknowledged as stored:\n" << server->Log();
+    std::unique_ptr<GeodesicClient> client = GeodesicClient::Connect(server->address());
+    absl::StatusOr<v1::ListMeshesResponse> list = client->ListMeshes();
+    ASSERT_TRUE(list.ok()) << list.status();
+    EXPECT_EQ(list->meshes_size(), 0);
+    EXPECT_EQ(list->cache_bytes_used(), 0u);
+    if (with_store) {
+      for (const std::filesystem::directory_entry& entry :
+           std::filesystem::directory_iterator(store.path())) {
+        EXPECT_NE(entry.path().extension(), MeshStore::kSuffix) << entry.path();
+      }
+    }
+    // The same upload, finished cleanly, is stored.
+    const std::string obj = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 3 4\n";
+    EXPECT_TRUE(client->UploadMeshBytes(obj, "obj").ok());
+  }
 }
 
 }  // namespace
