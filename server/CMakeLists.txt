@@ -16,6 +16,7 @@ add_library(geodesic_server_lib STATIC
   distance_request.cpp
   geodesic_server.cpp
   geodesic_service.cpp
+  idle_timer.cpp
   mesh_cache.cpp
   mesh_geometry_reactor.cpp
   mesh_repository.cpp

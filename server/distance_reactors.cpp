@@ -20,7 +20,9 @@ class ComputeDistanceReactor final : public StreamingWriteReactor<v1::DistanceCh
  public:
   ComputeDistanceReactor(ServiceState& state, grpc::CallbackServerContext* context,
                          const v1::DistanceRequest& request)
-      : state_(state), context_(context), cancellation_(context) {
+      : StreamingWriteReactor(context, state.config.idle_timeout),
+        state_(state),
+        context_(context) {
     mesh_id_ = request.mesh_id().substr(0, 64);
     num_sources_ = static_cast<std::size_t>(request.sources_size());
     absl::StatusOr<ParsedDistanceRequest> parsed = ParseDistanceRequest(state_, request);
@@ -34,6 +36,7 @@ class ComputeDistanceReactor final : public StreamingWriteReactor<v1::DistanceCh
 
   void OnWriteDone(bool ok) override {
     AfterGrpcCallsBack(this);
+    idle_.ClientActed();
     if (finished_) return;
     // A broken stream: the client went away or the call was cancelled.
     if (!ok) return FinishWith(cancellation_.BrokenStreamStatus());
@@ -54,7 +57,7 @@ class ComputeDistanceReactor final : public StreamingWriteReactor<v1::DistanceCh
     }
     line.Add("queue_ms", queue_ms_);
     WriteCallLine(state_.log, line, start_, status_);
-    delete this;
+    idle_.Stop([this] { delete this; });
   }
 
  private:
@@ -75,7 +78,6 @@ class ComputeDistanceReactor final : public StreamingWriteReactor<v1::DistanceCh
 
   ServiceState& state_;
   grpc::CallbackServerContext* const context_;
-  CallCancellation cancellation_;
   const Clock::time_point start_ = Clock::now();
   std::string mesh_id_;
   std::size_t num_sources_ = 0;
@@ -93,7 +95,13 @@ class BatchComputeReactor final : public grpc::ServerWriteReactor<v1::BatchCompu
  public:
   BatchComputeReactor(ServiceState& state, grpc::CallbackServerContext* context,
                       const v1::BatchComputeRequest& request)
-      : state_(state), context_(context), cancellation_(context) {
+      : state_(state),
+        context_(context),
+        cancellation_(context),
+        idle_(context, state.config.idle_timeout,
+              IdleTimeoutStatus("the client read nothing", state.config.idle_timeout),
+              &cancellation_),
+        results_in_flight_limit_(2 * static_cast<std::size_t>(state.pool->num_threads())) {
     const std::size_t n = static_cast<std::size_t>(request.requests_size());
     num_requests_ = n;
     if (n == 0) {
@@ -119,17 +127,18 @@ class BatchComputeReactor final : public grpc::ServerWriteReactor<v1::BatchCompu
           ready_.push_back(i);
         } else {
           items_[i].request = *std::move(parsed);
-          to_run.push_back(i);
+          not_started_.push_back(i);
         }
       }
-      tasks_outstanding_ = to_run.size();
+      to_run = StartItemsLocked();
     }
-    for (std::size_t i : to_run) state_.pool->Submit([this, i] { Run(i); });
+    Submit(to_run);
     Pump();
   }
 
   void OnWriteDone(bool ok) override {
     AfterGrpcCallsBack(this);
+    idle_.ClientActed();
     {
       std::lock_guard<std::mutex> lock(mutex_);
       writing_ = false;
@@ -149,7 +158,7 @@ class BatchComputeReactor final : public grpc::ServerWriteReactor<v1::BatchCompu
     line.Add("requests", num_requests_);
     line.Add("failed_requests", failed_items_);
     WriteCallLine(state_.log, line, start_, status_);
-    delete this;
+    idle_.Stop([this] { delete this; });
   }
 
  private:
@@ -159,7 +168,29 @@ class BatchComputeReactor final : public grpc::ServerWriteReactor<v1::BatchCompu
     std::optional<DistanceOutcome> outcome;
     double queue_ms = 0;
     std::size_t next_offset = 0;
+    bool started = false;  // handed to a worker (a failed parse never is)
   };
+
+  // The items to hand to workers now: results not yet fully written (computing, or computed
+  // and waiting for the client) are at most results_in_flight_limit_, so a client that reads
+  // slowly, or not at all, holds that many results in server memory, not the whole batch.
+  std::vector<std::size_t> StartItemsLocked() {
+    std::vector<std::size_t> start;
+    while (!failed_.has_value() && !not_started_.empty() &&
+           results_in_flight_ < results_in_flight_limit_) {
+      const std::size_t i = not_started_.front();
+      not_started_.pop_front();
+      items_[i].started = true;
+      ++results_in_flight_;
+      ++tasks_outstanding_;
+      start.push_back(i);
+    }
+    return start;
+  }
+
+  void Submit(const std::vector<std::size_t>& items) {
+    for (std::size_t i : items) state_.pool->Submit([this, i] { Run(i); });
+  }
 
   // On a worker. Items run independently; a stop request ends each at its next poll.
   void Run(std::size_t i) {
@@ -183,11 +214,13 @@ class BatchComputeReactor final : public grpc::ServerWriteReactor<v1::BatchCompu
     Pump();
   }
 
-  // Starts the next write, or finishes the call, if that is due. Decisions are made under the
-  // lock; gRPC is called outside it.
+  // Starts the next write, or finishes the call, if that is due, and hands the items a written
+  // result made room for to workers. Decisions are made under the lock; gRPC and the pool are
+  // called outside it.
   void Pump() {
     enum class Action { kNone, kWrite, kFinish } action = Action::kNone;
     absl::Status finish_status;
+    std::vector<std::size_t> to_run;
     {
       std::lock_guard<std::mutex> lock(mutex_);
       if (writing_ || finished_) return;
@@ -199,6 +232,7 @@ class BatchComputeReactor final : public grpc::ServerWriteReactor<v1::BatchCompu
         }
       } else if (!ready_.empty()) {
         FillNextChunkLocked();
+        to_run = StartItemsLocked();
         writing_ = true;
         action = Action::kWrite;
       } else if (remaining_ == 0) {
@@ -209,7 +243,9 @@ class BatchComputeReactor final : public grpc::ServerWriteReactor<v1::BatchCompu
         status_ = finish_status;
       }
     }
+    Submit(to_run);
     if (action == Action::kNone) return;
+    if (action == Action::kWrite) idle_.WaitForClient();
     BeforeHandingToGrpc(this);
     if (action == Action::kWrite) StartWrite(&chunk_);
     if (action == Action::kFinish) Finish(ToGrpcStatus(finish_status));
@@ -235,6 +271,8 @@ class BatchComputeReactor final : public grpc::ServerWriteReactor<v1::BatchCompu
       item.outcome.reset();  // its values are in chunk_ or already sent
       ready_.pop_front();
       --remaining_;
+      // Its last chunk is in chunk_: the next result may start (chunk_ is one message at most).
+      if (item.started) --results_in_flight_;
     }
   }
 
@@ -248,13 +286,19 @@ class BatchComputeReactor final : public grpc::ServerWriteReactor<v1::BatchCompu
   ServiceState& state_;
   grpc::CallbackServerContext* const context_;
   CallCancellation cancellation_;
+  IdleTimer idle_;
   const Clock::time_point start_ = Clock::now();
   std::size_t num_requests_ = 0;
+  // Twice the workers: every worker computing an item, with one more result per worker ready
+  // for the stream.
+  const std::size_t results_in_flight_limit_;
 
   std::vector<Item> items_;  // sized once; each item touched by one task, then under the lock
   std::mutex mutex_;
-  std::deque<std::size_t> ready_;  // items computed (or failed) and not fully written
-  std::size_t remaining_ = 0;      // items not fully written
+  std::deque<std::size_t> not_started_;  // parsed items not yet handed to a worker, in order
+  std::deque<std::size_t> ready_;        // items computed (or failed) and not fully written
+  std::size_t remaining_ = 0;            // items not fully written
+  std::size_t results_in_flight_ = 0;    // started items not fully written
   std::size_t tasks_outstanding_ = 0;
   std::size_t failed_items_ = 0;
   bool writing_ = false;

@@ -5,6 +5,7 @@
 //                   [--store DIR] [--tls-cert FILE --tls-key FILE] [--auth-token-file FILE]
 //                   [--max-vertices N] [--max-faces N] [--max-sources N]
 //                   [--max-concurrent-uploads N] [--max-message-bytes B]
+//                   [--max-upload-bytes B] [--idle-timeout S]
 //
 // Per-request log lines go to stderr. On SIGTERM, SIGINT or SIGHUP the health service turns
 // NOT_SERVING, running calls get --drain-seconds to finish, and the process exits with status 0.
@@ -19,6 +20,7 @@
 #include <pthread.h>
 #include <signal.h>
 
+#include <chrono>
 #include <cstdint>
 #include <cstdlib>
 #include <iostream>
@@ -51,7 +53,8 @@ constexpr char kUsage[] =
     "                       [--store DIR] [--tls-cert FILE --tls-key FILE]\n"
     "                       [--auth-token-file FILE] [--max-vertices N] [--max-faces N]\n"
     "                       [--max-sources N] [--max-concurrent-uploads N]\n"
-    "                       [--max-message-bytes B]\n";
+    "                       [--max-message-bytes B] [--max-upload-bytes B]\n"
+    "                       [--idle-timeout S]\n";
 
 constexpr char kHelp[] =
     "Serves geodesic distance queries over gRPC (geodesic.v1.GeodesicService, grpc.health.v1,\n"
@@ -65,6 +68,9 @@ constexpr char kHelp[] =
     "  --drain-seconds S            on SIGTERM/SIGINT/SIGHUP, time running calls get to finish\n"
     "                               (default 30)\n"
     "  --quiet                      no per-request log lines\n"
+    "  --idle-timeout S             an upload that sends nothing, or a result stream the client\n"
+    "                               does not read, for S seconds is ended with DEADLINE_EXCEEDED\n"
+    "                               (default 60; 0: never)\n"
     "\n"
     "persistence:\n"
     "  --store DIR                  keep every uploaded mesh in DIR (created if absent): written\n"
@@ -87,7 +93,9 @@ constexpr char kHelp[] =
     "  --max-concurrent-uploads N   uploads received at once; one more is refused at once\n"
     "                               (default 4)\n"
     "  --max-message-bytes B        largest request message (default 16M, at least 2M: uploads\n"
-    "                               arrive in 1 MiB chunks)\n";
+    "                               arrive in 1 MiB chunks)\n"
+    "  --max-upload-bytes B         bytes of one file upload, refused as they arrive (default\n"
+    "                               1K per --max-vertices vertex, from 1M to 4G)\n";
 
 // "123", "64K", "512M", "4G", "1T" (binary multiples; an optional trailing "B" or "iB").
 absl::StatusOr<std::size_t> ParseByteSize(const std::string& text) {
@@ -215,6 +223,25 @@ absl::StatusOr<Flags> ParseFlags(int argc, char** argv) {
                          "\" is not a byte count in 2M..2G-1 (uploads arrive in 1 MiB chunks)"));
       }
       flags.options.max_receive_message_bytes = static_cast<int>(*bytes);
+    } else if (arg == "--max-upload-bytes") {
+      absl::StatusOr<std::string> v = take_value();
+      if (!v.ok()) return v.status();
+      absl::StatusOr<std::size_t> bytes = ParseByteSize(*v);
+      if (!bytes.ok() || *bytes > geodesic::service::kMaxFileBytes) {
+        return absl::InvalidArgumentError(
+            absl::StrCat(arg, ": \"", *v, "\" is not a byte count in 1..4G"));
+      }
+      flags.options.service.limits.max_file_bytes = *bytes;
+    } else if (arg == "--idle-timeout") {
+      absl::StatusOr<std::string> v = take_value();
+      if (!v.ok()) return v.status();
+      double seconds = 0;
+      if (!absl::SimpleAtod(*v, &seconds) || !(seconds >= 0) || seconds > 86400) {
+        return absl::InvalidArgumentError(
+            absl::StrCat("--idle-timeout: \"", *v, "\" is not a number of seconds in 0..86400"));
+      }
+      flags.options.service.idle_timeout =
+          std::chrono::milliseconds(static_cast<std::int64_t>(seconds * 1000 + 0.5));
     } else if (arg == "--drain-seconds") {
       absl::StatusOr<std::string> v = take_value();
       if (!v.ok()) return v.status();

@@ -19,7 +19,10 @@ class MeshGeometryReactor final : public StreamingWriteReactor<v1::MeshChunk> {
  public:
   MeshGeometryReactor(ServiceState& state, grpc::CallbackServerContext* context,
                       const v1::GetMeshInfoRequest& request)
-      : state_(state), context_(context), mesh_id_(request.mesh_id().substr(0, 64)) {
+      : StreamingWriteReactor(context, state.config.idle_timeout),
+        state_(state),
+        context_(context),
+        mesh_id_(request.mesh_id().substr(0, 64)) {
     absl::StatusOr<MeshRepository::Location> location = state_.repository.Locate(request.mesh_id());
     if (!location.ok()) {
       FinishWith(location.status());
@@ -42,8 +45,9 @@ class MeshGeometryReactor final : public StreamingWriteReactor<v1::MeshChunk> {
 
   void OnWriteDone(bool ok) override {
     AfterGrpcCallsBack(this);
+    idle_.ClientActed();
     if (finished_) return;
-    if (!ok) return FinishWith(absl::CancelledError("the client stopped reading the stream"));
+    if (!ok) return FinishWith(cancellation_.BrokenStreamStatus());
     WriteNext();
   }
 
@@ -52,7 +56,7 @@ class MeshGeometryReactor final : public StreamingWriteReactor<v1::MeshChunk> {
     RequestLog::Line line = StartCallLine("GetMeshGeometry", context_);
     line.Add("mesh", mesh_id_);
     WriteCallLine(state_.log, line, start_, status_);
-    delete this;
+    idle_.Stop([this] { delete this; });
   }
 
  private:

@@ -64,9 +64,9 @@ absl::Status MeshUploadAssembler::AbsorbHeader(const v1::MeshChunk& chunk) {
                                                    "\" (expected obj, off, ply or stl)"));
   }
   if (file.size_bytes() > limits_.max_file_bytes) {
-    return absl::ResourceExhaustedError(absl::StrCat("mesh file declares ", file.size_bytes(),
-                                                     " bytes; the server accepts at most ",
-                                                     limits_.max_file_bytes));
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "mesh file declares ", file.size_bytes(), " bytes; the server accepts at most ",
+        limits_.max_file_bytes, " (--max-upload-bytes)"));
   }
   ReserveCapped(file_bytes_, file.size_bytes());
   return absl::OkStatus();
@@ -100,11 +100,11 @@ absl::Status MeshUploadAssembler::Absorb(const v1::MeshChunk& chunk) {
   const std::uint64_t declared = header_->file().size_bytes();
   const std::uint64_t limit = declared > 0 ? declared : limits_.max_file_bytes;
   if (file_bytes_.size() + chunk.file_bytes().size() > limit) {
-    return declared > 0
-               ? absl::InvalidArgumentError(
-                     absl::StrCat("upload sent more than the declared ", declared, " file bytes"))
-               : absl::ResourceExhaustedError(absl::StrCat(
-                     "mesh file exceeds the server's limit of ", limits_.max_file_bytes, " bytes"));
+    return declared > 0 ? absl::InvalidArgumentError(absl::StrCat(
+                              "upload sent more than the declared ", declared, " file bytes"))
+                        : absl::ResourceExhaustedError(
+                              absl::StrCat("mesh file exceeds the server's limit of ",
+                                           limits_.max_file_bytes, " bytes (--max-upload-bytes)"));
   }
   file_bytes_.append(chunk.file_bytes());
   return absl::OkStatus();

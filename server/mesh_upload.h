@@ -24,12 +24,29 @@ namespace geodesic::service {
 // a longer name is refused on the upload's header (INVALID_ARGUMENT).
 inline constexpr std::size_t kMaxMeshNameBytes = std::size_t{1} << 20;
 
+// The largest file upload a server accepting `max_mesh_vertices` vertices takes when
+// --max-upload-bytes is not given: 1 KiB per vertex (the most verbose spelling of a mesh the
+// readers accept, ASCII STL, takes about 500 bytes per vertex: two facets of ~250 bytes), at least
+// 1 MiB (room for headers and comments of small meshes) and at most 4 GiB. A file's bytes are
+// held until it is parsed, so this bounds what a file upload can make the server hold.
+inline constexpr std::uint64_t kMinDefaultFileBytes = std::uint64_t{1} << 20;
+inline constexpr std::uint64_t kMaxFileBytes = std::uint64_t{4} << 30;
+inline constexpr std::uint64_t kDefaultFileBytesPerVertex = 1024;
+inline constexpr std::uint64_t DefaultMaxFileBytes(std::uint64_t max_mesh_vertices) {
+  const std::uint64_t per_vertex = max_mesh_vertices > kMaxFileBytes / kDefaultFileBytesPerVertex
+                                       ? kMaxFileBytes
+                                       : kDefaultFileBytesPerVertex * max_mesh_vertices;
+  return per_vertex < kMinDefaultFileBytes ? kMinDefaultFileBytes : per_vertex;
+}
+
 // What one upload may declare. Exceeding a limit is RESOURCE_EXHAUSTED. These are also the
-// defaults of ServiceLimits, whose --max-vertices and --max-faces flags the service passes here.
+// defaults of ServiceLimits, whose --max-vertices, --max-faces and --max-upload-bytes flags the
+// service passes here.
 struct UploadLimits {
   std::uint64_t max_mesh_vertices = 10'000'000;
   std::uint64_t max_mesh_faces = 20'000'000;
-  std::uint64_t max_file_bytes = std::uint64_t{4} << 30;  // 4 GiB
+  // File bytes, checked on the declared size and on every message as it arrives.
+  std::uint64_t max_file_bytes = DefaultMaxFileBytes(10'000'000);  // 4 GiB
 };
 
 // RESOURCE_EXHAUSTED, naming the server flag, when a mesh has more vertices or faces than the

@@ -5,11 +5,13 @@
 #include <atomic>
 #include <chrono>
 #include <string_view>
+#include <utility>
 
 #include "absl/status/status.h"
 #include "core/cancellation.h"
 #include "grpcpp/grpcpp.h"
 #include "proto/conversions.h"
+#include "server/idle_timer.h"
 #include "server/request_log.h"
 #include "server/tsan_annotations.h"
 
@@ -77,6 +79,12 @@ class CallCancellation {
     Cancel();
     BeforeHandingToGrpc(reactor);
   }
+  // The idle timeout (server/idle_timer.h) stopped the call: the stop statuses are `status`.
+  void StopForIdleness(absl::Status status) {
+    idle_status_ = std::move(status);
+    idle_.store(true, std::memory_order_release);
+    Cancel();
+  }
   bool DeadlinePassed() const { return std::chrono::system_clock::now() >= deadline_; }
   bool ShouldStop() const { return cancelled_.load(std::memory_order_relaxed) || DeadlinePassed(); }
   CancelCallback AsCallback() const {
@@ -84,6 +92,7 @@ class CallCancellation {
   }
   // The status to finish a stopped call with.
   absl::Status StopStatus() const {
+    if (idle_.load(std::memory_order_acquire)) return idle_status_;
     if (DeadlinePassed())
       return absl::DeadlineExceededError("deadline exceeded; computation stopped");
     return absl::CancelledError("call cancelled; computation stopped");
@@ -103,16 +112,28 @@ class CallCancellation {
  private:
   const std::chrono::system_clock::time_point deadline_;
   std::atomic<bool> cancelled_{false};
+  std::atomic<bool> idle_{false};
+  absl::Status idle_status_;  // written once, before idle_
 };
 
 // A server-streaming reactor that sends chunk_ repeatedly and remembers how the call ended, for
-// its request log line.
+// its request log line. A write the client does not take up (it does not read, so flow control
+// holds the message) for `idle_timeout` ends the call (IdleTimer). The derived reactor calls
+// idle_.ClientActed() first thing in OnWriteDone and ends OnDone with idle_.Stop([this] { delete
+// this; }).
 
 template <typename Chunk>
 class StreamingWriteReactor : public grpc::ServerWriteReactor<Chunk> {
  protected:
+  StreamingWriteReactor(grpc::CallbackServerContext* context,
+                        std::chrono::milliseconds idle_timeout)
+      : cancellation_(context),
+        idle_(context, idle_timeout, IdleTimeoutStatus("the client read nothing", idle_timeout),
+              &cancellation_) {}
+
   // Sends chunk_; after the last one the call finishes with OK.
   void WriteChunk(bool last) {
+    idle_.WaitForClient();
     if (last) {
       status_ = absl::OkStatus();
       finished_ = true;
@@ -131,6 +152,8 @@ class StreamingWriteReactor : public grpc::ServerWriteReactor<Chunk> {
     this->Finish(ToGrpcStatus(status));
   }
 
+  CallCancellation cancellation_;
+  IdleTimer idle_;
   Chunk chunk_;
   bool finished_ = false;
   absl::Status status_;

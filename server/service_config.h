@@ -2,6 +2,7 @@
 // bearer token (geodesic-server's flags of the same names).
 #pragma once
 
+#include <chrono>
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -17,12 +18,15 @@ struct ServiceLimits {
   UploadLimits upload_limits() const {
     return {.max_mesh_vertices = max_mesh_vertices,
             .max_mesh_faces = max_mesh_faces,
-            .max_file_bytes = max_file_bytes};
+            .max_file_bytes =
+                max_file_bytes != 0 ? max_file_bytes : DefaultMaxFileBytes(max_mesh_vertices)};
   }
   // What one upload may carry; the defaults are UploadLimits' (server/mesh_upload.h).
   std::uint64_t max_mesh_vertices = UploadLimits{}.max_mesh_vertices;  // --max-vertices
   std::uint64_t max_mesh_faces = UploadLimits{}.max_mesh_faces;        // --max-faces
-  std::uint64_t max_file_bytes = UploadLimits{}.max_file_bytes;
+  // --max-upload-bytes: bytes of one file upload; 0 derives it from max_mesh_vertices
+  // (DefaultMaxFileBytes: 1 KiB per vertex, from 1 MiB to 4 GiB).
+  std::uint64_t max_file_bytes = 0;
   std::size_t max_sources = 100'000;  // --max-sources, per request (and per batch item)
   std::size_t max_batch_requests = 1024;
   // Uploads being received or prepared at once (--max-concurrent-uploads): each holds its whole
@@ -38,6 +42,9 @@ struct ServiceConfig {
   std::size_t cache_bytes = std::size_t{4} << 30;            // mesh cache budget
   std::size_t reference_cache_bytes = std::size_t{1} << 30;  // reference-field cache budget
   ServiceLimits limits;
+  // --idle-timeout: how long an upload may send nothing, and a result stream go unread, before
+  // the call is ended with DEADLINE_EXCEEDED (server/idle_timer.h); zero never ends one.
+  std::chrono::milliseconds idle_timeout{60'000};
   // When not empty, every GeodesicService call must carry "authorization: Bearer <token>"
   // with this token, or it fails with UNAUTHENTICATED (health and reflection stay open).
   std::string auth_token;

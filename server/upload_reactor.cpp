@@ -10,6 +10,7 @@
 #include "common/mesh_id.h"
 #include "core/prepared_mesh.h"
 #include "proto/conversions.h"
+#include "server/idle_timer.h"
 #include "server/mesh_upload.h"
 #include "server/reactor_support.h"
 
@@ -31,13 +32,16 @@ class UploadMeshReactor final : public grpc::ServerReadReactor<v1::MeshChunk> {
         context_(context),
         response_(response),
         cancellation_(context),
+        idle_(context, state.config.idle_timeout,
+              IdleTimeoutStatus("the upload sent nothing", state.config.idle_timeout),
+              &cancellation_),
         upload_(state.config.limits.upload_limits()) {
-    BeforeHandingToGrpc(this);
-    StartRead(&chunk_);
+    ReadNext();
   }
 
   void OnReadDone(bool ok) override {
     AfterGrpcCallsBack(this);
+    idle_.ClientActed();
     if (!ok) {
       // The stream ended: the client's half-close, or a broken call. A broken call reads the
       // same as a half-close here, and OnCancel may not have run yet (a client killed after
@@ -52,8 +56,7 @@ class UploadMeshReactor final : public grpc::ServerReadReactor<v1::MeshChunk> {
       return;
     }
     if (absl::Status status = upload_.Absorb(chunk_); !status.ok()) return FinishWith(status);
-    BeforeHandingToGrpc(this);
-    StartRead(&chunk_);
+    ReadNext();
   }
 
   void OnSendInitialMetadataDone(bool ok) override {
@@ -81,10 +84,17 @@ class UploadMeshReactor final : public grpc::ServerReadReactor<v1::MeshChunk> {
     if (state_.repository.has_store()) line.Add("store_ms", store_ms_);
     WriteCallLine(state_.log, line, start_, status_);
     state_.active_uploads.fetch_sub(1, std::memory_order_relaxed);
-    delete this;
+    idle_.Stop([this] { delete this; });
   }
 
  private:
+  // Only the client can complete the read: the idle timeout runs until it does.
+  void ReadNext() {
+    idle_.WaitForClient();
+    BeforeHandingToGrpc(this);
+    StartRead(&chunk_);
+  }
+
   // On a worker: validate, hash, deduplicate, prepare and store.
   void Build() {
     if (upload_.is_raw()) {
@@ -150,6 +160,7 @@ class UploadMeshReactor final : public grpc::ServerReadReactor<v1::MeshChunk> {
   grpc::CallbackServerContext* const context_;
   v1::MeshInfo* const response_;
   CallCancellation cancellation_;
+  IdleTimer idle_;
   const Clock::time_point start_ = Clock::now();
 
   v1::MeshChunk chunk_;

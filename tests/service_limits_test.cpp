@@ -151,6 +151,49 @@ TEST_F(ServiceLimitsTest, AnUploadBeyondTheConcurrentLimitIsRefusedAtOnce) {
   ExpectStillServing();
 }
 
+// Uploads that send nothing do not hold their slots forever: after --idle-timeout without a
+// message each is ended with DEADLINE_EXCEEDED (whether it sent its header or nothing at all),
+// and the slots are free for the next upload. Before, four such streams blocked every other
+// upload for as long as their clients kept them open.
+TEST_F(ServiceLimitsTest, IdleUploadsAreEndedAtTheIdleTimeoutAndFreeTheirSlots) {
+  ServerOptions options;
+  options.service.limits.max_concurrent_uploads = 4;
+  options.service.idle_timeout = std::chrono::milliseconds(500);
+  Start(options);
+  std::unique_ptr<v1::GeodesicService::Stub> stub = v1::GeodesicService::NewStub(
+      grpc::CreateChannel(server_->address(), grpc::InsecureChannelCredentials()));
+  struct IdleUpload {
+    grpc::ClientContext context;
+    v1::MeshInfo info;
+    std::unique_ptr<grpc::ClientWriter<v1::MeshChunk>> writer;
+  };
+  std::vector<std::unique_ptr<IdleUpload>> idle;
+  for (int i = 0; i < 4; ++i) {
+    auto upload = std::make_unique<IdleUpload>();
+    // Far beyond the idle timeout: an upload still open then fails on this message instead.
+    upload->context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(60));
+    upload->writer = stub->UploadMesh(&upload->context, &upload->info);
+    if (i % 2 == 0) {  // a header, then nothing; the others send nothing at all
+      v1::MeshChunk header;
+      header.mutable_header()->mutable_raw()->set_num_vertices(3);
+      header.mutable_header()->mutable_raw()->set_num_faces(1);
+      ASSERT_TRUE(upload->writer->Write(header));
+    }
+    idle.push_back(std::move(upload));
+  }
+  for (const std::unique_ptr<IdleUpload>& upload : idle) {
+    const grpc::Status status = upload->writer->Finish();  // the server ends the call
+    EXPECT_EQ(status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << status.error_message();
+    EXPECT_EQ(status.error_message(), "the upload sent nothing for 500ms (--idle-timeout)");
+  }
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (server_->stats().active_uploads != 0 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  EXPECT_EQ(server_->stats().active_uploads, 0u);
+  ExpectStillServing();  // a fifth upload, and a query
+}
+
 TEST_F(ServiceLimitsTest, AMessageOverTheLimitIsRefused) {
   ServerOptions options;
   options.max_receive_message_bytes = 2 << 20;

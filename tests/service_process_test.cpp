@@ -25,7 +25,10 @@
 #include "common/mesh_id.h"
 #include "core/file_bytes.h"
 #include "core/prepared_mesh.h"
+#include "gmock/gmock.h"
+#include "grpcpp/grpcpp.h"
 #include "gtest/gtest.h"
+#include "proto/conversions.h"
 #include "server/mesh_store.h"
 #include "tests/analytic_meshes.h"
 #include "tests/service_test_fixture.h"
@@ -153,6 +156,9 @@ class ServerProcess {
     ADD_FAILURE() << "no " << field << " in /proc/" << pid_ << "/status";
     return 0;
   }
+
+  // Resets VmHWM to the current VmRSS, so that a later VmHWM is the peak since this call.
+  void ResetPeakRss() const { std::ofstream(absl::StrCat("/proc/", pid_, "/clear_refs")) << "5"; }
 
   void Signal(int signal_number) { kill(pid_, signal_number); }
 
@@ -537,6 +543,150 @@ TEST(ServiceProcessTest, AnUploadWhoseClientIsKilledMidStreamIsNeverStored) {
     const std::string obj = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 3 4\n";
     EXPECT_TRUE(client->UploadMeshBytes(obj, "obj").ok());
   }
+}
+
+// Waits (up to 20 s) for the server's log line of a call of `rpc` and returns it ("" if none).
+std::string WaitForCallLine(const ServerProcess& server, const std::string& rpc) {
+  const std::string marker = "rpc=" + rpc + " ";
+  for (int wait = 0; wait < 800; ++wait) {
+    std::istringstream in(server.Log());
+    for (std::string line; std::getline(in, line);) {
+      if (line.find(marker) != std::string::npos) return line;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(25));
+  }
+  return "";
+}
+
+std::unique_ptr<v1::GeodesicService::Stub> StubFor(const std::string& address) {
+  return v1::GeodesicService::NewStub(
+      grpc::CreateChannel(address, grpc::InsecureChannelCredentials()));
+}
+
+// A client that sends a batch and reads none of it: the server computes only a few results ahead
+// of what the client has read (twice the workers), so its memory does not grow with the batch,
+// and once a write has waited --idle-timeout the call ends with DEADLINE_EXCEEDED, which the
+// client reads after the chunks that were on their way. Before, all 1024 results of such a batch
+// were computed and held (45 -> 607 MB), for as long as the client kept the call open.
+TEST(ServiceProcessTest, AnUnreadBatchHoldsFewResultsAndEndsAtTheIdleTimeout) {
+  constexpr int kRequests = 128;
+  // A reference cache too small for one field: every result owns its field (the answer of a
+  // cached FMM field shares it).
+  std::unique_ptr<ServerProcess> server = ServerProcess::Start(
+      {"--workers", "1", "--idle-timeout", "4", "--reference-cache-bytes", "64K"});
+  ASSERT_NE(server, nullptr);
+  std::unique_ptr<GeodesicClient> client = GeodesicClient::Connect(server->address());
+  absl::StatusOr<v1::MeshInfo> info = client->UploadMesh(ShiftedHoledGrid(200, 0));
+  ASSERT_TRUE(info.ok()) << info.status();
+  RemoteDistanceRequest query;
+  query.mesh_id = info->mesh_id();
+  query.method = DistanceMethod::kFastMarching;
+  query.sources = {SurfacePoint::AtVertex(0)};
+  absl::StatusOr<RemoteDistanceResult> first = client->ComputeDistance(query);
+  ASSERT_TRUE(first.ok()) << first.status();
+  const std::size_t result_bytes = first->distance.size() * sizeof(double);
+  server->ResetPeakRss();
+  const std::size_t rss_before = server->StatusBytes("VmRSS");
+
+  // Plain FMM from a different vertex each: a field of its own, a few milliseconds each.
+  v1::BatchComputeRequest batch;
+  for (int i = 0; i < kRequests; ++i) {
+    v1::DistanceRequest* request = batch.add_requests();
+    request->set_mesh_id(info->mesh_id());
+    request->set_method(v1::METHOD_FMM);
+    *request->add_sources() = ToProto(SurfacePoint::AtVertex(static_cast<VertexId>(97 * i)));
+  }
+  std::unique_ptr<v1::GeodesicService::Stub> stub = StubFor(server->address());
+  grpc::ClientContext context;
+  std::unique_ptr<grpc::ClientReader<v1::BatchComputeChunk>> reader =
+      stub->BatchCompute(&context, batch);
+  const std::string line = WaitForCallLine(*server, "BatchCompute");
+  ASSERT_FALSE(line.empty()) << server->Log();
+  const std::size_t peak_rss = server->StatusBytes("VmHWM");
+  EXPECT_NE(line.find("status=DEADLINE_EXCEEDED"), std::string::npos) << line;
+  EXPECT_NE(line.find("the client read nothing for 4s (--idle-timeout)"), std::string::npos)
+      << line;
+
+  // The unbounded server held every result: kRequests x result_bytes over rss_before. The bound
+  // is the two results in flight, the march of the next one, the chunk being written and gRPC's
+  // copies of it, and 16 MiB of allocator and transport slack.
+  const std::size_t bound = rss_before + 8 * result_bytes + (std::size_t{16} << 20);
+  std::printf(
+      "result %.2f MiB x %d; RSS before the batch %.1f MiB, peak %.1f MiB, bound %.1f MiB\n",
+      MiB(result_bytes), kRequests, MiB(rss_before), MiB(peak_rss), MiB(bound));
+  EXPECT_GT(kRequests * result_bytes, 2 * (bound - rss_before)) << "the batch is too small";
+  EXPECT_LT(peak_rss, bound);
+
+  // The client reads what reached it, then the status.
+  int done = 0;
+  for (v1::BatchComputeChunk chunk; reader->Read(&chunk);) done += chunk.done() ? 1 : 0;
+  const grpc::Status status = reader->Finish();
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << status.error_message();
+  EXPECT_NE(status.error_message().find("(--idle-timeout)"), std::string::npos)
+      << status.error_message();
+  EXPECT_LT(done, kRequests);
+  // The server serves on.
+  EXPECT_TRUE(client->ComputeDistance(query).ok());
+}
+
+// A file upload is refused once its bytes pass --max-upload-bytes, as they arrive, whether the
+// header declares its size (refused on the header) or not (refused at the first message past
+// the limit): the server never buffers more than the limit. Before, a server limited to 1000
+// vertices buffered 300 MiB of comment lines (peak 643 MB) before parsing them. The default
+// limit comes from --max-vertices (1 KiB per vertex, at least 1 MiB): 1 MiB here.
+TEST(ServiceProcessTest, AFileUploadIsRefusedAsItsBytesPassTheUploadLimit) {
+  constexpr std::size_t kChunkBytes = std::size_t{1} << 20;
+  constexpr int kChunks = 64;  // 64 MiB of comments, were it all accepted
+  std::unique_ptr<ServerProcess> server =
+      ServerProcess::Start({"--workers", "1", "--max-vertices", "1000"});
+  ASSERT_NE(server, nullptr);
+  std::unique_ptr<GeodesicClient> client = GeodesicClient::Connect(server->address());
+  ASSERT_TRUE(client->CheckHealth().ok());
+  server->ResetPeakRss();
+  const std::size_t idle_rss = server->StatusBytes("VmRSS");
+
+  const std::string comments = [] {
+    std::string line = "# " + std::string(77, 'c') + "\n";  // 80 bytes
+    std::string chunk;
+    while (chunk.size() + line.size() <= kChunkBytes) chunk += line;
+    return chunk;
+  }();
+  // Declared: refused on the header.
+  const absl::Status declared =
+      client->UploadMeshBytes(std::string(2 * kChunkBytes, '#'), "obj").status();
+  EXPECT_EQ(declared.code(), absl::StatusCode::kResourceExhausted) << declared;
+  EXPECT_THAT(std::string(declared.message()),
+              ::testing::HasSubstr("declares 2097152 bytes; the server accepts at most 1048576 "
+                                   "(--max-upload-bytes)"));
+  // Undeclared (size_bytes = 0): refused as the bytes arrive.
+  std::unique_ptr<v1::GeodesicService::Stub> stub = StubFor(server->address());
+  grpc::ClientContext context;
+  v1::MeshInfo reply;
+  std::unique_ptr<grpc::ClientWriter<v1::MeshChunk>> writer = stub->UploadMesh(&context, &reply);
+  v1::MeshChunk chunk;
+  chunk.mutable_header()->mutable_file()->set_format("obj");
+  int sent = 0;
+  for (; sent < kChunks; ++sent) {
+    chunk.set_file_bytes(comments);
+    if (!writer->Write(chunk)) break;
+    chunk.Clear();
+  }
+  writer->WritesDone();
+  const grpc::Status status = writer->Finish();
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << status.error_message();
+  EXPECT_THAT(status.error_message(),
+              ::testing::HasSubstr("exceeds the server's limit of 1048576 bytes "
+                                   "(--max-upload-bytes)"));
+  EXPECT_LT(sent, kChunks) << "the server took every message";
+  const std::size_t peak_rss = server->StatusBytes("VmHWM");
+  // What a refused upload may leave: its 1 MiB of bytes, the message being read and gRPC's
+  // buffers, and allocator slack; the 64 MiB it sent would not fit.
+  const std::size_t bound = idle_rss + (std::size_t{24} << 20);
+  std::printf("idle RSS %.1f MiB, peak %.1f MiB, bound %.1f MiB; %d MiB written by the client\n",
+              MiB(idle_rss), MiB(peak_rss), MiB(bound), sent);
+  EXPECT_LT(peak_rss, bound);
+  // A mesh within the limit still uploads.
+  EXPECT_TRUE(client->UploadMesh(ShiftedHoledGrid(10, 0)).ok());
 }
 
 }  // namespace

@@ -57,11 +57,15 @@ SERVER_PID=
 
 "$S" --help >"$T/help"
 for flag in --store --tls-cert --tls-key --auth-token-file --max-vertices --max-faces \
-  --max-sources --max-concurrent-uploads --max-message-bytes; do
+  --max-sources --max-concurrent-uploads --max-message-bytes --max-upload-bytes --idle-timeout; do
   check "--help lists $flag" grep -q -- "$flag" "$T/help"
 done
 check "--max-message-bytes below 2M is a usage error (exit 2)" \
   bash -c '"$0" --max-message-bytes 1K 2>"$1/err"; [ $? -eq 2 ] && grep -q "max-message-bytes" "$1/err"' "$S" "$T"
+check "--max-upload-bytes over 4G is a usage error (exit 2)" \
+  bash -c '"$0" --max-upload-bytes 5G 2>"$1/err"; [ $? -eq 2 ] && grep -q "max-upload-bytes" "$1/err"' "$S" "$T"
+check "a negative --idle-timeout is a usage error (exit 2)" \
+  bash -c '"$0" --idle-timeout -1 2>"$1/err"; [ $? -eq 2 ] && grep -q "idle-timeout" "$1/err"' "$S" "$T"
 check "--max-concurrent-uploads 0 is a usage error (exit 2)" \
   bash -c '"$0" --max-concurrent-uploads 0 2>/dev/null; [ $? -eq 2 ]' "$S"
 check "a store path that is a file stops the start with exit 1 naming it" \
