@@ -9,8 +9,10 @@ namespace geodesic::service {
 absl::StatusOr<MeshCache::InsertResult> MeshCache::Insert(
     MeshId id, std::string name, std::shared_ptr<const PreparedMesh> mesh) {
   auto entry = std::make_shared<CachedMesh>();
-  entry->bytes = mesh->memory_bytes();
+  // The name is held as long as the mesh (in the entry and its info): it counts in the budget.
+  entry->bytes = mesh->memory_bytes() + 2 * name.size();
   entry->info = MeshInfo::Describe(id, name, *mesh);
+  entry->info.memory_bytes = entry->bytes;
   entry->id = std::move(id);
   entry->name = std::move(name);
   entry->mesh = std::move(mesh);

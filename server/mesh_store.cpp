@@ -15,8 +15,8 @@
 #include <utility>
 
 #include "absl/strings/str_cat.h"
-#include "core/file_bytes.h"
 #include "common/mesh_id.h"
+#include "core/file_bytes.h"
 #include "xxhash.h"
 
 namespace geodesic::service {
@@ -29,8 +29,8 @@ constexpr char kMagic[8] = {'G', 'E', 'O', 'M', 'E', 'S', 'H', '\0'};
 constexpr std::uint32_t kVersion = 1;
 constexpr std::size_t kHeaderBytes = 32;
 constexpr std::size_t kChecksumBytes = 8;
-// A name longer than any upload may carry is damage, not a name.
-constexpr std::uint32_t kMaxNameBytes = kMaxMeshNameBytes;
+// A name longer than any upload may ever have carried is damage, not a name.
+constexpr std::uint32_t kMaxNameBytes = kMaxStoredNameBytes;
 
 template <typename T>
 void Append(std::string* out, const T& value) {

@@ -59,7 +59,7 @@ class MeshStore {
   // The lock file Open holds (flock) while the store is open; it is not a stored mesh.
   static constexpr char kLockFileName[] = ".lock";
 
-  // The largest file a mesh within these counts (and a name of kMaxMeshNameBytes) can have.
+  // The largest file a mesh within these counts (and a name of kMaxStoredNameBytes) can have.
   static std::uint64_t MaxFileBytes(std::uint64_t max_vertices, std::uint64_t max_faces);
 
   // Uses `directory`, creating it (and its parents) when absent, and takes it for this store

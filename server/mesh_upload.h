@@ -19,10 +19,16 @@
 
 namespace geodesic::service {
 
-// The longest mesh name (bytes of UTF-8) the server accepts and stores. The store's reader takes
-// any length up to this one, so every name an upload is acknowledged with can be read back;
-// a longer name is refused on the upload's header (INVALID_ARGUMENT).
-inline constexpr std::size_t kMaxMeshNameBytes = std::size_t{1} << 20;
+// The longest mesh name (bytes of UTF-8) an upload may carry; a longer name is refused on the
+// upload's header (INVALID_ARGUMENT). A name is a label, such as a file name (NAME_MAX is 255),
+// and every listed mesh carries it in ListMeshes: at 1 KiB, thousands of listed meshes still fit
+// one message. Names count in the mesh cache budget (MeshCache).
+inline constexpr std::size_t kMaxMeshNameBytes = 1024;
+// The longest name the store reads and writes: the 1 MiB that uploads could carry before the
+// limit above, so that stores written then still load. Every name an upload is acknowledged with
+// can be read back.
+inline constexpr std::size_t kMaxStoredNameBytes = std::size_t{1} << 20;
+static_assert(kMaxMeshNameBytes <= kMaxStoredNameBytes);
 
 // The largest file upload a server accepting `max_mesh_vertices` vertices takes when
 // --max-upload-bytes is not given: 1 KiB per vertex (the most verbose spelling of a mesh the

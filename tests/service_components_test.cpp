@@ -93,17 +93,32 @@ TEST(MeshCacheTest, RejectsAMeshLargerThanTheBudgetAndKeepsTheFirstName) {
   EXPECT_EQ(small.Insert(IdOf(a), "", a).status().code(), absl::StatusCode::kResourceExhausted);
   EXPECT_EQ(small.size(), 0u);
 
-  MeshCache cache(a->memory_bytes());
+  MeshCache cache(a->memory_bytes() + 2 * std::string("first").size());
   ASSERT_TRUE(cache.Insert(IdOf(a), "first", a).ok());
   absl::StatusOr<MeshCache::InsertResult> again = cache.Insert(IdOf(a), "second", a);
   ASSERT_TRUE(again.ok());
   EXPECT_FALSE(again->inserted);
   EXPECT_EQ(again->entry->name, "first");
   EXPECT_EQ(cache.size(), 1u);
-  EXPECT_EQ(cache.bytes_used(), a->memory_bytes());
-  EXPECT_EQ(cache.Erase(IdOf(a)), a->memory_bytes());
+  EXPECT_EQ(cache.bytes_used(), a->memory_bytes() + 10);
+  EXPECT_EQ(cache.Erase(IdOf(a)), a->memory_bytes() + 10);
   EXPECT_EQ(cache.Erase(IdOf(a)), std::nullopt);
   EXPECT_EQ(cache.bytes_used(), 0u);
+}
+
+// A mesh's name is held with it (in the entry and in its info), so it counts in the budget: a
+// long name can make a mesh not fit, and evicts like mesh bytes. Before, 40 tiny meshes with
+// 8 MiB names reached 1.06 GB with a 1 MiB budget.
+TEST(MeshCacheTest, NamesCountInTheBudget) {
+  const auto a = Prepared(10);
+  const std::string name(1000, 'n');
+  MeshCache tight(a->memory_bytes() + 2 * name.size() - 1);
+  EXPECT_EQ(tight.Insert(IdOf(a), name, a).status().code(), absl::StatusCode::kResourceExhausted);
+  MeshCache cache(a->memory_bytes() + 2 * name.size());
+  absl::StatusOr<MeshCache::InsertResult> inserted = cache.Insert(IdOf(a), name, a);
+  ASSERT_TRUE(inserted.ok()) << inserted.status();
+  EXPECT_EQ(cache.bytes_used(), a->memory_bytes() + 2 * name.size());
+  EXPECT_EQ(inserted->entry->info.memory_bytes, cache.bytes_used());
 }
 
 TEST(ReferenceKeyTest, IgnoresSourceOrderAndRepetitionButNotLimitsOrMesh) {

@@ -424,6 +424,22 @@ TEST_F(ServiceStoreTest, TheLongestAcceptedNameSurvivesARestartAndALongerOneIsRe
   EXPECT_EQ(info->name(), longest);
 }
 
+// Uploads could carry names of up to 1 MiB before names were limited to kMaxMeshNameBytes; a
+// store written then still loads, with its names (kMaxStoredNameBytes), and the name counts in
+// the cache's bytes.
+TEST_F(ServiceStoreTest, AStoredNameLongerThanUploadsMayCarryNowStillLoads) {
+  const TriangleMesh mesh = MakeHoledGrid(10);
+  const std::string earlier(kMaxStoredNameBytes, 'e');
+  WriteBytes(store_ / FileOf(MeshId::Of(mesh).str()), EncodeStoredMesh(earlier, mesh));
+  std::unique_ptr<GeodesicServer> server = StartOnStore();
+  ASSERT_NE(server, nullptr);
+  EXPECT_EQ(server->store_report().loaded, 1u) << events_.str().substr(0, 2000);
+  absl::StatusOr<v1::MeshInfo> info = ConnectTo(*server)->GetMeshInfo(MeshId::Of(mesh).str());
+  ASSERT_TRUE(info.ok()) << info.status();
+  EXPECT_EQ(info->name(), earlier);
+  EXPECT_GE(server->stats().mesh_cache_bytes, 2 * earlier.size());
+}
+
 // A huge file under a mesh's name (here a sparse 64 GiB one) is skipped on its size, before any
 // of it is read, with the usual skip line.
 TEST_F(ServiceStoreTest, AFileLargerThanAnyAcceptedMeshIsSkippedWithoutReadingIt) {
