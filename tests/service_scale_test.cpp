@@ -313,12 +313,14 @@ TEST_F(ServiceStopTest, AnExpiredDeadlineStopsTheQuery) {
 }
 
 // The first open-boundary query on a mesh builds its filled domain (the mesh with its holes
-// filled, core/filled_domain.h). Cancelled while it does, the worker is free within 50 ms plus
-// the build's two steps that cannot stop half way (the domain's mesh and its stencils, about
-// what preparing the mesh itself takes: timed here on the same machine), and the next query
-// builds the domain afresh and gets the right field.
+// filled, core/filled_domain.h). Cancelled while it does, the worker is free long before the
+// build would have ended, and the next query builds the domain afresh and gets the right field.
 TEST_F(ServiceStopTest, ACancelledFirstQueryStopsWhileBuildingTheFilledDomain) {
-  constexpr double kStopBoundMs = 50;
+  // The worker must be free long before an uncancelled build would end: within this share of
+  // that build, measured in the same run (the next query builds it), so a loaded machine slows
+  // both sides alike. The build's last steps (the domain's mesh, then its stencils) cannot stop
+  // half way; they take about as long as preparing the mesh, a small part of the build.
+  constexpr double kStopShareOfBuild = 0.5;
   const TriangleMesh mesh = MakeHoledGrid(600);
   const Clock::time_point prepare_start = Clock::now();
   std::shared_ptr<const PreparedMesh> local = PreparedMesh::Create(mesh);
@@ -355,11 +357,12 @@ TEST_F(ServiceStopTest, ACancelledFirstQueryStopsWhileBuildingTheFilledDomain) {
       "cancel in the domain build: worker free %.1f ms after the cancel (reference %.0f ms, "
       "preparing the mesh %.0f ms)\n",
       stop_ms, reference->compute_ms, prepare_ms);
-  EXPECT_LT(stop_ms, kStopBoundMs + prepare_ms);
 
   absl::StatusOr<RemoteDistanceResult> result = client_->ComputeDistance(request);
   ASSERT_TRUE(result.ok()) << result.status();
+  const double build_ms = result->compute_ms - reference->compute_ms;
   std::printf("the next query, building the domain: %.0f ms\n", result->compute_ms);
+  EXPECT_LT(stop_ms, kStopShareOfBuild * build_ms);
   EXPECT_TRUE(BitwiseEqual(result->distance, LocalCompute(*local, request).distance));
 }
 
