@@ -88,6 +88,9 @@ endif()
 # What each open-boundary design choice buys (docs/algorithm.md).
 add_executable(open_boundary_ablation open_boundary_ablation.cpp)
 target_link_libraries(open_boundary_ablation PRIVATE geodesic::core)
+if(CGAL_FOUND)
+  target_link_libraries(open_boundary_ablation PRIVATE geodesic_cgal_fill)
+endif()
 geodesic_bench_warnings(open_boundary_ablation)
 
 # Error of each crossing model against the closed mesh's rim-to-rim distances.

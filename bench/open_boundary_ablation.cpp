@@ -1,15 +1,19 @@
 // Measures what each design choice of the open-boundary solver buys: for every mesh of a folder
 // and every seed, punch holes, then compare E_hole (mean relative error against plain FMM on the
 // closed mesh) of plain FMM and of the open-boundary solver under several variants (crossing
-// model, curvature gate, lambda). Prints the median, 90th percentile and worst ratio
-// E_hole(open) / E_hole(fmm) of each variant over all configurations.
+// model, curvature gate, lambda), next to the baseline a user assembles (CGAL's refine-and-fair
+// fill of every hole, then plain FMM; bench/cgal_hole_fill.h) in the same run. Prints the
+// median, 90th percentile and worst ratio E_hole(X) / E_hole(fmm) of each over all
+// configurations.
 //
 //   open_boundary_ablation [--meshes DIR] [--seeds N] [--holes K] [--radius R] [--verbose]
 //                          [--lambda-sweep] [--csv FILE]
 //
 // --csv FILE also writes one row per configuration and variant (mesh, seed, variant, lambda,
-// E_hole of plain FMM and of the variant), for plots (scripts/make-figures.sh draws Fig. 10).
+// E_hole of plain FMM, of the variant and of the fill baseline), for plots
+// (scripts/make-figures.sh draws Fig. 10).
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -18,6 +22,9 @@
 #include <vector>
 
 #include "core/error_metrics.h"
+#ifdef GEODESIC_HAVE_CGAL_FILL
+#include "bench/cgal_hole_fill.h"
+#endif
 #include "core/hole_punching.h"
 #include "core/mesh_io.h"
 #include "core/prepared_mesh.h"
@@ -130,8 +137,9 @@ int Run(int argc, char** argv) {
   }
   std::sort(meshes.begin(), meshes.end());
   const std::vector<Variant> variants = lambda_sweep ? LambdaVariants() : DesignVariants();
-  std::vector<std::vector<double>> ratios(variants.size());
-  std::vector<std::vector<double>> mean_error(variants.size());
+  // One row per variant, then the fill baseline's.
+  std::vector<std::vector<double>> ratios(variants.size() + 1);
+  std::vector<std::vector<double>> mean_error(variants.size() + 1);
   std::ofstream csv;
   if (!csv_path.empty()) {
     csv.open(csv_path);
@@ -139,7 +147,7 @@ int Run(int argc, char** argv) {
       std::fprintf(stderr, "cannot open %s for writing\n", csv_path.c_str());
       return 1;
     }
-    csv << "mesh,seed,variant,lambda,e_hole_fmm,e_hole_open\n";
+    csv << "mesh,seed,variant,lambda,e_hole_fmm,e_hole_open,e_hole_fill\n";
     csv.precision(9);
   }
   std::printf("%d holes of radius %.3f sqrt(area), %d seeds per mesh, meshes from %s\n", holes,
@@ -175,6 +183,16 @@ int Run(int argc, char** argv) {
       const double e_fmm = MeanRelativeError(fmm.distance, closed.distance, original).mean;
       if (verbose)
         std::printf("  %-12s seed %d E_fmm %.4f%%", path.stem().c_str(), seed, 100 * e_fmm);
+      double e_fill = NAN;
+#ifdef GEODESIC_HAVE_CGAL_FILL
+      if (absl::StatusOr<std::vector<double>> filled =
+              bench::MarchOnCgalFill(prepared->mesh(), {&s, 1});
+          filled.ok()) {
+        e_fill = MeanRelativeError(*filled, closed.distance, original).mean;
+        ratios.back().push_back(e_fill / e_fmm);
+        mean_error.back().push_back(e_fill);
+      }
+#endif
       for (std::size_t k = 0; k < variants.size(); ++k) {
         const OpenBoundaryField open =
             *prepared->open_boundary().Compute({&s, 1}, fmm, variants[k].options);
@@ -185,7 +203,8 @@ int Run(int argc, char** argv) {
         if (verbose) std::printf(" %.3f", e_open / e_fmm);
         if (csv.is_open()) {
           csv << path.stem().string() << ',' << seed << ",\"" << variants[k].name << "\","
-              << variants[k].options.lambda << ',' << e_fmm << ',' << e_open << '\n';
+              << variants[k].options.lambda << ',' << e_fmm << ',' << e_open << ',' << e_fill
+              << '\n';
         }
       }
       if (verbose) std::printf("\n");
@@ -200,13 +219,14 @@ int Run(int argc, char** argv) {
       "\n| variant | configurations | mean E_hole (open) | median ratio | p90 ratio | worst ratio "
       "|\n");
   std::printf("|---|---:|---:|---:|---:|---:|\n");
-  for (std::size_t k = 0; k < variants.size(); ++k) {
+  for (std::size_t k = 0; k < ratios.size(); ++k) {
     if (ratios[k].empty()) continue;
     const Summary s = Summarize(ratios[k]);
     double mean = 0;
     for (double e : mean_error[k]) mean += e / mean_error[k].size();
-    std::printf("| %s | %zu | %.4f %% | %.3f | %.3f | %.3f |\n", variants[k].name, ratios[k].size(),
-                100 * mean, s.median, s.p90, s.worst);
+    std::printf("| %s | %zu | %.4f %% | %.3f | %.3f | %.3f |\n",
+                k < variants.size() ? variants[k].name : "CGAL fill + plain FMM (baseline)",
+                ratios[k].size(), 100 * mean, s.median, s.p90, s.worst);
   }
   if (csv.is_open()) {
     csv.close();

@@ -146,21 +146,26 @@ meshes = sorted({r["mesh"] for r in rows})
 lambdas = sorted({float(r["lambda"]) for r in rows})
 open_error = collections.defaultdict(list)
 fmm_error = collections.defaultdict(list)
+fill_error = collections.defaultdict(list)
 for r in rows:
     open_error[(r["mesh"], float(r["lambda"]))].append(100 * float(r["e_hole_open"]))
     if float(r["lambda"]) == lambdas[0]:
         fmm_error[r["mesh"]].append(100 * float(r["e_hole_fmm"]))
+        fill_error[r["mesh"]].append(100 * float(r["e_hole_fill"]))
 mean = lambda v: sum(v) / len(v)
 with open(sys.argv[2], "w") as out:
-    # Columns: lambda, then open-boundary per mesh, then fmm per mesh (flat in lambda).
-    out.write("lambda " + " ".join(meshes) + " " + " ".join(f"{m}_fmm" for m in meshes) + "\n")
+    # Columns: lambda, then open-boundary per mesh, then fmm per mesh and the CGAL fill baseline
+    # per mesh (both flat in lambda).
+    out.write("lambda " + " ".join(meshes) + " " + " ".join(f"{m}_fmm" for m in meshes) + " " +
+              " ".join(f"{m}_fill" for m in meshes) + "\n")
     for lam in lambdas:
         out.write(f"{lam} " + " ".join(f"{mean(open_error[(m, lam)]):.5f}" for m in meshes) + " " +
-                  " ".join(f"{mean(fmm_error[m]):.5f}" for m in meshes) + "\n")
+                  " ".join(f"{mean(fmm_error[m]):.5f}" for m in meshes) + " " +
+                  " ".join(f"{mean(fill_error[m]):.5f}" for m in meshes) + "\n")
 PY
-num_meshes=$(head -1 "$WORK/fig10.dat" | awk '{ print (NF - 1) / 2 }')
-# The y range spans every series (open-boundary and plain fmm of every mesh), with a margin on
-# the log scale, so no line falls outside the picture.
+num_meshes=$(head -1 "$WORK/fig10.dat" | awk '{ print (NF - 1) / 3 }')
+# The y range spans every series (open-boundary, plain fmm and the fill baseline of every mesh),
+# with a margin on the log scale, so no line falls outside the picture.
 read -r y_low y_high < <(awk 'NR > 1 { for (i = 2; i <= NF; ++i) { if (lo == "" || $i < lo) lo = $i;
   if (hi == "" || $i > hi) hi = $i } } END { printf "%g %g\n", lo / 1.5, hi * 1.5 }' "$WORK/fig10.dat")
 gnuplot <<GP
@@ -174,14 +179,16 @@ set logscale y
 set yrange [$y_low:$y_high]
 set xrange [-0.05:1.3]
 set xtics 0,0.25,1
-set key right center title "solid: open-boundary\ndashed: plain fmm" font ",10"
+set key right center title "solid: open-boundary\ndashed: plain fmm\ndotted: CGAL fill + fmm" font ",10"
 set grid ytics mytics
 colours="#1f77b4 #ff7f0e #2ca02c #d62728 #9467bd #8c564b #e377c2 #17becf"
 do for [i=1:words(colours)] { set linetype i lc rgb word(colours, i) }
 plot for [i=2:$((num_meshes + 1))] "$WORK/fig10.dat" using 1:i with linespoints lw 2 pt 7 \
        lc (i - 1) title columnheader(i) noenhanced, \
      for [i=$((num_meshes + 2)):$((2 * num_meshes + 1))] "$WORK/fig10.dat" using 1:i \
-       with lines dt 2 lw 1.5 lc (i - 1 - $num_meshes) notitle
+       with lines dt 2 lw 1.5 lc (i - 1 - $num_meshes) notitle, \
+     for [i=$((2 * num_meshes + 2)):$((3 * num_meshes + 1))] "$WORK/fig10.dat" using 1:i \
+       with lines dt 3 lw 2 lc (i - 1 - 2 * $num_meshes) notitle
 GP
 printf '%s\t%s\n' fig10_lambda.png \
   "$BUILD_DIR/bench/open_boundary_ablation --meshes $MESHES --seeds 6 --lambda-sweep --csv $WORK/lambda.csv, then gnuplot" \
