@@ -321,12 +321,14 @@ absl::StatusOr<std::uint64_t> GeodesicClient::DeleteMesh(const std::string& mesh
 }
 
 absl::StatusOr<TriangleMesh> GeodesicClient::GetMeshGeometry(const std::string& mesh_id,
-                                                             const CallOptions& call) {
+                                                             const CallOptions& call,
+                                                             MeshGeometry which) {
   grpc::ClientContext context;
   Prepare(&context, call, mesh_id);
   internal::CancellerScope canceller_scope(call.canceller, &context);
   v1::GetMeshInfoRequest request;
   request.set_mesh_id(mesh_id);
+  request.set_filled(which == MeshGeometry::kFilled);
   std::unique_ptr<grpc::ClientReader<v1::MeshChunk>> reader =
       stub_->GetMeshGeometry(&context, request);
   std::vector<double> coordinates;

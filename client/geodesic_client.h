@@ -124,6 +124,9 @@ bool IsWellFormedMeshId(std::string_view id);
 enum class ServingStatus { kUnknown, kServing, kNotServing, kServiceUnknown };
 std::string_view ServingStatusName(ServingStatus status);  // "SERVING", "NOT_SERVING", ...
 
+// Which arrays GetMeshGeometry returns.
+enum class MeshGeometry { kAsUploaded, kFilled };
+
 class GeodesicClient {
  public:
   // A client on a channel to "host:port", plaintext or TLS as `options` say. Connecting
@@ -160,9 +163,12 @@ class GeodesicClient {
   absl::StatusOr<std::uint64_t> DeleteMesh(const std::string& mesh_id,
                                            const CallOptions& call = {});
 
-  // The stored mesh, rebuilt from the server's arrays (e.g. to write a result as PLY).
+  // The stored mesh, rebuilt from the server's arrays (e.g. to write a result as PLY); or, with
+  // MeshGeometry::kFilled, the mesh with its holes filled (the mesh's vertices and faces first,
+  // in order), as `geodesic fill` writes it locally. The server builds the fills on first need.
   absl::StatusOr<TriangleMesh> GetMeshGeometry(const std::string& mesh_id,
-                                               const CallOptions& call = {});
+                                               const CallOptions& call = {},
+                                               MeshGeometry which = MeshGeometry::kAsUploaded);
 
   absl::StatusOr<RemoteDistanceResult> ComputeDistance(const RemoteDistanceRequest& request,
                                                        const CallOptions& call = {});

@@ -121,6 +121,9 @@ class OpenBoundarySolver {
   // needs it (or BuildHoleTables) and kept; concurrent first queries wait for one build, which
   // is cancellable. nullptr until built.
   const FilledDomain* filled_domain() const { return domain_.get(); }
+  // The same, built now if it is not yet (Cancelled, when `execution`'s cancel hook fired,
+  // leaves it for the next caller to build); its threads run the build.
+  absl::StatusOr<const FilledDomain*> BuildDomain(const ExecutionContext& execution) const;
 
  private:
   // Whether queries with `options` carry distance across `hole`: never, always, or only once
@@ -133,8 +136,6 @@ class OpenBoundarySolver {
   absl::Status BuildTables(const std::vector<std::size_t>& loops,
                            const OpenBoundaryOptions& options) const;
 
-  // The filled domain, built once (Cancelled leaves it for the next caller to build).
-  absl::StatusOr<const FilledDomain*> BuildDomain(const ExecutionContext& execution) const;
   // Whether queries with `options` carry distance across the filled hole `hole`.
   static bool CrossesFilledHole(const DomainHole& hole, const OpenBoundaryOptions& options);
   // The march across the filled holes (PatchModel::kMarchedFill).

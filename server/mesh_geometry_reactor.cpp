@@ -13,7 +13,9 @@ namespace geodesic::service {
 namespace {
 
 // GetMeshGeometry: copying out of the immutable mesh is cheap, so it streams from gRPC's
-// threads; only a mesh evicted from memory goes through a worker first, to be read back.
+// threads; only a mesh evicted from memory goes through a worker first, to be read back, and a
+// filled mesh whose fills are not built yet, to build them (the build the first open-boundary
+// query would do, cancelled with the call).
 
 class MeshGeometryReactor final : public StreamingWriteReactor<v1::MeshChunk> {
  public:
@@ -22,7 +24,8 @@ class MeshGeometryReactor final : public StreamingWriteReactor<v1::MeshChunk> {
       : StreamingWriteReactor(context, state.config.idle_timeout),
         state_(state),
         context_(context),
-        mesh_id_(request.mesh_id().substr(0, 64)) {
+        mesh_id_(request.mesh_id().substr(0, 64)),
+        filled_(request.filled()) {
     absl::StatusOr<MeshRepository::Location> location = state_.repository.Locate(request.mesh_id());
     if (!location.ok()) {
       FinishWith(location.status());
@@ -30,15 +33,29 @@ class MeshGeometryReactor final : public StreamingWriteReactor<v1::MeshChunk> {
     }
     if (location->cached != nullptr) {
       mesh_ = std::move(location->cached);
-      WriteNext();
-      return;
+      if (const TriangleMesh* geometry = ReadyGeometry()) {
+        geometry_ = geometry;
+        WriteNext();
+        return;
+      }
     }
     location_ = *std::move(location);
     state_.pool->Submit([this] {
-      absl::StatusOr<std::shared_ptr<const CachedMesh>> mesh =
-          state_.repository.Get(std::move(location_));
-      if (!mesh.ok()) return FinishWith(mesh.status());
-      mesh_ = *std::move(mesh);
+      if (mesh_ == nullptr) {
+        absl::StatusOr<std::shared_ptr<const CachedMesh>> mesh =
+            state_.repository.Get(std::move(location_));
+        if (!mesh.ok()) return FinishWith(mesh.status());
+        mesh_ = *std::move(mesh);
+      }
+      geometry_ = ReadyGeometry();
+      if (geometry_ == nullptr) {
+        const ExecutionContext execution{cancellation_.AsCallback(),
+                                         1 + state_.pool->idle_threads()};
+        absl::StatusOr<const FilledDomain*> domain =
+            mesh_->mesh->open_boundary().BuildDomain(execution);
+        if (!domain.ok()) return FinishWith(cancellation_.Translate(domain.status()));
+        geometry_ = &(*domain)->mesh();
+      }
       WriteNext();
     });
   }
@@ -55,6 +72,7 @@ class MeshGeometryReactor final : public StreamingWriteReactor<v1::MeshChunk> {
     AfterGrpcCallsBack(this);
     RequestLog::Line line = StartCallLine("GetMeshGeometry", context_);
     line.Add("mesh", mesh_id_);
+    if (filled_) line.Add("filled", "true");
     WriteCallLine(state_.log, line, start_, status_);
     idle_.Stop([this] { delete this; });
   }
@@ -62,8 +80,17 @@ class MeshGeometryReactor final : public StreamingWriteReactor<v1::MeshChunk> {
  private:
   static constexpr std::size_t kChunkBytes = std::size_t{1} << 20;
 
-  void WriteNext() {
+  // What the call streams, once it is at hand: the mesh, or its filled domain once built;
+  // nullptr while the fills are still to be built.
+  const TriangleMesh* ReadyGeometry() const {
     const TriangleMesh& mesh = mesh_->mesh->mesh();
+    if (!filled_ || !mesh.has_boundary()) return &mesh;  // a closed mesh is its own filling
+    const FilledDomain* domain = mesh_->mesh->open_boundary().filled_domain();
+    return domain != nullptr ? &domain->mesh() : nullptr;
+  }
+
+  void WriteNext() {
+    const TriangleMesh& mesh = *geometry_;
     chunk_.Clear();
     if (!header_sent_) {
       v1::MeshUploadHeader* header = chunk_.mutable_header();
@@ -101,7 +128,9 @@ class MeshGeometryReactor final : public StreamingWriteReactor<v1::MeshChunk> {
   const Clock::time_point start_ = Clock::now();
   std::string mesh_id_;
   MeshRepository::Location location_;  // of an evicted mesh, until a worker has read it back
+  const bool filled_;
   std::shared_ptr<const CachedMesh> mesh_;
+  const TriangleMesh* geometry_ = nullptr;  // in mesh_: the mesh or its filled domain
   bool header_sent_ = false;
   std::size_t next_vertex_ = 0;
   std::size_t next_face_ = 0;

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "client/geodesic_client.h"
+#include "core/filled_domain.h"
 #include "core/mesh_io.h"
 #include "core/prepared_mesh.h"
 #include "grpcpp/generic/generic_stub.h"
@@ -126,6 +127,39 @@ TEST_F(ServiceApiTest, GeometryComesBackExactly) {
   for (std::size_t f = 0; f < mesh->num_faces(); ++f) {
     ASSERT_EQ(mesh->triangles()[f], local_->mesh().triangles()[f]) << "face " << f;
   }
+}
+
+// The filled mesh the service returns is the local FilledDomain of the same mesh, array for
+// array: the mesh's vertices and faces first, then the fills', its holes closed (the grid's
+// outer border stays open).
+TEST_F(ServiceApiTest, TheFilledMeshIsTheLocalFillExactly) {
+  absl::StatusOr<TriangleMesh> filled =
+      client_->GetMeshGeometry(mesh_id_, {}, MeshGeometry::kFilled);
+  ASSERT_TRUE(filled.ok()) << filled.status();
+  absl::StatusOr<std::unique_ptr<const FilledDomain>> local =
+      FilledDomain::Build(local_->mesh(), local_->analysis(), FilledDomainOptions{});
+  ASSERT_TRUE(local.ok()) << local.status();
+  const TriangleMesh& expected = (*local)->mesh();
+  ASSERT_GT(expected.num_vertices(), local_->mesh().num_vertices());
+  ASSERT_EQ(filled->num_vertices(), expected.num_vertices());
+  ASSERT_EQ(filled->num_faces(), expected.num_faces());
+  EXPECT_EQ(AnalyzeMesh(*filled).boundary_loops.size(), 1u);
+  EXPECT_GT(local_->analysis().boundary_loops.size(), 1u);
+  for (std::size_t v = 0; v < filled->num_vertices(); ++v) {
+    ASSERT_EQ(filled->positions()[v], expected.positions()[v]) << "vertex " << v;
+  }
+  for (std::size_t f = 0; f < filled->num_faces(); ++f) {
+    ASSERT_EQ(filled->triangles()[f], expected.triangles()[f]) << "face " << f;
+  }
+  // The fills are the ones open-boundary queries march across: built once, by this call.
+  absl::StatusOr<TriangleMesh> again =
+      client_->GetMeshGeometry(mesh_id_, {}, MeshGeometry::kFilled);
+  ASSERT_TRUE(again.ok()) << again.status();
+  EXPECT_EQ(again->num_vertices(), filled->num_vertices());
+  // Without the flag, the mesh as uploaded.
+  absl::StatusOr<TriangleMesh> plain = client_->GetMeshGeometry(mesh_id_);
+  ASSERT_TRUE(plain.ok()) << plain.status();
+  EXPECT_EQ(plain->num_vertices(), local_->mesh().num_vertices());
 }
 
 TEST_F(ServiceApiTest, RemoteFastMarchingEqualsLocal) {

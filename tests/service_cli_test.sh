@@ -58,6 +58,14 @@ check "a repeated source set reuses the cached reference field" \
   bash -c '"$0" --server "$1" compute --mesh-id "$2" --source 0 --source 17 --source-point 5:0.2,0.3,0.5 --method open-boundary --lambda 0.9 --output "$3/l9.txt" | grep -q "from the server.s cache"' \
   "$G" "$ADDR" "$ID" "$T"
 
+check "remote fill exits 0" \
+  expect_status 0 --server "$ADDR" fill --mesh-id "$ID" --output "$T/remote_filled.obj"
+"$G" fill "$HOLED" --output "$T/local_filled.obj" >/dev/null
+check "remote and local fill write identical meshes" \
+  cmp -s "$T/remote_filled.obj" "$T/local_filled.obj"
+check "remote fill with a bad output extension is a usage error (exit 2)" \
+  expect_status 2 --server "$ADDR" fill --mesh-id "$ID" --output "$T/filled.xyz"
+
 check "a source out of range exits 1 with the reason" \
   expect_status 1 --server "$ADDR" compute --mesh-id "$ID" --source 99999999 --method fmm \
   --output "$T/x.txt"
@@ -68,7 +76,7 @@ check "an unknown flag is a usage error (exit 2)" expect_status 2 --server "$ADD
 check "a malformed mesh id is a usage error (exit 2)" \
   expect_status 2 --server "$ADDR" info not-a-mesh-id
 check "every remote command has --help" \
-  bash -c 'for c in upload info list delete health compute; do "$0" --server "$1" $c --help | grep -q usage || exit 1; done' \
+  bash -c 'for c in upload info list delete health compute fill; do "$0" --server "$1" $c --help | grep -q usage || exit 1; done' \
   "$G" "$ADDR"
 
 # Bad input through the CLI (docs/reliability.md, "Bad input"): exit 1 with the reason for what

@@ -28,6 +28,12 @@ std::string LowerCaseExtension(const std::string& path) {
   return absl::AsciiStrToLower(extension);
 }
 
+absl::Status CheckMeshOutputPath(const std::string& path) {
+  if (IsSupportedMeshFormat(LowerCaseExtension(path))) return absl::OkStatus();
+  return absl::InvalidArgumentError(absl::StrCat("bad value for --output: '", path,
+                                                 "' does not end in .obj, .off, .ply or .stl"));
+}
+
 double MillisecondsSince(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
 }

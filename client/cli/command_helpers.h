@@ -28,6 +28,8 @@ double MillisecondsSince(Clock::time_point start);
 absl::StatusOr<TriangleMesh> LoadWithProgress(const std::string& path);
 // The file name's extension without the dot, in lower case ("" when there is none).
 std::string LowerCaseExtension(const std::string& path);
+// InvalidArgument naming --output unless `path` ends in a mesh format the CLI writes.
+absl::Status CheckMeshOutputPath(const std::string& path);
 
 // Parses the command line; returns an exit status when the command must stop here (help shown
 // or a usage error reported), nothing when it should run.

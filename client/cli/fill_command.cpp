@@ -46,12 +46,8 @@ int RunFill(const GlobalOptions&, std::span<const std::string> args) {
                             parser.UsageLine());
   }
   options.continuity = continuity;
-  if (!IsSupportedMeshFormat(LowerCaseExtension(output_path))) {
-    return ReportUsageError(
-        kFill,
-        absl::InvalidArgumentError(absl::StrCat("bad value for --output: '", output_path,
-                                                "' does not end in .obj, .off, .ply or .stl")),
-        parser.UsageLine());
+  if (absl::Status status = CheckMeshOutputPath(output_path); !status.ok()) {
+    return ReportUsageError(kFill, status, parser.UsageLine());
   }
 
   absl::StatusOr<TriangleMesh> mesh = LoadWithProgress(mesh_path);

@@ -427,6 +427,46 @@ int RunCompute(const GlobalOptions& global, std::span<const std::string> args) {
   return kExitSuccess;
 }
 
+// ------------------------------------------------------------------------------------- fill --
+
+constexpr absl::string_view kFill = "geodesic fill";
+
+int RunFill(const GlobalOptions& global, std::span<const std::string> args) {
+  std::string mesh_id, output_path;
+  double timeout = kDefaultTimeoutSeconds;
+  ArgumentParser parser(
+      std::string(kFill), "--mesh-id ID --output OUT",
+      "Writes a stored mesh with its holes filled, the surface the server's open-boundary\n"
+      "queries march across, to OUT (format by extension: .obj .off .ply .stl): the mesh's\n"
+      "vertices and faces first, in their order, then the fills'. The same mesh a local\n"
+      "'geodesic fill' of the uploaded file writes. The server builds the fills on first need.");
+  parser.AddString("--mesh-id", "ID", "mesh id (printed by upload)", &mesh_id, /*required=*/true);
+  parser.AddString("--output", "OUT", "filled mesh output", &output_path, /*required=*/true);
+  AddTimeoutFlag(parser, &timeout);
+  if (std::optional<int> exit = ParseOrExit(parser, kFill, args)) return *exit;
+  for (absl::Status status :
+       {CheckMeshIdArgument("--mesh-id", mesh_id), CheckMeshOutputPath(output_path)}) {
+    if (!status.ok()) return ReportUsageError(kFill, status, parser.UsageLine());
+  }
+  absl::StatusOr<std::unique_ptr<GeodesicClient>> client = MakeClient(global, timeout);
+  if (!client.ok()) return ReportUsageError(kFill, client.status(), parser.UsageLine());
+  absl::StatusOr<TriangleMesh> filled;
+  {
+    ProgressLine progress("filling holes on the server");
+    filled = (*client)->GetMeshGeometry(mesh_id, {}, client::MeshGeometry::kFilled);
+  }
+  if (!filled.ok()) return ReportRemoteFailure(kFill, global, filled.status());
+  {
+    ProgressLine progress(absl::StrCat("writing ", output_path));
+    if (absl::Status status = WriteMesh(*filled, output_path); !status.ok()) {
+      return ReportFailure(kFill, status);
+    }
+  }
+  std::cout << absl::StrFormat("filled mesh of %s: %d vertices, %d faces\nwrote %s\n", mesh_id,
+                               filled->num_vertices(), filled->num_faces(), output_path);
+  return kExitSuccess;
+}
+
 constexpr Command kRemoteCommands[] = {
     {"upload", "upload a mesh file; prints its content-derived id last", RunUpload},
     {"info", "print a stored mesh's boundary analysis", RunInfo},
@@ -434,6 +474,7 @@ constexpr Command kRemoteCommands[] = {
     {"delete", "remove a stored mesh", RunDelete},
     {"health", "check that the server is serving (exit 0) or not (exit 1)", RunHealth},
     {"compute", "compute geodesic distance on a stored mesh (--mesh-id ID)", RunCompute},
+    {"fill", "write a stored mesh with its holes filled (--mesh-id ID)", RunFill},
 };
 
 }  // namespace
