@@ -29,6 +29,13 @@ constexpr std::size_t kMarchedRimVertices = 8;
 // across the disk is joined through its centre by a path of about 2 radii (the rim lies just
 // outside the geodesic ball of one radius), so marching farther measures nothing more.
 constexpr double kTruthReach = 3;
+// Every threshold the calibration decides on (how far a disk, a band or a copy reaches) is
+// widened by this relative margin, and candidate centres whose distances tie within it are
+// ordered by vertex: on a symmetric surface many vertices sit exactly at a threshold, and without
+// the margin rounding would decide them differently once the mesh is in other units, so the
+// factor, and every distance across the fill, would not scale with the mesh.
+constexpr double kTieMargin = 1e-9;
+constexpr double kWiden = 1 + kTieMargin;
 
 constexpr char kWhat[] = "hole fill calibration";
 
@@ -62,7 +69,7 @@ absl::StatusOr<LocalSurface> CopyNeighbourhood(const TriangleMesh& mesh,
       const Triangle& t = mesh.triangle(TriangleMesh::face_of(corner));
       for (VertexId u : t) {
         const double du = d + Distance(mesh.position(v), mesh.position(u));
-        if (du < distance[u] && du <= reach) {
+        if (du < distance[u] && du <= reach * kWiden) {
           distance[u] = du;
           queue.push({du, u});
         }
@@ -100,7 +107,7 @@ absl::StatusOr<std::vector<double>> MeasureDisk(const TriangleMesh& surface,
   const std::vector<double> does_not_fit;
   const SurfacePoint c = SurfacePoint::AtVertex(centre);
   FastMarchingOptions ball_options;
-  ball_options.max_distance = radius;
+  ball_options.max_distance = radius * kWiden;
   ball_options.execution = execution;
   const absl::StatusOr<DistanceField> ball = solver.Compute({&c, 1}, ball_options);
   if (absl::IsCancelled(ball.status())) return ball.status();
@@ -145,7 +152,7 @@ absl::StatusOr<std::vector<double>> MeasureDisk(const TriangleMesh& surface,
   if (absl::IsCancelled(fill.status())) return fill.status();
   if (!fill.ok()) return does_not_fit;
   FastMarchingOptions truth_options;
-  truth_options.max_distance = kTruthReach * radius;
+  truth_options.max_distance = kTruthReach * radius * kWiden;
   // Only the rim's values are read: each march can stop once it has them all.
   truth_options.stop_when_accepted = rim;
   truth_options.execution = execution;
@@ -199,7 +206,7 @@ absl::StatusOr<FillStretch> MeasureFillStretch(const TriangleMesh& mesh, const B
   std::vector<SurfacePoint> rim_points;
   for (VertexId v : local->rim) rim_points.push_back(SurfacePoint::AtVertex(v));
   FastMarchingOptions reach;
-  reach.max_distance = (kSiteDistance + kSiteBand) * radius;
+  reach.max_distance = (kSiteDistance + kSiteBand) * radius * kWiden;
   reach.execution = options.execution;
   const absl::StatusOr<DistanceField> from_rim = solver.Compute(rim_points, reach);
   if (absl::IsCancelled(from_rim.status())) return from_rim.status();
@@ -209,7 +216,8 @@ absl::StatusOr<FillStretch> MeasureFillStretch(const TriangleMesh& mesh, const B
   std::vector<std::pair<double, VertexId>> candidates;
   for (VertexId v = 0; v < surface.num_vertices(); ++v) {
     const double gap = std::abs(from_rim->distance[v] / radius - kSiteDistance);
-    if (gap <= kSiteBand) candidates.push_back({gap, v});
+    // The gap in units of the margin, rounded: ties within it are ordered by vertex.
+    if (gap <= kSiteBand + kTieMargin) candidates.push_back({std::round(gap / kTieMargin), v});
   }
   std::sort(candidates.begin(), candidates.end());
 
@@ -234,7 +242,7 @@ absl::StatusOr<FillStretch> MeasureFillStretch(const TriangleMesh& mesh, const B
       // Disks apart from each other, so the sites sample different parts of the surroundings.
       const Vec3& p = surface.position(candidates[k].second);
       if (std::any_of(centres.begin(), centres.end(),
-                      [&](const Vec3& c) { return Distance(c, p) < 1.5 * radius; })) {
+                      [&](const Vec3& c) { return Distance(c, p) * kWiden < 1.5 * radius; })) {
         continue;
       }
       ++stretch.attempts;
