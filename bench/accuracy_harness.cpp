@@ -24,6 +24,7 @@
 #include <memory>
 #include <sstream>
 #include <string>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -73,6 +74,11 @@ constexpr const char* kUsage = R"(usage: accuracy_harness [options]
                         its rim are not crossed (default 2 pi; inf: no gate)
   --fill-continuity C   marched-fill: 1 (tangent-continuous fills, the default) or 2
                         (curvature-continuous)
+  --fill-weights W      marched-fill: the fills' fairing weights, uniform (default) or
+                        cotangent
+  --fill-spacing S      marched-fill: the fills' spacing, rim (the rim's arc spacing, default)
+                        or surroundings (the surface's edge length at the rim)
+  --fill-spacing-scale F  marched-fill: the fills' spacing times F (default 1; below 1 finer)
   --fill-disk-like-only marched-fill: fill only loops whose rim turns like a disk's boundary
   --uncalibrated-fills  marched-fill: do not lengthen the fills by their calibration
                         (fill_calibration.h)
@@ -128,6 +134,10 @@ struct Row {
   // The CGAL fill + plain FMM baseline (NaN without CGAL): E_hole and its ratio to plain FMM.
   double e_hole_fill = NAN, fill_ratio = NAN;
   double fill_ms = 0;  // CGAL's fill of every loop, then plain FMM on the filled mesh
+  // marched-fill: the fills' total area over the area the punch removed (M minus M'), and their
+  // mean edge length over that of the surface's edges at their rims (NaN for other models).
+  double fill_area_ratio = NAN, fill_edge_ratio = NAN;
+  double e_hole_open_below = NAN;  // the part of e_hole_open from values below D_fmm(M)
   double e_exact_fmm_holed = NAN, e_exact_open_holed = NAN, e_exact_fmm_closed = NAN;
   double exact_vs_closed = NAN;  // e_exact_open_holed / e_exact_fmm_closed
   // Vertices of M' outside chord <= D_open <= D_fmm(M') (relative tolerance 1e-9), or NaN.
@@ -167,9 +177,12 @@ std::string PatchModelName(PatchModel model) {
 std::string DescribeOpenOptions(const Options& o) {
   if (o.open.patch_model == PatchModel::kMarchedFill) {
     return absl::StrFormat(
-        "lambda %g, patch model marched-fill (continuity %d, %s, %s), max filled curvature %g, "
-        "max fill crease %.3g",
+        "lambda %g, patch model marched-fill (continuity %d, %s weights, %s spacing x %g, %s, "
+        "%s), max filled curvature %g, max fill crease %.3g",
         o.lambda, o.domain.continuity,
+        o.domain.fill_shape.weights == FairingWeights::kCotangent ? "cotangent" : "uniform",
+        o.domain.fill_shape.spacing == FillSpacing::kSurroundingEdges ? "surroundings" : "rim",
+        o.domain.fill_shape.spacing_scale,
         o.domain.fill_every_loop ? "every loop filled" : "disk-like loops filled",
         o.domain.calibrate
             ? absl::StrFormat("calibrated at quantile %g", o.domain.calibration_quantile)
@@ -284,6 +297,31 @@ absl::StatusOr<Options> ParseOptions(int argc, char** argv) {
         status = absl::InvalidArgumentError("--fill-continuity must be 1 or 2");
       }
       o.domain.continuity = static_cast<int>(c);
+    } else if (arg == "--fill-weights") {
+      absl::StatusOr<std::string> v = value();
+      if (!v.ok()) return v.status();
+      if (*v == "uniform") {
+        o.domain.fill_shape.weights = FairingWeights::kUniform;
+      } else if (*v == "cotangent") {
+        o.domain.fill_shape.weights = FairingWeights::kCotangent;
+      } else {
+        status = absl::InvalidArgumentError("--fill-weights must be uniform or cotangent");
+      }
+    } else if (arg == "--fill-spacing") {
+      absl::StatusOr<std::string> v = value();
+      if (!v.ok()) return v.status();
+      if (*v == "rim") {
+        o.domain.fill_shape.spacing = FillSpacing::kRimArc;
+      } else if (*v == "surroundings") {
+        o.domain.fill_shape.spacing = FillSpacing::kSurroundingEdges;
+      } else {
+        status = absl::InvalidArgumentError("--fill-spacing must be rim or surroundings");
+      }
+    } else if (arg == "--fill-spacing-scale") {
+      status = number(o.domain.fill_shape.spacing_scale);
+      if (status.ok() && !(o.domain.fill_shape.spacing_scale > 0)) {
+        status = absl::InvalidArgumentError("--fill-spacing-scale must be positive");
+      }
     } else if (arg == "--fill-disk-like-only") {
       o.domain.fill_every_loop = false;
     } else if (arg == "--uncalibrated-fills") {
@@ -342,6 +380,54 @@ std::size_t CountViolations(const TriangleMesh& mesh, VertexId source, std::span
     if (d < chord - tolerance || d > fmm[v] + tolerance) ++count;
   }
   return count;
+}
+
+double TriangleArea(const TriangleMesh& mesh, const Triangle& t) {
+  return 0.5 * Norm(Cross(mesh.position(t[1]) - mesh.position(t[0]),
+                          mesh.position(t[2]) - mesh.position(t[0])));
+}
+
+double SurfaceArea(const TriangleMesh& mesh) {
+  double area = 0;
+  for (const Triangle& t : mesh.triangles()) area += TriangleArea(mesh, t);
+  return area;
+}
+
+// The fills' area over the area the punch removed from `closed`, and the fills' mean edge length
+// over the mean length of the mesh's edges at the rims (a diagnostic of the fills' shape and
+// density).
+std::pair<double, double> FillShape(const TriangleMesh& closed, const FilledDomain& domain) {
+  const TriangleMesh& filled = domain.mesh();
+  const std::size_t nv = domain.original_vertices();
+  auto edge = [&](const Triangle& t, int k) {
+    return Distance(filled.position(t[k]), filled.position(t[(k + 1) % 3]));
+  };
+  // A mesh vertex on a fill's face is a rim vertex.
+  std::vector<std::uint8_t> rim(nv, 0);
+  double fill_area = 0, fill_edges = 0;
+  std::size_t fill_count = 0;
+  for (FaceId f = static_cast<FaceId>(domain.original_faces()); f < filled.num_faces(); ++f) {
+    const Triangle& t = filled.triangle(f);
+    fill_area += TriangleArea(filled, t);
+    for (int k = 0; k < 3; ++k) {
+      fill_edges += edge(t, k), ++fill_count;
+      if (t[k] < nv) rim[t[k]] = 1;
+    }
+  }
+  double holed_area = 0, rim_edges = 0;
+  std::size_t rim_count = 0;
+  for (FaceId f = 0; f < domain.original_faces(); ++f) {
+    const Triangle& t = filled.triangle(f);
+    holed_area += TriangleArea(filled, t);
+    for (int k = 0; k < 3; ++k) {
+      if (rim[t[k]] || rim[t[(k + 1) % 3]]) rim_edges += edge(t, k), ++rim_count;
+    }
+  }
+  const double removed = SurfaceArea(closed) - holed_area;
+  return {removed > 0 ? fill_area / removed : NAN,
+          fill_count > 0 && rim_count > 0 ? (fill_edges / static_cast<double>(fill_count)) /
+                                                (rim_edges / static_cast<double>(rim_count))
+                                          : NAN};
 }
 
 // Everything computed once per (mesh, source).
@@ -490,6 +576,10 @@ class Harness {
       return;
     }
     row.tables_ms = Milliseconds(std::chrono::steady_clock::now() - start);
+    if (const FilledDomain* domain = holed->open_boundary().filled_domain();
+        domain != nullptr && open_options.patch_model == PatchModel::kMarchedFill) {
+      std::tie(row.fill_area_ratio, row.fill_edge_ratio) = FillShape(mesh, *domain);
+    }
 
     const SurfacePoint s = SurfacePoint::AtVertex(source);
     start = std::chrono::steady_clock::now();
@@ -513,7 +603,9 @@ class Harness {
 
     const std::vector<double>& closed = (*data)->closed_fmm.distance;
     row.e_hole_fmm = MeanRelativeError(fmm->distance, closed, original_vertex).mean;
-    row.e_hole_open = MeanRelativeError(open->distance, closed, original_vertex).mean;
+    const RelativeError open_error = MeanRelativeError(open->distance, closed, original_vertex);
+    row.e_hole_open = open_error.mean;
+    row.e_hole_open_below = open_error.mean_below;
     row.ratio = row.e_hole_fmm > 0 ? row.e_hole_open / row.e_hole_fmm : NAN;
     if (!(*data)->exact.empty()) {
       const std::vector<double>& exact = (*data)->exact;
@@ -706,10 +798,26 @@ class Harness {
           describe(worst_excess), PercentSignificant(worst_excess->e_hole_fmm),
           PercentSignificant(worst_excess->e_hole_open)));
     }
-    summary.lines.push_back(absl::StrFormat("mean E_hole: fmm %s %%, open %s %%",
-                                            PercentSignificant(MeanOf(&Row::e_hole_fmm)),
-                                            PercentSignificant(MeanOf(&Row::e_hole_open))));
+    summary.lines.push_back(absl::StrFormat(
+        "mean E_hole: fmm %s %%, open %s %% (%s %% of it below D_fmm(M): the crossing too short)",
+        PercentSignificant(MeanOf(&Row::e_hole_fmm)), PercentSignificant(MeanOf(&Row::e_hole_open)),
+        Fixed(100 * MeanOf(&Row::e_hole_open_below) / MeanOf(&Row::e_hole_open), 0)));
     if (HaveFill()) summary.lines.push_back(FillComparison());
+    std::vector<double> area_ratios, edge_ratios;
+    for (const Row& r : rows_) {
+      if (!r.error.empty() || std::isnan(r.fill_area_ratio)) continue;
+      area_ratios.push_back(r.fill_area_ratio);
+      edge_ratios.push_back(r.fill_edge_ratio);
+    }
+    if (!area_ratios.empty()) {
+      summary.lines.push_back(absl::StrFormat(
+          "fills: area / area removed median %s (%s-%s); edge length / the rims' surface edges "
+          "median %s",
+          Fixed(Median(area_ratios), 3),
+          Fixed(*std::min_element(area_ratios.begin(), area_ratios.end()), 3),
+          Fixed(*std::max_element(area_ratios.begin(), area_ratios.end()), 3),
+          Fixed(Median(edge_ratios), 3)));
+    }
     if (o_.exact) {
       const double worst_e = worst_exact == nullptr ? NAN : worst_exact->exact_vs_closed;
       summary.lines.push_back(absl::StrFormat(
@@ -879,18 +987,19 @@ class Harness {
     out << "mesh,seed,source,source_attempt,holes,radius,vertices,vertices_holed,boundary_loops,"
            "shadow,corrected,e_hole_fmm,e_hole_open,ratio,e_exact_fmm_holed,e_exact_open_holed,"
            "e_exact_fmm_closed,exact_open_holed_over_fmm_closed,violations,fmm_ms,tables_ms,open_"
-           "ms,e_hole_fill,fill_ratio,fill_ms,error\n";
+           "ms,e_hole_fill,fill_ratio,fill_ms,fill_area_ratio,fill_edge_ratio,e_hole_open_below,"
+           "error\n";
     for (const Row& r : rows_) {
       std::string error = r.error;
       std::replace(error.begin(), error.end(), ',', ';');
       out << absl::StrFormat(
           "%s,%d,%u,%d,%d,%.4f,%u,%u,%u,%u,%u,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%u,%.3f,%.3f,%.3f,"
-          "%.9g,%.9g,%.3f,%s\n",
+          "%.9g,%.9g,%.3f,%.6g,%.6g,%.9g,%s\n",
           r.mesh, r.seed, r.source, r.attempt, r.holes, r.radius, r.vertices, r.vertices_holed,
           r.boundary_loops, r.shadow, r.corrected, r.e_hole_fmm, r.e_hole_open, r.ratio,
           r.e_exact_fmm_holed, r.e_exact_open_holed, r.e_exact_fmm_closed, r.exact_vs_closed,
           r.violations, r.fmm_ms, r.tables_ms, r.open_ms, r.e_hole_fill, r.fill_ratio, r.fill_ms,
-          error);
+          r.fill_area_ratio, r.fill_edge_ratio, r.e_hole_open_below, error);
     }
     return static_cast<bool>(out);
   }

@@ -8,7 +8,7 @@ namespace geodesic {
 RelativeError MeanRelativeError(std::span<const double> estimate, std::span<const double> truth,
                                 std::span<const VertexId> original_vertex) {
   RelativeError result;
-  double sum = 0;
+  double sum = 0, sum_below = 0;
   for (std::size_t i = 0; i < estimate.size(); ++i) {
     const std::size_t j = original_vertex.empty() ? i : original_vertex[i];
     if (j >= truth.size()) continue;  // no ground truth for this vertex
@@ -22,10 +22,14 @@ RelativeError MeanRelativeError(std::span<const double> estimate, std::span<cons
     }
     const double relative = std::abs(e - t) / t;
     sum += relative;
+    if (e < t) sum_below += relative;
     result.max = std::max(result.max, relative);
     ++result.compared;
   }
-  if (result.compared > 0) result.mean = sum / static_cast<double>(result.compared);
+  if (result.compared > 0) {
+    result.mean = sum / static_cast<double>(result.compared);
+    result.mean_below = sum_below / static_cast<double>(result.compared);
+  }
   return result;
 }
 

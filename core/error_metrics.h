@@ -9,7 +9,8 @@
 namespace geodesic {
 
 struct RelativeError {
-  double mean = 0;  // mean over compared vertices of |estimate - truth| / truth
+  double mean = 0;        // mean over compared vertices of |estimate - truth| / truth
+  double mean_below = 0;  // the part of mean from the vertices whose estimate is below the truth
   double max = 0;
   std::size_t compared = 0;           // vertices with finite, positive truth and finite estimate
   std::size_t skipped_unreached = 0;  // finite truth but +inf estimate (counted, not averaged)

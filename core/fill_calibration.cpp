@@ -96,7 +96,7 @@ absl::StatusOr<LocalSurface> CopyNeighbourhood(const TriangleMesh& mesh,
 absl::StatusOr<std::vector<double>> MeasureDisk(const TriangleMesh& surface,
                                                 const FastMarchingSolver& solver, VertexId centre,
                                                 double radius, const ExecutionContext& execution,
-                                                bool direct_solve) {
+                                                bool direct_solve, const FillShapeOptions& shape) {
   const std::vector<double> does_not_fit;
   const SurfacePoint c = SurfacePoint::AtVertex(centre);
   FastMarchingOptions ball_options;
@@ -140,6 +140,7 @@ absl::StatusOr<std::vector<double>> MeasureDisk(const TriangleMesh& surface,
   HoleFillOptions fill_options;
   fill_options.execution = execution;
   fill_options.direct_solve = direct_solve;
+  fill_options.shape = shape;
   const absl::StatusOr<std::vector<double>> fill =
       FillDistancesFrom(*cut, *disk_rim, marched, fill_options);
   if (absl::IsCancelled(fill.status())) return fill.status();
@@ -254,9 +255,10 @@ absl::StatusOr<FillStretch> MeasureFillStretch(const TriangleMesh& mesh, const B
     RETURN_IF_ERROR(ParallelFor(
         to_measure.size(), static_cast<int>(to_measure.size()), [&](std::size_t i) -> absl::Status {
           const std::size_t k = to_measure[i];
-          ASSIGN_OR_RETURN(measured[k], MeasureDisk(surface, solver, candidates[k].second, radius,
-                                                    options.execution.WithThreads(threads_per_disk),
-                                                    options.direct_solve_fills));
+          ASSIGN_OR_RETURN(measured[k],
+                           MeasureDisk(surface, solver, candidates[k].second, radius,
+                                       options.execution.WithThreads(threads_per_disk),
+                                       options.direct_solve_fills, options.fill_shape));
           return absl::OkStatus();
         }));
   }

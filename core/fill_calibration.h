@@ -14,6 +14,7 @@
 #include "absl/status/statusor.h"
 #include "core/boundary_analysis.h"
 #include "core/execution_context.h"
+#include "core/hole_fill.h"
 #include "core/triangle_mesh.h"
 
 namespace geodesic {
@@ -37,6 +38,9 @@ struct FillStretchOptions {
   // Fair the calibration disks' fills exactly (HoleFillOptions::direct_solve), as the fills
   // that are marched on are.
   bool direct_solve_fills = false;
+  // The disks' fills are laid out and faired like this (HoleFillOptions::shape), as the fills
+  // they calibrate are.
+  FillShapeOptions fill_shape;
 };
 
 struct FillStretch {

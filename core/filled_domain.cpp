@@ -94,6 +94,7 @@ absl::StatusOr<std::unique_ptr<const FilledDomain>> FilledDomain::Build(
     fill_options.max_vertices = options.max_fill_vertices;
     fill_options.direct_solve = true;
     fill_options.continuity = options.continuity;
+    fill_options.shape = options.fill_shape;
     fill_options.execution = options.execution;
     absl::StatusOr<HoleFill> fill = FillHole(mesh, rim, fill_options);
     double fill_area = 0;
@@ -138,6 +139,7 @@ absl::StatusOr<std::unique_ptr<const FilledDomain>> FilledDomain::Build(
       FillStretchOptions stretch_options;
       stretch_options.execution = options.execution;
       stretch_options.direct_solve_fills = true;
+      stretch_options.fill_shape = options.fill_shape;
       stretch_options.confidence = options.calibration_quantile;
       ASSIGN_OR_RETURN(const FillStretch stretch, MeasureFillStretch(mesh, rim, stretch_options));
       hole.stretch = stretch.factor;

@@ -33,6 +33,10 @@ struct FilledDomainOptions {
   // same mean) but bulges out of a sphere by 3-30 % where 1 stays within 2.5 %
   // (docs/algorithm.md), so 1 is the default.
   int continuity = 1;
+  // The fills' layout and fairing weights (HoleFillOptions::shape), the calibration's fills
+  // alike. The defaults measured best among the variants tried (docs/algorithm.md, "Fill
+  // geometry").
+  FillShapeOptions fill_shape;
   // Fill every loop of at least 3 vertices. False: only those whose rim turns like a disk's
   // boundary (BoundsDiskLikeHole), which keeps two rims of a cut through a tube from being
   // capped, but also leaves open the holes over very curved or wrinkled parts, whose rims turn

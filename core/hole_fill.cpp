@@ -1,9 +1,12 @@
 #include "core/hole_fill.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numbers>
 #include <unordered_map>
+#include <unordered_set>
+#include <utility>
 
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
@@ -26,6 +29,9 @@ constexpr std::size_t kMinRingVertices = 6;
 // raised in these steps until the plan fits (or this cap is reached).
 constexpr double kRingGrowthStep = 1.01;
 constexpr double kMaxRingGrowth = 2.0;
+// The smallest cotangent weight an edge keeps (FairingWeights::kCotangent), as the cotangent of
+// an angle of about 87 degrees: edges opposite two obtuse angles would otherwise pull outward.
+constexpr double kMinCotangentWeight = 0.05;
 // Fairing iterations between two polls of the cancel callback.
 constexpr std::size_t kCancelPollIterations = 16;
 
@@ -188,6 +194,7 @@ struct FairingGraph {
         neighbours[t[k]].push_back(t[(k + 1) % 3]);
         neighbours[t[k]].push_back(t[(k + 2) % 3]);
       }
+      triangles.push_back({t[0], t[1], t[2]});
     }
     mesh_vertex_of_node.resize(fill.positions.size(), kInvalidIndex);
     for (std::size_t i = 0; i < rim.size(); ++i) node_of_mesh_vertex.emplace(rim[i], i);
@@ -199,16 +206,20 @@ struct FairingGraph {
     for (std::size_t node = begin; node < end; ++node) {
       const VertexId v = mesh_vertex_of_node[node];
       for (HalfedgeId corner : mesh.vertex_corners(v)) {
-        for (VertexId u : mesh.triangle(TriangleMesh::face_of(corner))) {
-          if (u == v) continue;
+        const FaceId face = TriangleMesh::face_of(corner);
+        std::array<std::size_t, 3> face_nodes{};
+        int k = 0;
+        for (VertexId u : mesh.triangle(face)) {
           auto [it, inserted] = node_of_mesh_vertex.emplace(u, positions.size());
           if (inserted) {
             positions.push_back(mesh.position(u));
             mesh_vertex_of_node.push_back(u);
             neighbours.emplace_back();
           }
-          neighbours[node].push_back(it->second);
+          face_nodes[k++] = it->second;
+          if (u != v) neighbours[node].push_back(it->second);
         }
+        if (surface_faces.insert(face).second) triangles.push_back(face_nodes);
       }
     }
   }
@@ -218,7 +229,53 @@ struct FairingGraph {
   std::vector<Vec3> positions;
   std::vector<VertexId> mesh_vertex_of_node;  // kInvalidIndex for the fill's interior
   std::unordered_map<VertexId, std::size_t> node_of_mesh_vertex;
+  // The fill's triangles and the surface's around the nodes AddSurfaceRing visited, in nodes.
+  std::vector<std::array<std::size_t, 3>> triangles;
+  std::unordered_set<FaceId> surface_faces;
 };
+
+// The Laplacian's weights at the nodes [0, rows): for each, its neighbours and their weights,
+// summing to 1, so that (L x)_v = x_v - sum of weight * x_u.
+std::vector<std::vector<std::pair<std::size_t, double>>> LaplacianWeights(FairingGraph& graph,
+                                                                          std::size_t rows,
+                                                                          FairingWeights kind) {
+  std::vector<std::vector<std::pair<std::size_t, double>>> weights(rows);
+  if (kind == FairingWeights::kUniform) {
+    for (std::size_t v = 0; v < rows; ++v) {
+      std::vector<std::size_t>& around = graph.neighbours[v];
+      std::sort(around.begin(), around.end());
+      around.erase(std::unique(around.begin(), around.end()), around.end());
+      for (std::size_t u : around) {
+        weights[v].push_back({u, 1.0 / static_cast<double>(around.size())});
+      }
+    }
+    return weights;
+  }
+  // Each triangle adds half the cotangent of its angle at one corner to the opposite edge.
+  std::vector<std::unordered_map<std::size_t, double>> edge_weight(rows);
+  for (const std::array<std::size_t, 3>& t : graph.triangles) {
+    for (int k = 0; k < 3; ++k) {
+      const std::size_t a = t[(k + 1) % 3], b = t[(k + 2) % 3];
+      const Vec3 pa = graph.positions[a] - graph.positions[t[k]];
+      const Vec3 pb = graph.positions[b] - graph.positions[t[k]];
+      const double sine = Norm(Cross(pa, pb));
+      const double cotangent = sine > 0 ? Dot(pa, pb) / sine : 0;
+      if (a < rows) edge_weight[a][b] += 0.5 * cotangent;
+      if (b < rows) edge_weight[b][a] += 0.5 * cotangent;
+    }
+  }
+  for (std::size_t v = 0; v < rows; ++v) {
+    double total = 0;
+    for (auto& [u, w] : edge_weight[v]) {
+      // Obtuse pairs of angles give negative weights, which make the energy indefinite.
+      w = std::max(w, kMinCotangentWeight);
+      total += w;
+    }
+    for (const auto& [u, w] : edge_weight[v]) weights[v].push_back({u, w / total});
+    std::sort(weights[v].begin(), weights[v].end());
+  }
+  return weights;
+}
 
 // Fairs the fill's interior so that L^3 x = 0 at every interior vertex, L the uniform graph
 // Laplacian ((L x)_v = x_v - mean of v's neighbours) over the fill and the surface around it.
@@ -331,9 +388,21 @@ void SetComponent(Vec3& v, int axis, double value) {
 
 absl::StatusOr<HoleFill> FillHole(const TriangleMesh& mesh, const BoundaryLoop& loop,
                                   const HoleFillOptions& options) {
+  const FillShapeOptions& shape = options.shape;
   if (options.continuity != 1 && options.continuity != 2) {
     return absl::InvalidArgumentError(
         absl::StrFormat("fill continuity must be 1 or 2, got %d", options.continuity));
+  }
+  if (!(shape.spacing_scale > 0 && std::isfinite(shape.spacing_scale))) {
+    return absl::InvalidArgumentError(
+        absl::StrFormat("the fill's spacing scale must be positive, got %g", shape.spacing_scale));
+  }
+  if (shape.weights == FairingWeights::kCotangent && !options.direct_solve) {
+    return absl::InvalidArgumentError("a fill faired with cotangent weights is solved directly");
+  }
+  if (options.continuity == 2 && shape.weights != FairingWeights::kUniform) {
+    return absl::InvalidArgumentError(
+        "a curvature-continuous fill (continuity 2) is faired with uniform weights");
   }
   if (options.continuity == 2 && !options.direct_solve) {
     return absl::InvalidArgumentError(
@@ -379,7 +448,30 @@ absl::StatusOr<HoleFill> FillHole(const TriangleMesh& mesh, const BoundaryLoop& 
   // Rings inward: ring k sits one spacing inside ring k - 1, with as many vertices as that
   // spacing fits on its circumference.
   const double disk_radius = perimeter / kTwoPi;
-  const double rim_spacing = perimeter / static_cast<double>(n);
+  double rim_spacing = perimeter / static_cast<double>(n);
+  if (shape.spacing == FillSpacing::kSurroundingEdges) {
+    // The layout is the rim scaled towards its centroid, so a step of s along the disk's radius
+    // is s * (the rim's mean distance from the centroid) / disk_radius in space: the step that
+    // gives the surface's edge length there.
+    double rim_radius = 0, edge_sum = 0;
+    std::size_t edge_count = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      rim_radius +=
+          (arc[i + 1] - arc[i]) / perimeter *
+          Distance(0.5 * (mesh.position(rim[i]) + mesh.position(rim[(i + 1) % n])), centroid);
+      for (HalfedgeId corner : mesh.vertex_corners(rim[i])) {
+        for (VertexId u : mesh.triangle(TriangleMesh::face_of(corner))) {
+          if (u == rim[i]) continue;
+          edge_sum += Distance(mesh.position(u), mesh.position(rim[i]));
+          ++edge_count;
+        }
+      }
+    }
+    if (rim_radius > 0 && edge_count > 0) {
+      rim_spacing = edge_sum / static_cast<double>(edge_count) * disk_radius / rim_radius;
+    }
+  }
+  rim_spacing *= shape.spacing_scale;
   double growth = 1;
   std::vector<RingPlan> plan = PlanRings(disk_radius, rim_spacing, n, growth);
   while (PlannedVertices(plan, n) > options.max_vertices && growth < kMaxRingGrowth) {
@@ -418,35 +510,42 @@ absl::StatusOr<HoleFill> FillHole(const TriangleMesh& mesh, const BoundaryLoop& 
   const std::size_t patch_size = fill.positions.size();
   FairingGraph graph(mesh, rim, fill);
   graph.AddSurfaceRing(0, n);
-  std::vector<std::vector<std::size_t>>& neighbours = graph.neighbours;
-  auto node_position = [&](std::size_t node) { return graph.positions[node]; };
-  // Rows: the umbrella vector of every patch vertex (rim included); columns: interior vertices.
+  // Rows: the Laplacian of every patch vertex (rim included); columns: interior vertices.
   SparseRows rows;
   std::vector<Vec3> constant;  // the fixed nodes' part of each row
-  for (std::size_t v = 0; v < patch_size; ++v) {
-    std::vector<std::size_t>& around = neighbours[v];
-    std::sort(around.begin(), around.end());
-    around.erase(std::unique(around.begin(), around.end()), around.end());
-    const double w = -1.0 / static_cast<double>(around.size());
-    Vec3 fixed;
-    auto add = [&](std::size_t node, double weight) {
-      if (node >= n && node < patch_size) {
-        rows.columns.push_back(node - n);
-        rows.weights.push_back(weight);
-      } else {
-        fixed = fixed + weight * node_position(node);
-      }
-    };
-    add(v, 1.0);
-    for (std::size_t u : around) add(u, w);
-    rows.offsets.push_back(rows.columns.size());
-    constant.push_back(fixed);
-  }
+  auto build_rows = [&] {
+    rows = SparseRows{};
+    constant.clear();
+    const auto weights = LaplacianWeights(graph, patch_size, shape.weights);
+    for (std::size_t v = 0; v < patch_size; ++v) {
+      Vec3 fixed;
+      auto add = [&](std::size_t node, double weight) {
+        if (node >= n && node < patch_size) {
+          rows.columns.push_back(node - n);
+          rows.weights.push_back(weight);
+        } else {
+          fixed = fixed + weight * graph.positions[node];
+        }
+      };
+      add(v, 1.0);
+      for (const auto& [u, w] : weights[v]) add(u, -w);
+      rows.offsets.push_back(rows.columns.size());
+      constant.push_back(fixed);
+    }
+  };
   const std::size_t unknowns = patch_size - n;
   if (options.direct_solve) {
-    RETURN_IF_ERROR(SolveDirectly(rows, constant, n, fill.positions));
+    // Cotangent weights depend on the shape they fair: taken from the initial layout first, then
+    // from the faired fill.
+    const int passes = shape.weights == FairingWeights::kCotangent ? 2 : 1;
+    for (int pass = 0; pass < passes; ++pass) {
+      build_rows();
+      RETURN_IF_ERROR(SolveDirectly(rows, constant, n, fill.positions));
+      std::copy(fill.positions.begin() + n, fill.positions.end(), graph.positions.begin() + n);
+    }
     return fill;
   }
+  build_rows();
   std::vector<double> rhs(patch_size), u(unknowns);
   for (int axis = 0; axis < 3; ++axis) {
     for (std::size_t r = 0; r < patch_size; ++r) rhs[r] = -Component(constant[r], axis);

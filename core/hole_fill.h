@@ -22,12 +22,46 @@
 
 namespace geodesic {
 
+// How far apart a fill's rings and their vertices are.
+enum class FillSpacing {
+  // The rim's mean edge length, measured in the disk the layout is drawn in (the rim unrolled by
+  // arc length). A jagged rim is longer than the curve it follows, so its fill comes out finer
+  // than the surface around it: 0.87 of the surface's edge length in the median of setting B.
+  kRimArc,
+  // The mean length of the surface's edges at the rim, in space: the fill as dense as the
+  // surface it continues (Liepa 2003 refines to the surrounding edge density likewise).
+  kSurroundingEdges,
+};
+
+// How the fairing's Laplacian weighs a vertex's neighbours.
+enum class FairingWeights {
+  // Every neighbour alike (the umbrella operator): it depends on the connectivity only, so a
+  // layout finer than the surface around the rim steepens the fill's slope there and the fill
+  // bulges (on a sphere 0.5 % outward at the default spacing, 5 % at half of it).
+  kUniform,
+  // Each edge by the cotangents of the angles opposite it (kept positive), the discrete
+  // Laplace-Beltrami operator, as in Liepa 2003 and CGAL's fill: the fill's shape, not its
+  // triangulation, decides where it bends, at any spacing. The weights are taken from the
+  // initial layout and the surface's triangles around the rim, then once more from the faired
+  // fill. Continuity 1 with direct_solve only.
+  kCotangent,
+};
+
+// The geometry of a fill: how dense its layout is and what its fairing weighs.
+struct FillShapeOptions {
+  FillSpacing spacing = FillSpacing::kRimArc;
+  // Multiplies the spacing: below 1 a finer fill (more vertices, up to max_vertices).
+  double spacing_scale = 1;
+  FairingWeights weights = FairingWeights::kUniform;
+};
+
 struct HoleFillOptions {
   // The rings keep the rim's spacing (a fill of about n^2 / 4 pi vertices for a loop of n)
   // while that stays within this many vertices; beyond it each ring inward is spaced wider than
   // the one outside it, by the smallest factor that fits. A finer fill measured better
   // (docs/algorithm.md, "The faired fill", has the measurements).
   std::size_t max_vertices = 4096;
+  FillShapeOptions shape;
   // Conjugate-gradient stopping rule for the fairing: relative gradient norm and iteration cap.
   // Tighter settings measured no better and slower (docs/algorithm.md, "The faired fill").
   double fairing_tolerance = 1e-4;
@@ -57,7 +91,9 @@ struct HoleFill {
   std::size_t fairing_iterations = 0;  // conjugate-gradient iterations the fairing took
 };
 
-// InvalidArgument for a loop of fewer than 3 vertices or with zero perimeter; Cancelled when
+// InvalidArgument for a loop of fewer than 3 vertices or with zero perimeter, or options that do
+// not go together (continuity 2 with cotangent weights or without direct_solve, cotangent
+// weights without direct_solve, a spacing scale that is not positive); Cancelled when
 // options.execution.cancel fired.
 absl::StatusOr<HoleFill> FillHole(const TriangleMesh& mesh, const BoundaryLoop& loop,
                                   const HoleFillOptions& options = {});

@@ -83,6 +83,37 @@ TEST(FilledDomainTest, AThinPlateFillStaysOnTheSphereAndACurvatureContinuousOneB
   EXPECT_GT(worst_deviation(2), 0.05);  // measured 9 %
 }
 
+TEST(FilledDomainTest, TheFillShapeReachesEveryFill) {
+  const SubMesh holed = SphereWithHoles(4, {{1, 0.2, 0}, {-0.3, 1, 0.4}}, 0.35);
+  const MeshAnalysis analysis = AnalyzeMesh(holed.mesh);
+  auto build = [&](const FillShapeOptions& shape) {
+    FilledDomainOptions options;
+    options.fill_shape = shape;
+    absl::StatusOr<std::unique_ptr<const FilledDomain>> domain =
+        FilledDomain::Build(holed.mesh, analysis, options);
+    EXPECT_TRUE(domain.ok()) << domain.status();
+    return *std::move(domain);
+  };
+  const std::unique_ptr<const FilledDomain> standard = build({});
+  FillShapeOptions finer;
+  finer.spacing_scale = 0.5;
+  const std::unique_ptr<const FilledDomain> fine = build(finer);
+  FillShapeOptions cotangent;
+  cotangent.weights = FairingWeights::kCotangent;
+  const std::unique_ptr<const FilledDomain> faired = build(cotangent);
+  ASSERT_EQ(standard->holes().size(), 2u);
+  for (std::size_t h = 0; h < 2; ++h) {
+    ASSERT_TRUE(standard->holes()[h].filled && fine->holes()[h].filled &&
+                faired->holes()[h].filled);
+    EXPECT_GT(fine->holes()[h].vertex_count, 2 * standard->holes()[h].vertex_count);
+    const DomainHole& hole = faired->holes()[h];
+    for (std::size_t k = 0; k < hole.vertex_count; ++k) {
+      EXPECT_NEAR(Norm(faired->mesh().position(static_cast<VertexId>(hole.first_vertex + k))), 1.0,
+                  0.02);
+    }
+  }
+}
+
 TEST(FilledDomainTest, BothContinuitiesFillAPlanarHoleInItsPlane) {
   const TriangleMesh grid = analytic::MakeGrid(60, 60, 1.0);
   absl::StatusOr<SubMesh> holed =

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <numbers>
 
@@ -102,6 +103,121 @@ TEST(HoleFillTest, FillOfASphereCapStaysOnTheSphere) {
   // The flat layout's cap would sag by 1 - cos(0.5) = 0.12 at its centre; the thin plate
   // continues the sphere's slope and curvature into the hole.
   EXPECT_LT(worst, 0.02);  // measured 1.24 %
+}
+
+// The largest distance of a fill vertex from the unit sphere, for a cap of angular radius 0.5
+// filled with `shape` (solved directly, as the marched fills are).
+double WorstSphereDeviation(const FillShapeOptions& shape) {
+  const TriangleMesh sphere = analytic::MakeIcosphere(5);
+  const Vec3 centre{0.0, 0.6, 0.8};
+  absl::StatusOr<analytic::SubMesh> holed = analytic::RemoveFacesWhere(sphere, [&](const Vec3& c) {
+    return std::acos(std::clamp(Dot(c, centre) / Norm(c), -1.0, 1.0)) < 0.5;
+  });
+  EXPECT_TRUE(holed.ok());
+  HoleFillOptions options;
+  options.direct_solve = true;
+  options.shape = shape;
+  absl::StatusOr<HoleFill> fill = FillHole(holed->mesh, HoleLoop(holed->mesh), options);
+  EXPECT_TRUE(fill.ok()) << fill.status();
+  double worst = 0;
+  for (const Vec3& p : fill->positions) worst = std::max(worst, std::abs(Norm(p) - 1));
+  return worst;
+}
+
+TEST(HoleFillTest, CotangentWeightsStayOnTheSphereAtAnySpacingWhereUniformOnesBulge) {
+  FillShapeOptions cotangent;
+  cotangent.weights = FairingWeights::kCotangent;
+  EXPECT_LT(WorstSphereDeviation(cotangent), 0.02);  // measured 0.9 %
+  cotangent.spacing_scale = 0.5;
+  EXPECT_LT(WorstSphereDeviation(cotangent), 0.02);  // measured 1.4 %
+  // Uniform weights on a layout finer than the surface steepen the fill's slope at the rim.
+  FillShapeOptions uniform;
+  uniform.spacing_scale = 0.5;
+  EXPECT_GT(WorstSphereDeviation(uniform), 0.05);  // measured 10.7 %
+}
+
+TEST(HoleFillTest, ACotangentFillOfAPlanarHoleStaysInItsPlane) {
+  const analytic::SubMesh holed = GridWithRoundHole(60, 0.2);
+  HoleFillOptions options;
+  options.direct_solve = true;
+  options.shape.weights = FairingWeights::kCotangent;
+  absl::StatusOr<HoleFill> fill = FillHole(holed.mesh, HoleLoop(holed.mesh), options);
+  ASSERT_TRUE(fill.ok()) << fill.status();
+  const std::size_t n = HoleLoop(holed.mesh).vertices.size();
+  double rim_radius = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    rim_radius =
+        std::max(rim_radius, std::hypot(fill->positions[i].x - 0.5, fill->positions[i].y - 0.5));
+  }
+  for (const Vec3& p : fill->positions) {
+    EXPECT_NEAR(p.z, 0.0, 1e-12);
+    EXPECT_LE(std::hypot(p.x - 0.5, p.y - 0.5), rim_radius);  // no fold out of the hole
+  }
+  EXPECT_TRUE(TriangleMesh::Create(fill->positions, fill->triangles).ok());
+}
+
+// The mean edge length of a fill's triangles.
+double MeanEdgeLength(const HoleFill& fill) {
+  double sum = 0;
+  for (const Triangle& t : fill.triangles) {
+    for (int k = 0; k < 3; ++k)
+      sum += Distance(fill.positions[t[k]], fill.positions[t[(k + 1) % 3]]);
+  }
+  return sum / static_cast<double>(3 * fill.triangles.size());
+}
+
+TEST(HoleFillTest, TheSpacingFollowsTheSurroundingEdgesOrItsScale) {
+  const analytic::SubMesh holed = GridWithRoundHole(60, 0.2);
+  const BoundaryLoop loop = HoleLoop(holed.mesh);
+  // The surface's edges at the rim: the grid's sides and diagonals.
+  double surface_sum = 0;
+  std::size_t surface_count = 0;
+  for (VertexId v : loop.vertices) {
+    for (HalfedgeId corner : holed.mesh.vertex_corners(v)) {
+      for (VertexId u : holed.mesh.triangle(TriangleMesh::face_of(corner))) {
+        if (u == v) continue;
+        surface_sum += Distance(holed.mesh.position(u), holed.mesh.position(v));
+        ++surface_count;
+      }
+    }
+  }
+  const double surface_edge = surface_sum / static_cast<double>(surface_count);
+  HoleFillOptions options;
+  options.direct_solve = true;
+  options.max_vertices = 1000000;  // no grading: every ring at the spacing asked for
+  absl::StatusOr<HoleFill> rim = FillHole(holed.mesh, loop, options);
+  options.shape.spacing = FillSpacing::kSurroundingEdges;
+  absl::StatusOr<HoleFill> surroundings = FillHole(holed.mesh, loop, options);
+  options.shape.spacing = FillSpacing::kRimArc;
+  options.shape.spacing_scale = 0.5;
+  absl::StatusOr<HoleFill> finer = FillHole(holed.mesh, loop, options);
+  ASSERT_TRUE(rim.ok() && surroundings.ok() && finer.ok());
+  // The staircase rim is longer than the circle it follows, so its spacing is finer than the
+  // grid's; the surroundings' spacing matches the grid (the rim's own edges aside).
+  EXPECT_LT(MeanEdgeLength(*rim), 0.9 * MeanEdgeLength(*surroundings));
+  EXPECT_NEAR(MeanEdgeLength(*surroundings) / surface_edge, 1.0, 0.2);
+  EXPECT_GT(finer->positions.size(), 2 * rim->positions.size());  // measured 2.9 x
+}
+
+TEST(HoleFillTest, RejectsOptionsThatDoNotGoTogether) {
+  const analytic::SubMesh holed = GridWithRoundHole(20, 0.2);
+  const BoundaryLoop loop = HoleLoop(holed.mesh);
+  for (double scale : {0.0, -1.0, std::nan(""), std::numeric_limits<double>::infinity()}) {
+    HoleFillOptions options;
+    options.shape.spacing_scale = scale;
+    EXPECT_EQ(FillHole(holed.mesh, loop, options).status().code(),
+              absl::StatusCode::kInvalidArgument)
+        << scale;
+  }
+  HoleFillOptions iterative_cotangent;
+  iterative_cotangent.shape.weights = FairingWeights::kCotangent;
+  EXPECT_EQ(FillHole(holed.mesh, loop, iterative_cotangent).status().code(),
+            absl::StatusCode::kInvalidArgument);
+  HoleFillOptions curvature_continuous_cotangent = iterative_cotangent;
+  curvature_continuous_cotangent.direct_solve = true;
+  curvature_continuous_cotangent.continuity = 2;
+  EXPECT_EQ(FillHole(holed.mesh, loop, curvature_continuous_cotangent).status().code(),
+            absl::StatusCode::kInvalidArgument);
 }
 
 TEST(HoleFillTest, LongLoopsAreGradedToTheVertexBudget) {
