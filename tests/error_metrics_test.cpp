@@ -17,6 +17,7 @@ TEST(MeanRelativeErrorTest, SkipsSourcesAndCountsUnreached) {
   EXPECT_EQ(e.compared, 2u);           // vertices 1 and 2
   EXPECT_EQ(e.skipped_unreached, 1u);  // vertex 3
   EXPECT_NEAR(e.mean, (0.1 + 0.05) / 2, 1e-15);
+  EXPECT_NEAR(e.mean_below, 0.05 / 2, 1e-15);  // only vertex 2 is below its truth
   EXPECT_NEAR(e.max, 0.1, 1e-15);
 }
 
@@ -36,6 +37,7 @@ TEST(MeanRelativeErrorTest, NothingToCompare) {
   const RelativeError e = MeanRelativeError(truth, truth);
   EXPECT_EQ(e.compared, 0u);
   EXPECT_EQ(e.mean, 0.0);
+  EXPECT_EQ(e.mean_below, 0.0);
   EXPECT_EQ(e.max, 0.0);
 }
 
