@@ -147,11 +147,15 @@ std::size_t OpenBoundarySolver::memory_bytes() const {
   // Not built yet: counted at the size it will have, so that a cache charging a mesh when it
   // is stored is not overrun when its first open-boundary query builds it. The domain holds a
   // copy of the mesh and its stencils, grown by the fills (about n^2 / 4 pi vertices for a
-  // rim of n, graded beyond the vertex budget to at most about twice the rim).
+  // rim of n at the rim's spacing, the square of the spacing scale's inverse times that at
+  // another, graded beyond the vertex budget to at most about twice the rim).
+  // (A scale that is not positive fails the build; the estimate then counts the default's.)
+  const double scale =
+      domain_options_.fill_shape.spacing_scale > 0 ? domain_options_.fill_shape.spacing_scale : 1;
   double fill_vertices = 0;
   for (const BoundaryLoop& loop : analysis_.boundary_loops) {
     const double n = static_cast<double>(loop.vertices.size());
-    fill_vertices += std::min(n * n / (4 * std::numbers::pi),
+    fill_vertices += std::min(n * n / (4 * std::numbers::pi * scale * scale),
                               static_cast<double>(domain_options_.max_fill_vertices) + 2 * n);
   }
   const double growth = 1 + fill_vertices / static_cast<double>(fmm_.mesh().num_vertices());

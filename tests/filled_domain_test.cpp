@@ -114,6 +114,24 @@ TEST(FilledDomainTest, TheFillShapeReachesEveryFill) {
   }
 }
 
+TEST(FilledDomainTest, TheMemoryCountedBeforeTheBuildGrowsWithAFinerFill) {
+  // What a mesh is charged before its first open-boundary query builds the domain grows with the
+  // fills' spacing at least as much as the built domain does.
+  const SubMesh holed = SphereWithHoles(4, {{1, 0.2, 0}, {-0.3, 1, 0.4}}, 0.35);
+  std::vector<double> counted, built;
+  for (double scale : {1.0, 0.5}) {
+    FilledDomainOptions options;
+    options.fill_shape.spacing_scale = scale;
+    auto prepared = PreparedMesh::Create(holed.mesh, options);
+    counted.push_back(static_cast<double>(prepared->open_boundary().memory_bytes()));
+    ASSERT_TRUE(prepared->open_boundary().BuildHoleTables(OpenBoundaryOptions{}).ok());
+    ASSERT_NE(prepared->open_boundary().filled_domain(), nullptr);
+    built.push_back(static_cast<double>(prepared->open_boundary().memory_bytes()));
+  }
+  EXPECT_GT(built[1], built[0]);
+  EXPECT_GE(counted[1] / counted[0], built[1] / built[0]);  // measured 1.25 against 1.10
+}
+
 TEST(FilledDomainTest, BothContinuitiesFillAPlanarHoleInItsPlane) {
   const TriangleMesh grid = analytic::MakeGrid(60, 60, 1.0);
   absl::StatusOr<SubMesh> holed =
