@@ -48,22 +48,64 @@ absl::Status CheckSourcesCanPropagate(const TriangleMesh& mesh,
       first));
 }
 
+double ValueAt(const TriangleMesh& mesh, std::span<const double> field, const SurfacePoint& point) {
+  if (const VertexId* v = std::get_if<VertexId>(&point.location)) return field[*v];
+  const FacePoint& p = std::get<FacePoint>(point.location);
+  const Triangle& corners = mesh.triangle(p.face);
+  double value = 0;
+  for (int k = 0; k < 3; ++k) {
+    // A corner of zero weight does not bound the point (it may be unreached: +inf * 0 is NaN).
+    if (p.barycentric[k] != 0) value += p.barycentric[k] * field[corners[k]];
+  }
+  return value;
+}
+
+absl::Status ValidateTargets(const TriangleMesh& mesh, std::span<const SurfacePoint> targets) {
+  for (std::size_t i = 0; i < targets.size(); ++i) {
+    if (absl::Status s = ValidateSurfacePoint(mesh, targets[i]); !s.ok()) {
+      return absl::InvalidArgumentError(absl::StrFormat("target %d: %s", i, s.message()));
+    }
+  }
+  return absl::OkStatus();
+}
+
+std::vector<VertexId> TargetStopVertices(const PreparedMesh& mesh, DistanceMethod method,
+                                         std::span<const SurfacePoint> targets) {
+  std::vector<VertexId> stop;
+  if (method == DistanceMethod::kOpenBoundary && mesh.mesh().has_boundary()) return stop;
+  for (const SurfacePoint& target : targets) {
+    if (const VertexId* v = std::get_if<VertexId>(&target.location)) {
+      stop.push_back(*v);
+      continue;
+    }
+    const FacePoint& p = std::get<FacePoint>(target.location);
+    for (int k = 0; k < 3; ++k) {
+      if (p.barycentric[k] != 0) stop.push_back(mesh.mesh().triangle(p.face)[k]);
+    }
+  }
+  return stop;
+}
+
 absl::StatusOr<DistanceField> ComputeReferenceField(const PreparedMesh& mesh,
                                                     std::span<const SurfacePoint> sources,
                                                     double max_distance,
-                                                    const CancelCallback& cancel) {
+                                                    const CancelCallback& cancel,
+                                                    std::span<const VertexId> stop_when_accepted) {
   FastMarchingOptions options;
   options.max_distance = max_distance;
   options.cancel = cancel;
+  options.stop_when_accepted = stop_when_accepted;
   return mesh.fast_marching().Compute(sources, options);
 }
 
 std::span<const double> DistanceAnswer::distance() const {
+  if (at_targets_) return target_distance_;
   if (uses_reference_values) return reference->distance;
   return open_boundary.distance;
 }
 
 std::span<const std::uint8_t> DistanceAnswer::shadow() const {
+  if (at_targets_) return target_shadow_;
   if (!uses_reference_values) return open_boundary.shadow;
   if (!reference->boundary_shadow.empty()) return reference->boundary_shadow;
   return zero_shadow_;
@@ -99,17 +141,58 @@ absl::StatusOr<DistanceAnswer> AnswerFromReference(const PreparedMesh& mesh,
   return answer;
 }
 
+absl::Status RestrictToTargets(const TriangleMesh& mesh, std::span<const SurfacePoint> targets,
+                               DistanceAnswer& answer) {
+  if (answer.at_targets_) return absl::InvalidArgumentError("answer is restricted already");
+  RETURN_IF_ERROR(ValidateTargets(mesh, targets));
+  const std::span<const double> distance = answer.distance();
+  const std::span<const std::uint8_t> shadow = answer.shadow();
+  const std::span<const double> reference = answer.reference->distance;
+  std::vector<double> values(targets.size());
+  std::vector<std::uint8_t> bits(targets.size(), 0);
+  answer.unreached_count = answer.shadow_count = answer.corrected_count = 0;
+  for (std::size_t i = 0; i < targets.size(); ++i) {
+    const SurfacePoint& target = targets[i];
+    values[i] = ValueAt(mesh, distance, target);
+    if (const VertexId* v = std::get_if<VertexId>(&target.location)) {
+      bits[i] = shadow[*v];
+    } else {
+      const FacePoint& p = std::get<FacePoint>(target.location);
+      for (int k = 0; k < 3; ++k) {
+        if (p.barycentric[k] != 0) bits[i] |= shadow[mesh.triangle(p.face)[k]];
+      }
+    }
+    answer.unreached_count += std::isinf(values[i]);
+    answer.shadow_count += bits[i];
+    answer.corrected_count += values[i] < ValueAt(mesh, reference, target);
+  }
+  answer.target_distance_ = std::move(values);
+  answer.target_shadow_ = std::move(bits);
+  answer.at_targets_ = true;
+  // The per-vertex fields are not needed any more (a matrix holds many answers at once).
+  answer.reference.reset();
+  answer.open_boundary = OpenBoundaryField();
+  answer.zero_shadow_.clear();
+  answer.uses_reference_values = false;
+  return absl::OkStatus();
+}
+
 absl::StatusOr<DistanceAnswer> AnswerDistanceQuery(const PreparedMesh& mesh,
                                                    std::span<const SurfacePoint> sources,
                                                    const DistanceOptions& options,
-                                                   const CancelCallback& cancel,
-                                                   int table_threads) {
+                                                   const CancelCallback& cancel, int table_threads,
+                                                   std::span<const SurfacePoint> targets) {
   RETURN_IF_ERROR(options.Validate());
+  RETURN_IF_ERROR(ValidateTargets(mesh.mesh(), targets));
+  const std::vector<VertexId> stop = TargetStopVertices(mesh, options.method, targets);
   ASSIGN_OR_RETURN(DistanceField reference,
-                   ComputeReferenceField(mesh, sources, options.max_distance, cancel));
-  return AnswerFromReference(mesh, sources, options,
-                             std::make_shared<const DistanceField>(std::move(reference)), cancel,
-                             table_threads);
+                   ComputeReferenceField(mesh, sources, options.max_distance, cancel, stop));
+  ASSIGN_OR_RETURN(DistanceAnswer answer,
+                   AnswerFromReference(mesh, sources, options,
+                                       std::make_shared<const DistanceField>(std::move(reference)),
+                                       cancel, table_threads));
+  if (!targets.empty()) RETURN_IF_ERROR(RestrictToTargets(mesh.mesh(), targets, answer));
+  return answer;
 }
 
 }  // namespace geodesic
