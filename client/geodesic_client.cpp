@@ -25,12 +25,16 @@ using service::FromGrpcStatus;
 
 // Copies the values of one chunk into the result, checking that it stays inside the field.
 absl::Status AbsorbChunk(const v1::DistanceChunk& chunk, bool first, RemoteDistanceResult* result,
-                         std::size_t* received) {
+                         std::size_t* received, v1::ValueEncoding* encoding) {
   if (first) {
     if (!chunk.has_summary()) return absl::DataLossError("first result chunk has no summary");
     const v1::DistanceSummary& summary = chunk.summary();
-    result->distance.assign(summary.num_vertices(), kInfinity);
-    if (summary.has_shadow()) result->shadow.assign(summary.num_vertices(), 0);
+    // A server older than num_values sends one value per vertex.
+    const std::size_t num_values =
+        summary.num_values() > 0 ? summary.num_values() : summary.num_vertices();
+    result->num_vertices = summary.num_vertices();
+    result->distance.assign(num_values, kInfinity);
+    if (summary.has_shadow()) result->shadow.assign(num_values, 0);
     result->unreached_count = summary.unreached_count();
     result->shadow_count = summary.shadow_count();
     result->corrected_count = summary.corrected_count();
@@ -39,17 +43,16 @@ absl::Status AbsorbChunk(const v1::DistanceChunk& chunk, bool first, RemoteDista
     result->reference_cache_hit = summary.reference_cache_hit();
     result->compute_ms = summary.compute_ms();
     result->queue_ms = summary.queue_ms();
+    *encoding = summary.value_encoding();
   }
   const std::size_t n = result->distance.size();
   const std::size_t offset = chunk.offset();
-  const std::size_t count = static_cast<std::size_t>(chunk.values_size());
+  ASSIGN_OR_RETURN(const std::size_t count, service::ChunkValueCount(chunk, *encoding));
   if (offset > n || count > n - offset) {
     return absl::DataLossError(absl::StrCat("result chunk [", offset, ", ", offset + count,
-                                            ") lies outside the ", n, " vertices"));
+                                            ") lies outside the ", n, " values"));
   }
-  if (count > 0) {
-    std::memcpy(result->distance.data() + offset, chunk.values().data(), count * sizeof(double));
-  }
+  service::CopyChunkValues(chunk, *encoding, result->distance.data() + offset);
   if (!result->shadow.empty()) {
     if (chunk.shadow().size() != count) {
       return absl::DataLossError("result chunk's shadow mask does not match its values");
@@ -59,6 +62,20 @@ absl::Status AbsorbChunk(const v1::DistanceChunk& chunk, bool first, RemoteDista
   *received += count;
   return absl::OkStatus();
 }
+
+// A result being received: the values so far and what the stream has said of them.
+struct PartialResult {
+  RemoteDistanceResult result;
+  std::size_t received = 0;
+  bool any_chunk = false;
+  v1::ValueEncoding encoding = v1::VALUE_ENCODING_REPEATED_DOUBLE;
+
+  absl::Status Absorb(const v1::DistanceChunk& chunk) {
+    const bool first = !any_chunk;
+    any_chunk = true;
+    return AbsorbChunk(chunk, first, &result, &received, &encoding);
+  }
+};
 
 absl::Status CheckComplete(const RemoteDistanceResult& result, std::size_t received,
                            bool any_chunk) {
@@ -134,6 +151,8 @@ v1::DistanceRequest ToProto(const RemoteDistanceRequest& request) {
   if (request.max_distance != kInfinity) out.set_max_distance(request.max_distance);
   out.set_return_shadow(request.return_shadow);
   out.set_values_per_chunk(request.values_per_chunk);
+  for (const SurfacePoint& target : request.targets) *out.add_targets() = service::ToProto(target);
+  out.set_value_encoding(request.value_encoding);
   return out;
 }
 
@@ -310,6 +329,15 @@ absl::StatusOr<v1::ListMeshesResponse> GeodesicClient::ListMeshes(const CallOpti
   return Unary(&v1::GeodesicService::Stub::ListMeshes, v1::ListMeshesRequest(), call);
 }
 
+absl::StatusOr<v1::ListMeshesResponse> GeodesicClient::ListMeshesPage(std::uint32_t page_size,
+                                                                      const std::string& page_token,
+                                                                      const CallOptions& call) {
+  v1::ListMeshesRequest request;
+  request.set_page_size(page_size);
+  request.set_page_token(page_token);
+  return Unary(&v1::GeodesicService::Stub::ListMeshes, request, call);
+}
+
 absl::StatusOr<std::uint64_t> GeodesicClient::DeleteMesh(const std::string& mesh_id,
                                                          const CallOptions& call) {
   v1::DeleteMeshRequest request;
@@ -363,22 +391,61 @@ absl::StatusOr<RemoteDistanceResult> GeodesicClient::ComputeDistance(
   internal::CancellerScope canceller_scope(call.canceller, &context);
   std::unique_ptr<grpc::ClientReader<v1::DistanceChunk>> reader =
       stub_->ComputeDistance(&context, ToProto(request));
-  RemoteDistanceResult result;
+  PartialResult partial;
   v1::DistanceChunk chunk;
-  std::size_t received = 0;
-  bool first = true;
   absl::Status stream_status;
   while (reader->Read(&chunk)) {
-    if (stream_status.ok()) stream_status = AbsorbChunk(chunk, first, &result, &received);
-    first = false;
+    if (stream_status.ok()) stream_status = partial.Absorb(chunk);
   }
   const grpc::Status status = reader->Finish();
   if (!status.ok()) return FromGrpcStatus(status);
   if (!stream_status.ok()) return stream_status;
-  if (absl::Status complete = CheckComplete(result, received, !first); !complete.ok()) {
-    return complete;
+  RETURN_IF_ERROR(CheckComplete(partial.result, partial.received, partial.any_chunk));
+  return std::move(partial.result);
+}
+
+absl::StatusOr<RemoteDistanceMatrix> GeodesicClient::ComputeDistanceMatrix(
+    const RemoteDistanceRequest& request, const CallOptions& call) {
+  grpc::ClientContext context;
+  Prepare(&context, call, request.mesh_id);
+  internal::CancellerScope canceller_scope(call.canceller, &context);
+  v1::DistanceMatrixRequest matrix_request;
+  *matrix_request.mutable_request() = ToProto(request);
+  std::unique_ptr<grpc::ClientReader<v1::DistanceMatrixChunk>> reader =
+      stub_->ComputeDistanceMatrix(&context, matrix_request);
+  std::vector<PartialResult> rows(request.sources.size());
+  std::vector<std::uint8_t> row_done(rows.size(), 0);
+  absl::Status stream_status;
+  v1::DistanceMatrixChunk message;
+  while (reader->Read(&message)) {
+    if (!stream_status.ok()) continue;
+    if (message.row() >= rows.size() || row_done[message.row()]) {
+      stream_status = absl::DataLossError(
+          absl::StrCat("matrix chunk for row ", message.row(), " of ", rows.size(),
+                       row_done.size() > message.row() ? ", after its end" : ""));
+      continue;
+    }
+    stream_status = rows[message.row()].Absorb(message.chunk());
+    row_done[message.row()] = message.done();
   }
-  return result;
+  const grpc::Status status = reader->Finish();
+  if (!status.ok()) return FromGrpcStatus(status);
+  if (!stream_status.ok()) return stream_status;
+  RemoteDistanceMatrix matrix;
+  matrix.rows = rows.size();
+  matrix.columns = request.targets.size();
+  matrix.values.reserve(matrix.rows * matrix.columns);
+  for (std::size_t row = 0; row < rows.size(); ++row) {
+    if (!row_done[row]) return absl::DataLossError(absl::StrCat("no end for matrix row ", row));
+    RETURN_IF_ERROR(CheckComplete(rows[row].result, rows[row].received, rows[row].any_chunk));
+    const std::vector<double>& values = rows[row].result.distance;
+    if (values.size() != matrix.columns) {
+      return absl::DataLossError(absl::StrCat("matrix row ", row, " has ", values.size(),
+                                              " values for ", matrix.columns, " targets"));
+    }
+    matrix.values.insert(matrix.values.end(), values.begin(), values.end());
+  }
+  return matrix;
 }
 
 absl::StatusOr<std::vector<absl::StatusOr<RemoteDistanceResult>>> GeodesicClient::BatchCompute(
@@ -396,10 +463,7 @@ absl::StatusOr<std::vector<absl::StatusOr<RemoteDistanceResult>>> GeodesicClient
   std::unique_ptr<grpc::ClientReader<v1::BatchComputeChunk>> reader =
       stub_->BatchCompute(&context, batch);
 
-  struct Partial {
-    RemoteDistanceResult result;
-    std::size_t received = 0;
-    bool any_chunk = false;
+  struct Partial : PartialResult {
     std::optional<absl::Status> final_status;
   };
   std::vector<Partial> partial(requests.size());
@@ -420,8 +484,7 @@ absl::StatusOr<std::vector<absl::StatusOr<RemoteDistanceResult>>> GeodesicClient
       continue;
     }
     if (message.has_chunk()) {
-      absl::Status absorbed = AbsorbChunk(message.chunk(), !p.any_chunk, &p.result, &p.received);
-      p.any_chunk = true;
+      absl::Status absorbed = p.Absorb(message.chunk());
       if (!absorbed.ok()) p.final_status = absorbed;
     }
     if (message.done() && !p.final_status.has_value()) {

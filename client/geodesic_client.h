@@ -102,12 +102,20 @@ struct RemoteDistanceRequest : DistanceOptions {
   // reference field's boundary shadow (all zeros on a closed mesh).
   bool return_shadow = false;
   std::uint32_t values_per_chunk = 0;  // 0: the server's default
+  // When not empty: the values at these points only, in order (the march stops once they are
+  // final; docs/service.md). A matrix's columns.
+  std::vector<SurfacePoint> targets;
+  // How the values travel: VALUE_ENCODING_FLOAT64_LE packs the same doubles as bytes;
+  // VALUE_ENCODING_FLOAT32_LE rounds them to float (half the bytes).
+  v1::ValueEncoding value_encoding = v1::VALUE_ENCODING_REPEATED_DOUBLE;
 };
 
 struct RemoteDistanceResult {
-  // The same values (bit for bit) as PreparedMesh::Compute for the same query.
+  // The same values (bit for bit, unless sent as float32) as PreparedMesh::Compute for the
+  // same query: one per vertex, or one per target in target order.
   std::vector<double> distance;
-  std::vector<std::uint8_t> shadow;  // one 0/1 per vertex, when requested
+  std::vector<std::uint8_t> shadow;  // one 0/1 per value, when requested
+  std::size_t num_vertices = 0;      // the mesh's
   std::size_t unreached_count = 0;
   std::size_t shadow_count = 0;
   std::size_t corrected_count = 0;
@@ -115,6 +123,14 @@ struct RemoteDistanceResult {
   bool reference_cache_hit = false;  // the reference field came from the server's cache
   double compute_ms = 0;             // on the server's worker
   double queue_ms = 0;               // waiting for a worker
+};
+
+// A sources x targets matrix: values[row * columns + column] is the distance from source `row`
+// to target `column` (ComputeDistance of that source alone at the targets, bit for bit).
+struct RemoteDistanceMatrix {
+  std::size_t rows = 0;
+  std::size_t columns = 0;
+  std::vector<double> values;
 };
 
 // True for a well-formed mesh id (32 lower-case hex digits), so tools can reject a typo before
@@ -156,6 +172,11 @@ class GeodesicClient {
   absl::StatusOr<v1::MeshInfo> GetMeshInfo(const std::string& mesh_id,
                                            const CallOptions& call = {});
   absl::StatusOr<v1::ListMeshesResponse> ListMeshes(const CallOptions& call = {});
+  // One page of at most page_size (> 0) meshes in id order, after the page whose
+  // next_page_token is `page_token` (empty: the first page).
+  absl::StatusOr<v1::ListMeshesResponse> ListMeshesPage(std::uint32_t page_size,
+                                                        const std::string& page_token,
+                                                        const CallOptions& call = {});
   // Returns the bytes the server freed.
   absl::StatusOr<std::uint64_t> DeleteMesh(const std::string& mesh_id,
                                            const CallOptions& call = {});
@@ -170,6 +191,11 @@ class GeodesicClient {
   // the call's own: empty or oversized batch, cancellation, deadline, transport.
   absl::StatusOr<std::vector<absl::StatusOr<RemoteDistanceResult>>> BatchCompute(
       std::span<const RemoteDistanceRequest> requests, const CallOptions& call = {});
+
+  // The distance from each of request.sources to each of request.targets (required), one march
+  // per source on the server's workers; the other fields apply to every row.
+  absl::StatusOr<RemoteDistanceMatrix> ComputeDistanceMatrix(const RemoteDistanceRequest& request,
+                                                             const CallOptions& call = {});
 
   // grpc.health.v1 Check; `service` empty for the server as a whole.
   absl::StatusOr<ServingStatus> CheckHealth(const std::string& service = "",

@@ -40,8 +40,8 @@ std::string EncodeText(std::span<const double> values) {
   return out;
 }
 
-std::string EncodeCsv(std::span<const double> values) {
-  std::string out = "vertex,distance\n";
+std::string EncodeCsv(std::span<const double> values, std::string_view index_column) {
+  std::string out = std::string(index_column) + ",distance\n";
   out.reserve(out.size() + 32 * values.size());
   for (std::size_t i = 0; i < values.size(); ++i) {
     out += std::to_string(i);
@@ -54,9 +54,10 @@ std::string EncodeCsv(std::span<const double> values) {
 
 // NumPy format 1.0: magic, version, little-endian uint16 header length, then a Python dict
 // literal padded with spaces and ended by '\n' so that the data starts on a 64-byte boundary.
-std::string EncodeNpy(std::span<const double> values) {
+// `shape` is "(n,)" or "(rows, columns)" (C order).
+std::string EncodeNpy(std::span<const double> values, const std::string& shape) {
   std::string header =
-      absl::StrFormat("{'descr': '<f8', 'fortran_order': False, 'shape': (%d,), }", values.size());
+      absl::StrFormat("{'descr': '<f8', 'fortran_order': False, 'shape': %s, }", shape);
   constexpr std::size_t kPreamble = 10;  // magic (6) + version (2) + header length (2)
   const std::size_t unpadded = kPreamble + header.size() + 1;
   header.append((64 - unpadded % 64) % 64, ' ');
@@ -266,17 +267,44 @@ absl::StatusOr<FieldFormat> FieldFormatFromPath(const std::string& path) {
       ext.empty() ? std::string("(no extension)") : absl::StrCat("'", ext, "'")));
 }
 
+absl::Status WriteMatrix(const std::string& path, std::size_t rows, std::size_t columns,
+                         std::span<const double> values) {
+  if (values.size() != rows * columns) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "a %d x %d matrix needs %d values, got %d", rows, columns, rows * columns, values.size()));
+  }
+  const absl::StatusOr<FieldFormat> format = FieldFormatFromPath(path);
+  if (!format.ok()) return format.status();
+  if (*format == FieldFormat::kNpy) {
+    return WriteFileBytes(path, EncodeNpy(values, absl::StrFormat("(%d, %d)", rows, columns)));
+  }
+  if (*format != FieldFormat::kCsv) {
+    return absl::InvalidArgumentError(
+        absl::StrFormat("'%s': a matrix is written as .npy or .csv", path));
+  }
+  std::string out;
+  out.reserve(24 * values.size());
+  for (std::size_t row = 0; row < rows; ++row) {
+    for (std::size_t column = 0; column < columns; ++column) {
+      if (column > 0) out += ',';
+      AppendValue(out, values[row * columns + column]);
+    }
+    out += '\n';
+  }
+  return WriteFileBytes(path, out);
+}
+
 absl::Status WriteField(const std::string& path, std::span<const double> values,
-                        const TriangleMesh* mesh) {
+                        const TriangleMesh* mesh, std::string_view index_column) {
   const absl::StatusOr<FieldFormat> format = FieldFormatFromPath(path);
   if (!format.ok()) return format.status();
   switch (*format) {
     case FieldFormat::kText:
       return WriteFileBytes(path, EncodeText(values));
     case FieldFormat::kCsv:
-      return WriteFileBytes(path, EncodeCsv(values));
+      return WriteFileBytes(path, EncodeCsv(values, index_column));
     case FieldFormat::kNpy:
-      return WriteFileBytes(path, EncodeNpy(values));
+      return WriteFileBytes(path, EncodeNpy(values, absl::StrFormat("(%d,)", values.size())));
     case FieldFormat::kPly:
       if (mesh == nullptr) {
         return absl::InvalidArgumentError(

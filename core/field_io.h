@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "absl/status/status.h"
@@ -24,8 +25,16 @@ enum class FieldFormat {
 absl::StatusOr<FieldFormat> FieldFormatFromPath(const std::string& path);
 
 // `mesh` is required for kPly (its vertex count must match) and ignored otherwise.
+// `index_column` names the first column of a .csv ("target" for values at targets).
 absl::Status WriteField(const std::string& path, std::span<const double> values,
-                        const TriangleMesh* mesh = nullptr);
+                        const TriangleMesh* mesh = nullptr,
+                        std::string_view index_column = "vertex");
+
+// A rows x columns matrix (row-major `values`): .npy as float64 of shape (rows, columns), .csv
+// as one line per row of comma-separated values ('inf' where unreached, no header).
+// InvalidArgument for another extension or a size mismatch.
+absl::Status WriteMatrix(const std::string& path, std::size_t rows, std::size_t columns,
+                         std::span<const double> values);
 
 // One 0/1 per line.
 absl::Status WriteMask(const std::string& path, std::span<const std::uint8_t> mask);

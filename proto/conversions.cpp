@@ -1,8 +1,11 @@
 #include "proto/conversions.h"
 
+#include <cstring>
 #include <variant>
 
 #include "absl/strings/str_cat.h"
+#include "core/little_endian.h"
+#include "core/status_macros.h"
 
 namespace geodesic::service {
 
@@ -29,7 +32,8 @@ v1::SurfacePoint ToProto(const SurfacePoint& point) {
   return out;
 }
 
-absl::StatusOr<SurfacePoint> FromProto(const v1::SurfacePoint& point, std::size_t index) {
+absl::StatusOr<SurfacePoint> FromProto(const v1::SurfacePoint& point, std::size_t index,
+                                       absl::string_view role) {
   switch (point.location_case()) {
     case v1::SurfacePoint::kVertex:
       return SurfacePoint::AtVertex(point.vertex());
@@ -37,7 +41,7 @@ absl::StatusOr<SurfacePoint> FromProto(const v1::SurfacePoint& point, std::size_
       const v1::FacePoint& face = point.face_point();
       if (face.barycentric_size() != 3) {
         return absl::InvalidArgumentError(
-            absl::StrCat("source ", index, " is a face point with ", face.barycentric_size(),
+            absl::StrCat(role, " ", index, " is a face point with ", face.barycentric_size(),
                          " barycentric coordinates; it needs exactly 3"));
       }
       return SurfacePoint::InFace(face.face(),
@@ -47,19 +51,87 @@ absl::StatusOr<SurfacePoint> FromProto(const v1::SurfacePoint& point, std::size_
       break;
   }
   return absl::InvalidArgumentError(
-      absl::StrCat("source ", index, " has no location (set vertex or face_point)"));
+      absl::StrCat(role, " ", index, " has no location (set vertex or face_point)"));
 }
 
-absl::StatusOr<std::vector<SurfacePoint>> SourcesFromProto(
-    const google::protobuf::RepeatedPtrField<v1::SurfacePoint>& sources) {
+absl::StatusOr<std::vector<SurfacePoint>> SurfacePointsFromProto(
+    const google::protobuf::RepeatedPtrField<v1::SurfacePoint>& points, absl::string_view role) {
   std::vector<SurfacePoint> out;
-  out.reserve(sources.size());
-  for (int i = 0; i < sources.size(); ++i) {
-    absl::StatusOr<SurfacePoint> point = FromProto(sources[i], static_cast<std::size_t>(i));
+  out.reserve(points.size());
+  for (int i = 0; i < points.size(); ++i) {
+    absl::StatusOr<SurfacePoint> point = FromProto(points[i], static_cast<std::size_t>(i), role);
     if (!point.ok()) return point.status();
     out.push_back(*point);
   }
   return out;
+}
+
+absl::Status ValidateValueEncoding(v1::ValueEncoding encoding) {
+  switch (encoding) {
+    case v1::VALUE_ENCODING_REPEATED_DOUBLE:
+    case v1::VALUE_ENCODING_FLOAT64_LE:
+    case v1::VALUE_ENCODING_FLOAT32_LE:
+      return absl::OkStatus();
+    default:
+      return absl::InvalidArgumentError(
+          absl::StrCat("unknown value_encoding ", static_cast<int>(encoding)));
+  }
+}
+
+absl::Status SetChunkValues(std::span<const double> values, v1::ValueEncoding encoding,
+                            v1::DistanceChunk* chunk) {
+  RETURN_IF_ERROR(ValidateValueEncoding(encoding));
+  if (encoding == v1::VALUE_ENCODING_REPEATED_DOUBLE) {
+    google::protobuf::RepeatedField<double>* out = chunk->mutable_values();
+    out->Resize(static_cast<int>(values.size()), 0.0);
+    std::memcpy(out->mutable_data(), values.data(), values.size() * sizeof(double));
+    return absl::OkStatus();
+  }
+  std::string* bytes = chunk->mutable_packed_values();
+  bytes->clear();
+  if (encoding == v1::VALUE_ENCODING_FLOAT64_LE) {
+    bytes->reserve(values.size() * sizeof(double));
+    for (double value : values) AppendLittleEndian(*bytes, value);
+  } else {
+    bytes->reserve(values.size() * sizeof(float));
+    for (double value : values) AppendLittleEndian(*bytes, static_cast<float>(value));
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<std::size_t> ChunkValueCount(const v1::DistanceChunk& chunk,
+                                            v1::ValueEncoding encoding) {
+  RETURN_IF_ERROR(ValidateValueEncoding(encoding));
+  if (encoding == v1::VALUE_ENCODING_REPEATED_DOUBLE) {
+    return static_cast<std::size_t>(chunk.values_size());
+  }
+  const std::size_t width =
+      encoding == v1::VALUE_ENCODING_FLOAT64_LE ? sizeof(double) : sizeof(float);
+  if (chunk.packed_values().size() % width != 0) {
+    return absl::DataLossError(absl::StrCat("packed values of ", chunk.packed_values().size(),
+                                            " bytes are not a whole number of ", width,
+                                            "-byte values"));
+  }
+  return chunk.packed_values().size() / width;
+}
+
+void CopyChunkValues(const v1::DistanceChunk& chunk, v1::ValueEncoding encoding, double* out) {
+  if (encoding == v1::VALUE_ENCODING_REPEATED_DOUBLE) {
+    if (chunk.values_size() > 0) {
+      std::memcpy(out, chunk.values().data(), chunk.values_size() * sizeof(double));
+    }
+    return;
+  }
+  const char* bytes = chunk.packed_values().data();
+  if (encoding == v1::VALUE_ENCODING_FLOAT64_LE) {
+    for (std::size_t i = 0; i < chunk.packed_values().size() / sizeof(double); ++i) {
+      out[i] = LoadLittleEndian<double>(bytes + i * sizeof(double));
+    }
+    return;
+  }
+  for (std::size_t i = 0; i < chunk.packed_values().size() / sizeof(float); ++i) {
+    out[i] = LoadLittleEndian<float>(bytes + i * sizeof(float));
+  }
 }
 
 v1::Method ToProto(DistanceMethod method) {

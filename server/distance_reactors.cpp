@@ -1,5 +1,6 @@
 #include "server/distance_reactors.h"
 
+#include <algorithm>
 #include <cstdint>
 #include <deque>
 #include <mutex>
@@ -87,56 +88,18 @@ class ComputeDistanceReactor final : public StreamingWriteReactor<v1::DistanceCh
 };
 
 // ---------------------------------------------------------------------------------------------
-// BatchCompute
+// BatchCompute and ComputeDistanceMatrix: items computed in parallel on the workers, each
+// streamed (in one or more chunks) as soon as it is ready.
 
-class BatchComputeReactor final : public grpc::ServerWriteReactor<v1::BatchComputeChunk> {
+template <typename Message>
+class ParallelItemsReactor : public grpc::ServerWriteReactor<Message> {
  public:
-  BatchComputeReactor(ServiceState& state, grpc::CallbackServerContext* context,
-                      const v1::BatchComputeRequest& request)
-      : state_(state), context_(context), cancellation_(context) {
-    const std::size_t n = static_cast<std::size_t>(request.requests_size());
-    num_requests_ = n;
-    if (n == 0) {
-      FinishNow(absl::InvalidArgumentError("batch has no requests"));
-      return;
-    }
-    if (n > state_.config.limits.max_batch_requests) {
-      FinishNow(absl::ResourceExhaustedError(
-          absl::StrCat("batch has ", n, " requests; the server accepts at most ",
-                       state_.config.limits.max_batch_requests)));
-      return;
-    }
-    items_.resize(n);
-    std::vector<std::size_t> to_run;
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      remaining_ = n;
-      for (std::size_t i = 0; i < n; ++i) {
-        absl::StatusOr<ParsedDistanceRequest> parsed =
-            ParseDistanceRequest(state_, request.requests(static_cast<int>(i)));
-        if (!parsed.ok()) {
-          items_[i].status = parsed.status();
-          ready_.push_back(i);
-        } else {
-          items_[i].request = *std::move(parsed);
-          to_run.push_back(i);
-        }
-      }
-      tasks_outstanding_ = to_run.size();
-    }
-    for (std::size_t i : to_run) state_.pool->Submit([this, i] { Run(i); });
-    Pump();
-  }
-
   void OnWriteDone(bool ok) override {
     AfterGrpcCallsBack(this);
     {
       std::lock_guard<std::mutex> lock(mutex_);
       writing_ = false;
-      if (!ok && !failed_.has_value()) {
-        failed_ = cancellation_.BrokenStreamStatus();
-        cancellation_.Cancel();  // stop the items still computing
-      }
+      if (!ok) FailLocked(cancellation_.BrokenStreamStatus());
     }
     Pump();
   }
@@ -145,14 +108,13 @@ class BatchComputeReactor final : public grpc::ServerWriteReactor<v1::BatchCompu
 
   void OnDone() override {
     AfterGrpcCallsBack(this);
-    RequestLog::Line line = StartCallLine("BatchCompute", context_);
-    line.Add("requests", num_requests_);
-    line.Add("failed_requests", failed_items_);
+    RequestLog::Line line = StartCallLine(call_name_, context_);
+    AddToLogLine(line);
     WriteCallLine(state_.log, line, start_, status_);
     delete this;
   }
 
- private:
+ protected:
   struct Item {
     ParsedDistanceRequest request;
     absl::Status status;
@@ -161,6 +123,50 @@ class BatchComputeReactor final : public grpc::ServerWriteReactor<v1::BatchCompu
     std::size_t next_offset = 0;
   };
 
+  ParallelItemsReactor(ServiceState& state, grpc::CallbackServerContext* context,
+                       const char* call_name)
+      : state_(state), context_(context), cancellation_(context), call_name_(call_name) {}
+
+  // Runs the items: those with a status already (failed at parsing) are streamed as they are;
+  // the others are computed, at most `window` of them ahead of the stream, so that a call with
+  // many items holds only a few answers at a time.
+  void Start(std::vector<Item> items, std::size_t window) {
+    items_ = std::move(items);
+    std::vector<std::size_t> to_run;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      remaining_ = items_.size();
+      window_ = std::max<std::size_t>(window, 1);
+      for (std::size_t i = 0; i < items_.size(); ++i) {
+        if (items_[i].status.ok()) {
+          waiting_.push_back(i);
+        } else {
+          ready_.push_back(i);
+        }
+      }
+      to_run = TakeRunnableLocked();
+    }
+    SubmitAll(to_run);
+    Pump();
+  }
+
+  void FinishNow(const absl::Status& status) {
+    finished_ = true;
+    status_ = status;
+    BeforeHandingToGrpc(this);
+    this->Finish(ToGrpcStatus(status));
+  }
+
+  // Writes the next chunk of item `i` into `message`; returns true when it is the item's last.
+  virtual bool FillChunk(std::size_t i, Item& item, Message* message) = 0;
+  // Whether an item's error fails the whole call (a matrix) or is streamed as the item's
+  // result (a batch).
+  virtual bool ItemErrorFailsCall() const = 0;
+  virtual void AddToLogLine(RequestLog::Line& line) = 0;
+
+  ServiceState& state_;
+
+ private:
   // On a worker. Items run independently; a stop request ends each at its next poll.
   void Run(std::size_t i) {
     Item& item = items_[i];
@@ -177,17 +183,46 @@ class BatchComputeReactor final : public grpc::ServerWriteReactor<v1::BatchCompu
     }
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      ready_.push_back(i);
       --tasks_outstanding_;
+      if (!item.status.ok() && ItemErrorFailsCall()) {
+        FailLocked(item.status);
+      } else {
+        ready_.push_back(i);
+      }
     }
     Pump();
   }
 
-  // Starts the next write, or finishes the call, if that is due. Decisions are made under the
-  // lock; gRPC is called outside it.
+  // Records the call's failure (the first one wins) and stops the items still computing.
+  void FailLocked(const absl::Status& status) {
+    if (failed_.has_value()) return;
+    failed_ = status;
+    cancellation_.Cancel();
+  }
+
+  // The waiting items that fit in the window, counted as outstanding.
+  std::vector<std::size_t> TakeRunnableLocked() {
+    std::vector<std::size_t> to_run;
+    while (!waiting_.empty() && !failed_.has_value() &&
+           tasks_outstanding_ + ready_.size() < window_) {
+      to_run.push_back(waiting_.front());
+      waiting_.pop_front();
+      ++tasks_outstanding_;
+    }
+    return to_run;
+  }
+
+  void SubmitAll(const std::vector<std::size_t>& to_run) {
+    for (std::size_t i : to_run) state_.pool->Submit([this, i] { Run(i); });
+  }
+
+  // Starts the next write, or finishes the call, if that is due, and submits the items the
+  // window now has room for. Decisions are made under the lock; gRPC and the pool are called
+  // outside it.
   void Pump() {
     enum class Action { kNone, kWrite, kFinish } action = Action::kNone;
     absl::Status finish_status;
+    std::vector<std::size_t> to_run;
     {
       std::lock_guard<std::mutex> lock(mutex_);
       if (writing_ || finished_) return;
@@ -201,6 +236,7 @@ class BatchComputeReactor final : public grpc::ServerWriteReactor<v1::BatchCompu
         FillNextChunkLocked();
         writing_ = true;
         action = Action::kWrite;
+        to_run = TakeRunnableLocked();
       } else if (remaining_ == 0) {
         action = Action::kFinish;
       }
@@ -209,59 +245,145 @@ class BatchComputeReactor final : public grpc::ServerWriteReactor<v1::BatchCompu
         status_ = finish_status;
       }
     }
+    SubmitAll(to_run);
     if (action == Action::kNone) return;
     BeforeHandingToGrpc(this);
-    if (action == Action::kWrite) StartWrite(&chunk_);
-    if (action == Action::kFinish) Finish(ToGrpcStatus(finish_status));
+    if (action == Action::kWrite) this->StartWrite(&message_);
+    if (action == Action::kFinish) this->Finish(ToGrpcStatus(finish_status));
   }
 
   void FillNextChunkLocked() {
     const std::size_t i = ready_.front();
     Item& item = items_[i];
-    chunk_.Clear();
-    chunk_.set_request_index(static_cast<std::uint32_t>(i));
-    bool done = true;
-    if (item.outcome.has_value()) {
-      item.next_offset = FillDistanceChunk(*item.outcome, item.request, item.queue_ms,
-                                           item.next_offset, chunk_.mutable_chunk());
-      done = item.next_offset == item.outcome->answer.distance().size();
-    } else {
-      ++failed_items_;
-    }
-    if (done) {
-      chunk_.set_done(true);
-      chunk_.set_status_code(static_cast<int>(item.status.code()));
-      chunk_.set_status_message(std::string(item.status.message()));
-      item.outcome.reset();  // its values are in chunk_ or already sent
+    message_.Clear();
+    if (FillChunk(i, item, &message_)) {
+      item.outcome.reset();  // its values are in message_ or already sent
       ready_.pop_front();
       --remaining_;
     }
   }
 
-  void FinishNow(const absl::Status& status) {
-    finished_ = true;
-    status_ = status;
-    BeforeHandingToGrpc(this);
-    Finish(ToGrpcStatus(status));
-  }
-
-  ServiceState& state_;
   grpc::CallbackServerContext* const context_;
+
+ protected:
   CallCancellation cancellation_;
+
+ private:
+  const char* const call_name_;
   const Clock::time_point start_ = Clock::now();
-  std::size_t num_requests_ = 0;
 
   std::vector<Item> items_;  // sized once; each item touched by one task, then under the lock
   std::mutex mutex_;
-  std::deque<std::size_t> ready_;  // items computed (or failed) and not fully written
-  std::size_t remaining_ = 0;      // items not fully written
+  std::deque<std::size_t> waiting_;  // items not submitted yet
+  std::deque<std::size_t> ready_;    // items computed (or failed) and not fully written
+  std::size_t window_ = 1;           // items submitted and not fully written, at most
+  std::size_t remaining_ = 0;        // items not fully written
   std::size_t tasks_outstanding_ = 0;
-  std::size_t failed_items_ = 0;
   bool writing_ = false;
   bool finished_ = false;
   std::optional<absl::Status> failed_;
-  v1::BatchComputeChunk chunk_;
+  Message message_;
   absl::Status status_;
+};
+
+class BatchComputeReactor final : public ParallelItemsReactor<v1::BatchComputeChunk> {
+ public:
+  BatchComputeReactor(ServiceState& state, grpc::CallbackServerContext* context,
+                      const v1::BatchComputeRequest& request)
+      : ParallelItemsReactor(state, context, "BatchCompute") {
+    const std::size_t n = static_cast<std::size_t>(request.requests_size());
+    num_requests_ = n;
+    if (n == 0) {
+      FinishNow(absl::InvalidArgumentError("batch has no requests"));
+      return;
+    }
+    if (n > state_.config.limits.max_batch_requests) {
+      FinishNow(absl::ResourceExhaustedError(
+          absl::StrCat("batch has ", n, " requests; the server accepts at most ",
+                       state_.config.limits.max_batch_requests)));
+      return;
+    }
+    std::vector<Item> items(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      absl::StatusOr<ParsedDistanceRequest> parsed =
+          ParseDistanceRequest(state_, request.requests(static_cast<int>(i)));
+      if (!parsed.ok()) {
+        items[i].status = parsed.status();
+      } else {
+        items[i].request = *std::move(parsed);
+      }
+    }
+    // Every request at once: a batch is bounded by max_batch_requests.
+    Start(std::move(items), n);
+  }
+
+ private:
+  bool FillChunk(std::size_t i, Item& item, v1::BatchComputeChunk* message) override {
+    message->set_request_index(static_cast<std::uint32_t>(i));
+    bool done = true;
+    if (item.outcome.has_value()) {
+      item.next_offset = FillDistanceChunk(*item.outcome, item.request, item.queue_ms,
+                                           item.next_offset, message->mutable_chunk());
+      done = item.next_offset == item.outcome->answer.distance().size();
+    } else {
+      ++failed_items_;
+    }
+    if (done) {
+      message->set_done(true);
+      message->set_status_code(static_cast<int>(item.status.code()));
+      message->set_status_message(std::string(item.status.message()));
+    }
+    return done;
+  }
+  bool ItemErrorFailsCall() const override { return false; }
+  void AddToLogLine(RequestLog::Line& line) override {
+    line.Add("requests", num_requests_);
+    line.Add("failed_requests", failed_items_);
+  }
+
+  std::size_t num_requests_ = 0;
+  std::size_t failed_items_ = 0;  // under the base's lock
+};
+
+class DistanceMatrixReactor final : public ParallelItemsReactor<v1::DistanceMatrixChunk> {
+ public:
+  DistanceMatrixReactor(ServiceState& state, grpc::CallbackServerContext* context,
+                        const v1::DistanceMatrixRequest& request)
+      : ParallelItemsReactor(state, context, "ComputeDistanceMatrix") {
+    mesh_id_ = request.request().mesh_id().substr(0, 64);
+    num_rows_ = static_cast<std::size_t>(request.request().sources_size());
+    num_columns_ = static_cast<std::size_t>(request.request().targets_size());
+    absl::StatusOr<std::vector<ParsedDistanceRequest>> rows =
+        ParseDistanceMatrixRequest(state_, request);
+    if (!rows.ok()) {
+      FinishNow(rows.status());
+      return;
+    }
+    std::vector<Item> items(rows->size());
+    for (std::size_t i = 0; i < items.size(); ++i) items[i].request = std::move((*rows)[i]);
+    // Two rows per worker: every worker stays busy while the stream takes the finished rows.
+    Start(std::move(items), 2 * static_cast<std::size_t>(state_.pool->num_threads()));
+  }
+
+ private:
+  bool FillChunk(std::size_t i, Item& item, v1::DistanceMatrixChunk* message) override {
+    message->set_row(static_cast<std::uint32_t>(i));
+    item.next_offset = FillDistanceChunk(*item.outcome, item.request, item.queue_ms,
+                                         item.next_offset, message->mutable_chunk());
+    const bool done = item.next_offset == item.outcome->answer.distance().size();
+    message->set_done(done);
+    return done;
+  }
+  bool ItemErrorFailsCall() const override { return true; }
+  void AddToLogLine(RequestLog::Line& line) override {
+    line.Add("mesh", mesh_id_);
+    line.Add("rows", num_rows_);
+    line.Add("columns", num_columns_);
+  }
+
+  std::string mesh_id_;
+  std::size_t num_rows_ = 0;
+  std::size_t num_columns_ = 0;
 };
 
 }  // namespace
@@ -275,6 +397,12 @@ grpc::ServerWriteReactor<v1::BatchComputeChunk>* StartBatchCompute(
     ServiceState& state, grpc::CallbackServerContext* context,
     const v1::BatchComputeRequest& request) {
   return new BatchComputeReactor(state, context, request);
+}
+
+grpc::ServerWriteReactor<v1::DistanceMatrixChunk>* StartComputeDistanceMatrix(
+    ServiceState& state, grpc::CallbackServerContext* context,
+    const v1::DistanceMatrixRequest& request) {
+  return new DistanceMatrixReactor(state, context, request);
 }
 
 }  // namespace geodesic::service

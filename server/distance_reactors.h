@@ -1,5 +1,5 @@
-// ComputeDistance and BatchCompute: parse on gRPC's thread (distance_request.h), compute on a
-// worker (MeshRepository::Compute), stream the values in chunks.
+// ComputeDistance, BatchCompute and ComputeDistanceMatrix: parse on gRPC's thread
+// (distance_request.h), compute on a worker (MeshRepository::Compute), stream the values in chunks.
 #pragma once
 
 #include "geodesic/v1/geodesic.grpc.pb.h"
@@ -13,5 +13,8 @@ grpc::ServerWriteReactor<v1::DistanceChunk>* StartComputeDistance(
 grpc::ServerWriteReactor<v1::BatchComputeChunk>* StartBatchCompute(
     ServiceState& state, grpc::CallbackServerContext* context,
     const v1::BatchComputeRequest& request);
+grpc::ServerWriteReactor<v1::DistanceMatrixChunk>* StartComputeDistanceMatrix(
+    ServiceState& state, grpc::CallbackServerContext* context,
+    const v1::DistanceMatrixRequest& request);
 
 }  // namespace geodesic::service

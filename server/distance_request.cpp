@@ -20,7 +20,19 @@ absl::StatusOr<ParsedDistanceRequest> ParseDistanceRequest(ServiceState& state,
                                                      " sources; the server accepts at most ",
                                                      limits.max_sources, " (--max-sources)"));
   }
-  ASSIGN_OR_RETURN(parsed.sources, SourcesFromProto(request.sources()));
+  if (static_cast<std::size_t>(request.targets_size()) > limits.max_targets) {
+    return absl::ResourceExhaustedError(absl::StrCat("request has ", request.targets_size(),
+                                                     " targets; the server accepts at most ",
+                                                     limits.max_targets));
+  }
+  ASSIGN_OR_RETURN(parsed.sources, SurfacePointsFromProto(request.sources(), "source"));
+  if (request.targets_size() > 0) {
+    ASSIGN_OR_RETURN(std::vector<SurfacePoint> targets,
+                     SurfacePointsFromProto(request.targets(), "target"));
+    parsed.targets = std::make_shared<const std::vector<SurfacePoint>>(std::move(targets));
+  }
+  RETURN_IF_ERROR(ValidateValueEncoding(request.value_encoding()));
+  parsed.value_encoding = request.value_encoding();
   ASSIGN_OR_RETURN(parsed.options.method, FromProto(request.method()));
   if (request.has_lambda()) parsed.options.lambda = request.lambda();
   if (request.has_max_distance()) parsed.options.max_distance = request.max_distance();
@@ -39,6 +51,17 @@ absl::StatusOr<ParsedDistanceRequest> ParseDistanceRequest(ServiceState& state,
   return parsed;
 }
 
+absl::StatusOr<std::vector<ParsedDistanceRequest>> ParseDistanceMatrixRequest(
+    ServiceState& state, const v1::DistanceMatrixRequest& request) {
+  if (request.request().targets_size() == 0) {
+    return absl::InvalidArgumentError("a distance matrix needs targets (its columns)");
+  }
+  ASSIGN_OR_RETURN(ParsedDistanceRequest all, ParseDistanceRequest(state, request.request()));
+  std::vector<ParsedDistanceRequest> rows(all.sources.size(), all);
+  for (std::size_t i = 0; i < rows.size(); ++i) rows[i].sources = {all.sources[i]};
+  return rows;
+}
+
 absl::StatusOr<DistanceOutcome> ComputeParsed(ServiceState& state, ParsedDistanceRequest& request,
                                               const CallCancellation& cancellation) {
   ASSIGN_OR_RETURN(std::shared_ptr<const CachedMesh> mesh,
@@ -49,7 +72,7 @@ absl::StatusOr<DistanceOutcome> ComputeParsed(ServiceState& state, ParsedDistanc
   // cores instead of starting --workers threads each.
   const int table_threads = 1 + state.pool->idle_threads();
   return state.repository.Compute(*mesh, request.sources, request.options,
-                                  cancellation.AsCallback(), table_threads);
+                                  cancellation.AsCallback(), table_threads, request.target_span());
 }
 
 std::size_t FillDistanceChunk(const DistanceOutcome& outcome, const ParsedDistanceRequest& request,
@@ -60,7 +83,7 @@ std::size_t FillDistanceChunk(const DistanceOutcome& outcome, const ParsedDistan
       request.return_shadow ? outcome.answer.shadow() : std::span<const std::uint8_t>();
   if (offset == 0) {
     v1::DistanceSummary* summary = chunk->mutable_summary();
-    summary->set_num_vertices(distance.size());
+    summary->set_num_vertices(outcome.num_vertices);
     summary->set_unreached_count(outcome.answer.unreached_count);
     summary->set_shadow_count(outcome.answer.shadow_count);
     summary->set_corrected_count(outcome.answer.corrected_count);
@@ -69,12 +92,14 @@ std::size_t FillDistanceChunk(const DistanceOutcome& outcome, const ParsedDistan
     summary->set_queue_ms(queue_ms);
     summary->set_method(ToProto(request.options.method));
     summary->set_has_shadow(!shadow.empty());
+    summary->set_num_values(distance.size());
+    summary->set_value_encoding(request.value_encoding);
   }
   const std::size_t end = std::min(distance.size(), offset + request.values_per_chunk);
   chunk->set_offset(offset);
-  google::protobuf::RepeatedField<double>* values = chunk->mutable_values();
-  values->Resize(static_cast<int>(end - offset), 0.0);
-  std::memcpy(values->mutable_data(), distance.data() + offset, (end - offset) * sizeof(double));
+  // The encoding was validated at parsing.
+  SetChunkValues(distance.subspan(offset, end - offset), request.value_encoding, chunk)
+      .IgnoreError();
   if (!shadow.empty()) {
     chunk->set_shadow(reinterpret_cast<const char*>(shadow.data() + offset), end - offset);
   }

@@ -5,6 +5,8 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
+#include <span>
 #include <vector>
 
 #include "absl/status/statusor.h"
@@ -22,15 +24,27 @@ namespace geodesic::service {
 struct ParsedDistanceRequest {
   MeshRepository::Location mesh;
   std::vector<SurfacePoint> sources;
+  // Null or empty: values at every vertex. Shared by the rows of a matrix.
+  std::shared_ptr<const std::vector<SurfacePoint>> targets;
   DistanceOptions options;
   bool return_shadow = false;
   std::uint32_t values_per_chunk = 0;
+  v1::ValueEncoding value_encoding = v1::VALUE_ENCODING_REPEATED_DOUBLE;
+
+  std::span<const SurfacePoint> target_span() const {
+    return targets ? std::span<const SurfacePoint>(*targets) : std::span<const SurfacePoint>();
+  }
 };
 
 // InvalidArgument / ResourceExhausted naming the field and the limit; NotFound for an unknown
 // mesh.
 absl::StatusOr<ParsedDistanceRequest> ParseDistanceRequest(ServiceState& state,
                                                            const v1::DistanceRequest& request);
+
+// A matrix request as one parsed request per row (each with one of the sources, all sharing the
+// targets). InvalidArgument for a matrix without targets, and ParseDistanceRequest's errors.
+absl::StatusOr<std::vector<ParsedDistanceRequest>> ParseDistanceMatrixRequest(
+    ServiceState& state, const v1::DistanceMatrixRequest& request);
 
 // On a worker: answers a parsed request, reading its mesh back from the store first if it was
 // evicted. The outcome owns (or shares) its values, so the mesh is let go of before returning:

@@ -1,5 +1,6 @@
 #include "server/geodesic_service.h"
 
+#include <optional>
 #include <string>
 
 #include "absl/strings/str_cat.h"
@@ -53,12 +54,34 @@ grpc::ServerUnaryReactor* GeodesicServiceImpl::GetMeshInfo(grpc::CallbackServerC
 }
 
 grpc::ServerUnaryReactor* GeodesicServiceImpl::ListMeshes(grpc::CallbackServerContext* context,
-                                                          const v1::ListMeshesRequest* /*request*/,
+                                                          const v1::ListMeshesRequest* request,
                                                           v1::ListMeshesResponse* response) {
-  return ServeUnary(state_, context, "ListMeshes", "", [&] {
-    for (const MeshInfo& info : state_.repository.List()) *response->add_meshes() = ToProto(info);
+  return ServeUnary(state_, context, "ListMeshes", "", [&]() -> absl::Status {
     response->set_cache_bytes_used(state_.repository.bytes_used());
     response->set_cache_bytes_budget(state_.repository.budget_bytes());
+    if (request->page_size() == 0) {
+      if (!request->page_token().empty()) {
+        return absl::InvalidArgumentError("page_token given without a page_size");
+      }
+      for (const MeshInfo& info : state_.repository.List()) {
+        *response->add_meshes() = ToProto(info);
+      }
+      return absl::OkStatus();
+    }
+    // The token is the last mesh id of the previous page: pages are in id order.
+    std::optional<MeshId> after;
+    if (!request->page_token().empty()) {
+      absl::StatusOr<MeshId> id = MeshId::Parse(request->page_token());
+      if (!id.ok()) {
+        return absl::InvalidArgumentError(absl::StrCat("page_token '",
+                                                       request->page_token().substr(0, 64),
+                                                       "' is not a token this server gave"));
+      }
+      after = *id;
+    }
+    const MeshRepository::Page page = state_.repository.ListPage(request->page_size(), after);
+    for (const MeshInfo& info : page.meshes) *response->add_meshes() = ToProto(info);
+    if (page.more) response->set_next_page_token(page.meshes.back().id.str());
     return absl::OkStatus();
   });
 }
@@ -85,6 +108,13 @@ grpc::ServerWriteReactor<v1::DistanceChunk>* GeodesicServiceImpl::ComputeDistanc
   return AdmitStreaming<grpc::ServerWriteReactor<v1::DistanceChunk>>(
       state_, context, "ComputeDistance",
       [&] { return StartComputeDistance(state_, context, *request); });
+}
+
+grpc::ServerWriteReactor<v1::DistanceMatrixChunk>* GeodesicServiceImpl::ComputeDistanceMatrix(
+    grpc::CallbackServerContext* context, const v1::DistanceMatrixRequest* request) {
+  return AdmitStreaming<grpc::ServerWriteReactor<v1::DistanceMatrixChunk>>(
+      state_, context, "ComputeDistanceMatrix",
+      [&] { return StartComputeDistanceMatrix(state_, context, *request); });
 }
 
 grpc::ServerWriteReactor<v1::BatchComputeChunk>* GeodesicServiceImpl::BatchCompute(

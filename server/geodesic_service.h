@@ -60,6 +60,8 @@ class GeodesicServiceImpl final : public v1::GeodesicService::CallbackService {
       grpc::CallbackServerContext* context, const v1::DistanceRequest* request) override;
   grpc::ServerWriteReactor<v1::BatchComputeChunk>* BatchCompute(
       grpc::CallbackServerContext* context, const v1::BatchComputeRequest* request) override;
+  grpc::ServerWriteReactor<v1::DistanceMatrixChunk>* ComputeDistanceMatrix(
+      grpc::CallbackServerContext* context, const v1::DistanceMatrixRequest* request) override;
 
   ServiceStats stats() const;
 

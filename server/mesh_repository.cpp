@@ -1,6 +1,8 @@
 #include "server/mesh_repository.h"
 
+#include <algorithm>
 #include <chrono>
+#include <iterator>
 #include <set>
 #include <utility>
 
@@ -155,6 +157,24 @@ std::vector<MeshInfo> MeshRepository::List() const {
   return infos;
 }
 
+MeshRepository::Page MeshRepository::ListPage(std::size_t page_size,
+                                              const std::optional<MeshId>& after) const {
+  std::vector<MeshInfo> infos = List();
+  std::sort(infos.begin(), infos.end(),
+            [](const MeshInfo& a, const MeshInfo& b) { return a.id < b.id; });
+  Page page;
+  auto first = infos.begin();
+  if (after.has_value()) {
+    first = std::upper_bound(infos.begin(), infos.end(), *after,
+                             [](const MeshId& id, const MeshInfo& info) { return id < info.id; });
+  }
+  const std::size_t available = static_cast<std::size_t>(infos.end() - first);
+  const std::size_t count = std::min(page_size, available);
+  page.meshes.assign(std::make_move_iterator(first), std::make_move_iterator(first + count));
+  page.more = available > count;
+  return page;
+}
+
 absl::StatusOr<std::size_t> MeshRepository::Erase(std::string_view mesh_id) {
   ASSIGN_OR_RETURN(MeshId id, MeshId::Parse(mesh_id));
   // The mesh first, then its fields: see Compute for the interleaving with a running query.
@@ -175,33 +195,39 @@ absl::StatusOr<std::size_t> MeshRepository::Erase(std::string_view mesh_id) {
   return freed.value_or(0);
 }
 
-absl::StatusOr<DistanceOutcome> MeshRepository::Compute(const CachedMesh& mesh,
-                                                        std::span<const SurfacePoint> sources,
-                                                        const DistanceOptions& options,
-                                                        const CancelCallback& cancel,
-                                                        int table_threads) {
+absl::StatusOr<DistanceOutcome> MeshRepository::Compute(
+    const CachedMesh& mesh, std::span<const SurfacePoint> sources, const DistanceOptions& options,
+    const CancelCallback& cancel, int table_threads, std::span<const SurfacePoint> targets) {
   RETURN_IF_ERROR(options.Validate());
   const Clock::time_point start = Clock::now();
   const PreparedMesh& prepared = *mesh.mesh;
   RETURN_IF_ERROR(CheckSourcesCanPropagate(prepared.mesh(), sources));
+  RETURN_IF_ERROR(ValidateTargets(prepared.mesh(), targets));
 
   DistanceOutcome outcome;
+  outcome.num_vertices = prepared.mesh().num_vertices();
   const ReferenceKey key = MakeReferenceKey(mesh.id.str(), sources, options.max_distance);
   std::shared_ptr<const DistanceField> reference = references_.Find(key);
   outcome.reference_cache_hit = reference != nullptr;
   if (!outcome.reference_cache_hit) {
+    const std::vector<VertexId> stop = TargetStopVertices(prepared, options.method, targets);
     ASSIGN_OR_RETURN(DistanceField field,
-                     ComputeReferenceField(prepared, sources, options.max_distance, cancel));
+                     ComputeReferenceField(prepared, sources, options.max_distance, cancel, stop));
     reference = std::make_shared<const DistanceField>(std::move(field));
-    references_.Insert(key, reference);
-    // Erase and eviction drop the mesh, then its fields. Checking after the insert covers every
-    // interleaving: either the drop of the fields comes later and removes this one, or the mesh
-    // is already gone here and this query removes it.
-    if (!meshes_.Contains(mesh.id)) references_.EraseMesh(mesh.id.str());
+    // A march stopped at the targets is final only as far as they needed.
+    if (stop.empty()) {
+      references_.Insert(key, reference);
+      // Erase and eviction drop the mesh, then its fields. Checking after the insert covers
+      // every interleaving: either the drop of the fields comes later and removes this one, or
+      // the mesh is already gone here and this query removes it.
+      if (!meshes_.Contains(mesh.id)) references_.EraseMesh(mesh.id.str());
+    }
   }
   ASSIGN_OR_RETURN(
       outcome.answer,
       AnswerFromReference(prepared, sources, options, std::move(reference), cancel, table_threads));
+  if (!targets.empty())
+    RETURN_IF_ERROR(RestrictToTargets(prepared.mesh(), targets, outcome.answer));
   outcome.compute_ms = MillisecondsSince(start);
   return outcome;
 }

@@ -44,7 +44,8 @@ struct StoreLoadReport {
 
 // A distance query's answer, with how the repository came by it.
 struct DistanceOutcome {
-  DistanceAnswer answer;
+  DistanceAnswer answer;         // at the targets, when the query had some
+  std::size_t num_vertices = 0;  // the mesh's
   bool reference_cache_hit = false;
   double compute_ms = 0;
 };
@@ -88,16 +89,27 @@ class MeshRepository {
   // Every mesh: those in memory, most recently used first, then those only in the store, in id
   // order.
   std::vector<MeshInfo> List() const;
+  // A page of List in id order: at most `page_size` (> 0) meshes whose id is greater than
+  // `after` (nullopt: from the first). `more` tells whether meshes follow the page.
+  struct Page {
+    std::vector<MeshInfo> meshes;
+    bool more = false;
+  };
+  Page ListPage(std::size_t page_size, const std::optional<MeshId>& after) const;
   // Removes the mesh from memory, its reference fields and its file. Returns the bytes freed in
   // memory; NotFound when neither memory nor the store held it.
   absl::StatusOr<std::size_t> Erase(std::string_view mesh_id);
 
   // Answers a query on a mesh the caller holds, taking the reference field from the reference
-  // cache or computing (and caching) it. On a worker; `cancel` is polled by the marches.
+  // cache or computing (and caching) it. On a worker; `cancel` is polled by the marches. With
+  // `targets`, the answer is at the targets only (core/distance_query.h); a reference the
+  // cache does not hold is then marched only as far as the targets need where that is exact
+  // (TargetStopVertices), and such a partial reference is not cached.
   absl::StatusOr<DistanceOutcome> Compute(const CachedMesh& mesh,
                                           std::span<const SurfacePoint> sources,
                                           const DistanceOptions& options,
-                                          const CancelCallback& cancel, int table_threads);
+                                          const CancelCallback& cancel, int table_threads,
+                                          std::span<const SurfacePoint> targets = {});
 
   // Reads every mesh of the store into memory (past the cache budget the least recently loaded
   // stay on disk only). Each file that cannot be loaded goes to `on_skip` (file, reason).

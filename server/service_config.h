@@ -25,6 +25,10 @@ struct ServiceLimits {
   std::uint64_t max_file_bytes = UploadLimits{}.max_file_bytes;
   std::size_t max_sources = 100'000;  // --max-sources, per request (and per batch item)
   std::size_t max_batch_requests = 1024;
+  // Targets per request (and per matrix). A matrix's rows are bounded by max_sources; its
+  // memory is not, by rows times targets, because only a few rows per worker are computed
+  // ahead of the stream.
+  std::size_t max_targets = 1'000'000;
   // Uploads being received or prepared at once (--max-concurrent-uploads): each holds its whole
   // mesh in memory until it is stored, so this bounds upload memory. One more is refused at once.
   std::size_t max_concurrent_uploads = 4;

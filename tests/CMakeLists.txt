@@ -68,6 +68,8 @@ if(GEODESIC_BUILD_SERVICE)
   geodesic_add_test(mesh_upload_test mesh_upload_test.cpp LIBS geodesic::mesh_upload)
   geodesic_add_test(service_components_test service_components_test.cpp LIBS geodesic::server)
   geodesic_add_test(service_api_test service_api_test.cpp LIBS geodesic::server geodesic::client)
+  geodesic_add_test(service_pipeline_test service_pipeline_test.cpp
+                    LIBS geodesic::server geodesic::client)
   geodesic_add_test(service_status_test service_status_test.cpp
                     LIBS geodesic::server geodesic::client)
   geodesic_add_test(service_scale_test service_scale_test.cpp

@@ -201,4 +201,42 @@ info = subprocess.run([sys.argv[3], "info", sys.argv[2]], capture_output=True, t
 assert "watertight: yes" in info and "boundary loops: 0" in info, info
 PY
 
+# --- compute --target and matrix: the full field's values at the targets ---
+check "compute --target exits 0" expect_status 0 compute "$MESH" --source 0 --method fmm \
+  --target 5 --target 1 --target 5 --output "$T/t.txt"
+check "compute --target writes the full field's lines, in target order" \
+  bash -c 'test "$(cat "$0")" = "$(sed -n "6p;2p" "$1" | tac; sed -n 6p "$1")"' "$T/t.txt" "$T/d.txt"
+check "compute --target .csv has a target header" bash -c '
+"$0" compute "$1" --source 0 --method fmm --target 3 --output "$2/t.csv" >/dev/null 2>&1 &&
+test "$(head -1 "$2/t.csv")" = "target,distance" && test "$(sed -n 2p "$2/t.csv")" = "0,$(sed -n 4p "$2/d.txt")"' \
+  "$G" "$MESH" "$T"
+check "compute --target with .ply: usage error" \
+  expect_status 2 compute "$MESH" --source 0 --method fmm --target 3 --output "$T/t.ply"
+check "compute --target out of range: failure naming the target" bash -c '
+"$0" compute "$1" --source 0 --method fmm --target 3 --target 99999999 --output "$2/t.txt" 2>"$2/terr";
+test $? = 1 && grep -q "target 1" "$2/terr"' "$G" "$MESH" "$T"
+check "matrix --help exits 0" bash -c '"$0" matrix --help | grep -q "^usage: geodesic matrix"' "$G"
+check "matrix without targets: usage error" \
+  expect_status 2 matrix "$MESH" --source 0 --method fmm --output "$T/m.npy"
+check "matrix .txt: usage error" \
+  expect_status 2 matrix "$MESH" --source 0 --target 1 --method fmm --output "$T/m.txt"
+check "matrix .csv exits 0" expect_status 0 matrix "$MESH" --source 0 --source 9 \
+  --target 5 --target 1 --method open-boundary --output "$T/m.csv"
+"$G" compute "$MESH" --source 9 --method open-boundary --output "$T/d9.txt" >/dev/null 2>&1
+"$G" compute "$MESH" --source 0 --method open-boundary --output "$T/d0.txt" >/dev/null 2>&1
+check "matrix rows are the full fields at the targets" bash -c '
+test "$(sed -n 1p "$0")" = "$(sed -n 6p "$1"),$(sed -n 2p "$1")" &&
+test "$(sed -n 2p "$0")" = "$(sed -n 6p "$2"),$(sed -n 2p "$2")"' "$T/m.csv" "$T/d0.txt" "$T/d9.txt"
+check "matrix .npy exits 0" expect_status 0 matrix "$MESH" --source 0 --source 9 \
+  --target 5 --target 1 --target 7 --method fmm --output "$T/m.npy"
+check "matrix .npy is float64 of shape (sources, targets)" python3 - "$T/m.npy" <<'PY'
+import ast, struct, sys
+data = open(sys.argv[1], "rb").read()
+header_len = struct.unpack("<H", data[8:10])[0]
+header = ast.literal_eval(data[10:10 + header_len].decode("latin1"))
+assert header["descr"] == "<f8" and header["shape"] == (2, 3), header
+values = struct.unpack("<6d", data[10 + header_len:])
+assert values[0] > 0 and values[3] > 0, values
+PY
+
 finish cli_test

@@ -58,6 +58,35 @@ check "a repeated source set reuses the cached reference field" \
   bash -c '"$0" --server "$1" compute --mesh-id "$2" --source 0 --source 17 --source-point 5:0.2,0.3,0.5 --method open-boundary --lambda 0.9 --output "$3/l9.txt" | grep -q "from the server.s cache"' \
   "$G" "$ADDR" "$ID" "$T"
 
+for method in fmm open-boundary; do
+  check "remote compute --target ($method) writes the local file" bash -c '
+"$0" --server "$1" compute --mesh-id "$2" --source 0 --source 17 --method "$4" \
+  --target 3 --target-point 5:0.2,0.3,0.5 --target 0 --output "$3/rt_$4.csv" >/dev/null &&
+"$0" compute "$5" --source 0 --source 17 --method "$4" \
+  --target 3 --target-point 5:0.2,0.3,0.5 --target 0 --output "$3/lt_$4.csv" >/dev/null 2>&1 &&
+cmp -s "$3/rt_$4.csv" "$3/lt_$4.csv" && test "$(grep -c "" "$3/rt_$4.csv")" = 4' \
+    "$G" "$ADDR" "$ID" "$T" "$method" "$HOLED"
+  for ext in npy csv; do
+    check "remote and local matrix ($method, .$ext) write identical files" bash -c '
+"$0" --server "$1" matrix --mesh-id "$2" --source 0 --source 17 --source-point 5:0.2,0.3,0.5 \
+  --target 3 --target 40 --method "$4" --output "$3/rm_$4.$6" >/dev/null &&
+"$0" matrix "$5" --source 0 --source 17 --source-point 5:0.2,0.3,0.5 \
+  --target 3 --target 40 --method "$4" --output "$3/lm_$4.$6" >/dev/null 2>&1 &&
+cmp -s "$3/rm_$4.$6" "$3/lm_$4.$6"' "$G" "$ADDR" "$ID" "$T" "$method" "$HOLED" "$ext"
+  done
+done
+check "remote matrix rows equal remote compute --target of each source" bash -c '
+for s in 0 17; do
+  "$0" --server "$1" compute --mesh-id "$2" --source $s --method open-boundary --target 3 \
+    --target 40 --output "$3/row_$s.txt" >/dev/null || exit 1
+done
+test "$(paste -sd, "$3/row_0.txt"; paste -sd, "$3/row_17.txt")" = "$(head -2 "$3/rm_open-boundary.csv")"' \
+  "$G" "$ADDR" "$ID" "$T"
+check "a remote matrix target out of range exits 1" \
+  expect_status 1 --server "$ADDR" matrix --mesh-id "$ID" --source 0 --target 0 \
+  --target 99999999 --method fmm --output "$T/x.npy"
+check "a remote matrix target out of range is named on stderr" grep -q "target 1" "$T/err"
+
 check "a source out of range exits 1 with the reason" \
   expect_status 1 --server "$ADDR" compute --mesh-id "$ID" --source 99999999 --method fmm \
   --output "$T/x.txt"
@@ -68,7 +97,7 @@ check "an unknown flag is a usage error (exit 2)" expect_status 2 --server "$ADD
 check "a malformed mesh id is a usage error (exit 2)" \
   expect_status 2 --server "$ADDR" info not-a-mesh-id
 check "every remote command has --help" \
-  bash -c 'for c in upload info list delete health compute; do "$0" --server "$1" $c --help | grep -q usage || exit 1; done' \
+  bash -c 'for c in upload info list delete health compute matrix; do "$0" --server "$1" $c --help | grep -q usage || exit 1; done' \
   "$G" "$ADDR"
 
 # Bad input through the CLI (docs/reliability.md, "Bad input"): exit 1 with the reason for what

@@ -17,6 +17,7 @@ add_executable(geodesic
   fill_command.cpp
   local_commands.cpp
   main.cpp
+  matrix_command.cpp
   progress.cpp
   render_command.cpp
 )

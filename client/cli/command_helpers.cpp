@@ -94,13 +94,31 @@ absl::StatusOr<SurfacePoint> ParseFacePoint(absl::string_view text) {
   return SurfacePoint::InFace(static_cast<FaceId>(*face), barycentric);
 }
 
-void AddComputeFlags(ArgumentParser& parser, ComputeFlags& flags) {
+namespace {
+
+// A vertex index from the command line; out of range for VertexId is an error here, out of the
+// mesh's range later.
+absl::StatusOr<SurfacePoint> ParseVertexPoint(absl::string_view text) {
+  absl::StatusOr<std::uint64_t> v = ParseUint64(text);
+  if (!v.ok()) return v.status();
+  if (*v > kInvalidIndex - 1) {
+    return absl::InvalidArgumentError(absl::StrCat("vertex ", *v, " is out of range"));
+  }
+  return SurfacePoint::AtVertex(static_cast<VertexId>(*v));
+}
+
+}  // namespace
+
+void AddComputeFlags(ArgumentParser& parser, ComputeFlags& flags, ComputeCommand command) {
   parser.AddFlag(
       "--source", "V", "source vertex index",
       [&flags](absl::string_view text) {
         absl::StatusOr<std::uint64_t> v = ParseUint64(text);
         if (!v.ok()) return v.status();
         flags.source_vertices.push_back(*v);
+        // Beyond VertexId: an index no mesh has, reported against the mesh like any other.
+        flags.sources_in_order.push_back(SurfacePoint::AtVertex(
+            static_cast<VertexId>(std::min<std::uint64_t>(*v, kInvalidIndex))));
         return absl::OkStatus();
       },
       /*required=*/false, /*repeatable=*/true);
@@ -111,6 +129,29 @@ void AddComputeFlags(ArgumentParser& parser, ComputeFlags& flags) {
         if (!point.ok()) return point.status();
         flags.face_point_texts.emplace_back(text);
         flags.face_points.push_back(*point);
+        flags.sources_in_order.push_back(*point);
+        return absl::OkStatus();
+      },
+      /*required=*/false, /*repeatable=*/true);
+  parser.AddFlag(
+      "--target", "V",
+      command == ComputeCommand::kMatrix
+          ? "target vertex index (a column)"
+          : "write the distance at this vertex only (repeatable: one value per target, in order)",
+      [&flags](absl::string_view text) {
+        absl::StatusOr<SurfacePoint> point = ParseVertexPoint(text);
+        if (!point.ok()) return point.status();
+        flags.targets.push_back(*point);
+        return absl::OkStatus();
+      },
+      /*required=*/false, /*repeatable=*/true);
+  parser.AddFlag(
+      "--target-point", "F:b0,b1,b2",
+      "target inside face F (its value blends the corners' values with the weights)",
+      [&flags](absl::string_view text) {
+        absl::StatusOr<SurfacePoint> point = ParseFacePoint(text);
+        if (!point.ok()) return point.status();
+        flags.targets.push_back(*point);
         return absl::OkStatus();
       },
       /*required=*/false, /*repeatable=*/true);
@@ -124,13 +165,19 @@ void AddComputeFlags(ArgumentParser& parser, ComputeFlags& flags) {
                    "stop marching beyond this distance; farther vertices are 'inf' (default: no "
                    "limit)",
                    &flags.options.max_distance);
+  if (command == ComputeCommand::kMatrix) {
+    parser.AddString("--output", "FILE", "matrix output (.npy or .csv)", &flags.output_path,
+                     /*required=*/true);
+    return;
+  }
   parser.AddString("--output", "FILE", "distance output (.txt, .csv, .npy or .ply)",
                    &flags.output_path, /*required=*/true);
   parser.AddString("--shadow-output", "FILE", "shadow mask output, one 0/1 per line",
                    &flags.shadow_path);
 }
 
-absl::StatusOr<DistanceOptions> CheckComputeFlags(const ComputeFlags& flags) {
+absl::StatusOr<DistanceOptions> CheckComputeFlags(const ComputeFlags& flags,
+                                                  ComputeCommand command) {
   DistanceOptions options = flags.options;
   if (flags.method_name == "fmm") {
     options.method = DistanceMethod::kFastMarching;
@@ -153,11 +200,54 @@ absl::StatusOr<DistanceOptions> CheckComputeFlags(const ComputeFlags& flags) {
     return absl::InvalidArgumentError(
         absl::StrCat("bad value for --max-distance: ", options.max_distance, " is not positive"));
   }
-  if (absl::StatusOr<FieldFormat> format = FieldFormatFromPath(flags.output_path); !format.ok()) {
+  absl::StatusOr<FieldFormat> format = FieldFormatFromPath(flags.output_path);
+  if (!format.ok()) {
     return absl::InvalidArgumentError(
         absl::StrCat("bad value for --output: ", format.status().message()));
   }
+  if (command == ComputeCommand::kMatrix) {
+    if (*format != FieldFormat::kNpy && *format != FieldFormat::kCsv) {
+      return absl::InvalidArgumentError(absl::StrCat("bad value for --output: '", flags.output_path,
+                                                     "': a matrix is written as .npy or .csv"));
+    }
+    if (flags.targets.empty()) {
+      return absl::InvalidArgumentError(
+          "no target given: use --target V or --target-point F:b0,b1,b2 (the columns)");
+    }
+  } else if (!flags.targets.empty() && *format == FieldFormat::kPly) {
+    return absl::InvalidArgumentError(
+        "bad value for --output: a .ply needs a value at every vertex; drop --target or write "
+        ".txt, .csv or .npy");
+  }
   return options;
+}
+
+std::string FormatMatrixSummary(const DistanceOptions& options, const std::string& mesh,
+                                std::size_t rows, std::size_t columns,
+                                std::span<const double> values, const std::string& time_line,
+                                const std::string& output_path) {
+  double max_finite = 0;
+  std::size_t unreached = 0;
+  for (double d : values) {
+    if (std::isfinite(d)) {
+      max_finite = std::max(max_finite, d);
+    } else {
+      ++unreached;
+    }
+  }
+  std::string out;
+  if (options.method == DistanceMethod::kFastMarching) {
+    absl::StrAppend(&out, "method: fmm\n");
+  } else {
+    absl::StrAppendFormat(&out, "method: open-boundary (lambda %g)\n", options.lambda);
+  }
+  absl::StrAppendFormat(&out, "mesh: %s\n", mesh);
+  absl::StrAppendFormat(&out, "matrix: %d sources x %d targets\n", rows, columns);
+  absl::StrAppend(&out, time_line, "\n");
+  absl::StrAppendFormat(&out, "max finite distance: %.9g\n", max_finite);
+  absl::StrAppendFormat(&out, "unreached: %d\n", unreached);
+  absl::StrAppendFormat(&out, "output: %s\n", output_path);
+  return out;
 }
 
 std::string DescribeSources(const std::vector<std::uint64_t>& vertices,
@@ -189,6 +279,9 @@ std::string FormatComputeSummary(const ComputeSummary& s, const ComputeFlags& fl
                         s.num_faces);
   absl::StrAppendFormat(&out, "sources: %s\n",
                         DescribeSources(flags.source_vertices, flags.face_point_texts));
+  if (!flags.targets.empty()) {
+    absl::StrAppendFormat(&out, "targets: %d (values at the targets only)\n", flags.targets.size());
+  }
   absl::StrAppend(&out, s.time_line, "\n");
   absl::StrAppendFormat(&out, "max finite distance: %.9g\n", max_finite);
   absl::StrAppendFormat(&out, "unreached: %d\n", s.unreached_count);

@@ -52,15 +52,32 @@ struct ComputeFlags {
   DistanceOptions options;                     // --lambda, --max-distance; the method once checked
   std::string output_path;                     // --output (required)
   std::string shadow_path;                     // --shadow-output: empty for none
+  // --source and --source-point together, in the order given (a matrix's rows).
+  std::vector<SurfacePoint> sources_in_order;
+  // --target and --target-point, in the order given: the values are at these points only.
+  std::vector<SurfacePoint> targets;
 };
 
-// Registers the flags above on `parser`, writing into `flags` (which must outlive parsing).
-void AddComputeFlags(ArgumentParser& parser, ComputeFlags& flags);
+// `compute` writes a field (or its values at the targets); `matrix` a sources x targets matrix.
+enum class ComputeCommand { kCompute, kMatrix };
+
+// Registers the flags above on `parser`, writing into `flags` (which must outlive parsing);
+// `matrix` has no --shadow-output.
+void AddComputeFlags(ArgumentParser& parser, ComputeFlags& flags,
+                     ComputeCommand command = ComputeCommand::kCompute);
 
 // The checks that need no mesh, in the order they are reported: the method, that there is a
-// source, --lambda, --max-distance and the --output format. Returns the query's options (the
+// source, --lambda, --max-distance and the --output format (a field's, or with --target not
+// .ply; a matrix's .npy or .csv, and that it has targets). Returns the query's options (the
 // method from --method), or an InvalidArgument error whose message is the usage error to print.
-absl::StatusOr<DistanceOptions> CheckComputeFlags(const ComputeFlags& flags);
+absl::StatusOr<DistanceOptions> CheckComputeFlags(
+    const ComputeFlags& flags, ComputeCommand command = ComputeCommand::kCompute);
+
+// What a finished `matrix` prints to stdout; `time_line` as for compute.
+std::string FormatMatrixSummary(const DistanceOptions& options, const std::string& mesh,
+                                std::size_t rows, std::size_t columns,
+                                std::span<const double> values, const std::string& time_line,
+                                const std::string& output_path);
 
 // "N (vertex 3, face point 7:0.2,0.3,0.5, ...)": the sources as typed, the first few listed.
 std::string DescribeSources(const std::vector<std::uint64_t>& vertices,

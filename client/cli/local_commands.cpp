@@ -20,6 +20,7 @@
 #include "client/cli/command_helpers.h"
 #include "client/cli/commands.h"
 #include "client/cli/fill_command.h"
+#include "client/cli/matrix_command.h"
 #include "client/cli/progress.h"
 #include "client/cli/render_command.h"
 #include "core/boundary_analysis.h"
@@ -148,7 +149,7 @@ int RunCompute(const GlobalOptions&, std::span<const std::string> args) {
       std::string(kCompute),
       "MESH --source V [--source V ...] [--source-point F:b0,b1,b2]\n"
       "       --method fmm|open-boundary [--lambda L] [--max-distance D] --output FILE\n"
-      "       [--shadow-output FILE]",
+      "       [--shadow-output FILE] [--target V ...] [--target-point F:b0,b1,b2 ...]",
       "Computes the geodesic distance from the sources to every vertex and writes it to FILE,\n"
       "in the format its extension names:\n"
       "  .txt  one value per line in vertex order, 'inf' where unreached\n"
@@ -160,7 +161,11 @@ int RunCompute(const GlobalOptions&, std::span<const std::string> args) {
       "--shadow-output writes one 0/1 per vertex: the shadow region re-marched by\n"
       "open-boundary; for fmm, the reference field's boundary shadow (the vertices whose\n"
       "value came through a restart at a boundary vertex), all zeros on a closed mesh.\n"
-      "At least one source is needed (--source or --source-point).");
+      "At least one source is needed (--source or --source-point).\n"
+      "With --target / --target-point, FILE holds the values at those points only, in the\n"
+      "order given (.txt, .npy, or .csv with a 'target,distance' header; a face point's value\n"
+      "blends its corners'), exactly the full field's values; the march stops once they are\n"
+      "final (except open-boundary on a mesh with holes, which marches the whole mesh).");
   parser.AddPositional("MESH", "mesh file (.obj, .off, .ply or .stl)", &mesh_path);
   AddComputeFlags(parser, flags);
   if (std::optional<int> exit = ParseOrExit(parser, kCompute, args)) return *exit;
@@ -194,6 +199,9 @@ int RunCompute(const GlobalOptions&, std::span<const std::string> args) {
       return ReportFailure(kCompute, status);
     }
   }
+  if (absl::Status status = ValidateTargets(*loaded, flags.targets); !status.ok()) {
+    return ReportFailure(kCompute, status);
+  }
 
   Clock::time_point phase = Clock::now();
   std::shared_ptr<const PreparedMesh> prepared;
@@ -210,7 +218,8 @@ int RunCompute(const GlobalOptions&, std::span<const std::string> args) {
   absl::StatusOr<DistanceField> reference;
   {
     ProgressLine progress("computing fast marching");
-    reference = ComputeReferenceField(*prepared, sources, options.max_distance);
+    reference = ComputeReferenceField(*prepared, sources, options.max_distance, {},
+                                      TargetStopVertices(*prepared, options.method, flags.targets));
   }
   if (!reference.ok()) return ReportFailure(kCompute, reference.status());
   const double reference_ms = MillisecondsSince(phase);
@@ -225,12 +234,18 @@ int RunCompute(const GlobalOptions&, std::span<const std::string> args) {
     answer = AnswerFromReference(*prepared, sources, options,
                                  std::make_shared<const DistanceField>(*std::move(reference)));
   }
+  if (answer.ok() && !flags.targets.empty()) {
+    if (absl::Status status = RestrictToTargets(mesh, flags.targets, *answer); !status.ok()) {
+      answer = status;
+    }
+  }
   if (!answer.ok()) return ReportFailure(kCompute, answer.status());
   const double open_ms = MillisecondsSince(phase);
 
   {
     ProgressLine progress(absl::StrCat("writing ", flags.output_path));
-    if (absl::Status status = WriteField(flags.output_path, answer->distance(), &mesh);
+    if (absl::Status status = WriteField(flags.output_path, answer->distance(), &mesh,
+                                         flags.targets.empty() ? "vertex" : "target");
         !status.ok()) {
       return ReportFailure(kCompute, status);
     }
@@ -362,6 +377,7 @@ constexpr Command kLocalCommands[] = {
     {"punch", "punch geodesic holes into a mesh, with a vertex map back to it", RunPunch},
     {"render", "draw fields on a mesh as a PNG: colour map, isolines, panels", RunRender},
     {"fill", "fill a mesh's holes with faired patches and write the filled mesh", RunFill},
+    {"matrix", "distances from sources to targets as a matrix (.npy or .csv)", RunMatrix},
 };
 
 }  // namespace

@@ -15,6 +15,7 @@
 #include "client/cli/arguments.h"
 #include "client/cli/command_helpers.h"
 #include "client/cli/commands.h"
+#include "client/cli/matrix_command.h"
 #include "client/cli/progress.h"
 #include "client/geodesic_client.h"
 #include "core/field_io.h"
@@ -332,14 +333,15 @@ int RunCompute(const GlobalOptions& global, std::span<const std::string> args) {
       std::string(kCompute),
       "--mesh-id ID --source V [--source V ...] [--source-point F:b0,b1,b2]\n"
       "       --method fmm|open-boundary [--lambda L] [--max-distance D] --output FILE\n"
-      "       [--shadow-output FILE]",
+      "       [--shadow-output FILE] [--target V ...] [--target-point F:b0,b1,b2 ...]",
       "Computes the geodesic distance from the sources to every vertex of a mesh stored on\n"
       "the server and writes it to FILE in the format its extension names (.txt, .csv, .npy,\n"
       "or .ply, for which the mesh is fetched from the server). The values are exactly those\n"
       "of a local 'geodesic compute' of the same mesh and request. The server keeps the plain\n"
       "FMM reference field of recent source sets, so a lambda sweep or a switch of method on\n"
       "the same sources does not march it again; the summary says whether it did.\n"
-      "--shadow-output writes one 0/1 per vertex, as the local command.");
+      "--shadow-output writes one 0/1 per vertex, as the local command. With --target /\n"
+      "--target-point, only the values at those points travel and are written, in order.");
   parser.AddString("--mesh-id", "ID", "mesh id (printed by upload)", &mesh_id, /*required=*/true);
   AddComputeFlags(parser, flags);
   AddTimeoutFlag(parser, &timeout);
@@ -379,6 +381,7 @@ int RunCompute(const GlobalOptions& global, std::span<const std::string> args) {
   for (std::uint64_t v : flags.source_vertices) {
     request.sources.push_back(SurfacePoint::AtVertex(static_cast<VertexId>(v)));
   }
+  request.targets = flags.targets;
 
   const Clock::time_point start = Clock::now();
   absl::StatusOr<client::RemoteDistanceResult> result;
@@ -398,7 +401,8 @@ int RunCompute(const GlobalOptions& global, std::span<const std::string> args) {
       mesh = *std::move(fetched);
     }
     if (absl::Status status =
-            WriteField(flags.output_path, result->distance, mesh.has_value() ? &*mesh : nullptr);
+            WriteField(flags.output_path, result->distance, mesh.has_value() ? &*mesh : nullptr,
+                       flags.targets.empty() ? "vertex" : "target");
         !status.ok()) {
       return ReportFailure(kCompute, status);
     }
@@ -427,6 +431,62 @@ int RunCompute(const GlobalOptions& global, std::span<const std::string> args) {
   return kExitSuccess;
 }
 
+constexpr absl::string_view kMatrix = "geodesic matrix";
+
+int RunRemoteMatrix(const GlobalOptions& global, std::span<const std::string> args) {
+  std::string mesh_id;
+  ComputeFlags flags;
+  double timeout = kDefaultTimeoutSeconds;
+  ArgumentParser parser(std::string(kMatrix),
+                        "--mesh-id ID --source V ... [--source-point F:b0,b1,b2 ...]\n"
+                        "       --target V ... [--target-point F:b0,b1,b2 ...]\n"
+                        "       --method fmm|open-boundary [--lambda L] [--max-distance D] "
+                        "--output FILE",
+                        absl::StrCat(kMatrixDescription,
+                                     "\nOn the server, the rows run on its workers and stream "
+                                     "back as each is done."));
+  parser.AddString("--mesh-id", "ID", "mesh id (printed by upload)", &mesh_id, /*required=*/true);
+  AddComputeFlags(parser, flags, ComputeCommand::kMatrix);
+  AddTimeoutFlag(parser, &timeout);
+  if (std::optional<int> exit = ParseOrExit(parser, kMatrix, args)) return *exit;
+  auto usage = [&](std::string message) {
+    return ReportUsageError(kMatrix, absl::InvalidArgumentError(message), parser.UsageLine());
+  };
+  if (absl::Status status = CheckMeshIdArgument("--mesh-id", mesh_id); !status.ok()) {
+    return usage(std::string(status.message()));
+  }
+  absl::StatusOr<DistanceOptions> checked = CheckComputeFlags(flags, ComputeCommand::kMatrix);
+  if (!checked.ok()) return usage(std::string(checked.status().message()));
+  absl::StatusOr<std::unique_ptr<GeodesicClient>> connected = MakeClient(global, timeout);
+  if (!connected.ok()) return usage(std::string(connected.status().message()));
+
+  client::RemoteDistanceRequest request;
+  request.mesh_id = mesh_id;
+  static_cast<DistanceOptions&>(request) = *checked;
+  request.sources = flags.sources_in_order;
+  request.targets = flags.targets;
+  const Clock::time_point start = Clock::now();
+  absl::StatusOr<client::RemoteDistanceMatrix> matrix;
+  {
+    ProgressLine progress("computing on the server");
+    matrix = (*connected)->ComputeDistanceMatrix(request);
+  }
+  if (!matrix.ok()) return ReportRemoteFailure(kMatrix, global, matrix.status());
+  const double round_trip_ms = MillisecondsSince(start);
+  {
+    ProgressLine progress(absl::StrCat("writing ", flags.output_path));
+    if (absl::Status status =
+            WriteMatrix(flags.output_path, matrix->rows, matrix->columns, matrix->values);
+        !status.ok()) {
+      return ReportFailure(kMatrix, status);
+    }
+  }
+  std::cout << FormatMatrixSummary(*checked, mesh_id, matrix->rows, matrix->columns, matrix->values,
+                                   absl::StrFormat("time: round trip %.1f ms", round_trip_ms),
+                                   flags.output_path);
+  return kExitSuccess;
+}
+
 constexpr Command kRemoteCommands[] = {
     {"upload", "upload a mesh file; prints its content-derived id last", RunUpload},
     {"info", "print a stored mesh's boundary analysis", RunInfo},
@@ -434,6 +494,8 @@ constexpr Command kRemoteCommands[] = {
     {"delete", "remove a stored mesh", RunDelete},
     {"health", "check that the server is serving (exit 0) or not (exit 1)", RunHealth},
     {"compute", "compute geodesic distance on a stored mesh (--mesh-id ID)", RunCompute},
+    {"matrix", "distances from sources to targets on a stored mesh, as .npy or .csv",
+     RunRemoteMatrix},
 };
 
 }  // namespace
