@@ -1,4 +1,5 @@
-# The C++ client library for the geodesic service (geodesic::client), then the CLI.
+# The C++ client library for the geodesic service (geodesic::client), the Python package
+# (python/), then the CLI.
 if(GEODESIC_BUILD_SERVICE)
   find_package(gRPC CONFIG REQUIRED)
   add_library(geodesic_client STATIC geodesic_client.cpp)
@@ -8,6 +9,7 @@ if(GEODESIC_BUILD_SERVICE)
     PUBLIC geodesic::core geodesic::proto gRPC::grpc++ absl::time
     PUBLIC geodesic::common
     PRIVATE geodesic::proto_conversions)
+  add_subdirectory(python)
 endif()
 
 add_subdirectory(cli)

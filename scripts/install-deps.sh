@@ -12,6 +12,7 @@ build_packages=(
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler grpc-proto
   libabsl-dev libopenmesh-dev libtbb-dev libxxhash-dev libssl-dev libeigen3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  python3-grpcio python3-protobuf python3-numpy python3-xxhash python3-pytest  # client/python
   openssl
   clang-14 libclang-rt-14-dev  # the libFuzzer targets and their smoke test (tests/fuzz)
 )

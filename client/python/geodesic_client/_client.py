@@ -1,0 +1,517 @@
+"""The Client class: every geodesic.v1 call, with numpy arrays in and out."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from typing import Any, Iterable, Iterator, Optional, Sequence, Union
+
+import grpc
+import numpy as np
+import numpy.typing as npt
+
+from geodesic_client._mesh_id import canonical_arrays, mesh_id as compute_mesh_id
+from geodesic_client._proto.geodesic.v1 import geodesic_pb2 as pb
+from geodesic_client._proto.geodesic.v1 import geodesic_pb2_grpc as pb_grpc
+
+# The routing metadata every call that names a mesh carries (docs/service.md, "Several
+# replicas"), as the C++ client sends it.
+MESH_ID_METADATA_KEY = "x-mesh-id"
+# Payload bytes per upload message, as the C++ client (well under gRPC's 4 MiB limit).
+_UPLOAD_CHUNK_BYTES = 1 << 20
+_MAX_RECEIVE_MESSAGE_BYTES = 64 << 20
+_LIST_PAGE_SIZE = 100
+
+# A source or target: a vertex id, or (face, (b0, b1, b2)) with barycentric coordinates.
+SurfacePoint = Union[int, np.integer, tuple[int, Sequence[float]]]
+
+_METHODS = {
+    "open-boundary": pb.METHOD_OPEN_BOUNDARY,
+    "fmm": pb.METHOD_FMM,
+}
+_ENCODINGS = {
+    np.dtype(np.float64): (pb.VALUE_ENCODING_FLOAT64_LE, "<f8"),
+    np.dtype(np.float32): (pb.VALUE_ENCODING_FLOAT32_LE, "<f4"),
+}
+
+
+class GeodesicError(Exception):
+    """A failed call: the gRPC status code and the server's message, unchanged.
+
+    Mistakes caught before anything is sent (an array of the wrong shape, an unknown method)
+    carry grpc.StatusCode.INVALID_ARGUMENT, as the server would answer them.
+    """
+
+    def __init__(self, code: grpc.StatusCode, message: str) -> None:
+        super().__init__(f"{code.name}: {message}")
+        self.code = code
+        self.message = message
+
+
+@dataclass(frozen=True)
+class BoundaryLoop:
+    num_vertices: int
+    perimeter: float
+
+
+@dataclass(frozen=True)
+class MeshInfo:
+    """A stored mesh's summary (geodesic.v1.MeshInfo)."""
+
+    mesh_id: str
+    name: str
+    num_vertices: int
+    num_faces: int
+    num_edges: int
+    num_isolated_vertices: int
+    num_components: int
+    euler_characteristic: int
+    genus: int
+    watertight: bool
+    orientable: bool
+    nonorientable_genus: int
+    boundary_loops: tuple[BoundaryLoop, ...]
+    bounding_box_min: tuple[float, float, float]
+    bounding_box_max: tuple[float, float, float]
+    mean_edge_length: float
+    total_area: float
+    memory_bytes: int
+    # UploadMesh only: the server had the mesh already and stored nothing new.
+    already_stored: bool
+
+    @staticmethod
+    def from_proto(info: pb.MeshInfo) -> "MeshInfo":
+        def vec(v: pb.Vec3) -> tuple[float, float, float]:
+            return (v.x, v.y, v.z)
+
+        return MeshInfo(
+            mesh_id=info.mesh_id,
+            name=info.name,
+            num_vertices=info.num_vertices,
+            num_faces=info.num_faces,
+            num_edges=info.num_edges,
+            num_isolated_vertices=info.num_isolated_vertices,
+            num_components=info.num_components,
+            euler_characteristic=info.euler_characteristic,
+            genus=info.genus,
+            watertight=info.watertight,
+            orientable=not info.nonorientable,
+            nonorientable_genus=info.nonorientable_genus,
+            boundary_loops=tuple(
+                BoundaryLoop(loop.num_vertices, loop.perimeter) for loop in info.boundary_loops
+            ),
+            bounding_box_min=vec(info.bounding_box_min),
+            bounding_box_max=vec(info.bounding_box_max),
+            mean_edge_length=info.mean_edge_length,
+            total_area=info.total_area,
+            memory_bytes=info.memory_bytes,
+            already_stored=info.already_stored,
+        )
+
+
+@dataclass
+class DistanceRequest:
+    """One query of :meth:`Client.batch`; the fields are :meth:`Client.distance`'s arguments."""
+
+    mesh_id: str
+    sources: Sequence[SurfacePoint]
+    method: str = "open-boundary"
+    lam: float = 0.5
+    max_distance: Optional[float] = None
+    targets: Optional[Sequence[SurfacePoint]] = None
+    shadow: bool = False
+    dtype: Any = field(default=np.float64)
+
+
+# A distance result: the values, or (values, shadow mask) when the shadow was asked for.
+DistanceResult = Union[np.ndarray, tuple[np.ndarray, np.ndarray]]
+
+
+def _invalid(message: str) -> GeodesicError:
+    return GeodesicError(grpc.StatusCode.INVALID_ARGUMENT, message)
+
+
+def _surface_point(point: SurfacePoint, role: str, index: int) -> pb.SurfacePoint:
+    if isinstance(point, (int, np.integer)) and not isinstance(point, bool):
+        if point < 0 or point >= 2**32:
+            raise _invalid(f"{role} {index}: vertex {point} is out of range")
+        return pb.SurfacePoint(vertex=int(point))
+    try:
+        face, barycentric = point  # type: ignore[misc]
+        weights = [float(b) for b in barycentric]
+    except (TypeError, ValueError):
+        raise _invalid(
+            f"{role} {index}: {point!r} is neither a vertex id nor (face, (b0, b1, b2))"
+        ) from None
+    if len(weights) != 3 or not isinstance(face, (int, np.integer)) or not 0 <= face < 2**32:
+        raise _invalid(f"{role} {index}: {point!r} is not (face, (b0, b1, b2))")
+    return pb.SurfacePoint(face_point=pb.FacePoint(face=int(face), barycentric=weights))
+
+
+def _surface_points(points: Iterable[SurfacePoint], role: str) -> list[pb.SurfacePoint]:
+    if isinstance(points, np.ndarray):
+        points = points.tolist()
+    return [_surface_point(p, role, i) for i, p in enumerate(points)]
+
+
+def _distance_request(request: DistanceRequest) -> tuple[pb.DistanceRequest, str]:
+    """The proto request and the numpy dtype string of its packed values."""
+    if request.method not in _METHODS:
+        raise _invalid(f"method must be 'open-boundary' or 'fmm', got {request.method!r}")
+    dtype = np.dtype(request.dtype)
+    if dtype not in _ENCODINGS:
+        raise _invalid(f"dtype must be float64 or float32, got {dtype}")
+    encoding, wire_dtype = _ENCODINGS[dtype]
+    fields = {
+        "mesh_id": request.mesh_id,
+        "sources": _surface_points(request.sources, "source"),
+        "method": _METHODS[request.method],
+        "lambda": float(request.lam),  # a Python keyword, hence the dict
+        "return_shadow": request.shadow,
+        "value_encoding": encoding,
+    }
+    message = pb.DistanceRequest(**fields)
+    if request.max_distance is not None:
+        message.max_distance = float(request.max_distance)
+    if request.targets is not None:
+        message.targets.extend(_surface_points(request.targets, "target"))
+    return message, wire_dtype
+
+
+class _Result:
+    """A distance result being received, chunk by chunk."""
+
+    def __init__(self, wire_dtype: str) -> None:
+        self.wire_dtype = wire_dtype
+        self.values: Optional[np.ndarray] = None
+        self.shadow: Optional[np.ndarray] = None
+        self.received = 0
+
+    def absorb(self, chunk: pb.DistanceChunk) -> None:
+        if chunk.HasField("summary"):
+            summary = chunk.summary
+            n = summary.num_values or summary.num_vertices
+            self.values = np.full(n, np.inf, dtype=self.wire_dtype)
+            if summary.has_shadow:
+                self.shadow = np.zeros(n, dtype=np.uint8)
+        if self.values is None:
+            raise GeodesicError(grpc.StatusCode.DATA_LOSS, "first result chunk has no summary")
+        values = np.frombuffer(chunk.packed_values, dtype=self.wire_dtype)
+        end = chunk.offset + values.size
+        if end > self.values.size:
+            raise GeodesicError(
+                grpc.StatusCode.DATA_LOSS,
+                f"result chunk [{chunk.offset}, {end}) lies outside the {self.values.size} values",
+            )
+        self.values[chunk.offset : end] = values
+        if self.shadow is not None:
+            self.shadow[chunk.offset : end] = np.frombuffer(chunk.shadow, dtype=np.uint8)
+        self.received += values.size
+
+    def finish(self, dtype: np.dtype) -> DistanceResult:
+        if self.values is None or self.received != self.values.size:
+            raise GeodesicError(grpc.StatusCode.DATA_LOSS, "the result stream ended early")
+        values = self.values.astype(dtype, copy=False)
+        return (values, self.shadow) if self.shadow is not None else values
+
+
+class Client:
+    """A connection to a geodesic server; use it as a context manager (or call close()).
+
+    Args:
+        address: "host:port" of the server.
+        token: bearer token, for servers started with --auth-token-file.
+        tls_ca: a PEM file (path) or PEM bytes of the CA that signed the server's certificate;
+            the channel is TLS when given, plaintext otherwise.
+        timeout: deadline of every call in seconds; None for none.
+
+    A client may be shared by threads: every call is independent.
+    """
+
+    def __init__(
+        self,
+        address: str,
+        token: Optional[str] = None,
+        tls_ca: Union[str, bytes, os.PathLike, None] = None,
+        timeout: Optional[float] = None,
+    ) -> None:
+        options = [("grpc.max_receive_message_length", _MAX_RECEIVE_MESSAGE_BYTES)]
+        if tls_ca is None:
+            self._channel = grpc.insecure_channel(address, options=options)
+        else:
+            pem = tls_ca if isinstance(tls_ca, bytes) else open(tls_ca, "rb").read()
+            credentials = grpc.ssl_channel_credentials(root_certificates=pem)
+            self._channel = grpc.secure_channel(address, credentials, options=options)
+        self._stub = pb_grpc.GeodesicServiceStub(self._channel)
+        # grpc.health.v1.Health/Check by hand: an empty HealthCheckRequest (the server as a
+        # whole) and the response's one enum field, so that the package registers no
+        # grpc.health.v1 types that could clash with grpcio-health-checking's.
+        self._health_check = self._channel.unary_unary(
+            "/grpc.health.v1.Health/Check",
+            request_serializer=lambda _: b"",
+            response_deserializer=_serving_status,
+        )
+        self._token = token
+        self._timeout = timeout
+
+    def __enter__(self) -> "Client":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Closes the channel; calls in flight are cancelled."""
+        self._channel.close()
+
+    # -- meshes -------------------------------------------------------------------------------
+
+    def upload(
+        self, vertices: npt.ArrayLike, faces: npt.ArrayLike, name: Optional[str] = None
+    ) -> MeshInfo:
+        """Uploads an (n, 3) float vertex array and an (m, 3) int face array.
+
+        Returns the stored mesh's info; its mesh_id is content-derived (equal to
+        :meth:`mesh_id`), and already_stored tells whether the server had the mesh.
+        """
+        try:
+            positions, triangles = canonical_arrays(vertices, faces)
+        except ValueError as e:
+            raise _invalid(str(e)) from None
+        header = pb.MeshUploadHeader(
+            name=name or "",
+            raw=pb.RawMeshLayout(
+                num_vertices=positions.shape[0], num_faces=triangles.shape[0]
+            ),
+        )
+        try:
+            routing = compute_mesh_id(positions, triangles)
+        except ImportError:
+            routing = ""  # no xxhash module: the upload still works, without routing metadata
+
+        def chunks() -> Iterator[pb.MeshChunk]:
+            yield pb.MeshChunk(header=header)
+            flat_positions = positions.reshape(-1)
+            per_message = _UPLOAD_CHUNK_BYTES // 8
+            for start in range(0, flat_positions.size, per_message):
+                yield pb.MeshChunk(positions=flat_positions[start : start + per_message].tolist())
+            flat_triangles = triangles.reshape(-1)
+            per_message = _UPLOAD_CHUNK_BYTES // 4
+            for start in range(0, flat_triangles.size, per_message):
+                yield pb.MeshChunk(triangles=flat_triangles[start : start + per_message].tolist())
+
+        return MeshInfo.from_proto(self._call(self._stub.UploadMesh, chunks(), routing))
+
+    def upload_file(self, path: Union[str, os.PathLike], name: Optional[str] = None) -> MeshInfo:
+        """Uploads a mesh file (.obj, .off, .ply or .stl) for the server to parse.
+
+        The id is not known before the server parses the file, so this call carries no routing
+        metadata (behind a hashing load balancer, load the file and use :meth:`upload`).
+        """
+        extension = os.path.splitext(os.fspath(path))[1].lower().lstrip(".")
+        if extension not in ("obj", "off", "ply", "stl"):
+            raise _invalid(f"{os.fspath(path)!r}: the extension must be .obj, .off, .ply or .stl")
+        try:
+            data = open(path, "rb").read()
+        except OSError as e:
+            raise GeodesicError(grpc.StatusCode.NOT_FOUND, f"{os.fspath(path)}: {e.strerror}")
+        header = pb.MeshUploadHeader(
+            name=name if name is not None else os.path.basename(os.fspath(path)),
+            file=pb.MeshFileLayout(format=extension, size_bytes=len(data)),
+        )
+
+        def chunks() -> Iterator[pb.MeshChunk]:
+            yield pb.MeshChunk(header=header)
+            for start in range(0, len(data), _UPLOAD_CHUNK_BYTES):
+                yield pb.MeshChunk(file_bytes=data[start : start + _UPLOAD_CHUNK_BYTES])
+
+        return MeshInfo.from_proto(self._call(self._stub.UploadMesh, chunks()))
+
+    @staticmethod
+    def mesh_id(vertices: npt.ArrayLike, faces: npt.ArrayLike) -> str:
+        """The id the server gives these arrays (no call is made)."""
+        try:
+            return compute_mesh_id(vertices, faces)
+        except ValueError as e:
+            raise _invalid(str(e)) from None
+
+    def ensure(
+        self, vertices: npt.ArrayLike, faces: npt.ArrayLike, name: Optional[str] = None
+    ) -> MeshInfo:
+        """The mesh's info, uploading the arrays only when the server does not hold them."""
+        try:
+            return self.info(self.mesh_id(vertices, faces))
+        except GeodesicError as e:
+            if e.code != grpc.StatusCode.NOT_FOUND:
+                raise
+        return self.upload(vertices, faces, name)
+
+    def info(self, mesh_id: str) -> MeshInfo:
+        """The stored mesh's info; NOT_FOUND for an unknown id."""
+        request = pb.GetMeshInfoRequest(mesh_id=mesh_id)
+        return MeshInfo.from_proto(self._call(self._stub.GetMeshInfo, request, mesh_id))
+
+    def list(self) -> list[MeshInfo]:
+        """Every stored mesh, in id order (fetched in pages)."""
+        meshes: list[MeshInfo] = []
+        token = ""
+        while True:
+            request = pb.ListMeshesRequest(page_size=_LIST_PAGE_SIZE, page_token=token)
+            response = self._call(self._stub.ListMeshes, request)
+            meshes.extend(MeshInfo.from_proto(info) for info in response.meshes)
+            token = response.next_page_token
+            if not token:
+                return meshes
+
+    def delete(self, mesh_id: str) -> int:
+        """Removes the mesh; returns the bytes the server freed. NOT_FOUND for an unknown id."""
+        request = pb.DeleteMeshRequest(mesh_id=mesh_id)
+        return self._call(self._stub.DeleteMesh, request, mesh_id).freed_bytes
+
+    def health(self) -> str:
+        """The server's grpc.health.v1 status: "SERVING", "NOT_SERVING", ..."""
+        return self._call(self._health_check, None)
+
+    # -- distances ----------------------------------------------------------------------------
+
+    def distance(
+        self,
+        mesh_id: str,
+        sources: Sequence[SurfacePoint],
+        method: str = "open-boundary",
+        lam: float = 0.5,
+        max_distance: Optional[float] = None,
+        targets: Optional[Sequence[SurfacePoint]] = None,
+        shadow: bool = False,
+        dtype: Any = np.float64,
+    ) -> DistanceResult:
+        """Geodesic distance from the sources to every vertex, or to the targets only.
+
+        Args:
+            mesh_id: a stored mesh.
+            sources: vertex ids, or (face, (b0, b1, b2)) points inside faces.
+            method: "open-boundary" (distance propagates across holes) or "fmm".
+            lam: open-boundary's weight of the reference field, in [0, 1].
+            max_distance: farther points are +inf; None for no limit.
+            targets: when given, the values at these points only, in order (the march stops
+                once they are final, so near targets are cheap).
+            shadow: also return the shadow mask (uint8, one per value).
+            dtype: np.float64 (the exact values) or np.float32 (half the bytes on the wire).
+
+        Returns:
+            The values as a numpy array (+inf where unreached), or (values, shadow).
+        """
+        request = DistanceRequest(
+            mesh_id, sources, method, lam, max_distance, targets, shadow, dtype
+        )
+        message, wire_dtype = _distance_request(request)
+        result = _Result(wire_dtype)
+        for chunk in self._stream(self._stub.ComputeDistance, message, mesh_id):
+            result.absorb(chunk)
+        return result.finish(np.dtype(dtype))
+
+    def distance_matrix(
+        self,
+        mesh_id: str,
+        sources: Sequence[SurfacePoint],
+        targets: Sequence[SurfacePoint],
+        method: str = "open-boundary",
+        lam: float = 0.5,
+        max_distance: Optional[float] = None,
+        dtype: Any = np.float64,
+    ) -> np.ndarray:
+        """A (len(sources), len(targets)) array: row i is :meth:`distance` from source i alone
+        at the targets. The rows are marched in parallel on the server's workers."""
+        request = DistanceRequest(mesh_id, sources, method, lam, max_distance, targets, False, dtype)
+        message, wire_dtype = _distance_request(request)
+        rows = [_Result(wire_dtype) for _ in range(len(message.sources))]
+        done = [False] * len(rows)
+        for chunk in self._stream(
+            self._stub.ComputeDistanceMatrix, pb.DistanceMatrixRequest(request=message), mesh_id
+        ):
+            if chunk.row >= len(rows) or done[chunk.row]:
+                raise GeodesicError(
+                    grpc.StatusCode.DATA_LOSS, f"unexpected matrix chunk for row {chunk.row}"
+                )
+            rows[chunk.row].absorb(chunk.chunk)
+            done[chunk.row] = chunk.done
+        matrix = np.empty((len(rows), len(message.targets)), dtype=np.dtype(dtype))
+        for i, row in enumerate(rows):
+            values = row.finish(np.dtype(dtype))
+            if not done[i] or values.size != matrix.shape[1]:
+                raise GeodesicError(grpc.StatusCode.DATA_LOSS, f"matrix row {i} is incomplete")
+            matrix[i] = values
+        return matrix
+
+    def batch(
+        self, requests: Sequence[Union[DistanceRequest, dict]]
+    ) -> list[Union[DistanceResult, GeodesicError]]:
+        """Many distance queries in one call, computed in parallel on the server.
+
+        Each request is a DistanceRequest (or a dict of its fields). Returns, in request order,
+        each result as :meth:`distance` returns it, or the GeodesicError of that request (not
+        raised: the others still count). The call itself raises only for its own failure
+        (empty or oversized batch, deadline, transport).
+        """
+        parsed = [r if isinstance(r, DistanceRequest) else DistanceRequest(**r) for r in requests]
+        messages = [_distance_request(r) for r in parsed]
+        mesh_ids = {r.mesh_id for r in parsed}
+        routing = mesh_ids.pop() if len(mesh_ids) == 1 else ""
+        results = [_Result(wire_dtype) for _, wire_dtype in messages]
+        outcomes: list[Optional[Union[DistanceResult, GeodesicError]]] = [None] * len(parsed)
+        batch = pb.BatchComputeRequest(requests=[m for m, _ in messages])
+        for chunk in self._stream(self._stub.BatchCompute, batch, routing):
+            i = chunk.request_index
+            if i >= len(results) or outcomes[i] is not None:
+                raise GeodesicError(
+                    grpc.StatusCode.DATA_LOSS, f"unexpected batch chunk for request {i}"
+                )
+            if chunk.HasField("chunk"):
+                results[i].absorb(chunk.chunk)
+            if chunk.done:
+                code = _STATUS_CODES.get(chunk.status_code, grpc.StatusCode.UNKNOWN)
+                if code == grpc.StatusCode.OK:
+                    outcomes[i] = results[i].finish(np.dtype(parsed[i].dtype))
+                else:
+                    outcomes[i] = GeodesicError(code, chunk.status_message)
+        for i, outcome in enumerate(outcomes):
+            if outcome is None:
+                raise GeodesicError(grpc.StatusCode.DATA_LOSS, f"no result for request {i}")
+        return outcomes  # type: ignore[return-value]
+
+    # -- plumbing -----------------------------------------------------------------------------
+
+    def _metadata(self, mesh_id: str) -> list[tuple[str, str]]:
+        metadata = []
+        if self._token:
+            metadata.append(("authorization", f"Bearer {self._token}"))
+        if mesh_id:
+            metadata.append((MESH_ID_METADATA_KEY, mesh_id))
+        return metadata
+
+    def _call(self, method: Any, request: Any, mesh_id: str = "") -> Any:
+        try:
+            return method(request, timeout=self._timeout, metadata=self._metadata(mesh_id))
+        except grpc.RpcError as e:
+            raise GeodesicError(e.code(), e.details() or "") from None
+
+    def _stream(self, method: Any, request: Any, mesh_id: str) -> Iterator[Any]:
+        try:
+            yield from method(request, timeout=self._timeout, metadata=self._metadata(mesh_id))
+        except grpc.RpcError as e:
+            raise GeodesicError(e.code(), e.details() or "") from None
+
+
+_SERVING_STATUS_NAMES = {0: "UNKNOWN", 1: "SERVING", 2: "NOT_SERVING", 3: "SERVICE_UNKNOWN"}
+
+
+def _serving_status(data: bytes) -> str:
+    """The status name in a serialized grpc.health.v1.HealthCheckResponse (field 1, an enum)."""
+    value = 0  # absent: the enum's default, UNKNOWN
+    if len(data) >= 2 and data[0] == 0x08:  # field 1, varint; every status fits in one byte
+        value = data[1]
+    return _SERVING_STATUS_NAMES.get(value, "UNKNOWN")
+
+
+# grpc.StatusCode by number (the batch reports each request's status as an int).
+_STATUS_CODES = {code.value[0]: code for code in grpc.StatusCode}
