@@ -82,6 +82,10 @@ if(GEODESIC_BUILD_SERVICE)
   add_executable(load_service load_service.cpp)
   target_link_libraries(load_service PRIVATE geodesic_bench_common geodesic::server geodesic::client)
   geodesic_bench_warnings(load_service)
+  # The C++ client's round trip against a running server, for bench/python_client_bench.py.
+  add_executable(client_round_trip client_round_trip.cpp)
+  target_link_libraries(client_round_trip PRIVATE geodesic::client)
+  geodesic_bench_warnings(client_round_trip)
 endif()
 
 # What each open-boundary design choice buys (docs/algorithm.md).
