@@ -57,8 +57,11 @@ absl::StatusOr<std::vector<ParsedDistanceRequest>> ParseDistanceMatrixRequest(
     return absl::InvalidArgumentError("a distance matrix needs targets (its columns)");
   }
   ASSIGN_OR_RETURN(ParsedDistanceRequest all, ParseDistanceRequest(state, request.request()));
-  std::vector<ParsedDistanceRequest> rows(all.sources.size(), all);
-  for (std::size_t i = 0; i < rows.size(); ++i) rows[i].sources = {all.sources[i]};
+  // Each row copies everything but the sources (its own one) and shares the targets.
+  const std::vector<SurfacePoint> sources = std::move(all.sources);
+  all.sources.clear();
+  std::vector<ParsedDistanceRequest> rows(sources.size(), all);
+  for (std::size_t i = 0; i < rows.size(); ++i) rows[i].sources = {sources[i]};
   return rows;
 }
 
