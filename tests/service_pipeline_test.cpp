@@ -128,6 +128,8 @@ TEST_F(ServicePipelineTest, MatrixRowsEqualSingleTargetQueries) {
     request.sources.push_back(SurfacePoint::InFace(20, {0.5, 0.5, 0.0}));
     request.targets = Targets(holed_->mesh());
     request.value_encoding = v1::VALUE_ENCODING_FLOAT64_LE;
+    // Rows of several chunks each, interleaved with other rows on the stream.
+    if (method == DistanceMethod::kFastMarching) request.values_per_chunk = 2;
     absl::StatusOr<RemoteDistanceMatrix> matrix = client_->ComputeDistanceMatrix(request);
     ASSERT_TRUE(matrix.ok()) << matrix.status();
     ASSERT_EQ(matrix->rows, request.sources.size());
