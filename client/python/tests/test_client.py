@@ -256,3 +256,26 @@ def test_a_million_vertex_upload_from_numpy(client: Client) -> None:
     near = client.distance(info.mesh_id, [0], method="fmm", targets=[1, n + 1])
     assert np.allclose(near, [1 / n, 1 / n])
     client.delete(info.mesh_id)
+
+
+def test_tls_with_the_server_certificate_as_ca(server_executable: str, tmp_path: Path) -> None:
+    # A self-signed certificate for 127.0.0.1, made here with openssl.
+    subprocess.run(
+        ["openssl", "req", "-x509", "-newkey", "ec", "-pkeyopt", "ec_paramgen_curve:prime256v1",
+         "-nodes", "-days", "2", "-subj", "/CN=localhost",
+         "-addext", "subjectAltName=DNS:localhost,IP:127.0.0.1",
+         "-keyout", str(tmp_path / "server.key"), "-out", str(tmp_path / "server.crt")],
+        check=True, capture_output=True)
+    secure = RunningServer(server_executable, tmp_path / "log", "--tls-cert",
+                           str(tmp_path / "server.crt"), "--tls-key", str(tmp_path / "server.key"))
+    try:
+        with Client(secure.address, tls_ca=tmp_path / "server.crt", timeout=30) as c:
+            assert c.health() == "SERVING"
+        with Client(secure.address, tls_ca=(tmp_path / "server.crt").read_bytes(), timeout=30) as c:
+            assert c.list() == []
+        with Client(secure.address, timeout=10) as plaintext:
+            with pytest.raises(GeodesicError) as e:
+                plaintext.list()
+            assert e.value.code == grpc.StatusCode.UNAVAILABLE
+    finally:
+        secure.stop()
