@@ -111,16 +111,16 @@ if(GEODESIC_BUILD_SERVICE)
   set_tests_properties(service_security_cli_test PROPERTIES TIMEOUT ${GEODESIC_TIMEOUT_120})
   # The Python client (client/python) with pytest against a real geodesic-server. Without an
   # interpreter that has its modules the test fails, saying so, rather than being skipped.
-  if(GEODESIC_PYTHON)
+  if(GEODESIC_PYTHON_INTERPRETER)
     add_test(NAME python_client_test
       COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${GEODESIC_PYTHON_PACKAGE_DIR}
               PYTHONDONTWRITEBYTECODE=1 GEODESIC_SERVER=$<TARGET_FILE:geodesic-server>
               GEODESIC_CLI=$<TARGET_FILE:geodesic> GEODESIC_DATA_DIR=${PROJECT_SOURCE_DIR}/data
-              ${GEODESIC_PYTHON} -m pytest -q -p no:cacheprovider
+              ${GEODESIC_PYTHON_INTERPRETER} -m pytest -q -p no:cacheprovider
               ${PROJECT_SOURCE_DIR}/client/python/tests)
   else()
     add_test(NAME python_client_test
-      COMMAND sh -c "echo 'python_client_test: no Python 3 imports grpc, google.protobuf, numpy, xxhash and pytest; run scripts/install-deps.sh (python3-grpcio python3-protobuf python3-numpy python3-xxhash python3-pytest) and re-run cmake, or set -DGEODESIC_PYTHON=' >&2; exit 1")
+      COMMAND sh -c "echo 'python_client_test: no Python 3 imports grpc, google.protobuf, numpy, xxhash and pytest; run scripts/install-deps.sh (python3-grpcio python3-protobuf python3-numpy python3-xxhash python3-pytest) and re-run cmake, or set -DGEODESIC_PYTHON=PATH' >&2; exit 1")
   endif()
   set_tests_properties(python_client_test PROPERTIES TIMEOUT ${GEODESIC_TIMEOUT_120})
   # The container's runtime stage installs every shared library the two binaries load.

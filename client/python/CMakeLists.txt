@@ -9,31 +9,34 @@
 find_program(GEODESIC_GRPC_PYTHON_PLUGIN grpc_python_plugin REQUIRED)
 
 # The interpreter the package is tested with and installed for: the first of these that imports
-# grpc, google.protobuf, numpy, xxhash and pytest. find_package's choice comes first; Debian's
-# own python3 (where python3-grpcio and friends install) is the fallback when that one is a
-# separate installation on PATH without them.
-find_package(Python3 COMPONENTS Interpreter)
-set(_candidates "${Python3_EXECUTABLE}")
-find_program(_debian_python3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
-list(APPEND _candidates "${_debian_python3}")
+# grpc, google.protobuf, numpy, xxhash and pytest. GEODESIC_PYTHON when set; otherwise
+# find_package's choice, then Debian's own python3 (where python3-grpcio and friends install),
+# for when the python3 on PATH is a separate installation without them.
 set(GEODESIC_PYTHON "" CACHE FILEPATH "Python interpreter for the geodesic_client package")
-if(NOT GEODESIC_PYTHON)
-  foreach(_python IN LISTS _candidates)
-    if(NOT _python)
-      continue()
-    endif()
-    execute_process(
-      COMMAND "${_python}" -c "import grpc, google.protobuf, numpy, xxhash, pytest"
-      RESULT_VARIABLE _imports OUTPUT_QUIET ERROR_QUIET)
-    if(_imports EQUAL 0)
-      set(GEODESIC_PYTHON "${_python}" CACHE FILEPATH
-          "Python interpreter for the geodesic_client package" FORCE)
-      break()
-    endif()
-  endforeach()
-endif()
 if(GEODESIC_PYTHON)
-  message(STATUS "geodesic_client: Python ${GEODESIC_PYTHON}")
+  set(_candidates "${GEODESIC_PYTHON}")
+else()
+  find_package(Python3 COMPONENTS Interpreter)
+  find_program(GEODESIC_DEBIAN_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+  set(_candidates "${Python3_EXECUTABLE}" "${GEODESIC_DEBIAN_PYTHON3}")
+endif()
+set(_chosen "")
+foreach(_python IN LISTS _candidates)
+  if(NOT _python)
+    continue()
+  endif()
+  execute_process(
+    COMMAND "${_python}" -c "import grpc, google.protobuf, numpy, xxhash, pytest"
+    RESULT_VARIABLE _imports OUTPUT_QUIET ERROR_QUIET)
+  if(_imports EQUAL 0)
+    set(_chosen "${_python}")
+    break()
+  endif()
+endforeach()
+# What tests/CMakeLists.txt runs python_client_test with (empty: the test fails, saying why).
+set(GEODESIC_PYTHON_INTERPRETER "${_chosen}" CACHE INTERNAL "")
+if(_chosen)
+  message(STATUS "geodesic_client: Python ${_chosen}")
 else()
   message(WARNING "geodesic_client: no Python 3 that imports grpc, google.protobuf, numpy, "
                   "xxhash and pytest (tried: ${_candidates}); python_client_test will fail. "
@@ -90,11 +93,15 @@ add_custom_target(geodesic_python ALL DEPENDS ${_geodesic_py} ${_copied})
 
 # `cmake --install build --component python` puts the package into the interpreter's user
 # site-packages (or GEODESIC_PYTHON_SITE), where `python3 -c "import geodesic_client"` finds it.
-if(GEODESIC_PYTHON)
-  execute_process(COMMAND "${GEODESIC_PYTHON}" -c "import site; print(site.getusersitepackages())"
-                  OUTPUT_VARIABLE _user_site OUTPUT_STRIP_TRAILING_WHITESPACE)
+set(GEODESIC_PYTHON_SITE "" CACHE PATH
+    "Where `cmake --install --component python` puts geodesic_client (empty: the user "
+    "site-packages of the interpreter found above)")
+set(_site "${GEODESIC_PYTHON_SITE}")
+if(NOT _site AND _chosen)
+  execute_process(COMMAND "${_chosen}" -c "import site; print(site.getusersitepackages())"
+                  OUTPUT_VARIABLE _site OUTPUT_STRIP_TRAILING_WHITESPACE)
 endif()
-set(GEODESIC_PYTHON_SITE "${_user_site}" CACHE PATH
-    "Where `cmake --install --component python` puts geodesic_client")
-install(DIRECTORY "${_package}" DESTINATION "${GEODESIC_PYTHON_SITE}" COMPONENT python
-        EXCLUDE_FROM_ALL PATTERN "__pycache__" EXCLUDE)
+if(_site)
+  install(DIRECTORY "${_package}" DESTINATION "${_site}" COMPONENT python EXCLUDE_FROM_ALL
+          PATTERN "__pycache__" EXCLUDE)
+endif()
