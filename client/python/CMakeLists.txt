@@ -94,8 +94,7 @@ add_custom_target(geodesic_python ALL DEPENDS ${_geodesic_py} ${_copied})
 # `cmake --install build --component python` puts the package into the interpreter's user
 # site-packages (or GEODESIC_PYTHON_SITE), where `python3 -c "import geodesic_client"` finds it.
 set(GEODESIC_PYTHON_SITE "" CACHE PATH
-    "Where `cmake --install --component python` puts geodesic_client (empty: the user "
-    "site-packages of the interpreter found above)")
+    "Where the python install component puts geodesic_client (empty: the user site-packages)")
 set(_site "${GEODESIC_PYTHON_SITE}")
 if(NOT _site AND _chosen)
   execute_process(COMMAND "${_chosen}" -c "import site; print(site.getusersitepackages())"
