@@ -183,6 +183,7 @@ class _Result:
 
     def __init__(self, wire_dtype: str) -> None:
         self.wire_dtype = wire_dtype
+        self.packed = True
         self.values: Optional[np.ndarray] = None
         self.shadow: Optional[np.ndarray] = None
         self.received = 0
@@ -191,12 +192,19 @@ class _Result:
         if chunk.HasField("summary"):
             summary = chunk.summary
             n = summary.num_values or summary.num_vertices
+            # A server older than packed values ignores the request's encoding and says so.
+            self.packed = summary.value_encoding != pb.VALUE_ENCODING_REPEATED_DOUBLE
+            if not self.packed:
+                self.wire_dtype = "<f8"
             self.values = np.full(n, np.inf, dtype=self.wire_dtype)
             if summary.has_shadow:
                 self.shadow = np.zeros(n, dtype=np.uint8)
         if self.values is None:
             raise GeodesicError(grpc.StatusCode.DATA_LOSS, "first result chunk has no summary")
-        values = np.frombuffer(chunk.packed_values, dtype=self.wire_dtype)
+        if self.packed:
+            values = np.frombuffer(chunk.packed_values, dtype=self.wire_dtype)
+        else:
+            values = np.array(chunk.values, dtype=np.float64)
         end = chunk.offset + values.size
         if end > self.values.size:
             raise GeodesicError(
