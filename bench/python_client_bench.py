@@ -82,8 +82,10 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--build", type=Path, required=True, help="the CMake build folder")
     parser.add_argument("--mesh", type=Path, required=True, help="a mesh file, about 50K vertices")
-    parser.add_argument("--queries", type=int, default=20, help="queries per side and round")
-    parser.add_argument("--rounds", type=int, default=3)
+    parser.add_argument("--queries", type=int, default=5, help="queries per side and round")
+    parser.add_argument("--rounds", type=int, default=12,
+                        help="rounds of the round trip and target comparisons")
+    parser.add_argument("--matrix-rounds", type=int, default=3, help="matrices per worker count")
     parser.add_argument("--markdown", type=Path, help="also write the tables here")
     args = parser.parse_args()
     server_exe = args.build / "server" / "geodesic-server"
@@ -159,7 +161,7 @@ def main() -> int:
                 # 3. A 100 x 100 matrix, 2 workers against 1.
                 ms = {1: [], 2: []}
                 cores = {1: [], 2: []}
-                for _ in range(args.rounds):
+                for _ in range(args.matrix_rounds):
                     for workers, client, server in ((1, c1, one), (2, c2, two)):
                         sources = [next(pool) for _ in range(100)]
                         targets = rng.choice(nv, 100, replace=False).tolist()
@@ -170,7 +172,7 @@ def main() -> int:
                             (server.cpu_seconds() - cpu) / (ms[workers][-1] / 1e3))
                 m1, m2 = statistics.median(ms[1]), statistics.median(ms[2])
                 out(f"100 x 100 matrix (open-boundary, random targets), median of "
-                    f"{args.rounds}, load average {os.getloadavg()[0]:.2f} at the end:")
+                    f"{args.matrix_rounds}, load average {os.getloadavg()[0]:.2f} at the end:")
                 out()
                 out("| workers | ms | server CPU cores used | speed-up |")
                 out("|---:|---:|---:|---:|")
