@@ -181,16 +181,9 @@ class ParallelItemsReactor : public grpc::ServerWriteReactor<Message> {
         item.status = cancellation_.Translate(outcome.status());
       }
     }
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      --tasks_outstanding_;
-      if (!item.status.ok() && ItemErrorFailsCall()) {
-        FailLocked(item.status);
-      } else {
-        ready_.push_back(i);
-      }
-    }
-    Pump();
+    // Hands the item over and pumps in one step: once the lock is released, the reactor may
+    // finish (and be deleted) on another thread, so this task must not touch it after that.
+    Pump(i);
   }
 
   // Records the call's failure (the first one wins) and stops the items still computing.
@@ -216,15 +209,26 @@ class ParallelItemsReactor : public grpc::ServerWriteReactor<Message> {
     for (std::size_t i : to_run) state_.pool->Submit([this, i] { Run(i); });
   }
 
-  // Starts the next write, or finishes the call, if that is due, and submits the items the
-  // window now has room for. Decisions are made under the lock; gRPC and the pool are called
-  // outside it.
-  void Pump() {
+  // Takes the item a worker task has just computed (when given), starts the next write, or
+  // finishes the call, if that is due, and submits the items the window now has room for.
+  // Decisions are made under the lock; gRPC and the pool are called outside it, and only by
+  // the thread that decided to (a write in flight or a finished call keeps every other thread
+  // away, so the reactor outlives the calls).
+  void Pump(std::optional<std::size_t> computed = std::nullopt) {
     enum class Action { kNone, kWrite, kFinish } action = Action::kNone;
     absl::Status finish_status;
     std::vector<std::size_t> to_run;
     {
       std::lock_guard<std::mutex> lock(mutex_);
+      if (computed.has_value()) {
+        --tasks_outstanding_;
+        const absl::Status& status = items_[*computed].status;
+        if (!status.ok() && ItemErrorFailsCall()) {
+          FailLocked(status);
+        } else {
+          ready_.push_back(*computed);
+        }
+      }
       if (writing_ || finished_) return;
       if (failed_.has_value()) {
         // Finish only once no worker task can touch the reactor any more.
