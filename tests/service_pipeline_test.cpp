@@ -172,6 +172,26 @@ TEST_F(ServicePipelineTest, MatrixErrorsFailTheCall) {
   EXPECT_EQ(client_->ComputeDistanceMatrix(request).status().code(), absl::StatusCode::kNotFound);
 }
 
+TEST_F(ServicePipelineTest, AMatrixPastItsDeadlineStopsAndTheServerGoesOn) {
+  // 200 rows of whole-mesh marches on 41K vertices: far more than the deadline allows.
+  const TriangleMesh big = analytic::MakeIcosphere(6);
+  absl::StatusOr<v1::MeshInfo> info = client_->UploadMesh(big);
+  ASSERT_TRUE(info.ok()) << info.status();
+  RemoteDistanceRequest request;
+  request.mesh_id = info->mesh_id();
+  request.method = DistanceMethod::kFastMarching;
+  for (VertexId v = 0; v < 200; ++v) request.sources.push_back(SurfacePoint::AtVertex(v * 97));
+  request.targets = {SurfacePoint::AtVertex(big.num_vertices() - 1)};  // the far side
+  CallOptions call;
+  call.timeout = absl::Milliseconds(200);
+  EXPECT_EQ(client_->ComputeDistanceMatrix(request, call).status().code(),
+            absl::StatusCode::kDeadlineExceeded);
+  request.sources.resize(2);
+  absl::StatusOr<RemoteDistanceMatrix> small = client_->ComputeDistanceMatrix(request);
+  ASSERT_TRUE(small.ok()) << small.status();
+  EXPECT_EQ(small->values.size(), 2u);
+}
+
 TEST_F(ServicePipelineTest, ListMeshesPagesCoverEveryMeshOnce) {
   // Three more meshes: five in all, listed two per page.
   for (int n : {5, 6, 7}) {
