@@ -126,14 +126,35 @@ def main() -> int:
                     for _ in range(args.queries):
                         source = next(pool)
                         python_ms.append(timed(lambda: c1.distance(info.mesh_id, [source])))
+                # The same with nothing to march: fmm from one source whose reference field the
+                # server has cached, so the round trip is the call and the 400 KB transfer.
+                cached_source = next(pool)
+                c1.distance(info.mesh_id, [cached_source], method="fmm")
+                python_cached_ms, cpp_cached_ms = [], []
+                for _ in range(args.rounds):
+                    run = subprocess.run(
+                        [str(round_trip_exe), "--server", one.address, "--mesh-id",
+                         info.mesh_id, "--method", "fmm",
+                         "--sources", ",".join([str(cached_source)] * (args.queries + 1))],
+                        capture_output=True, text=True, check=True)
+                    cpp_cached_ms += [
+                        float(x) for x in re.findall(r"round_trip_ms (\S+)", run.stdout)]
+                    for _ in range(args.queries):
+                        python_cached_ms.append(timed(lambda: c1.distance(
+                            info.mesh_id, [cached_source], method="fmm")))
                 py, cpp = statistics.median(python_ms), statistics.median(cpp_ms)
+                py_cached = statistics.median(python_cached_ms)
+                cpp_cached = statistics.median(cpp_cached_ms)
                 out(f"Round trip, whole field (open-boundary), 1 worker, {len(python_ms)} "
                     "queries per client in alternating rounds:")
                 out()
-                out("| client | p50 ms | vs C++ |")
-                out("|---|---:|---:|")
-                out(f"| C++ (GeodesicClient::ComputeDistance) | {cpp:.2f} | 1.00 |")
-                out(f"| Python (Client.distance, float64 packed) | {py:.2f} | {py / cpp:.2f} |")
+                out("| client | p50 ms | vs C++ | p50 ms, reference cached (transfer only) "
+                    "| vs C++ |")
+                out("|---|---:|---:|---:|---:|")
+                out(f"| C++ (GeodesicClient::ComputeDistance) | {cpp:.2f} | 1.00 "
+                    f"| {cpp_cached:.2f} | 1.00 |")
+                out(f"| Python (Client.distance, float64 packed) | {py:.2f} | {py / cpp:.2f} "
+                    f"| {py_cached:.2f} | {py_cached / cpp_cached:.2f} |")
                 out()
 
                 # 2. Ten targets next to the source against the whole field.
