@@ -167,6 +167,11 @@ TEST_F(ServicePipelineTest, MatrixErrorsFailTheCall) {
   request.targets.clear();
   EXPECT_EQ(client_->ComputeDistanceMatrix(request).status().code(),
             absl::StatusCode::kInvalidArgument);
+  // One more target than the server accepts (ServiceLimits::max_targets).
+  request.targets.assign(ServiceLimits{}.max_targets + 1, SurfacePoint::AtVertex(0));
+  absl::StatusOr<RemoteDistanceMatrix> too_many = client_->ComputeDistanceMatrix(request);
+  EXPECT_EQ(too_many.status().code(), absl::StatusCode::kResourceExhausted);
+  EXPECT_NE(too_many.status().message().find("targets"), std::string::npos) << too_many.status();
   request.targets = {SurfacePoint::AtVertex(3)};
   request.mesh_id = std::string(32, '0');
   EXPECT_EQ(client_->ComputeDistanceMatrix(request).status().code(), absl::StatusCode::kNotFound);
