@@ -51,10 +51,11 @@ if(CGAL_FOUND)
   target_link_libraries(update_rule_accuracy PRIVATE geodesic_bench_common geodesic_exact_geodesics)
   geodesic_bench_warnings(update_rule_accuracy)
 
-  # The paper's Table 1: exact, plain FMM and open-boundary FMM on holed meshes, each in a
-  # measured child process.
+  # The paper's Table 1: exact, plain FMM, open-boundary FMM and the CGAL fill baseline on holed
+  # meshes, each in a measured child process.
   add_executable(paper_table paper_table.cpp)
-  target_link_libraries(paper_table PRIVATE geodesic_bench_common geodesic_exact_geodesics)
+  target_link_libraries(paper_table PRIVATE geodesic_bench_common geodesic_exact_geodesics
+                        geodesic_cgal_fill)
   geodesic_bench_warnings(paper_table)
 else()
   message(STATUS "CGAL not found: skipping exact_reference_check, update_rule_accuracy and paper_table; "
@@ -91,6 +92,9 @@ endif()
 # What each open-boundary design choice buys (docs/algorithm.md).
 add_executable(open_boundary_ablation open_boundary_ablation.cpp)
 target_link_libraries(open_boundary_ablation PRIVATE geodesic::core)
+if(CGAL_FOUND)
+  target_link_libraries(open_boundary_ablation PRIVATE geodesic_cgal_fill)
+endif()
 geodesic_bench_warnings(open_boundary_ablation)
 
 # Error of each crossing model against the closed mesh's rim-to-rim distances.

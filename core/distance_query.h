@@ -16,7 +16,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
-#include "core/cancellation.h"
+#include "core/execution_context.h"
 #include "core/fast_marching.h"
 #include "core/open_boundary_fmm.h"
 #include "core/surface_point.h"
@@ -41,11 +41,6 @@ struct DistanceOptions {
   // InvalidArgument for lambda outside [0, 1] or NaN, or max_distance NaN or not positive.
   absl::Status Validate() const;
 };
-
-// The lambda check of DistanceOptions::Validate, for callers that word their own message (the
-// CLI names its flag; for max_distance it uses ValidateMaxDistance of fast_marching.h, the same
-// test).
-absl::Status ValidateLambda(double lambda);
 
 // FailedPrecondition when every source is an isolated vertex (one no face uses): on this mesh
 // such a query cannot reach anything, which is a property of the mesh rather than a malformed
@@ -79,7 +74,7 @@ std::vector<VertexId> TargetStopVertices(const PreparedMesh& mesh, DistanceMetho
 // targets and for nothing else, so it must not be kept for other queries.
 absl::StatusOr<DistanceField> ComputeReferenceField(
     const PreparedMesh& mesh, std::span<const SurfacePoint> sources, double max_distance,
-    const CancelCallback& cancel = {}, std::span<const VertexId> stop_when_accepted = {});
+    const ExecutionContext& execution = {}, std::span<const VertexId> stop_when_accepted = {});
 
 // The answer to a query. FMM answers straight from the (possibly shared) reference field;
 // open-boundary owns its result.
@@ -105,7 +100,7 @@ struct DistanceAnswer {
                                                             std::span<const SurfacePoint>,
                                                             const DistanceOptions&,
                                                             std::shared_ptr<const DistanceField>,
-                                                            const CancelCallback&, int);
+                                                            const ExecutionContext&);
   friend absl::Status RestrictToTargets(const TriangleMesh&, std::span<const SurfacePoint>,
                                         DistanceAnswer&);
   std::vector<std::uint8_t> zero_shadow_;  // FMM on a closed mesh
@@ -117,14 +112,13 @@ struct DistanceAnswer {
 };
 
 // Step 2: answers from `reference` (ComputeReferenceField for the same sources and
-// options.max_distance). `table_threads` builds the crossing tables an open-boundary query may
-// be the first to need (OpenBoundaryOptions::table_threads; 0 = one per hardware thread).
+// options.max_distance). `execution`'s threads build what an open-boundary query may be the
+// first to need (OpenBoundaryOptions::execution).
 absl::StatusOr<DistanceAnswer> AnswerFromReference(const PreparedMesh& mesh,
                                                    std::span<const SurfacePoint> sources,
                                                    const DistanceOptions& options,
                                                    std::shared_ptr<const DistanceField> reference,
-                                                   const CancelCallback& cancel = {},
-                                                   int table_threads = 0);
+                                                   const ExecutionContext& execution = {});
 
 // Step 3 of a target query: keeps only the values (and shadow bits, and counts) at `targets`,
 // in order, and lets go of the per-vertex fields. InvalidArgument for a target not on the mesh
@@ -137,8 +131,7 @@ absl::Status RestrictToTargets(const TriangleMesh& mesh, std::span<const Surface
 absl::StatusOr<DistanceAnswer> AnswerDistanceQuery(const PreparedMesh& mesh,
                                                    std::span<const SurfacePoint> sources,
                                                    const DistanceOptions& options,
-                                                   const CancelCallback& cancel = {},
-                                                   int table_threads = 0,
+                                                   const ExecutionContext& execution = {},
                                                    std::span<const SurfacePoint> targets = {});
 
 }  // namespace geodesic

@@ -18,6 +18,7 @@
 #include "absl/strings/str_format.h"
 #include "core/file_bytes.h"
 #include "core/little_endian.h"
+#include "core/status_macros.h"
 
 namespace geodesic {
 namespace {
@@ -273,12 +274,11 @@ absl::Status WriteMatrix(const std::string& path, std::size_t rows, std::size_t 
     return absl::InvalidArgumentError(absl::StrFormat(
         "a %d x %d matrix needs %d values, got %d", rows, columns, rows * columns, values.size()));
   }
-  const absl::StatusOr<FieldFormat> format = FieldFormatFromPath(path);
-  if (!format.ok()) return format.status();
-  if (*format == FieldFormat::kNpy) {
+  ASSIGN_OR_RETURN(const FieldFormat format, FieldFormatFromPath(path));
+  if (format == FieldFormat::kNpy) {
     return WriteFileBytes(path, EncodeNpy(values, absl::StrFormat("(%d, %d)", rows, columns)));
   }
-  if (*format != FieldFormat::kCsv) {
+  if (format != FieldFormat::kCsv) {
     return absl::InvalidArgumentError(
         absl::StrFormat("'%s': a matrix is written as .npy or .csv", path));
   }
@@ -296,9 +296,8 @@ absl::Status WriteMatrix(const std::string& path, std::size_t rows, std::size_t 
 
 absl::Status WriteField(const std::string& path, std::span<const double> values,
                         const TriangleMesh* mesh, std::string_view index_column) {
-  const absl::StatusOr<FieldFormat> format = FieldFormatFromPath(path);
-  if (!format.ok()) return format.status();
-  switch (*format) {
+  ASSIGN_OR_RETURN(const FieldFormat format, FieldFormatFromPath(path));
+  switch (format) {
     case FieldFormat::kText:
       return WriteFileBytes(path, EncodeText(values));
     case FieldFormat::kCsv:
@@ -334,10 +333,9 @@ absl::StatusOr<std::vector<double>> ReadField(const std::string& path) {
         "'%s': cannot read field format %s; readable formats are .txt and .npy", path,
         ext.empty() ? std::string("(no extension)") : absl::StrCat("'", ext, "'")));
   }
-  absl::StatusOr<std::string> bytes = ReadFileBytes(path);
-  if (!bytes.ok()) return bytes.status();
-  if (ext == ".txt") return DecodeText(path, *bytes);
-  return DecodeNpy(path, *bytes);
+  ASSIGN_OR_RETURN(const std::string bytes, ReadFileBytes(path));
+  if (ext == ".txt") return DecodeText(path, bytes);
+  return DecodeNpy(path, bytes);
 }
 
 }  // namespace geodesic

@@ -4,11 +4,35 @@
 #include <numbers>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "core/status_macros.h"
 
 namespace geodesic {
+namespace {
+
+// The total angle defect (2 pi minus the angles around it) of the fill's interior vertices (those
+// after the rim's `rim_size`): the fill's own share of the patch's Gaussian curvature.
+double InteriorCurvature(const HoleFill& fill, std::size_t rim_size) {
+  std::vector<double> angle_sum(fill.positions.size(), 0.0);
+  for (const Triangle& t : fill.triangles) {
+    for (int k = 0; k < 3; ++k) {
+      const Vec3& corner = fill.positions[t[k]];
+      const Vec3 a = fill.positions[t[(k + 1) % 3]] - corner;
+      const Vec3 b = fill.positions[t[(k + 2) % 3]] - corner;
+      angle_sum[t[k]] += std::atan2(Norm(Cross(a, b)), Dot(a, b));
+    }
+  }
+  double curvature = 0;
+  for (std::size_t v = rim_size; v < angle_sum.size(); ++v) {
+    curvature += 2 * std::numbers::pi - angle_sum[v];
+  }
+  return curvature;
+}
+
+}  // namespace
 
 FilledDomain::FilledDomain(TriangleMesh domain, std::size_t original_vertices,
                            std::size_t original_faces, std::vector<DomainHole> holes,
@@ -22,8 +46,11 @@ FilledDomain::FilledDomain(TriangleMesh domain, std::size_t original_vertices,
 
 absl::StatusOr<std::unique_ptr<const FilledDomain>> FilledDomain::Build(
     const TriangleMesh& mesh, const MeshAnalysis& analysis, const FilledDomainOptions& options) {
+  if (!(options.calibration_quantile >= 0 && options.calibration_quantile <= 1)) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "the calibration quantile must lie in [0, 1], got %g", options.calibration_quantile));
+  }
   const std::size_t n = mesh.num_vertices();
-  auto cancelled = [&] { return options.cancel && options.cancel(); };
   std::vector<Vec3> positions(mesh.positions().begin(), mesh.positions().end());
   std::vector<Triangle> triangles(mesh.triangles().begin(), mesh.triangles().end());
   std::vector<DomainHole> holes;
@@ -62,12 +89,12 @@ absl::StatusOr<std::unique_ptr<const FilledDomain>> FilledDomain::Build(
                  "or a long winding slot");
       continue;
     }
-    if (cancelled()) return absl::CancelledError("hole fill cancelled");
+    RETURN_IF_ERROR(options.execution.CheckNotCancelled("hole fill"));
     HoleFillOptions fill_options;
     fill_options.max_vertices = options.max_fill_vertices;
     fill_options.direct_solve = true;
     fill_options.continuity = options.continuity;
-    fill_options.cancel = options.cancel;
+    fill_options.execution = options.execution;
     absl::StatusOr<HoleFill> fill = FillHole(mesh, rim, fill_options);
     double fill_area = 0;
     if (fill.ok()) {
@@ -106,21 +133,21 @@ absl::StatusOr<std::unique_ptr<const FilledDomain>> FilledDomain::Build(
     hole.filled = true;
     hole.vertex_count = fill->positions.size() - rim_size;
     hole.face_count = fill->triangles.size();
+    hole.rim_crease = hole.total_curvature - InteriorCurvature(*fill, rim_size);
     if (options.calibrate) {
       FillStretchOptions stretch_options;
-      stretch_options.cancel = options.cancel;
-      stretch_options.threads = options.threads;
+      stretch_options.execution = options.execution;
       stretch_options.direct_solve_fills = true;
-      absl::StatusOr<FillStretch> stretch = MeasureFillStretch(mesh, rim, stretch_options);
-      if (!stretch.ok()) return stretch.status();
-      hole.stretch = stretch->factor;
-      hole.calibration_sites = stretch->sites;
+      stretch_options.confidence = options.calibration_quantile;
+      ASSIGN_OR_RETURN(const FillStretch stretch, MeasureFillStretch(mesh, rim, stretch_options));
+      hole.stretch = stretch.factor;
+      hole.calibration_sites = stretch.sites;
     }
     holes.push_back(std::move(hole));
   }
   // The two steps left (the domain's mesh, then its stencils) cannot stop half way; the build
   // polls before each.
-  if (cancelled()) return absl::CancelledError("hole fill cancelled");
+  RETURN_IF_ERROR(options.execution.CheckNotCancelled("hole fill"));
   const std::size_t face_total = triangles.size();
   absl::StatusOr<TriangleMesh> domain =
       TriangleMesh::Create(std::move(positions), std::move(triangles));
@@ -137,7 +164,7 @@ absl::StatusOr<std::unique_ptr<const FilledDomain>> FilledDomain::Build(
     return absl::InternalError(
         absl::StrCat("the mesh with its holes filled is not valid: ", domain.status().message()));
   }
-  if (cancelled()) return absl::CancelledError("hole fill cancelled");
+  RETURN_IF_ERROR(options.execution.CheckNotCancelled("hole fill"));
   return std::unique_ptr<const FilledDomain>(new FilledDomain(
       *std::move(domain), n, mesh.num_faces(), std::move(holes), std::move(hole_of_vertex)));
 }

@@ -17,6 +17,7 @@
 #include <cstdint>
 #include <deque>
 #include <memory>
+#include <numbers>
 #include <span>
 #include <string>
 #include <vector>
@@ -24,7 +25,7 @@
 #include "absl/status/statusor.h"
 #include "core/boundary_analysis.h"
 #include "core/built_once.h"
-#include "core/cancellation.h"
+#include "core/execution_context.h"
 #include "core/fast_marching.h"
 #include "core/filled_domain.h"
 #include "core/hole_model.h"
@@ -43,6 +44,11 @@ struct OpenBoundaryOptions {
   // (absolute value, steradians) are not crossed. No gate by default: with the
   // curvature-continuous fill every gate tried made setting B worse (docs/algorithm.md).
   double max_filled_curvature = kInfinity;
+  // kMarchedFill: filled holes whose fill leaves more of the patch's curvature than this on its
+  // rim (DomainHole::rim_crease, steradians) are not crossed: the fill lies flatter than the
+  // surface around it (a lid over a bump), and crossing it is a shortcut the surface does not
+  // have. 2 pi, a hemisphere's worth of curvature folded into the rim, by default.
+  double max_fill_crease = 2 * std::numbers::pi;
   // The pairwise models: holes whose missing patch has more total Gaussian curvature than this (in
   // absolute value, steradians, from Gauss-Bonnet on the rim) are not crossed: over a tip or a deep
   // fold every model undershoots the true distance. The exception is a saddle (negative curvature)
@@ -53,13 +59,16 @@ struct OpenBoundaryOptions {
   // strict gate, measured worse in docs/algorithm.md).
   bool cross_calibrated_saddles = true;
   double max_distance = kInfinity;
-  CancelCallback cancel;
-  // Threads that build the crossing tables a query is the first to need (parallel_for.h: 0 =
-  // one per hardware thread): the holes' tables side by side, and within a table its marches
-  // and its calibration disks. The tables, and so the field, do not depend on it. The march
-  // itself is single-threaded.
-  int table_threads = 0;
+  // Its threads build what a query is the first to need: the filled domain, or the crossing
+  // tables (the holes' tables side by side, and within a table its marches and its calibration
+  // disks). Neither, and so the field, depends on the thread count; the march itself is
+  // single-threaded.
+  ExecutionContext execution;
 };
+
+// InvalidArgument unless 0 <= lambda <= 1 (NaN included): the one check of lambda, whichever
+// layer a query enters by.
+absl::Status ValidateLambda(double lambda);
 
 struct OpenBoundaryField {
   // Per vertex; never above the reference, never below the straight-line distance to the
@@ -89,7 +98,7 @@ class OpenBoundarySolver {
   // `reference` must be FastMarchingSolver::Compute for the same sources and max_distance with
   // the default update rule; it can be reused across lambda values.
   // InvalidArgument for bad sources, lambda outside [0, 1] or NaN, or a reference of the wrong
-  // size; Cancelled when options.cancel fired.
+  // size; Cancelled when options.execution.cancel fired.
   absl::StatusOr<OpenBoundaryField> Compute(std::span<const SurfacePoint> sources,
                                             const DistanceField& reference,
                                             const OpenBoundaryOptions& options = {}) const;
@@ -101,7 +110,7 @@ class OpenBoundarySolver {
   // Builds now the crossing tables of every hole that queries with `options` may cross, which
   // Compute otherwise builds on first need (for the holes its shadow reaches). For a server that
   // prefers paying at upload, and for benchmarks that time the correction pass alone.
-  // Cancelled when options.cancel fired.
+  // Cancelled when options.execution.cancel fired.
   absl::Status BuildHoleTables(const OpenBoundaryOptions& options = {}) const;
 
   std::size_t memory_bytes() const;
@@ -112,6 +121,9 @@ class OpenBoundarySolver {
   // needs it (or BuildHoleTables) and kept; concurrent first queries wait for one build, which
   // is cancellable. nullptr until built.
   const FilledDomain* filled_domain() const { return domain_.get(); }
+  // The same, built now if it is not yet (Cancelled, when `execution`'s cancel hook fired,
+  // leaves it for the next caller to build); its threads run the build.
+  absl::StatusOr<const FilledDomain*> BuildDomain(const ExecutionContext& execution) const;
 
  private:
   // Whether queries with `options` carry distance across `hole`: never, always, or only once
@@ -120,12 +132,10 @@ class OpenBoundarySolver {
   enum class Crossing { kNever, kAlways, kIfCalibrated };
   static Crossing CrossingOf(const HoleModel& hole, const OpenBoundaryOptions& options);
   // Builds the tables of these holes (loop indices) that are not built yet, side by side on
-  // options.table_threads threads.
+  // options.execution's threads.
   absl::Status BuildTables(const std::vector<std::size_t>& loops,
                            const OpenBoundaryOptions& options) const;
 
-  // The filled domain, built once (Cancelled leaves it for the next caller to build).
-  absl::StatusOr<const FilledDomain*> BuildDomain(const CancelCallback& cancel, int threads) const;
   // Whether queries with `options` carry distance across the filled hole `hole`.
   static bool CrossesFilledHole(const DomainHole& hole, const OpenBoundaryOptions& options);
   // The march across the filled holes (PatchModel::kMarchedFill).
@@ -136,7 +146,7 @@ class OpenBoundarySolver {
   const FastMarchingSolver& fmm_;
   const MeshAnalysis& analysis_;
   std::deque<HoleModel> holes_;         // not movable (each builds its tables once, on first need)
-  FilledDomainOptions domain_options_;  // its cancel and threads come from each build's caller
+  FilledDomainOptions domain_options_;  // its execution context comes from each build's caller
   BuiltOnce<FilledDomain> domain_;
 };
 

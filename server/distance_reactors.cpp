@@ -21,7 +21,9 @@ class ComputeDistanceReactor final : public StreamingWriteReactor<v1::DistanceCh
  public:
   ComputeDistanceReactor(ServiceState& state, grpc::CallbackServerContext* context,
                          const v1::DistanceRequest& request)
-      : state_(state), context_(context), cancellation_(context) {
+      : StreamingWriteReactor(context, state.config.idle_timeout),
+        state_(state),
+        context_(context) {
     mesh_id_ = request.mesh_id().substr(0, 64);
     num_sources_ = static_cast<std::size_t>(request.sources_size());
     absl::StatusOr<ParsedDistanceRequest> parsed = ParseDistanceRequest(state_, request);
@@ -35,6 +37,7 @@ class ComputeDistanceReactor final : public StreamingWriteReactor<v1::DistanceCh
 
   void OnWriteDone(bool ok) override {
     AfterGrpcCallsBack(this);
+    idle_.ClientActed();
     if (finished_) return;
     // A broken stream: the client went away or the call was cancelled.
     if (!ok) return FinishWith(cancellation_.BrokenStreamStatus());
@@ -55,7 +58,7 @@ class ComputeDistanceReactor final : public StreamingWriteReactor<v1::DistanceCh
     }
     line.Add("queue_ms", queue_ms_);
     WriteCallLine(state_.log, line, start_, status_);
-    delete this;
+    idle_.Stop([this] { delete this; });
   }
 
  private:
@@ -76,7 +79,6 @@ class ComputeDistanceReactor final : public StreamingWriteReactor<v1::DistanceCh
 
   ServiceState& state_;
   grpc::CallbackServerContext* const context_;
-  CallCancellation cancellation_;
   const Clock::time_point start_ = Clock::now();
   std::string mesh_id_;
   std::size_t num_sources_ = 0;
@@ -96,6 +98,7 @@ class ParallelItemsReactor : public grpc::ServerWriteReactor<Message> {
  public:
   void OnWriteDone(bool ok) override {
     AfterGrpcCallsBack(this);
+    idle_.ClientActed();
     {
       std::lock_guard<std::mutex> lock(mutex_);
       writing_ = false;
@@ -111,7 +114,7 @@ class ParallelItemsReactor : public grpc::ServerWriteReactor<Message> {
     RequestLog::Line line = StartCallLine(call_name_, context_);
     AddToLogLine(line);
     WriteCallLine(state_.log, line, start_, status_);
-    delete this;
+    idle_.Stop([this] { delete this; });
   }
 
  protected:
@@ -121,32 +124,38 @@ class ParallelItemsReactor : public grpc::ServerWriteReactor<Message> {
     std::optional<DistanceOutcome> outcome;
     double queue_ms = 0;
     std::size_t next_offset = 0;
+    bool started = false;  // handed to a worker (a failed parse never is)
   };
 
   ParallelItemsReactor(ServiceState& state, grpc::CallbackServerContext* context,
                        const char* call_name)
-      : state_(state), context_(context), cancellation_(context), call_name_(call_name) {}
+      : state_(state),
+        context_(context),
+        cancellation_(context),
+        idle_(context, state.config.idle_timeout,
+              IdleTimeoutStatus("the client read nothing", state.config.idle_timeout),
+              &cancellation_),
+        results_in_flight_limit_(2 * static_cast<std::size_t>(state.pool->num_threads())),
+        call_name_(call_name) {}
 
   // Runs the items: those with a status already (failed at parsing) are streamed as they are;
-  // the others are computed, at most `window` of them ahead of the stream, so that a call with
-  // many items holds only a few answers at a time.
-  void Start(std::vector<Item> items, std::size_t window) {
+  // the others are handed to workers as the in-flight bound allows (StartItemsLocked).
+  void Start(std::vector<Item> items) {
     items_ = std::move(items);
     std::vector<std::size_t> to_run;
     {
       std::lock_guard<std::mutex> lock(mutex_);
       remaining_ = items_.size();
-      window_ = std::max<std::size_t>(window, 1);
       for (std::size_t i = 0; i < items_.size(); ++i) {
         if (items_[i].status.ok()) {
-          waiting_.push_back(i);
+          not_started_.push_back(i);
         } else {
           ready_.push_back(i);
         }
       }
-      to_run = TakeRunnableLocked();
+      to_run = StartItemsLocked();
     }
-    SubmitAll(to_run);
+    Submit(to_run);
     Pump();
   }
 
@@ -193,24 +202,29 @@ class ParallelItemsReactor : public grpc::ServerWriteReactor<Message> {
     cancellation_.Cancel();
   }
 
-  // The waiting items that fit in the window, counted as outstanding.
-  std::vector<std::size_t> TakeRunnableLocked() {
-    std::vector<std::size_t> to_run;
-    while (!waiting_.empty() && !failed_.has_value() &&
-           tasks_outstanding_ + ready_.size() < window_) {
-      to_run.push_back(waiting_.front());
-      waiting_.pop_front();
+  // The items to hand to workers now: results not yet fully written (computing, or computed
+  // and waiting for the client) are at most results_in_flight_limit_, so a client that reads
+  // slowly, or not at all, holds that many results in server memory, not the whole call.
+  std::vector<std::size_t> StartItemsLocked() {
+    std::vector<std::size_t> start;
+    while (!failed_.has_value() && !not_started_.empty() &&
+           results_in_flight_ < results_in_flight_limit_) {
+      const std::size_t i = not_started_.front();
+      not_started_.pop_front();
+      items_[i].started = true;
+      ++results_in_flight_;
       ++tasks_outstanding_;
+      start.push_back(i);
     }
-    return to_run;
+    return start;
   }
 
-  void SubmitAll(const std::vector<std::size_t>& to_run) {
-    for (std::size_t i : to_run) state_.pool->Submit([this, i] { Run(i); });
+  void Submit(const std::vector<std::size_t>& items) {
+    for (std::size_t i : items) state_.pool->Submit([this, i] { Run(i); });
   }
 
   // Takes the item a worker task has just computed (when given), starts the next write, or
-  // finishes the call, if that is due, and submits the items the window now has room for.
+  // finishes the call, if that is due, and submits the items the in-flight bound now has room for.
   // Decisions are made under the lock; gRPC and the pool are called outside it, and only by
   // the thread that decided to (a write in flight or a finished call keeps every other thread
   // away, so the reactor outlives the calls).
@@ -240,7 +254,7 @@ class ParallelItemsReactor : public grpc::ServerWriteReactor<Message> {
         FillNextChunkLocked();
         writing_ = true;
         action = Action::kWrite;
-        to_run = TakeRunnableLocked();
+        to_run = StartItemsLocked();
       } else if (remaining_ == 0) {
         action = Action::kFinish;
       }
@@ -249,8 +263,9 @@ class ParallelItemsReactor : public grpc::ServerWriteReactor<Message> {
         status_ = finish_status;
       }
     }
-    SubmitAll(to_run);
+    Submit(to_run);
     if (action == Action::kNone) return;
+    if (action == Action::kWrite) idle_.WaitForClient();
     BeforeHandingToGrpc(this);
     if (action == Action::kWrite) this->StartWrite(&message_);
     if (action == Action::kFinish) this->Finish(ToGrpcStatus(finish_status));
@@ -264,6 +279,8 @@ class ParallelItemsReactor : public grpc::ServerWriteReactor<Message> {
       item.outcome.reset();  // its values are in message_ or already sent
       ready_.pop_front();
       --remaining_;
+      // Its last chunk is in message_: the next result may start (one message at most).
+      if (item.started) --results_in_flight_;
     }
   }
 
@@ -273,15 +290,19 @@ class ParallelItemsReactor : public grpc::ServerWriteReactor<Message> {
   CallCancellation cancellation_;
 
  private:
+  IdleTimer idle_;
+  // Twice the workers: every worker computing an item, with one more result per worker ready
+  // for the stream.
+  const std::size_t results_in_flight_limit_;
   const char* const call_name_;
   const Clock::time_point start_ = Clock::now();
 
   std::vector<Item> items_;  // sized once; each item touched by one task, then under the lock
   std::mutex mutex_;
-  std::deque<std::size_t> waiting_;  // items not submitted yet
-  std::deque<std::size_t> ready_;    // items computed (or failed) and not fully written
-  std::size_t window_ = 1;           // items submitted and not fully written, at most
-  std::size_t remaining_ = 0;        // items not fully written
+  std::deque<std::size_t> not_started_;  // parsed items not yet handed to a worker, in order
+  std::deque<std::size_t> ready_;        // items computed (or failed) and not fully written
+  std::size_t remaining_ = 0;            // items not fully written
+  std::size_t results_in_flight_ = 0;    // started items not fully written
   std::size_t tasks_outstanding_ = 0;
   bool writing_ = false;
   bool finished_ = false;
@@ -317,8 +338,7 @@ class BatchComputeReactor final : public ParallelItemsReactor<v1::BatchComputeCh
         items[i].request = *std::move(parsed);
       }
     }
-    // Every request at once: a batch is bounded by max_batch_requests.
-    Start(std::move(items), n);
+    Start(std::move(items));
   }
 
  private:
@@ -365,8 +385,7 @@ class DistanceMatrixReactor final : public ParallelItemsReactor<v1::DistanceMatr
     }
     std::vector<Item> items(rows->size());
     for (std::size_t i = 0; i < items.size(); ++i) items[i].request = std::move((*rows)[i]);
-    // Two rows per worker: every worker stays busy while the stream takes the finished rows.
-    Start(std::move(items), 2 * static_cast<std::size_t>(state_.pool->num_threads()));
+    Start(std::move(items));
   }
 
  private:

@@ -195,9 +195,11 @@ absl::StatusOr<std::size_t> MeshRepository::Erase(std::string_view mesh_id) {
   return freed.value_or(0);
 }
 
-absl::StatusOr<DistanceOutcome> MeshRepository::Compute(
-    const CachedMesh& mesh, std::span<const SurfacePoint> sources, const DistanceOptions& options,
-    const CancelCallback& cancel, int table_threads, std::span<const SurfacePoint> targets) {
+absl::StatusOr<DistanceOutcome> MeshRepository::Compute(const CachedMesh& mesh,
+                                                        std::span<const SurfacePoint> sources,
+                                                        const DistanceOptions& options,
+                                                        const ExecutionContext& execution,
+                                                        std::span<const SurfacePoint> targets) {
   RETURN_IF_ERROR(options.Validate());
   const Clock::time_point start = Clock::now();
   const PreparedMesh& prepared = *mesh.mesh;
@@ -211,8 +213,9 @@ absl::StatusOr<DistanceOutcome> MeshRepository::Compute(
   outcome.reference_cache_hit = reference != nullptr;
   if (!outcome.reference_cache_hit) {
     const std::vector<VertexId> stop = TargetStopVertices(prepared, options.method, targets);
-    ASSIGN_OR_RETURN(DistanceField field,
-                     ComputeReferenceField(prepared, sources, options.max_distance, cancel, stop));
+    ASSIGN_OR_RETURN(
+        DistanceField field,
+        ComputeReferenceField(prepared, sources, options.max_distance, execution, stop));
     reference = std::make_shared<const DistanceField>(std::move(field));
     // A march stopped at the targets is final only as far as they needed.
     if (stop.empty()) {
@@ -223,9 +226,8 @@ absl::StatusOr<DistanceOutcome> MeshRepository::Compute(
       if (!meshes_.Contains(mesh.id)) references_.EraseMesh(mesh.id.str());
     }
   }
-  ASSIGN_OR_RETURN(
-      outcome.answer,
-      AnswerFromReference(prepared, sources, options, std::move(reference), cancel, table_threads));
+  ASSIGN_OR_RETURN(outcome.answer, AnswerFromReference(prepared, sources, options,
+                                                       std::move(reference), execution));
   if (!targets.empty())
     RETURN_IF_ERROR(RestrictToTargets(prepared.mesh(), targets, outcome.answer));
   outcome.compute_ms = MillisecondsSince(start);

@@ -10,11 +10,19 @@
 #include "common/mesh_id.h"
 #include "core/prepared_mesh.h"
 #include "proto/conversions.h"
+#include "server/idle_timer.h"
 #include "server/mesh_upload.h"
 #include "server/reactor_support.h"
 
 namespace geodesic::service {
 namespace {
+
+// How an upload whose stream did not end with the client's half-close is finished (no client
+// hears it; the request log does).
+absl::Status StreamBroke() {
+  return absl::CancelledError(
+      "the upload stream broke before the client finished it; nothing stored");
+}
 
 class UploadMeshReactor final : public grpc::ServerReadReactor<v1::MeshChunk> {
  public:
@@ -24,24 +32,37 @@ class UploadMeshReactor final : public grpc::ServerReadReactor<v1::MeshChunk> {
         context_(context),
         response_(response),
         cancellation_(context),
+        idle_(context, state.config.idle_timeout,
+              IdleTimeoutStatus("the upload sent nothing", state.config.idle_timeout),
+              &cancellation_),
         upload_(state.config.limits.upload_limits()) {
-    BeforeHandingToGrpc(this);
-    StartRead(&chunk_);
+    ReadNext();
   }
 
   void OnReadDone(bool ok) override {
     AfterGrpcCallsBack(this);
+    idle_.ClientActed();
     if (!ok) {
-      // End of the client's stream (or a broken call: then OnCancel has fired).
+      // The stream ended: the client's half-close, or a broken call. A broken call reads the
+      // same as a half-close here, and OnCancel may not have run yet (a client killed after
+      // sending a message that parses on its own, in an upload of undeclared size, was stored).
       if (cancellation_.ShouldStop()) return FinishWith(cancellation_.StopStatus());
       if (absl::Status status = upload_.CheckComplete(); !status.ok()) return FinishWith(status);
       receive_ms_ = MillisecondsSince(start_);
-      state_.pool->Submit([this] { Build(); });
+      // So ask the transport: sending the initial metadata fails on a stream it has closed,
+      // which it did before reporting the end of a broken stream; after a half-close it succeeds.
+      BeforeHandingToGrpc(this);
+      StartSendInitialMetadata();
       return;
     }
     if (absl::Status status = upload_.Absorb(chunk_); !status.ok()) return FinishWith(status);
-    BeforeHandingToGrpc(this);
-    StartRead(&chunk_);
+    ReadNext();
+  }
+
+  void OnSendInitialMetadataDone(bool ok) override {
+    AfterGrpcCallsBack(this);
+    if (!ok) return FinishWith(StreamBroke());
+    state_.pool->Submit([this] { Build(); });
   }
 
   void OnCancel() override { cancellation_.CancelFromGrpc(this); }
@@ -63,10 +84,17 @@ class UploadMeshReactor final : public grpc::ServerReadReactor<v1::MeshChunk> {
     if (state_.repository.has_store()) line.Add("store_ms", store_ms_);
     WriteCallLine(state_.log, line, start_, status_);
     state_.active_uploads.fetch_sub(1, std::memory_order_relaxed);
-    delete this;
+    idle_.Stop([this] { delete this; });
   }
 
  private:
+  // Only the client can complete the read: the idle timeout runs until it does.
+  void ReadNext() {
+    idle_.WaitForClient();
+    BeforeHandingToGrpc(this);
+    StartRead(&chunk_);
+  }
+
   // On a worker: validate, hash, deduplicate, prepare and store.
   void Build() {
     if (upload_.is_raw()) {
@@ -92,6 +120,9 @@ class UploadMeshReactor final : public grpc::ServerReadReactor<v1::MeshChunk> {
     phase = Clock::now();
     std::shared_ptr<const PreparedMesh> prepared = PreparedMesh::Create(*std::move(mesh));
     prepare_ms_ = MillisecondsSince(phase);
+    // The last point before anything is stored: a call cancelled since its stream ended (the
+    // client went away) stores nothing.
+    if (context_->IsCancelled()) return FinishWith(StreamBroke());
     // Durable before acknowledged (MeshRepository::Put).
     absl::StatusOr<MeshRepository::PutResult> inserted =
         state_.repository.Put(mesh_id_, upload_.header()->name(), std::move(prepared));
@@ -129,6 +160,7 @@ class UploadMeshReactor final : public grpc::ServerReadReactor<v1::MeshChunk> {
   grpc::CallbackServerContext* const context_;
   v1::MeshInfo* const response_;
   CallCancellation cancellation_;
+  IdleTimer idle_;
   const Clock::time_point start_ = Clock::now();
 
   v1::MeshChunk chunk_;

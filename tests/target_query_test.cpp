@@ -40,7 +40,7 @@ void ExpectTargetsMatchFullField(const PreparedMesh& mesh, const DistanceOptions
   absl::StatusOr<DistanceAnswer> full = AnswerDistanceQuery(mesh, sources, options);
   ASSERT_TRUE(full.ok()) << full.status();
   absl::StatusOr<DistanceAnswer> at_targets =
-      AnswerDistanceQuery(mesh, sources, options, {}, 0, targets);
+      AnswerDistanceQuery(mesh, sources, options, {}, targets);
   ASSERT_TRUE(at_targets.ok()) << at_targets.status();
   ASSERT_EQ(at_targets->distance().size(), targets.size());
   ASSERT_EQ(at_targets->shadow().size(), targets.size());
@@ -107,8 +107,7 @@ TEST(TargetQueryTest, TargetsBeyondMaxDistanceOrOffTheMeshAreHandled) {
   options.max_distance = 0.2;
   const std::vector<SurfacePoint> targets = {
       SurfacePoint::AtVertex(mesh->mesh().num_vertices() - 1), SurfacePoint::AtVertex(1)};
-  absl::StatusOr<DistanceAnswer> answer =
-      AnswerDistanceQuery(*mesh, sources, options, {}, 0, targets);
+  absl::StatusOr<DistanceAnswer> answer = AnswerDistanceQuery(*mesh, sources, options, {}, targets);
   ASSERT_TRUE(answer.ok()) << answer.status();
   EXPECT_TRUE(std::isinf(answer->distance()[0]));
   EXPECT_TRUE(std::isfinite(answer->distance()[1]));
@@ -116,7 +115,7 @@ TEST(TargetQueryTest, TargetsBeyondMaxDistanceOrOffTheMeshAreHandled) {
 
   const std::vector<SurfacePoint> bad = {SurfacePoint::AtVertex(1),
                                          SurfacePoint::AtVertex(mesh->mesh().num_vertices())};
-  absl::StatusOr<DistanceAnswer> refused = AnswerDistanceQuery(*mesh, sources, options, {}, 0, bad);
+  absl::StatusOr<DistanceAnswer> refused = AnswerDistanceQuery(*mesh, sources, options, {}, bad);
   EXPECT_EQ(refused.status().code(), absl::StatusCode::kInvalidArgument);
   EXPECT_NE(refused.status().message().find("target 1"), std::string::npos) << refused.status();
 }

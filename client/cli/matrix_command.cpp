@@ -77,7 +77,8 @@ int RunMatrix(const GlobalOptions&, std::span<const std::string> args) {
     absl::Status computed = ParallelFor(rows, 0, [&](std::size_t row) -> absl::Status {
       const SurfacePoint source = flags.sources_in_order[row];
       absl::StatusOr<DistanceAnswer> answer =
-          AnswerDistanceQuery(*prepared, std::span(&source, 1), options, {}, 1, flags.targets);
+          AnswerDistanceQuery(*prepared, std::span(&source, 1), options,
+                              ExecutionContext{.cancel = {}, .threads = 1}, flags.targets);
       if (!answer.ok()) return answer.status();
       std::copy(answer->distance().begin(), answer->distance().end(),
                 values.begin() + static_cast<std::ptrdiff_t>(row * columns));
