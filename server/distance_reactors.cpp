@@ -1,5 +1,6 @@
 #include "server/distance_reactors.h"
 
+#include <algorithm>
 #include <cstdint>
 #include <deque>
 #include <mutex>
@@ -89,63 +90,19 @@ class ComputeDistanceReactor final : public StreamingWriteReactor<v1::DistanceCh
 };
 
 // ---------------------------------------------------------------------------------------------
-// BatchCompute
+// BatchCompute and ComputeDistanceMatrix: items computed in parallel on the workers, each
+// streamed (in one or more chunks) as soon as it is ready.
 
-class BatchComputeReactor final : public grpc::ServerWriteReactor<v1::BatchComputeChunk> {
+template <typename Message>
+class ParallelItemsReactor : public grpc::ServerWriteReactor<Message> {
  public:
-  BatchComputeReactor(ServiceState& state, grpc::CallbackServerContext* context,
-                      const v1::BatchComputeRequest& request)
-      : state_(state),
-        context_(context),
-        cancellation_(context),
-        idle_(context, state.config.idle_timeout,
-              IdleTimeoutStatus("the client read nothing", state.config.idle_timeout),
-              &cancellation_),
-        results_in_flight_limit_(2 * static_cast<std::size_t>(state.pool->num_threads())) {
-    const std::size_t n = static_cast<std::size_t>(request.requests_size());
-    num_requests_ = n;
-    if (n == 0) {
-      FinishNow(absl::InvalidArgumentError("batch has no requests"));
-      return;
-    }
-    if (n > state_.config.limits.max_batch_requests) {
-      FinishNow(absl::ResourceExhaustedError(
-          absl::StrCat("batch has ", n, " requests; the server accepts at most ",
-                       state_.config.limits.max_batch_requests)));
-      return;
-    }
-    items_.resize(n);
-    std::vector<std::size_t> to_run;
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      remaining_ = n;
-      for (std::size_t i = 0; i < n; ++i) {
-        absl::StatusOr<ParsedDistanceRequest> parsed =
-            ParseDistanceRequest(state_, request.requests(static_cast<int>(i)));
-        if (!parsed.ok()) {
-          items_[i].status = parsed.status();
-          ready_.push_back(i);
-        } else {
-          items_[i].request = *std::move(parsed);
-          not_started_.push_back(i);
-        }
-      }
-      to_run = StartItemsLocked();
-    }
-    Submit(to_run);
-    Pump();
-  }
-
   void OnWriteDone(bool ok) override {
     AfterGrpcCallsBack(this);
     idle_.ClientActed();
     {
       std::lock_guard<std::mutex> lock(mutex_);
       writing_ = false;
-      if (!ok && !failed_.has_value()) {
-        failed_ = cancellation_.BrokenStreamStatus();
-        cancellation_.Cancel();  // stop the items still computing
-      }
+      if (!ok) FailLocked(cancellation_.BrokenStreamStatus());
     }
     Pump();
   }
@@ -154,14 +111,13 @@ class BatchComputeReactor final : public grpc::ServerWriteReactor<v1::BatchCompu
 
   void OnDone() override {
     AfterGrpcCallsBack(this);
-    RequestLog::Line line = StartCallLine("BatchCompute", context_);
-    line.Add("requests", num_requests_);
-    line.Add("failed_requests", failed_items_);
+    RequestLog::Line line = StartCallLine(call_name_, context_);
+    AddToLogLine(line);
     WriteCallLine(state_.log, line, start_, status_);
     idle_.Stop([this] { delete this; });
   }
 
- private:
+ protected:
   struct Item {
     ParsedDistanceRequest request;
     absl::Status status;
@@ -171,9 +127,84 @@ class BatchComputeReactor final : public grpc::ServerWriteReactor<v1::BatchCompu
     bool started = false;  // handed to a worker (a failed parse never is)
   };
 
+  ParallelItemsReactor(ServiceState& state, grpc::CallbackServerContext* context,
+                       const char* call_name)
+      : state_(state),
+        context_(context),
+        cancellation_(context),
+        idle_(context, state.config.idle_timeout,
+              IdleTimeoutStatus("the client read nothing", state.config.idle_timeout),
+              &cancellation_),
+        results_in_flight_limit_(2 * static_cast<std::size_t>(state.pool->num_threads())),
+        call_name_(call_name) {}
+
+  // Runs the items: those with a status already (failed at parsing) are streamed as they are;
+  // the others are handed to workers as the in-flight bound allows (StartItemsLocked).
+  void Start(std::vector<Item> items) {
+    items_ = std::move(items);
+    std::vector<std::size_t> to_run;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      remaining_ = items_.size();
+      for (std::size_t i = 0; i < items_.size(); ++i) {
+        if (items_[i].status.ok()) {
+          not_started_.push_back(i);
+        } else {
+          ready_.push_back(i);
+        }
+      }
+      to_run = StartItemsLocked();
+    }
+    Submit(to_run);
+    Pump();
+  }
+
+  void FinishNow(const absl::Status& status) {
+    finished_ = true;
+    status_ = status;
+    BeforeHandingToGrpc(this);
+    this->Finish(ToGrpcStatus(status));
+  }
+
+  // Writes the next chunk of item `i` into `message`; returns true when it is the item's last.
+  virtual bool FillChunk(std::size_t i, Item& item, Message* message) = 0;
+  // Whether an item's error fails the whole call (a matrix) or is streamed as the item's
+  // result (a batch).
+  virtual bool ItemErrorFailsCall() const = 0;
+  virtual void AddToLogLine(RequestLog::Line& line) = 0;
+
+  ServiceState& state_;
+
+ private:
+  // On a worker. Items run independently; a stop request ends each at its next poll.
+  void Run(std::size_t i) {
+    Item& item = items_[i];
+    item.queue_ms = MillisecondsSince(start_);
+    if (cancellation_.ShouldStop()) {
+      item.status = cancellation_.StopStatus();
+    } else {
+      absl::StatusOr<DistanceOutcome> outcome = ComputeParsed(state_, item.request, cancellation_);
+      if (outcome.ok()) {
+        item.outcome = *std::move(outcome);
+      } else {
+        item.status = cancellation_.Translate(outcome.status());
+      }
+    }
+    // Hands the item over and pumps in one step: once the lock is released, the reactor may
+    // finish (and be deleted) on another thread, so this task must not touch it after that.
+    Pump(i);
+  }
+
+  // Records the call's failure (the first one wins) and stops the items still computing.
+  void FailLocked(const absl::Status& status) {
+    if (failed_.has_value()) return;
+    failed_ = status;
+    cancellation_.Cancel();
+  }
+
   // The items to hand to workers now: results not yet fully written (computing, or computed
   // and waiting for the client) are at most results_in_flight_limit_, so a client that reads
-  // slowly, or not at all, holds that many results in server memory, not the whole batch.
+  // slowly, or not at all, holds that many results in server memory, not the whole call.
   std::vector<std::size_t> StartItemsLocked() {
     std::vector<std::size_t> start;
     while (!failed_.has_value() && !not_started_.empty() &&
@@ -192,37 +223,26 @@ class BatchComputeReactor final : public grpc::ServerWriteReactor<v1::BatchCompu
     for (std::size_t i : items) state_.pool->Submit([this, i] { Run(i); });
   }
 
-  // On a worker. Items run independently; a stop request ends each at its next poll.
-  void Run(std::size_t i) {
-    Item& item = items_[i];
-    item.queue_ms = MillisecondsSince(start_);
-    if (cancellation_.ShouldStop()) {
-      item.status = cancellation_.StopStatus();
-    } else {
-      absl::StatusOr<DistanceOutcome> outcome = ComputeParsed(state_, item.request, cancellation_);
-      if (outcome.ok()) {
-        item.outcome = *std::move(outcome);
-      } else {
-        item.status = cancellation_.Translate(outcome.status());
-      }
-    }
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      ready_.push_back(i);
-      --tasks_outstanding_;
-    }
-    Pump();
-  }
-
-  // Starts the next write, or finishes the call, if that is due, and hands the items a written
-  // result made room for to workers. Decisions are made under the lock; gRPC and the pool are
-  // called outside it.
-  void Pump() {
+  // Takes the item a worker task has just computed (when given), starts the next write, or
+  // finishes the call, if that is due, and submits the items the in-flight bound now has room for.
+  // Decisions are made under the lock; gRPC and the pool are called outside it, and only by
+  // the thread that decided to (a write in flight or a finished call keeps every other thread
+  // away, so the reactor outlives the calls).
+  void Pump(std::optional<std::size_t> computed = std::nullopt) {
     enum class Action { kNone, kWrite, kFinish } action = Action::kNone;
     absl::Status finish_status;
     std::vector<std::size_t> to_run;
     {
       std::lock_guard<std::mutex> lock(mutex_);
+      if (computed.has_value()) {
+        --tasks_outstanding_;
+        const absl::Status& status = items_[*computed].status;
+        if (!status.ok() && ItemErrorFailsCall()) {
+          FailLocked(status);
+        } else {
+          ready_.push_back(*computed);
+        }
+      }
       if (writing_ || finished_) return;
       if (failed_.has_value()) {
         // Finish only once no worker task can touch the reactor any more.
@@ -232,9 +252,9 @@ class BatchComputeReactor final : public grpc::ServerWriteReactor<v1::BatchCompu
         }
       } else if (!ready_.empty()) {
         FillNextChunkLocked();
-        to_run = StartItemsLocked();
         writing_ = true;
         action = Action::kWrite;
+        to_run = StartItemsLocked();
       } else if (remaining_ == 0) {
         action = Action::kFinish;
       }
@@ -247,51 +267,35 @@ class BatchComputeReactor final : public grpc::ServerWriteReactor<v1::BatchCompu
     if (action == Action::kNone) return;
     if (action == Action::kWrite) idle_.WaitForClient();
     BeforeHandingToGrpc(this);
-    if (action == Action::kWrite) StartWrite(&chunk_);
-    if (action == Action::kFinish) Finish(ToGrpcStatus(finish_status));
+    if (action == Action::kWrite) this->StartWrite(&message_);
+    if (action == Action::kFinish) this->Finish(ToGrpcStatus(finish_status));
   }
 
   void FillNextChunkLocked() {
     const std::size_t i = ready_.front();
     Item& item = items_[i];
-    chunk_.Clear();
-    chunk_.set_request_index(static_cast<std::uint32_t>(i));
-    bool done = true;
-    if (item.outcome.has_value()) {
-      item.next_offset = FillDistanceChunk(*item.outcome, item.request, item.queue_ms,
-                                           item.next_offset, chunk_.mutable_chunk());
-      done = item.next_offset == item.outcome->answer.distance().size();
-    } else {
-      ++failed_items_;
-    }
-    if (done) {
-      chunk_.set_done(true);
-      chunk_.set_status_code(static_cast<int>(item.status.code()));
-      chunk_.set_status_message(std::string(item.status.message()));
-      item.outcome.reset();  // its values are in chunk_ or already sent
+    message_.Clear();
+    if (FillChunk(i, item, &message_)) {
+      item.outcome.reset();  // its values are in message_ or already sent
       ready_.pop_front();
       --remaining_;
-      // Its last chunk is in chunk_: the next result may start (chunk_ is one message at most).
+      // Its last chunk is in message_: the next result may start (one message at most).
       if (item.started) --results_in_flight_;
     }
   }
 
-  void FinishNow(const absl::Status& status) {
-    finished_ = true;
-    status_ = status;
-    BeforeHandingToGrpc(this);
-    Finish(ToGrpcStatus(status));
-  }
-
-  ServiceState& state_;
   grpc::CallbackServerContext* const context_;
+
+ protected:
   CallCancellation cancellation_;
+
+ private:
   IdleTimer idle_;
-  const Clock::time_point start_ = Clock::now();
-  std::size_t num_requests_ = 0;
   // Twice the workers: every worker computing an item, with one more result per worker ready
   // for the stream.
   const std::size_t results_in_flight_limit_;
+  const char* const call_name_;
+  const Clock::time_point start_ = Clock::now();
 
   std::vector<Item> items_;  // sized once; each item touched by one task, then under the lock
   std::mutex mutex_;
@@ -300,12 +304,109 @@ class BatchComputeReactor final : public grpc::ServerWriteReactor<v1::BatchCompu
   std::size_t remaining_ = 0;            // items not fully written
   std::size_t results_in_flight_ = 0;    // started items not fully written
   std::size_t tasks_outstanding_ = 0;
-  std::size_t failed_items_ = 0;
   bool writing_ = false;
   bool finished_ = false;
   std::optional<absl::Status> failed_;
-  v1::BatchComputeChunk chunk_;
+  Message message_;
   absl::Status status_;
+};
+
+class BatchComputeReactor final : public ParallelItemsReactor<v1::BatchComputeChunk> {
+ public:
+  BatchComputeReactor(ServiceState& state, grpc::CallbackServerContext* context,
+                      const v1::BatchComputeRequest& request)
+      : ParallelItemsReactor(state, context, "BatchCompute") {
+    const std::size_t n = static_cast<std::size_t>(request.requests_size());
+    num_requests_ = n;
+    if (n == 0) {
+      FinishNow(absl::InvalidArgumentError("batch has no requests"));
+      return;
+    }
+    if (n > state_.config.limits.max_batch_requests) {
+      FinishNow(absl::ResourceExhaustedError(
+          absl::StrCat("batch has ", n, " requests; the server accepts at most ",
+                       state_.config.limits.max_batch_requests)));
+      return;
+    }
+    std::vector<Item> items(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      absl::StatusOr<ParsedDistanceRequest> parsed =
+          ParseDistanceRequest(state_, request.requests(static_cast<int>(i)));
+      if (!parsed.ok()) {
+        items[i].status = parsed.status();
+      } else {
+        items[i].request = *std::move(parsed);
+      }
+    }
+    Start(std::move(items));
+  }
+
+ private:
+  bool FillChunk(std::size_t i, Item& item, v1::BatchComputeChunk* message) override {
+    message->set_request_index(static_cast<std::uint32_t>(i));
+    bool done = true;
+    if (item.outcome.has_value()) {
+      item.next_offset = FillDistanceChunk(*item.outcome, item.request, item.queue_ms,
+                                           item.next_offset, message->mutable_chunk());
+      done = item.next_offset == item.outcome->answer.distance().size();
+    } else {
+      ++failed_items_;
+    }
+    if (done) {
+      message->set_done(true);
+      message->set_status_code(static_cast<int>(item.status.code()));
+      message->set_status_message(std::string(item.status.message()));
+    }
+    return done;
+  }
+  bool ItemErrorFailsCall() const override { return false; }
+  void AddToLogLine(RequestLog::Line& line) override {
+    line.Add("requests", num_requests_);
+    line.Add("failed_requests", failed_items_);
+  }
+
+  std::size_t num_requests_ = 0;
+  std::size_t failed_items_ = 0;  // under the base's lock
+};
+
+class DistanceMatrixReactor final : public ParallelItemsReactor<v1::DistanceMatrixChunk> {
+ public:
+  DistanceMatrixReactor(ServiceState& state, grpc::CallbackServerContext* context,
+                        const v1::DistanceMatrixRequest& request)
+      : ParallelItemsReactor(state, context, "ComputeDistanceMatrix") {
+    mesh_id_ = request.request().mesh_id().substr(0, 64);
+    num_rows_ = static_cast<std::size_t>(request.request().sources_size());
+    num_columns_ = static_cast<std::size_t>(request.request().targets_size());
+    absl::StatusOr<std::vector<ParsedDistanceRequest>> rows =
+        ParseDistanceMatrixRequest(state_, request);
+    if (!rows.ok()) {
+      FinishNow(rows.status());
+      return;
+    }
+    std::vector<Item> items(rows->size());
+    for (std::size_t i = 0; i < items.size(); ++i) items[i].request = std::move((*rows)[i]);
+    Start(std::move(items));
+  }
+
+ private:
+  bool FillChunk(std::size_t i, Item& item, v1::DistanceMatrixChunk* message) override {
+    message->set_row(static_cast<std::uint32_t>(i));
+    item.next_offset = FillDistanceChunk(*item.outcome, item.request, item.queue_ms,
+                                         item.next_offset, message->mutable_chunk());
+    const bool done = item.next_offset == item.outcome->answer.distance().size();
+    message->set_done(done);
+    return done;
+  }
+  bool ItemErrorFailsCall() const override { return true; }
+  void AddToLogLine(RequestLog::Line& line) override {
+    line.Add("mesh", mesh_id_);
+    line.Add("rows", num_rows_);
+    line.Add("columns", num_columns_);
+  }
+
+  std::string mesh_id_;
+  std::size_t num_rows_ = 0;
+  std::size_t num_columns_ = 0;
 };
 
 }  // namespace
@@ -319,6 +420,12 @@ grpc::ServerWriteReactor<v1::BatchComputeChunk>* StartBatchCompute(
     ServiceState& state, grpc::CallbackServerContext* context,
     const v1::BatchComputeRequest& request) {
   return new BatchComputeReactor(state, context, request);
+}
+
+grpc::ServerWriteReactor<v1::DistanceMatrixChunk>* StartComputeDistanceMatrix(
+    ServiceState& state, grpc::CallbackServerContext* context,
+    const v1::DistanceMatrixRequest& request) {
+  return new DistanceMatrixReactor(state, context, request);
 }
 
 }  // namespace geodesic::service

@@ -41,6 +41,7 @@ geodesic_add_test(mesh_io_test mesh_io_test.cpp)
 geodesic_add_test(boundary_analysis_test boundary_analysis_test.cpp)
 geodesic_add_test(field_io_test field_io_test.cpp)
 geodesic_add_test(surface_point_test surface_point_test.cpp)
+geodesic_add_test(target_query_test target_query_test.cpp)
 geodesic_add_test(error_metrics_test error_metrics_test.cpp)
 # Scaling a mesh scales every distance: no tolerance in absolute units.
 geodesic_add_test(scale_invariance_test scale_invariance_test.cpp)
@@ -67,6 +68,8 @@ if(GEODESIC_BUILD_SERVICE)
   geodesic_add_test(mesh_upload_test mesh_upload_test.cpp LIBS geodesic::mesh_upload)
   geodesic_add_test(service_components_test service_components_test.cpp LIBS geodesic::server)
   geodesic_add_test(service_api_test service_api_test.cpp LIBS geodesic::server geodesic::client)
+  geodesic_add_test(service_pipeline_test service_pipeline_test.cpp
+                    LIBS geodesic::server geodesic::client)
   geodesic_add_test(service_status_test service_status_test.cpp
                     LIBS geodesic::server geodesic::client)
   geodesic_add_test(service_scale_test service_scale_test.cpp
@@ -110,6 +113,20 @@ if(GEODESIC_BUILD_SERVICE)
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/service_security_cli_test.sh $<TARGET_FILE:geodesic>
             $<TARGET_FILE:geodesic-server> ${PROJECT_SOURCE_DIR}/data/max_planck.obj)
   set_tests_properties(service_security_cli_test PROPERTIES TIMEOUT ${GEODESIC_TIMEOUT_120})
+  # The Python client (client/python) with pytest against a real geodesic-server. Without an
+  # interpreter that has its modules the test fails, saying so, rather than being skipped.
+  if(GEODESIC_PYTHON_INTERPRETER)
+    add_test(NAME python_client_test
+      COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${GEODESIC_PYTHON_PACKAGE_DIR}
+              PYTHONDONTWRITEBYTECODE=1 GEODESIC_SERVER=$<TARGET_FILE:geodesic-server>
+              GEODESIC_CLI=$<TARGET_FILE:geodesic> GEODESIC_DATA_DIR=${PROJECT_SOURCE_DIR}/data
+              ${GEODESIC_PYTHON_INTERPRETER} -m pytest -q -p no:cacheprovider
+              ${PROJECT_SOURCE_DIR}/client/python/tests)
+  else()
+    add_test(NAME python_client_test
+      COMMAND sh -c "echo 'python_client_test: no Python 3 imports grpc, google.protobuf, numpy, xxhash and pytest; run scripts/install-deps.sh (python3-grpcio python3-protobuf python3-numpy python3-xxhash python3-pytest) and re-run cmake, or set -DGEODESIC_PYTHON=PATH' >&2; exit 1")
+  endif()
+  set_tests_properties(python_client_test PROPERTIES TIMEOUT ${GEODESIC_TIMEOUT_120})
   # The container's runtime stage installs every shared library the two binaries load.
   add_test(NAME service_runtime_deps_test
     COMMAND bash ${PROJECT_SOURCE_DIR}/docker/check-runtime-deps.sh
