@@ -1,11 +1,14 @@
 #include "core/fill_calibration.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <functional>
 #include <numbers>
 #include <optional>
 #include <queue>
+#include <unordered_map>
+#include <unordered_set>
 #include <utility>
 #include <vector>
 
@@ -90,6 +93,35 @@ absl::StatusOr<LocalSurface> CopyNeighbourhood(const TriangleMesh& mesh,
   return surface;
 }
 
+// Whether the faces around v that are not `removed` form one fan (are connected through the
+// edges at v), as a mesh without the removed faces must have them (TriangleMesh::Create).
+bool KeptFacesFormOneFan(const TriangleMesh& surface, const std::vector<std::uint8_t>& removed,
+                         VertexId v) {
+  std::vector<HalfedgeId> kept, stack;
+  for (HalfedgeId corner : surface.vertex_corners(v)) {
+    if (!removed[TriangleMesh::face_of(corner)]) kept.push_back(corner);
+  }
+  if (kept.empty()) return true;
+  std::vector<FaceId> reached{TriangleMesh::face_of(kept[0])};
+  stack.push_back(kept[0]);
+  while (!stack.empty()) {
+    const HalfedgeId c = stack.back();
+    stack.pop_back();
+    const FaceId f = TriangleMesh::face_of(c);
+    // The two edges of face f at v: v -> next (half-edge c) and prev -> v.
+    for (HalfedgeId e : {c, 3 * f + (c % 3 + 2) % 3}) {
+      const HalfedgeId o = surface.opposite(e);
+      if (o == kInvalidIndex) continue;
+      const FaceId g = TriangleMesh::face_of(o);
+      if (removed[g] || std::find(reached.begin(), reached.end(), g) != reached.end()) continue;
+      reached.push_back(g);
+      const Triangle& u = surface.triangle(g);
+      stack.push_back(3 * g + (u[0] == v ? 0 : (u[1] == v ? 1 : 2)));
+    }
+  }
+  return reached.size() == kept.size();
+}
+
 // True distance over fill distance for the pairs across one calibration disk centred at
 // `centre`; empty when the disk does not fit (touches a boundary, leaves a non-manifold cut).
 // The only error is Cancelled.
@@ -105,33 +137,16 @@ absl::StatusOr<std::vector<double>> MeasureDisk(const TriangleMesh& surface,
   const absl::StatusOr<DistanceField> ball = solver.Compute({&c, 1}, ball_options);
   if (absl::IsCancelled(ball.status())) return ball.status();
   if (!ball.ok()) return does_not_fit;
-  std::vector<std::uint8_t> inside(surface.num_vertices(), 0);
+  std::vector<VertexId> inside;
   for (VertexId v = 0; v < surface.num_vertices(); ++v) {
     if (!std::isfinite(ball->distance[v])) continue;
     if (surface.is_boundary_vertex(v)) return does_not_fit;
-    inside[v] = 1;
+    inside.push_back(v);
   }
-  std::vector<Vec3> positions(surface.positions().begin(), surface.positions().end());
-  std::vector<Triangle> kept;
-  for (const Triangle& t : surface.triangles()) {
-    if (!inside[t[0]] && !inside[t[1]] && !inside[t[2]]) kept.push_back(t);
-  }
-  const absl::StatusOr<TriangleMesh> cut =
-      TriangleMesh::Create(std::move(positions), std::move(kept));
-  if (!cut.ok()) return does_not_fit;
-  RETURN_IF_ERROR(execution.CheckNotCancelled(kWhat));  // copying the surface took a while
-  // The disk's rim: the one loop of the cut made of vertices that were interior before.
-  const MeshAnalysis analysis = AnalyzeMesh(*cut);
-  const BoundaryLoop* disk_rim = nullptr;
-  for (const BoundaryLoop& loop : analysis.boundary_loops) {
-    if (std::none_of(loop.vertices.begin(), loop.vertices.end(),
-                     [&](VertexId v) { return surface.is_boundary_vertex(v); })) {
-      if (disk_rim != nullptr) return does_not_fit;
-      disk_rim = &loop;
-    }
-  }
-  if (disk_rim == nullptr) return does_not_fit;
-  const std::vector<VertexId>& rim = disk_rim->vertices;
+  const std::optional<DiskCut> cut = CutOutDisk(surface, inside);
+  if (!cut.has_value()) return does_not_fit;
+  RETURN_IF_ERROR(execution.CheckNotCancelled(kWhat));
+  const std::vector<VertexId>& rim = cut->rim.vertices;
   const std::size_t n = rim.size();
   std::vector<std::size_t> marched;
   for (std::size_t i = 0; i < n; i += std::max<std::size_t>(1, n / kMarchedRimVertices)) {
@@ -140,8 +155,9 @@ absl::StatusOr<std::vector<double>> MeasureDisk(const TriangleMesh& surface,
   HoleFillOptions fill_options;
   fill_options.execution = execution;
   fill_options.direct_solve = direct_solve;
+  fill_options.absent_faces = cut->removed;
   const absl::StatusOr<std::vector<double>> fill =
-      FillDistancesFrom(*cut, *disk_rim, marched, fill_options);
+      FillDistancesFrom(surface, cut->rim, marched, fill_options);
   if (absl::IsCancelled(fill.status())) return fill.status();
   if (!fill.ok()) return does_not_fit;
   FastMarchingOptions truth_options;
@@ -178,6 +194,81 @@ absl::StatusOr<std::vector<double>> MeasureDisk(const TriangleMesh& surface,
 }
 
 }  // namespace
+
+std::optional<DiskCut> CutOutDisk(const TriangleMesh& surface, std::span<const VertexId> inside) {
+  DiskCut cut;
+  cut.removed.assign(surface.num_faces(), 0);
+  std::size_t removed_count = 0;
+  std::vector<FaceId> removed_faces;
+  for (VertexId v : inside) {
+    for (HalfedgeId corner : surface.vertex_corners(v)) {
+      const FaceId f = TriangleMesh::face_of(corner);
+      if (cut.removed[f]) continue;
+      cut.removed[f] = 1;
+      ++removed_count;
+      removed_faces.push_back(f);
+    }
+  }
+  if (removed_count == surface.num_faces()) return std::nullopt;
+  // The cut's new boundary: the kept half-edges across from a removed face; only their vertices
+  // can have lost the single fan of their faces.
+  std::vector<HalfedgeId> rim_halfedges;
+  for (FaceId f : removed_faces) {
+    for (int k = 0; k < 3; ++k) {
+      const HalfedgeId o = surface.opposite(TriangleMesh::halfedge(f, k));
+      if (o != kInvalidIndex && !cut.removed[TriangleMesh::face_of(o)]) rim_halfedges.push_back(o);
+    }
+  }
+  std::sort(rim_halfedges.begin(), rim_halfedges.end());
+  std::unordered_map<VertexId, std::array<VertexId, 2>> neighbours;
+  for (HalfedgeId h : rim_halfedges) {
+    const Triangle& t = surface.triangle(TriangleMesh::face_of(h));
+    const VertexId a = t[h % 3], b = t[(h % 3 + 1) % 3];
+    for (auto [from, to] : {std::pair{a, b}, std::pair{b, a}}) {
+      auto [it, inserted] = neighbours.try_emplace(from, std::array{kInvalidIndex, kInvalidIndex});
+      if (inserted && !KeptFacesFormOneFan(surface, cut.removed, from)) return std::nullopt;
+      (it->second[0] == kInvalidIndex ? it->second[0] : it->second[1]) = to;
+    }
+  }
+  // A vertex interior before has only new boundary edges: a loop of such vertices is traced
+  // along them alone; one that reaches a vertex of the surface's boundary is not the disk's rim.
+  std::unordered_set<VertexId> visited;
+  bool found = false;
+  for (HalfedgeId h : rim_halfedges) {
+    const Triangle& t = surface.triangle(TriangleMesh::face_of(h));
+    const VertexId start = t[h % 3];
+    if (surface.is_boundary_vertex(start) || visited.count(start) != 0) continue;
+    BoundaryLoop loop;
+    VertexId previous = start;
+    VertexId current = t[(h % 3 + 1) % 3];
+    loop.vertices.push_back(start);
+    visited.insert(start);
+    loop.perimeter += Distance(surface.position(start), surface.position(current));
+    bool interior_before = true;
+    while (current != start && visited.count(current) == 0) {
+      if (surface.is_boundary_vertex(current)) {
+        interior_before = false;
+        break;
+      }
+      visited.insert(current);
+      loop.vertices.push_back(current);
+      const std::array<VertexId, 2>& slots = neighbours.at(current);
+      const VertexId next = slots[0] != previous ? slots[0] : slots[1];
+      if (next == kInvalidIndex) return std::nullopt;  // unreachable for a valid cut
+      loop.perimeter += Distance(surface.position(current), surface.position(next));
+      previous = current;
+      current = next;
+    }
+    // A trace that stopped at a vertex visited before ran into a loop that reaches the boundary
+    // and was traced from its other end.
+    if (!interior_before || current != start) continue;
+    if (found) return std::nullopt;
+    found = true;
+    cut.rim = std::move(loop);
+  }
+  if (!found) return std::nullopt;
+  return cut;
+}
 
 absl::StatusOr<FillStretch> MeasureFillStretch(const TriangleMesh& mesh, const BoundaryLoop& loop,
                                                const FillStretchOptions& options) {

@@ -10,6 +10,10 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <vector>
 
 #include "absl/status/statusor.h"
 #include "core/boundary_analysis.h"
@@ -51,6 +55,21 @@ struct FillStretch {
 // must not touch any boundary; they are cut from a local copy of the surface within 3.5 radii of
 // the rim, so the cost scales with the hole, not with the mesh. A surface with no room for a disk
 // gives the factor 1; the only error is Cancelled, when options.execution.cancel fired.
+// The surface with a calibration disk cut out, told without copying it (a copy of the
+// surface would cost as much as the disk's measurement): the faces with a vertex in `inside`
+// are flagged removed, and the disk's rim is the one boundary loop of what is left whose
+// vertices were all interior before. It is traced from the same half-edge, in the same
+// direction and with the same perimeter as AnalyzeMesh traces it on a copy without those faces,
+// so a fill over it (with HoleFillOptions::absent_faces = removed) and every distance measured
+// from it are those the copy gives.
+struct DiskCut {
+  std::vector<std::uint8_t> removed;  // per face of the surface
+  BoundaryLoop rim;
+};
+// nullopt when the surface without those faces is not a valid mesh (no face left, or a vertex
+// whose faces left form two fans), or has no such loop, or more than one.
+std::optional<DiskCut> CutOutDisk(const TriangleMesh& surface, std::span<const VertexId> inside);
+
 absl::StatusOr<FillStretch> MeasureFillStretch(const TriangleMesh& mesh, const BoundaryLoop& loop,
                                                const FillStretchOptions& options = {});
 

@@ -2,12 +2,14 @@
 
 #include <cmath>
 #include <numbers>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "core/parallel_for.h"
 #include "core/status_macros.h"
 
 namespace geodesic {
@@ -32,6 +34,92 @@ double InteriorCurvature(const HoleFill& fill, std::size_t rim_size) {
   return curvature;
 }
 
+// One loop's fill, made on its own so the loops can be filled and calibrated side by side:
+// `hole` has everything but its place in the domain (first_vertex, first_face); `fill` is set
+// when the loop is filled. The only error is Cancelled.
+struct LoopFill {
+  DomainHole hole;
+  std::optional<HoleFill> fill;
+};
+
+absl::StatusOr<LoopFill> FillLoop(const TriangleMesh& mesh, const MeshAnalysis& analysis,
+                                  std::size_t loop, const FilledDomainOptions& options,
+                                  const ExecutionContext& execution) {
+  const BoundaryLoop& rim = analysis.boundary_loops[loop];
+  LoopFill result;
+  DomainHole& hole = result.hole;
+  hole.loop = loop;
+  double total_turning = 0;
+  for (double t : RimTurningAngles(mesh, rim.vertices)) total_turning += t;
+  hole.total_curvature = 2 * std::numbers::pi - total_turning;
+  if (rim.vertices.size() < 3) {
+    hole.open_reason = "the loop has fewer than 3 vertices";
+    return result;
+  }
+  if (!options.fill_every_loop && !BoundsDiskLikeHole(total_turning)) {
+    hole.open_reason = "its rim does not turn like the boundary of a disk";
+    return result;
+  }
+  // A disk spanning a rim of perimeter P has an area of at most P^2 / 4 pi. A loop whose rim
+  // is so long that such a disk would cover the whole mesh is left open unfilled: the border of
+  // an open surface, or a long winding slot, which the ring layout of hole_fill.h (star-shaped
+  // around the rim's centroid) would span with a membrane over the surface between its bends
+  // (measured on bench/hole_scale's slot: a fill across the land, and a march 8.5 x plain FMM
+  // as label correction chased the shortcuts it offered).
+  if (rim.perimeter * rim.perimeter / (4 * std::numbers::pi) >
+      4 * options.max_fill_area_fraction * analysis.total_area) {
+    hole.open_reason =
+        "its rim is too long for a hole in this mesh: the border of an open surface, or a long "
+        "winding slot";
+    return result;
+  }
+  RETURN_IF_ERROR(execution.CheckNotCancelled("hole fill"));
+  HoleFillOptions fill_options;
+  fill_options.max_vertices = options.max_fill_vertices;
+  fill_options.direct_solve = true;
+  fill_options.continuity = options.continuity;
+  fill_options.execution = execution;
+  absl::StatusOr<HoleFill> fill = FillHole(mesh, rim, fill_options);
+  double fill_area = 0;
+  if (fill.ok()) {
+    // The fill alone must be a valid mesh (no degenerate triangle), or it is left out.
+    absl::StatusOr<TriangleMesh> patch = TriangleMesh::Create(fill->positions, fill->triangles);
+    if (!patch.ok()) {
+      fill = patch.status();
+    } else {
+      fill_area = AnalyzeMesh(*patch).total_area;
+    }
+  }
+  if (!fill.ok()) {
+    if (absl::IsCancelled(fill.status())) return fill.status();
+    hole.open_reason = absl::StrCat("its fill failed: ", fill.status().message());
+    return result;
+  }
+  if (fill_area > options.max_fill_area_fraction * analysis.total_area) {
+    hole.open_reason = absl::StrFormat(
+        "its fill would cover %.0f %% of the mesh's area: the border of an open surface, not a "
+        "hole in it",
+        100 * fill_area / analysis.total_area);
+    return result;
+  }
+  const std::size_t rim_size = rim.vertices.size();
+  hole.filled = true;
+  hole.vertex_count = fill->positions.size() - rim_size;
+  hole.face_count = fill->triangles.size();
+  hole.rim_crease = hole.total_curvature - InteriorCurvature(*fill, rim_size);
+  if (options.calibrate) {
+    FillStretchOptions stretch_options;
+    stretch_options.execution = execution;
+    stretch_options.direct_solve_fills = true;
+    stretch_options.confidence = options.calibration_quantile;
+    ASSIGN_OR_RETURN(const FillStretch stretch, MeasureFillStretch(mesh, rim, stretch_options));
+    hole.stretch = stretch.factor;
+    hole.calibration_sites = stretch.sites;
+  }
+  result.fill = *std::move(fill);
+  return result;
+}
+
 }  // namespace
 
 FilledDomain::FilledDomain(TriangleMesh domain, std::size_t original_vertices,
@@ -50,98 +138,48 @@ absl::StatusOr<std::unique_ptr<const FilledDomain>> FilledDomain::Build(
     return absl::InvalidArgumentError(absl::StrFormat(
         "the calibration quantile must lie in [0, 1], got %g", options.calibration_quantile));
   }
+  // The loops are filled and calibrated side by side, one per thread while there are more loops
+  // than threads; the threads left over share each loop's calibration. Each loop's fill is its
+  // own, so the domain does not depend on the thread count.
+  const std::size_t loops = analysis.boundary_loops.size();
+  std::vector<LoopFill> fills(loops);
+  if (loops > 0) {
+    const std::size_t threads =
+        static_cast<std::size_t>(ResolveThreadCount(options.execution.threads));
+    const std::size_t side_by_side = std::min(threads, loops);
+    const int per_loop = static_cast<int>(std::max<std::size_t>(1, threads / side_by_side));
+    RETURN_IF_ERROR(ParallelFor(loops, static_cast<int>(side_by_side), [&](std::size_t loop) {
+      ASSIGN_OR_RETURN(fills[loop], FillLoop(mesh, analysis, loop, options,
+                                             options.execution.WithThreads(per_loop)));
+      return absl::OkStatus();
+    }));
+  }
+  // The domain: the mesh's vertices and faces, then each filled loop's interior vertices and
+  // faces in loop order.
   const std::size_t n = mesh.num_vertices();
   std::vector<Vec3> positions(mesh.positions().begin(), mesh.positions().end());
   std::vector<Triangle> triangles(mesh.triangles().begin(), mesh.triangles().end());
   std::vector<DomainHole> holes;
   std::vector<int> hole_of_vertex;
-  auto leave_open = [&](DomainHole& hole, std::string reason) {
-    hole.open_reason = std::move(reason);
-    holes.push_back(std::move(hole));
-  };
-  for (std::size_t loop = 0; loop < analysis.boundary_loops.size(); ++loop) {
-    const BoundaryLoop& rim = analysis.boundary_loops[loop];
-    DomainHole hole;
-    hole.loop = loop;
+  for (std::size_t loop = 0; loop < loops; ++loop) {
+    DomainHole& hole = fills[loop].hole;
     hole.first_vertex = static_cast<VertexId>(positions.size());
     hole.first_face = static_cast<FaceId>(triangles.size());
-    double total_turning = 0;
-    for (double t : RimTurningAngles(mesh, rim.vertices)) total_turning += t;
-    hole.total_curvature = 2 * std::numbers::pi - total_turning;
-    if (rim.vertices.size() < 3) {
-      leave_open(hole, "the loop has fewer than 3 vertices");
-      continue;
-    }
-    if (!options.fill_every_loop && !BoundsDiskLikeHole(total_turning)) {
-      leave_open(hole, "its rim does not turn like the boundary of a disk");
-      continue;
-    }
-    // A disk spanning a rim of perimeter P has an area of at most P^2 / 4 pi. A loop whose rim
-    // is so long that such a disk would cover the whole mesh is left open unfilled: the border of
-    // an open surface, or a long winding slot, which the ring layout of hole_fill.h (star-shaped
-    // around the rim's centroid) would span with a membrane over the surface between its bends
-    // (measured on bench/hole_scale's slot: a fill across the land, and a march 8.5 x plain FMM
-    // as label correction chased the shortcuts it offered).
-    if (rim.perimeter * rim.perimeter / (4 * std::numbers::pi) >
-        4 * options.max_fill_area_fraction * analysis.total_area) {
-      leave_open(hole,
-                 "its rim is too long for a hole in this mesh: the border of an open surface, "
-                 "or a long winding slot");
-      continue;
-    }
-    RETURN_IF_ERROR(options.execution.CheckNotCancelled("hole fill"));
-    HoleFillOptions fill_options;
-    fill_options.max_vertices = options.max_fill_vertices;
-    fill_options.direct_solve = true;
-    fill_options.continuity = options.continuity;
-    fill_options.execution = options.execution;
-    absl::StatusOr<HoleFill> fill = FillHole(mesh, rim, fill_options);
-    double fill_area = 0;
-    if (fill.ok()) {
-      // The fill alone must be a valid mesh (no degenerate triangle), or it is left out.
-      absl::StatusOr<TriangleMesh> patch = TriangleMesh::Create(fill->positions, fill->triangles);
-      if (!patch.ok()) {
-        fill = patch.status();
-      } else {
-        fill_area = AnalyzeMesh(*patch).total_area;
+    if (fills[loop].fill.has_value()) {
+      const HoleFill& fill = *fills[loop].fill;
+      const std::vector<VertexId>& rim = analysis.boundary_loops[loop].vertices;
+      // Fill vertex i < rim size is rim vertex i; the others are appended to the domain.
+      auto domain_vertex = [&](VertexId local) {
+        return local < rim.size() ? rim[local]
+                                  : static_cast<VertexId>(hole.first_vertex + (local - rim.size()));
+      };
+      for (std::size_t i = rim.size(); i < fill.positions.size(); ++i) {
+        positions.push_back(fill.positions[i]);
+        hole_of_vertex.push_back(static_cast<int>(holes.size()));
       }
-    }
-    if (!fill.ok()) {
-      if (absl::IsCancelled(fill.status())) return fill.status();
-      leave_open(hole, absl::StrCat("its fill failed: ", fill.status().message()));
-      continue;
-    }
-    if (fill_area > options.max_fill_area_fraction * analysis.total_area) {
-      leave_open(hole, absl::StrFormat("its fill would cover %.0f %% of the mesh's area: the "
-                                       "border of an open surface, not a hole in it",
-                                       100 * fill_area / analysis.total_area));
-      continue;
-    }
-    // Fill vertex i < rim size is rim vertex i; the others are appended to the domain.
-    const std::size_t rim_size = rim.vertices.size();
-    auto domain_vertex = [&](VertexId local) {
-      return local < rim_size ? rim.vertices[local]
-                              : static_cast<VertexId>(hole.first_vertex + (local - rim_size));
-    };
-    for (std::size_t i = rim_size; i < fill->positions.size(); ++i) {
-      positions.push_back(fill->positions[i]);
-      hole_of_vertex.push_back(static_cast<int>(holes.size()));
-    }
-    for (const Triangle& t : fill->triangles) {
-      triangles.push_back({domain_vertex(t[0]), domain_vertex(t[1]), domain_vertex(t[2])});
-    }
-    hole.filled = true;
-    hole.vertex_count = fill->positions.size() - rim_size;
-    hole.face_count = fill->triangles.size();
-    hole.rim_crease = hole.total_curvature - InteriorCurvature(*fill, rim_size);
-    if (options.calibrate) {
-      FillStretchOptions stretch_options;
-      stretch_options.execution = options.execution;
-      stretch_options.direct_solve_fills = true;
-      stretch_options.confidence = options.calibration_quantile;
-      ASSIGN_OR_RETURN(const FillStretch stretch, MeasureFillStretch(mesh, rim, stretch_options));
-      hole.stretch = stretch.factor;
-      hole.calibration_sites = stretch.sites;
+      for (const Triangle& t : fill.triangles) {
+        triangles.push_back({domain_vertex(t[0]), domain_vertex(t[1]), domain_vertex(t[2])});
+      }
     }
     holes.push_back(std::move(hole));
   }

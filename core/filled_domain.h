@@ -53,7 +53,8 @@ struct FilledDomainOptions {
   // median (setting B 0.144 against 0.171, docs/algorithm.md).
   double calibration_quantile = 0.25;
   // Its cancel hook is polled between the holes and inside each fill and calibration; its threads
-  // run the calibration. The domain does not depend on the thread count.
+  // fill and calibrate the holes side by side (and share each hole's calibration when there are
+  // fewer holes than threads). The domain does not depend on the thread count.
   ExecutionContext execution;
 };
 

@@ -178,8 +178,10 @@ absl::Status SolveDirectly(const SparseRows& a, const std::vector<Vec3>& constan
 // the surface's vertices around the rim that AddSurfaceRing adds, each node with its
 // neighbours (repeats allowed).
 struct FairingGraph {
-  FairingGraph(const TriangleMesh& mesh, const std::vector<VertexId>& rim, const HoleFill& fill)
+  FairingGraph(const TriangleMesh& mesh, std::span<const std::uint8_t> absent_faces,
+               const std::vector<VertexId>& rim, const HoleFill& fill)
       : mesh(mesh),
+        absent_faces(absent_faces),
         neighbours(fill.positions.size()),
         positions(fill.positions),
         mesh_vertex_of_node(rim.begin(), rim.end()) {
@@ -199,7 +201,9 @@ struct FairingGraph {
     for (std::size_t node = begin; node < end; ++node) {
       const VertexId v = mesh_vertex_of_node[node];
       for (HalfedgeId corner : mesh.vertex_corners(v)) {
-        for (VertexId u : mesh.triangle(TriangleMesh::face_of(corner))) {
+        const FaceId face = TriangleMesh::face_of(corner);
+        if (!absent_faces.empty() && absent_faces[face] != 0) continue;
+        for (VertexId u : mesh.triangle(face)) {
           if (u == v) continue;
           auto [it, inserted] = node_of_mesh_vertex.emplace(u, positions.size());
           if (inserted) {
@@ -214,6 +218,7 @@ struct FairingGraph {
   }
 
   const TriangleMesh& mesh;
+  std::span<const std::uint8_t> absent_faces;  // empty: none
   std::vector<std::vector<std::size_t>> neighbours;
   std::vector<Vec3> positions;
   std::vector<VertexId> mesh_vertex_of_node;  // kInvalidIndex for the fill's interior
@@ -225,14 +230,15 @@ struct FairingGraph {
 // L^3 at an interior vertex reaches three steps: through the rim into two rings of the surface,
 // whose positions are held fixed, so the fill continues the surface's curvature. Solved
 // directly (sparse LU: the system is not symmetric).
-absl::Status FairCurvatureContinuous(const TriangleMesh& mesh, const std::vector<VertexId>& rim,
-                                     HoleFill& fill) {
+absl::Status FairCurvatureContinuous(const TriangleMesh& mesh,
+                                     std::span<const std::uint8_t> absent_faces,
+                                     const std::vector<VertexId>& rim, HoleFill& fill) {
   const std::size_t n = rim.size(), patch_size = fill.positions.size();
   if (patch_size == n) return absl::OkStatus();
   // Nodes: the patch (rim first), then the surface's first ring around the rim (the rim's
   // surface neighbours) and its second; L is needed at the interior, the rim and ring 1, never
   // at ring 2.
-  FairingGraph graph(mesh, rim, fill);
+  FairingGraph graph(mesh, absent_faces, rim, fill);
   graph.AddSurfaceRing(0, n);
   const std::size_t ring1_end = graph.positions.size();
   graph.AddSurfaceRing(patch_size, ring1_end);
@@ -339,6 +345,11 @@ absl::StatusOr<HoleFill> FillHole(const TriangleMesh& mesh, const BoundaryLoop& 
     return absl::InvalidArgumentError(
         "a curvature-continuous fill (continuity 2) is solved directly");
   }
+  if (!options.absent_faces.empty() && options.absent_faces.size() != mesh.num_faces()) {
+    return absl::InvalidArgumentError(absl::StrFormat("%d absent-face flags for a mesh of %d faces",
+                                                      options.absent_faces.size(),
+                                                      mesh.num_faces()));
+  }
   const std::vector<VertexId>& rim = loop.vertices;
   const std::size_t n = rim.size();
   if (n < 3) {
@@ -411,12 +422,12 @@ absl::StatusOr<HoleFill> FillHole(const TriangleMesh& mesh, const BoundaryLoop& 
   }
 
   if (options.continuity == 2) {
-    RETURN_IF_ERROR(FairCurvatureContinuous(mesh, rim, fill));
+    RETURN_IF_ERROR(FairCurvatureContinuous(mesh, options.absent_faces, rim, fill));
     return fill;
   }
   // Fairing. Nodes: the patch's vertices, then the mesh vertices around the rim (fixed).
   const std::size_t patch_size = fill.positions.size();
-  FairingGraph graph(mesh, rim, fill);
+  FairingGraph graph(mesh, options.absent_faces, rim, fill);
   graph.AddSurfaceRing(0, n);
   std::vector<std::vector<std::size_t>>& neighbours = graph.neighbours;
   auto node_position = [&](std::size_t node) { return graph.positions[node]; };

@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <cstddef>
+#include <cstdint>
 #include <span>
 #include <vector>
 
@@ -47,6 +48,11 @@ struct HoleFillOptions {
   // Its cancel hook is polled between fairing iterations and between the fill's marches (the
   // fill then returns Cancelled); its threads run the marches on the fill side by side.
   ExecutionContext execution;
+  // Per face of the mesh, non-zero where the face is treated as absent: the fill spans a hole
+  // cut out of the mesh virtually (a calibration disk, fill_calibration.h), and the fairing
+  // holds fixed only the surface that is left around its rim. Empty: every face is present.
+  // When given, one entry per face.
+  std::span<const std::uint8_t> absent_faces;
 };
 
 struct HoleFill {

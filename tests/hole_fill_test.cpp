@@ -7,9 +7,13 @@
 #include <cmath>
 #include <memory>
 #include <numbers>
+#include <optional>
+#include <vector>
 
 #include "core/boundary_analysis.h"
+#include "core/fast_marching.h"
 #include "core/fill_calibration.h"
+#include "core/mesh_io.h"
 #include "gtest/gtest.h"
 #include "tests/analytic_meshes.h"
 
@@ -182,6 +186,76 @@ TEST(FillCalibrationTest, NoRoomBesideTheHoleLeavesTheFillAsItIs) {
   ASSERT_TRUE(stretch.ok()) << stretch.status();
   EXPECT_EQ(stretch->sites, 0);
   EXPECT_EQ(stretch->factor, 1.0);
+}
+
+// The cut a calibration disk is measured on, traced in place, against the copy of the surface
+// without the disk's faces that it stands in for: the same rim (vertices, order, perimeter) and
+// bit for bit the same distances across its fill where the copy has one loop of vertices that
+// were interior before, and no rim where the copy is no valid mesh or has no such single loop.
+TEST(FillCalibrationTest, ADiskCutInPlaceIsTheCopyItStandsFor) {
+  absl::StatusOr<TriangleMesh> bunny = LoadMesh(GEODESIC_DATA_DIR "/bunny.obj");
+  ASSERT_TRUE(bunny.ok()) << bunny.status();
+  const analytic::SubMesh holed = GridWithRoundHole(60, 0.1, Bumps);
+  int fitted = 0, refused = 0;
+  for (const TriangleMesh* surface : {&holed.mesh, static_cast<const TriangleMesh*>(&*bunny)}) {
+    const FastMarchingSolver solver(*surface);
+    const double edge = AnalyzeMesh(*surface).mean_edge_length;
+    const VertexId step = static_cast<VertexId>(surface->num_vertices() / 25);
+    for (VertexId centre = 0; centre < surface->num_vertices(); centre += step) {
+      for (double radius : {2.5 * edge, 7.0 * edge}) {
+        const SurfacePoint c = SurfacePoint::AtVertex(centre);
+        FastMarchingOptions ball_options;
+        ball_options.max_distance = radius;
+        const absl::StatusOr<DistanceField> ball = solver.Compute({&c, 1}, ball_options);
+        ASSERT_TRUE(ball.ok()) << ball.status();
+        std::vector<VertexId> inside;
+        std::vector<Triangle> kept;
+        for (VertexId v = 0; v < surface->num_vertices(); ++v) {
+          if (std::isfinite(ball->distance[v])) inside.push_back(v);
+        }
+        for (const Triangle& t : surface->triangles()) {
+          if (std::none_of(t.begin(), t.end(),
+                           [&](VertexId v) { return std::isfinite(ball->distance[v]); })) {
+            kept.push_back(t);
+          }
+        }
+        const absl::StatusOr<TriangleMesh> copy = TriangleMesh::Create(
+            std::vector<Vec3>(surface->positions().begin(), surface->positions().end()), kept);
+        std::vector<BoundaryLoop> rims;
+        if (copy.ok()) {
+          for (const BoundaryLoop& loop : AnalyzeMesh(*copy).boundary_loops) {
+            if (std::none_of(loop.vertices.begin(), loop.vertices.end(),
+                             [&](VertexId v) { return surface->is_boundary_vertex(v); })) {
+              rims.push_back(loop);
+            }
+          }
+        }
+        const std::optional<DiskCut> cut = CutOutDisk(*surface, inside);
+        if (rims.size() != 1) {
+          EXPECT_FALSE(cut.has_value()) << "centre " << centre << ", radius " << radius;
+          ++refused;
+          continue;
+        }
+        ASSERT_TRUE(cut.has_value()) << "centre " << centre << ", radius " << radius;
+        EXPECT_EQ(cut->rim.vertices, rims[0].vertices);
+        EXPECT_EQ(cut->rim.perimeter, rims[0].perimeter);
+        const std::size_t n = rims[0].vertices.size();
+        const std::vector<std::size_t> from = {0, n / 3};
+        HoleFillOptions on_copy, in_place;
+        on_copy.direct_solve = in_place.direct_solve = true;
+        in_place.absent_faces = cut->removed;
+        const absl::StatusOr<std::vector<double>> expected =
+            FillDistancesFrom(*copy, rims[0], from, on_copy);
+        const absl::StatusOr<std::vector<double>> got =
+            FillDistancesFrom(*surface, cut->rim, from, in_place);
+        ASSERT_EQ(expected.ok(), got.ok());
+        if (expected.ok()) EXPECT_EQ(*got, *expected);  // bit for bit
+        ++fitted;
+      }
+    }
+  }
+  EXPECT_GT(fitted, 10);
+  EXPECT_GT(refused, 5);  // disks that reach the hole or the border
 }
 
 // Counts the polls of a computation that is not cancelled, when `after` is 0; otherwise fires on
