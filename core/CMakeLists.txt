@@ -4,6 +4,7 @@ add_library(geodesic_core
   distance_query.cpp
   error_metrics.cpp
   execution_context.cpp
+  extended_mesh.cpp
   fast_marching.cpp
   file_bytes.cpp
   field_io.cpp

@@ -122,18 +122,19 @@ absl::StatusOr<LoopFill> FillLoop(const TriangleMesh& mesh, const MeshAnalysis& 
 
 }  // namespace
 
-FilledDomain::FilledDomain(TriangleMesh domain, std::size_t original_vertices,
-                           std::size_t original_faces, std::vector<DomainHole> holes,
-                           std::vector<int> fill_hole_of_vertex)
+FilledDomain::FilledDomain(ExtendedMesh domain, const MarchingStencils& mesh_stencils,
+                           std::vector<DomainHole> holes, std::vector<int> fill_hole_of_vertex)
     : domain_(std::move(domain)),
-      solver_(std::make_unique<FastMarchingSolver>(domain_)),
-      original_vertices_(original_vertices),
-      original_faces_(original_faces),
+      stencils_(domain_, mesh_stencils),
+      original_vertices_(domain_.base().num_vertices()),
+      original_faces_(domain_.base().num_faces()),
       holes_(std::move(holes)),
       fill_hole_of_vertex_(std::move(fill_hole_of_vertex)) {}
 
 absl::StatusOr<std::unique_ptr<const FilledDomain>> FilledDomain::Build(
-    const TriangleMesh& mesh, const MeshAnalysis& analysis, const FilledDomainOptions& options) {
+    const FastMarchingSolver& mesh_solver, const MeshAnalysis& analysis,
+    const FilledDomainOptions& options) {
+  const TriangleMesh& mesh = mesh_solver.mesh();
   if (!(options.calibration_quantile >= 0 && options.calibration_quantile <= 1)) {
     return absl::InvalidArgumentError(absl::StrFormat(
         "the calibration quantile must lie in [0, 1], got %g", options.calibration_quantile));
@@ -155,16 +156,17 @@ absl::StatusOr<std::unique_ptr<const FilledDomain>> FilledDomain::Build(
     }));
   }
   // The domain: the mesh's vertices and faces, then each filled loop's interior vertices and
-  // faces in loop order.
-  const std::size_t n = mesh.num_vertices();
-  std::vector<Vec3> positions(mesh.positions().begin(), mesh.positions().end());
-  std::vector<Triangle> triangles(mesh.triangles().begin(), mesh.triangles().end());
+  // faces in loop order, measured longer by the loop's stretch.
+  const std::size_t n = mesh.num_vertices(), faces = mesh.num_faces();
+  std::vector<Vec3> positions;
+  std::vector<Triangle> triangles;
+  std::vector<double> face_scale;
   std::vector<DomainHole> holes;
   std::vector<int> hole_of_vertex;
   for (std::size_t loop = 0; loop < loops; ++loop) {
     DomainHole& hole = fills[loop].hole;
-    hole.first_vertex = static_cast<VertexId>(positions.size());
-    hole.first_face = static_cast<FaceId>(triangles.size());
+    hole.first_vertex = static_cast<VertexId>(n + positions.size());
+    hole.first_face = static_cast<FaceId>(faces + triangles.size());
     if (fills[loop].fill.has_value()) {
       const HoleFill& fill = *fills[loop].fill;
       const std::vector<VertexId>& rim = analysis.boundary_loops[loop].vertices;
@@ -179,36 +181,27 @@ absl::StatusOr<std::unique_ptr<const FilledDomain>> FilledDomain::Build(
       }
       for (const Triangle& t : fill.triangles) {
         triangles.push_back({domain_vertex(t[0]), domain_vertex(t[1]), domain_vertex(t[2])});
+        face_scale.push_back(hole.stretch);
       }
     }
     holes.push_back(std::move(hole));
   }
-  // The two steps left (the domain's mesh, then its stencils) cannot stop half way; the build
-  // polls before each.
+  // The two steps left (the domain, then its stencils) cannot stop half way; the build polls
+  // before each.
   RETURN_IF_ERROR(options.execution.CheckNotCancelled("hole fill"));
-  const std::size_t face_total = triangles.size();
-  absl::StatusOr<TriangleMesh> domain =
-      TriangleMesh::Create(std::move(positions), std::move(triangles));
-  if (domain.ok()) {
-    std::vector<double> face_scale(face_total, 1.0);
-    for (const DomainHole& hole : holes) {
-      for (std::size_t k = 0; k < hole.face_count; ++k) {
-        face_scale[hole.first_face + k] = hole.stretch;
-      }
-    }
-    domain = TriangleMesh::WithScaledFaceMetric(*std::move(domain), face_scale);
-  }
+  absl::StatusOr<ExtendedMesh> domain =
+      ExtendedMesh::Create(mesh, std::move(positions), std::move(triangles), std::move(face_scale));
   if (!domain.ok()) {
     return absl::InternalError(
         absl::StrCat("the mesh with its holes filled is not valid: ", domain.status().message()));
   }
   RETURN_IF_ERROR(options.execution.CheckNotCancelled("hole fill"));
   return std::unique_ptr<const FilledDomain>(new FilledDomain(
-      *std::move(domain), n, mesh.num_faces(), std::move(holes), std::move(hole_of_vertex)));
+      *std::move(domain), mesh_solver.stencils(), std::move(holes), std::move(hole_of_vertex)));
 }
 
 std::size_t FilledDomain::memory_bytes() const {
-  return sizeof(*this) + domain_.memory_bytes() + solver_->memory_bytes() +
+  return sizeof(*this) + domain_.memory_bytes() + stencils_.memory_bytes() +
          holes_.capacity() * sizeof(DomainHole) + fill_hole_of_vertex_.capacity() * sizeof(int);
 }
 

@@ -1,5 +1,6 @@
 // The marching domain of hole-aware distance: the mesh with every disk-like hole filled by a
-// faired patch (hole_fill.h), as one triangle mesh.
+// faired patch (hole_fill.h), marched as one triangle mesh but stored as the mesh's own arrays
+// and stencils plus the fills (extended_mesh.h).
 //
 // Instead of tabulating a crossing distance for every pair of rim vertices (n^2 per loop), a
 // query marches across the fills themselves: the wave enters a fill along the whole rim and
@@ -16,6 +17,7 @@
 #include "absl/status/statusor.h"
 #include "core/boundary_analysis.h"
 #include "core/execution_context.h"
+#include "core/extended_mesh.h"
 #include "core/fast_marching.h"
 #include "core/fill_calibration.h"
 #include "core/hole_fill.h"
@@ -87,14 +89,18 @@ struct DomainHole {
 
 class FilledDomain {
  public:
-  // Fills every disk-like loop of `analysis` (which must describe `mesh`). A loop whose fill
-  // fails is left open and says why; Cancelled when options.execution.cancel fired.
+  // Fills every disk-like loop of `analysis` (which must describe the solver's mesh). The
+  // domain reads the solver's mesh and stencils in place: the solver must outlive it. A loop
+  // whose fill fails is left open and says why; Cancelled when options.execution.cancel fired.
   static absl::StatusOr<std::unique_ptr<const FilledDomain>> Build(
-      const TriangleMesh& mesh, const MeshAnalysis& analysis,
+      const FastMarchingSolver& mesh_solver, const MeshAnalysis& analysis,
       const FilledDomainOptions& options = {});
 
-  const TriangleMesh& mesh() const { return domain_; }
-  const FastMarchingSolver& fast_marching() const { return *solver_; }
+  // The mesh with its fills, and its marching stencils, as a march sees them.
+  const ExtendedMesh& mesh() const { return domain_; }
+  const ExtendedStencils& stencils() const { return stencils_; }
+  // The same as one TriangleMesh (a full copy; the fills' faces measured with their stretch).
+  absl::StatusOr<TriangleMesh> FilledMesh() const { return domain_.ToMesh(); }
   std::size_t original_vertices() const { return original_vertices_; }
   std::size_t original_faces() const { return original_faces_; }
   // One entry per boundary loop, in the order of MeshAnalysis::boundary_loops.
@@ -105,18 +111,19 @@ class FilledDomain {
     return v < original_vertices_ ? -1 : fill_hole_of_vertex_[v - original_vertices_];
   }
 
-  // Bytes held beyond the original mesh: the domain mesh, its stencils and the bookkeeping.
+  // Bytes held beyond the original mesh and its stencils: the fills, what they change in the
+  // stencils, and the bookkeeping.
   std::size_t memory_bytes() const;
 
   FilledDomain(const FilledDomain&) = delete;
   FilledDomain& operator=(const FilledDomain&) = delete;
 
  private:
-  FilledDomain(TriangleMesh domain, std::size_t original_vertices, std::size_t original_faces,
+  FilledDomain(ExtendedMesh domain, const MarchingStencils& mesh_stencils,
                std::vector<DomainHole> holes, std::vector<int> fill_hole_of_vertex);
 
-  TriangleMesh domain_;
-  std::unique_ptr<FastMarchingSolver> solver_;  // over domain_ (which does not move)
+  ExtendedMesh domain_;
+  ExtendedStencils stencils_;
   std::size_t original_vertices_ = 0;
   std::size_t original_faces_ = 0;
   std::vector<DomainHole> holes_;

@@ -26,11 +26,16 @@ struct Candidate {
   int num_parents;
 };
 
+// `Surface` is a TriangleMesh, or a mesh extended by extra faces (extended_mesh.h): anything
+// with the TriangleMesh's num_vertices(), position(), triangle(), edge_length() and
+// vertex_corners(); `Stencils` is its MarchingStencils (or the extended mesh's), with
+// virtual_stencils_of() and virtual_stencil().
+template <typename Surface = TriangleMesh, typename Stencils = MarchingStencils>
 class MarchingFront {
  public:
   enum State : std::uint8_t { kFar = 0, kTrial = 1, kAccepted = 2 };
 
-  MarchingFront(const TriangleMesh& mesh, const MarchingStencils& stencils, UpdateRule rule,
+  MarchingFront(const Surface& mesh, const Stencils& stencils, UpdateRule rule,
                 bool unfold_obtuse_corners = true)
       : mesh_(mesh),
         stencils_(stencils),
@@ -190,8 +195,8 @@ class MarchingFront {
     return c;
   }
 
-  const TriangleMesh& mesh_;
-  const MarchingStencils& stencils_;
+  const Surface& mesh_;
+  const Stencils& stencils_;
   UpdateRule rule_;
   bool unfold_;
   std::vector<double> distance_;

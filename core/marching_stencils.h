@@ -28,10 +28,28 @@ struct StencilGeometry {
   double cy = 0;
 };
 
-// Geometry of the corner at `target_corner` (0, 1, 2) of face f: c is that corner, p the next
-// and q the one after.
-StencilGeometry CornerGeometry(const TriangleMesh& mesh, FaceId f, int target_corner);
+// Relative slack of the stencils' sign tests. Their thresholds are where a grid's geometry sits
+// exactly (a right angle, a source on the line of an edge), and there round-off, and so the
+// mesh's scale, decided: a flat grid scaled by 3 split other corners than the unit grid and its
+// distances moved by up to 2.5 %. With the slack a right angle is never split (splitting all
+// of a grid's corners more than doubled its prepared memory and slowed its march by 60 %); the
+// borderline cases go the same way at every scale.
+inline constexpr double kStencilRelativeSlack = 1e-12;
+
 StencilGeometry GeometryFromLengths(double pq, double pc, double qc);
+
+// Geometry of the corner at `target_corner` (0, 1, 2) of face f: c is that corner, p the next
+// and q the one after. `Surface` is a TriangleMesh or anything with its triangle() and
+// edge_length() (extended_mesh.h).
+template <typename Surface>
+StencilGeometry CornerGeometry(const Surface& mesh, FaceId f, int target_corner) {
+  // Half-edge 3f + k runs from corner k to corner k + 1: c -> p, p -> q, q -> c.
+  const HalfedgeId base = 3 * f;
+  const double pc = mesh.edge_length(base + target_corner);
+  const double pq = mesh.edge_length(base + (target_corner + 1) % 3);
+  const double qc = mesh.edge_length(base + (target_corner + 2) % 3);
+  return GeometryFromLengths(pq, pc, qc);
+}
 
 enum class UpdateKind : std::uint8_t {
   kWavefront,  // the two-point update was causal: d(c) = |Sc| (or the planar value)
@@ -72,6 +90,14 @@ class MarchingStencils {
             by_vertex_.data() + by_vertex_offsets_[v + 1]};
   }
   const VirtualStencil& virtual_stencil(std::uint32_t i) const { return virtual_[i]; }
+  // The virtual stencils in order: those of face f's corner k come before those of later
+  // corners, two per split corner.
+  std::size_t num_virtual_stencils() const { return virtual_.size(); }
+  // The obtuse corners whose unfolding ended at a boundary edge, in increasing order: the only
+  // ones that unfold differently once faces are added beyond the boundary (extended_mesh.h).
+  std::span<const HalfedgeId> corners_reaching_boundary() const {
+    return corners_reaching_boundary_;
+  }
   std::size_t num_split_corners() const { return num_split_corners_; }
   std::size_t num_obtuse_corners() const { return num_obtuse_corners_; }
   std::size_t memory_bytes() const;
@@ -81,6 +107,7 @@ class MarchingStencils {
   std::vector<VirtualStencil> virtual_;
   std::vector<std::uint32_t> by_vertex_offsets_;
   std::vector<std::uint32_t> by_vertex_;
+  std::vector<HalfedgeId> corners_reaching_boundary_;
   std::size_t num_split_corners_ = 0;
   std::size_t num_obtuse_corners_ = 0;
 };

@@ -23,8 +23,8 @@ constexpr std::size_t kMaxPopsPerShadowVertex = 16;
 
 // Straight-line distance to the nearest source at every vertex of `mesh` where `mask` is set
 // (0 elsewhere): no surface path is shorter. All zeros above kMaxSourcesForChordGuard sources.
-std::vector<double> ChordToNearestSource(const TriangleMesh& mesh,
-                                         std::span<const SurfacePoint> sources,
+template <typename Surface>
+std::vector<double> ChordToNearestSource(const Surface& mesh, std::span<const SurfacePoint> sources,
                                          const std::vector<std::uint8_t>& mask) {
   std::vector<double> chord(mesh.num_vertices(), 0.0);
   if (sources.size() > kMaxSourcesForChordGuard) return chord;
@@ -47,8 +47,8 @@ bool AnyInShadow(const std::vector<VertexId>& rim, const std::vector<std::uint8_
 // Pops the front until it is empty, accepting each vertex and handing it to `relax`; polls the
 // cancel callback every kCancelPollInterval pops and stops after `max_pops` (label correction
 // that does not settle keeps what is known).
-template <typename Relax>
-absl::Status MarchWithLabelCorrection(MarchingFront& front, std::size_t max_pops,
+template <typename Front, typename Relax>
+absl::Status MarchWithLabelCorrection(Front& front, std::size_t max_pops,
                                       const ExecutionContext& execution, Relax&& relax) {
   std::size_t pops = 0;
   while (true) {
@@ -98,7 +98,7 @@ absl::StatusOr<const FilledDomain*> OpenBoundarySolver::BuildDomain(
   return domain_.GetOrBuild(execution, [&] {
     FilledDomainOptions domain_options = domain_options_;
     domain_options.execution = execution;
-    return FilledDomain::Build(fmm_.mesh(), analysis_, domain_options);
+    return FilledDomain::Build(fmm_, analysis_, domain_options);
   });
 }
 
@@ -145,18 +145,20 @@ std::size_t OpenBoundarySolver::memory_bytes() const {
   if (const FilledDomain* domain = filled_domain()) return bytes + domain->memory_bytes();
   if (analysis_.boundary_loops.empty()) return bytes;
   // Not built yet: counted at the size it will have, so that a cache charging a mesh when it
-  // is stored is not overrun when its first open-boundary query builds it. The domain holds a
-  // copy of the mesh and its stencils, grown by the fills (about n^2 / 4 pi vertices for a
-  // rim of n, graded beyond the vertex budget to at most about twice the rim).
+  // is stored is not overrun when its first open-boundary query builds it. The domain holds the
+  // fills (about n^2 / 4 pi vertices for a rim of n, graded beyond the vertex budget to at most
+  // about twice the rim), each vertex costing about what one of the mesh costs with its
+  // stencils, and a flag per mesh vertex.
   double fill_vertices = 0;
   for (const BoundaryLoop& loop : analysis_.boundary_loops) {
     const double n = static_cast<double>(loop.vertices.size());
     fill_vertices += std::min(n * n / (4 * std::numbers::pi),
                               static_cast<double>(domain_options_.max_fill_vertices) + 2 * n);
   }
-  const double growth = 1 + fill_vertices / static_cast<double>(fmm_.mesh().num_vertices());
-  return bytes + static_cast<std::size_t>(growth * static_cast<double>(fmm_.mesh().memory_bytes() +
-                                                                       fmm_.memory_bytes()));
+  const double share = fill_vertices / static_cast<double>(fmm_.mesh().num_vertices());
+  return bytes + fmm_.mesh().num_vertices() / 8 +
+         static_cast<std::size_t>(
+             share * static_cast<double>(fmm_.mesh().memory_bytes() + fmm_.memory_bytes()));
 }
 
 absl::StatusOr<OpenBoundaryField> OpenBoundarySolver::Compute(
@@ -341,7 +343,7 @@ absl::Status OpenBoundarySolver::MarchFilledDomain(std::span<const SurfacePoint>
   const std::vector<std::uint8_t>& shadow = result.shadow;
   ASSIGN_OR_RETURN(const FilledDomain* built, BuildDomain(options.execution));
   const FilledDomain& domain = *built;
-  const TriangleMesh& march_mesh = domain.mesh();
+  const ExtendedMesh& march_mesh = domain.mesh();
   const std::size_t nd = march_mesh.num_vertices();
 
   // Which holes this query crosses, and what it says of the others its shadow reaches.
@@ -392,7 +394,7 @@ absl::Status OpenBoundarySolver::MarchFilledDomain(std::span<const SurfacePoint>
     for (VertexId v : analysis_.boundary_loops[domain.holes()[h].loop].vertices) open_rim[v] = 1;
   }
 
-  MarchingFront front(march_mesh, domain.fast_marching().stencils(), UpdateRule::kVirtualSource);
+  MarchingFront front(march_mesh, domain.stencils(), UpdateRule::kVirtualSource);
   front.RestrictTargets(target);
   front.SeedSources(sources);
   const double lambda = options.lambda;

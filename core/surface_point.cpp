@@ -38,12 +38,4 @@ absl::Status ValidateSurfacePoint(const TriangleMesh& mesh, const SurfacePoint& 
   return absl::OkStatus();
 }
 
-Vec3 PositionOf(const TriangleMesh& mesh, const SurfacePoint& point) {
-  if (const VertexId* v = std::get_if<VertexId>(&point.location)) return mesh.position(*v);
-  const FacePoint& p = std::get<FacePoint>(point.location);
-  const Triangle& t = mesh.triangle(p.face);
-  return p.barycentric[0] * mesh.position(t[0]) + p.barycentric[1] * mesh.position(t[1]) +
-         p.barycentric[2] * mesh.position(t[2]);
-}
-
 }  // namespace geodesic

@@ -28,7 +28,15 @@ struct SurfacePoint {
 // of range, a non-finite or negative barycentric coordinate, or coordinates not summing to 1.
 absl::Status ValidateSurfacePoint(const TriangleMesh& mesh, const SurfacePoint& point);
 
-// Position in space of a valid surface point.
-Vec3 PositionOf(const TriangleMesh& mesh, const SurfacePoint& point);
+// Position in space of a valid surface point. `Surface` is a TriangleMesh or anything with its
+// position() and triangle() (extended_mesh.h).
+template <typename Surface>
+Vec3 PositionOf(const Surface& mesh, const SurfacePoint& point) {
+  if (const VertexId* v = std::get_if<VertexId>(&point.location)) return mesh.position(*v);
+  const FacePoint& p = std::get<FacePoint>(point.location);
+  const Triangle& t = mesh.triangle(p.face);
+  return p.barycentric[0] * mesh.position(t[0]) + p.barycentric[1] * mesh.position(t[1]) +
+         p.barycentric[2] * mesh.position(t[2]);
+}
 
 }  // namespace geodesic

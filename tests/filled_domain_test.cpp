@@ -6,10 +6,14 @@
 #include <atomic>
 #include <cmath>
 #include <numbers>
+#include <span>
+#include <string_view>
+#include <tuple>
 #include <utility>
 #include <vector>
 
 #include "core/error_metrics.h"
+#include "core/marching_front.h"
 #include "core/prepared_mesh.h"
 #include "gtest/gtest.h"
 #include "tests/analytic_meshes.h"
@@ -38,9 +42,11 @@ TEST(FilledDomainTest, KeepsTheMeshVerticesFirstAndFillsEveryHole) {
   const TriangleMesh& mesh = holed.mesh;
   const MeshAnalysis analysis = AnalyzeMesh(mesh);
   ASSERT_EQ(analysis.boundary_loops.size(), 2u);
-  absl::StatusOr<std::unique_ptr<const FilledDomain>> domain = FilledDomain::Build(mesh, analysis);
+  const FastMarchingSolver solver(mesh);
+  absl::StatusOr<std::unique_ptr<const FilledDomain>> domain =
+      FilledDomain::Build(solver, analysis);
   ASSERT_TRUE(domain.ok()) << domain.status();
-  const TriangleMesh& filled = (*domain)->mesh();
+  const ExtendedMesh& filled = (*domain)->mesh();
   EXPECT_EQ((*domain)->original_vertices(), mesh.num_vertices());
   EXPECT_GT(filled.num_vertices(), mesh.num_vertices());
   for (VertexId v = 0; v < mesh.num_vertices(); ++v) {
@@ -60,17 +66,141 @@ TEST(FilledDomainTest, KeepsTheMeshVerticesFirstAndFillsEveryHole) {
   }
 }
 
+// A plain fast-marching sweep from `source` over any surface the front marches on.
+template <typename Surface, typename Stencils>
+std::vector<double> MarchFrom(const Surface& surface, const Stencils& stencils, VertexId source) {
+  MarchingFront front(surface, stencils, UpdateRule::kVirtualSource);
+  const SurfacePoint s = SurfacePoint::AtVertex(source);
+  front.SeedSources({&s, 1});
+  for (VertexId v = front.PopNext(); v != kInvalidIndex; v = front.PopNext()) {
+    front.Accept(v);
+    front.RelaxNeighbours(v, [&](VertexId t, const Candidate& c) { front.Offer(t, c.value); });
+  }
+  return front.TakeAcceptedDistances();
+}
+
+// The domain reads the mesh and its stencils in place and stores only the fills and what they
+// change: everything a march reads from it must be what the filled mesh as one TriangleMesh, with
+// its own MarchingStencils, gives, in the same order, so the march is the same bit for bit. On a
+// jittered, bumpy grid many obtuse corners beside the holes unfold across a rim once it is
+// filled, which is the case the domain's own stencils are for.
+TEST(FilledDomainTest, TheDomainMarchesAsTheFilledMeshWouldBitForBit) {
+  std::vector<Vec3> jittered;
+  const TriangleMesh grid = analytic::MakeGrid(70, 70, 1.0);
+  for (VertexId v = 0; v < grid.num_vertices(); ++v) {
+    const Vec3& p = grid.position(v);
+    const double dx = 0.3 / 70 * std::sin(12.9898 * v), dy = 0.3 / 70 * std::cos(78.233 * v);
+    jittered.push_back({p.x + dx, p.y + dy, 0.05 * std::sin(9 * p.x) * std::cos(7 * p.y)});
+  }
+  const TriangleMesh bumpy = *TriangleMesh::Create(
+      std::move(jittered), std::vector<Triangle>(grid.triangles().begin(), grid.triangles().end()));
+  absl::StatusOr<SubMesh> grid_holes = RemoveFacesWhere(bumpy, [](const Vec3& c) {
+    return std::hypot(c.x - 0.3, c.y - 0.3) < 0.12 || std::hypot(c.x - 0.7, c.y - 0.6) < 0.08;
+  });
+  ASSERT_TRUE(grid_holes.ok()) << grid_holes.status();
+  const SubMesh sphere_holes = SphereWithHoles(4, {{1, 0.2, 0}, {-0.3, 1, 0.4}}, 0.35);
+  const TriangleMesh& grid_mesh = grid_holes->mesh;
+  for (const TriangleMesh* mesh : {&grid_mesh, &sphere_holes.mesh}) {
+    const FastMarchingSolver solver(*mesh);
+    absl::StatusOr<std::unique_ptr<const FilledDomain>> domain =
+        FilledDomain::Build(solver, AnalyzeMesh(*mesh));
+    ASSERT_TRUE(domain.ok()) << domain.status();
+    const ExtendedMesh& extended = (*domain)->mesh();
+    absl::StatusOr<TriangleMesh> whole = (*domain)->FilledMesh();
+    ASSERT_TRUE(whole.ok()) << whole.status();
+    const MarchingStencils whole_stencils(*whole);
+    ASSERT_EQ(extended.num_vertices(), whole->num_vertices());
+    ASSERT_EQ(extended.num_faces(), whole->num_faces());
+    EXPECT_EQ(extended.has_boundary(), whole->has_boundary());
+    for (FaceId f = 0; f < whole->num_faces(); ++f) {
+      ASSERT_EQ(extended.triangle(f), whole->triangle(f)) << f;
+      for (int k = 0; k < 3; ++k) {
+        const HalfedgeId h = TriangleMesh::halfedge(f, k);
+        ASSERT_EQ(extended.edge_length(h), whole->edge_length(h)) << h;
+        ASSERT_EQ(extended.opposite(h), whole->opposite(h)) << h;
+      }
+    }
+    std::size_t changed_mesh_vertices = 0;
+    for (VertexId v = 0; v < whole->num_vertices(); ++v) {
+      ASSERT_EQ(extended.position(v), whole->position(v)) << v;
+      const std::span<const HalfedgeId> corners = extended.vertex_corners(v);
+      ASSERT_TRUE(std::equal(corners.begin(), corners.end(), whole->vertex_corners(v).begin(),
+                             whole->vertex_corners(v).end()))
+          << v;
+      const std::span<const std::uint32_t> own = (*domain)->stencils().virtual_stencils_of(v);
+      const std::span<const std::uint32_t> expected = whole_stencils.virtual_stencils_of(v);
+      ASSERT_EQ(own.size(), expected.size()) << v;
+      for (std::size_t i = 0; i < own.size(); ++i) {
+        const VirtualStencil& a = (*domain)->stencils().virtual_stencil(own[i]);
+        const VirtualStencil& b = whole_stencils.virtual_stencil(expected[i]);
+        ASSERT_EQ(std::tie(a.target, a.p, a.q), std::tie(b.target, b.p, b.q)) << v;
+        ASSERT_EQ(
+            std::tie(a.geometry.pq, a.geometry.pc, a.geometry.qc, a.geometry.cx, a.geometry.cy),
+            std::tie(b.geometry.pq, b.geometry.pc, b.geometry.qc, b.geometry.cx, b.geometry.cy))
+            << v;
+      }
+      if (v < mesh->num_vertices() &&
+          expected.size() != solver.stencils().virtual_stencils_of(v).size()) {
+        ++changed_mesh_vertices;
+      }
+    }
+    if (mesh == &grid_mesh) EXPECT_GT(changed_mesh_vertices, 0u);
+    for (VertexId source : {VertexId{0}, static_cast<VertexId>(mesh->num_vertices() / 2)}) {
+      EXPECT_EQ(MarchFrom(extended, (*domain)->stencils(), source),
+                MarchFrom(*whole, whole_stencils, source));
+    }
+  }
+}
+
+TEST(FilledDomainTest, AnExtensionThatWouldNotBeAValidMeshIsRefused) {
+  absl::StatusOr<SubMesh> holed = RemoveFacesWhere(
+      analytic::MakeGrid(8, 8, 1.0),
+      [](const Vec3& c) { return std::abs(c.x - 0.5) < 0.25 && std::abs(c.y - 0.5) < 0.25; });
+  ASSERT_TRUE(holed.ok()) << holed.status();
+  const TriangleMesh& mesh = holed->mesh;
+  const std::vector<VertexId> rim = AnalyzeMesh(mesh).boundary_loops.back().vertices;
+  const VertexId centre = static_cast<VertexId>(mesh.num_vertices());  // the one extra vertex
+  VertexId interior = 0;
+  while (mesh.is_boundary_vertex(interior)) ++interior;
+  std::vector<Triangle> fan;
+  for (std::size_t i = 0; i < rim.size(); ++i)
+    fan.push_back({rim[i], rim[(i + 1) % rim.size()], centre});
+  auto extend = [&](std::vector<Triangle> triangles) {
+    const std::vector<double> scale(triangles.size(), 1.0);
+    return ExtendedMesh::Create(mesh, {{0.5, 0.5, 0}}, std::move(triangles), scale);
+  };
+  absl::StatusOr<ExtendedMesh> closed = extend(fan);
+  ASSERT_TRUE(closed.ok()) << closed.status();
+  EXPECT_TRUE(closed->has_boundary());  // the grid's outer border is left
+  EXPECT_EQ(closed->vertex_corners(rim[0]).size(), mesh.vertex_corners(rim[0]).size() + 2);
+
+  auto expect_refused = [&](std::vector<Triangle> triangles, std::string_view words) {
+    const absl::StatusOr<ExtendedMesh> bad = extend(std::move(triangles));
+    ASSERT_EQ(bad.status().code(), absl::StatusCode::kInvalidArgument) << words;
+    EXPECT_NE(std::string(bad.status().message()).find(words), std::string::npos) << bad.status();
+  };
+  expect_refused({{rim[0], rim[1], centre + 1}}, "references vertex");
+  expect_refused({{rim[0], rim[1], interior}}, "not on the mesh's boundary");
+  std::vector<Triangle> doubled = fan;
+  doubled.push_back({rim[0], rim[1], rim[3]});  // a second extra face along the rim edge
+  expect_refused(doubled, "non-manifold");
+  expect_refused({{rim[0], rim[1], centre}, {rim[4], rim[5], centre}}, "more than one fan");
+  EXPECT_EQ(ExtendedMesh::Create(mesh, {{0.5, 0.5, 0}}, fan, {1.0}).status().code(),
+            absl::StatusCode::kInvalidArgument);  // one scale per extra face
+}
+
 TEST(FilledDomainTest, AThinPlateFillStaysOnTheSphereAndACurvatureContinuousOneBulges) {
   // The default (continuity 1) against the curvature-continuous option, on a cap of angular
   // radius 0.5: the second is kept selectable because it measured a lower median on scanned
   // meshes, and this records what it does on a sphere.
   const SubMesh holed = SphereWithHoles(5, {{0.0, 0.6, 0.8}}, 0.5);
   const MeshAnalysis analysis = AnalyzeMesh(holed.mesh);
+  const FastMarchingSolver solver(holed.mesh);
   auto worst_deviation = [&](int continuity) {
     FilledDomainOptions options;
     options.continuity = continuity;
     absl::StatusOr<std::unique_ptr<const FilledDomain>> domain =
-        FilledDomain::Build(holed.mesh, analysis, options);
+        FilledDomain::Build(solver, analysis, options);
     EXPECT_TRUE(domain.ok()) << domain.status();
     double worst = 0;
     for (VertexId v = static_cast<VertexId>(holed.mesh.num_vertices());
@@ -89,11 +219,12 @@ TEST(FilledDomainTest, BothContinuitiesFillAPlanarHoleInItsPlane) {
       RemoveFacesWhere(grid, [](const Vec3& c) { return std::hypot(c.x - 0.5, c.y - 0.5) < 0.2; });
   ASSERT_TRUE(holed.ok());
   const MeshAnalysis analysis = AnalyzeMesh(holed->mesh);
+  const FastMarchingSolver solver(holed->mesh);
   for (int continuity : {1, 2}) {
     FilledDomainOptions options;
     options.continuity = continuity;
     absl::StatusOr<std::unique_ptr<const FilledDomain>> domain =
-        FilledDomain::Build(holed->mesh, analysis, options);
+        FilledDomain::Build(solver, analysis, options);
     ASSERT_TRUE(domain.ok()) << domain.status();
     std::size_t filled = 0;
     for (const DomainHole& hole : (*domain)->holes()) {
@@ -235,8 +366,9 @@ TEST(FilledDomainTest, AFillThatFoldsAtItsRimIsNotCrossedAndSaysSo) {
   absl::StatusOr<SubMesh> planar =
       RemoveFacesWhere(grid, [](const Vec3& c) { return std::hypot(c.x - 0.5, c.y - 0.5) < 0.2; });
   ASSERT_TRUE(planar.ok());
+  const FastMarchingSolver planar_solver(planar->mesh);
   absl::StatusOr<std::unique_ptr<const FilledDomain>> flat =
-      FilledDomain::Build(planar->mesh, AnalyzeMesh(planar->mesh));
+      FilledDomain::Build(planar_solver, AnalyzeMesh(planar->mesh));
   ASSERT_TRUE(flat.ok()) << flat.status();
   for (const DomainHole& hole : (*flat)->holes()) {
     if (hole.filled) EXPECT_NEAR(hole.rim_crease, 0.0, 1e-9);
@@ -283,10 +415,11 @@ TEST(FilledDomainTest, AFillThatFoldsAtItsRimIsNotCrossedAndSaysSo) {
 TEST(FilledDomainTest, RejectsACalibrationQuantileOutsideZeroToOne) {
   const SubMesh holed = SphereWithHoles(3, {{1, 0.2, 0}}, 0.4);
   const MeshAnalysis analysis = AnalyzeMesh(holed.mesh);
+  const FastMarchingSolver solver(holed.mesh);
   for (double quantile : {-0.1, 1.5, std::nan("")}) {
     FilledDomainOptions options;
     options.calibration_quantile = quantile;
-    EXPECT_EQ(FilledDomain::Build(holed.mesh, analysis, options).status().code(),
+    EXPECT_EQ(FilledDomain::Build(solver, analysis, options).status().code(),
               absl::StatusCode::kInvalidArgument)
         << quantile;
   }

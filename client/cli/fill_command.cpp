@@ -11,6 +11,7 @@
 #include "client/cli/command_helpers.h"
 #include "client/cli/progress.h"
 #include "core/boundary_analysis.h"
+#include "core/fast_marching.h"
 #include "core/filled_domain.h"
 #include "core/mesh_io.h"
 
@@ -57,15 +58,21 @@ int RunFill(const GlobalOptions&, std::span<const std::string> args) {
   absl::StatusOr<TriangleMesh> mesh = LoadWithProgress(mesh_path);
   if (!mesh.ok()) return ReportFailure(kFill, mesh.status());
   const MeshAnalysis analysis = AnalyzeMesh(*mesh);
+  // The domain reads the mesh and its marching stencils in place: the solver outlives it.
+  std::unique_ptr<const FastMarchingSolver> solver;
   absl::StatusOr<std::unique_ptr<const FilledDomain>> domain;
+  absl::StatusOr<TriangleMesh> filled_mesh;
   {
     ProgressLine progress("filling holes");
-    domain = FilledDomain::Build(*mesh, analysis, options);
+    solver = std::make_unique<const FastMarchingSolver>(*mesh);
+    domain = FilledDomain::Build(*solver, analysis, options);
+    if (domain.ok()) filled_mesh = (*domain)->FilledMesh();
   }
   if (!domain.ok()) return ReportFailure(kFill, domain.status());
+  if (!filled_mesh.ok()) return ReportFailure(kFill, filled_mesh.status());
   {
     ProgressLine progress(absl::StrCat("writing ", output_path));
-    if (absl::Status status = WriteMesh((*domain)->mesh(), output_path); !status.ok()) {
+    if (absl::Status status = WriteMesh(*filled_mesh, output_path); !status.ok()) {
       return ReportFailure(kFill, status);
     }
   }
@@ -85,10 +92,10 @@ int RunFill(const GlobalOptions&, std::span<const std::string> args) {
                             hole.loop, loop.vertices.size(), loop.perimeter, hole.open_reason);
     }
   }
-  absl::StrAppendFormat(
-      &summary, "filled %d of %d boundary loops; vertices %d -> %d, faces %d -> %d\n", filled,
-      (*domain)->holes().size(), mesh->num_vertices(), (*domain)->mesh().num_vertices(),
-      mesh->num_faces(), (*domain)->mesh().num_faces());
+  absl::StrAppendFormat(&summary,
+                        "filled %d of %d boundary loops; vertices %d -> %d, faces %d -> %d\n",
+                        filled, (*domain)->holes().size(), mesh->num_vertices(),
+                        filled_mesh->num_vertices(), mesh->num_faces(), filled_mesh->num_faces());
   absl::StrAppendFormat(&summary, "wrote %s\n", output_path);
   std::cout << summary;
   return kExitSuccess;
