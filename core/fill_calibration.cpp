@@ -78,13 +78,25 @@ absl::StatusOr<LocalSurface> CopyNeighbourhood(const TriangleMesh& mesh,
     local_of[v] = static_cast<VertexId>(positions.size());
     positions.push_back(mesh.position(v));
   }
-  std::vector<Triangle> triangles;
-  for (FaceId f = 0; f < mesh.num_faces(); ++f) {
-    const Triangle& t = mesh.triangle(f);
-    if (local_of[t[0]] != kInvalidIndex && local_of[t[1]] != kInvalidIndex &&
-        local_of[t[2]] != kInvalidIndex) {
-      triangles.push_back({local_of[t[0]], local_of[t[1]], local_of[t[2]]});
+  // The faces with every vertex reached, in the mesh's face order: each is found once, at its
+  // first corner, among the faces around the reached vertices (not by a pass over the whole
+  // mesh, so the copy costs what the neighbourhood holds).
+  std::vector<FaceId> faces;
+  for (VertexId v : reached) {
+    for (HalfedgeId corner : mesh.vertex_corners(v)) {
+      const FaceId f = TriangleMesh::face_of(corner);
+      const Triangle& t = mesh.triangle(f);
+      if (t[0] == v && local_of[t[1]] != kInvalidIndex && local_of[t[2]] != kInvalidIndex) {
+        faces.push_back(f);
+      }
     }
+  }
+  std::sort(faces.begin(), faces.end());
+  std::vector<Triangle> triangles;
+  triangles.reserve(faces.size());
+  for (FaceId f : faces) {
+    const Triangle& t = mesh.triangle(f);
+    triangles.push_back({local_of[t[0]], local_of[t[1]], local_of[t[2]]});
   }
   ASSIGN_OR_RETURN(TriangleMesh local,
                    TriangleMesh::Create(std::move(positions), std::move(triangles)));
