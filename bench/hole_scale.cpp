@@ -9,7 +9,8 @@
 //   - later queries from other sources (the reference computed, then the march), best of
 //     --repeats; and the march alone with a reused reference;
 //   - the bytes of the filled domain against those of the mesh.
-// Prints the times and their ratios to plain FMM.
+// Prints the times and their ratios to plain FMM, and the first query's CPU time (all threads)
+// against plain FMM's.
 //
 //   hole_scale [--cells N] [--repeats R]
 #include <algorithm>
@@ -17,6 +18,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <numbers>
 #include <string>
 #include <vector>
@@ -31,6 +33,9 @@ using Clock = std::chrono::steady_clock;
 double Ms(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
 }
+// The process's CPU time, all threads, in ms: on a machine shared with other work a thread may
+// wait for a core, and the wall time then counts the wait; the CPU time counts the work.
+double CpuMs() { return 1000.0 * static_cast<double>(std::clock()) / CLOCKS_PER_SEC; }
 
 // Whether a face centroid (x, y) falls in one of the holes.
 bool InHole(double x, double y) {
@@ -109,14 +114,16 @@ int Run(int cells, int repeats) {
   const std::vector<VertexId> sources = {VertexId{17},
                                          static_cast<VertexId>(mesh.num_vertices() / 2),
                                          static_cast<VertexId>(mesh.num_vertices() - 40)};
-  double fmm_ms = 1e30;
+  double fmm_ms = 1e30, fmm_cpu_ms = 1e30;
   {
     auto prepared = PreparedMesh::Create(mesh);
     for (int r = 0; r < repeats; ++r) {
       const SurfacePoint s = SurfacePoint::AtVertex(sources[r % sources.size()]);
       const auto t0 = Clock::now();
+      const double c0 = CpuMs();
       absl::StatusOr<DistanceField> field = prepared->fast_marching().Compute({&s, 1});
       fmm_ms = std::min(fmm_ms, Ms(t0, Clock::now()));
+      fmm_cpu_ms = std::min(fmm_cpu_ms, CpuMs() - c0);
       if (!field.ok()) return 1;
     }
   }
@@ -127,8 +134,10 @@ int Run(int cells, int repeats) {
   DistanceQuery query;
   query.sources = {&first, 1};
   auto t0 = Clock::now();
+  const double c0 = CpuMs();
   absl::StatusOr<DistanceResult> result = prepared->Compute(query);
   const double first_ms = Ms(t0, Clock::now());
+  const double first_cpu_ms = CpuMs() - c0;
   if (!result.ok()) return 1;
   const FilledDomain* domain = prepared->open_boundary().filled_domain();
   std::size_t filled = 0, fill_vertices = 0;
@@ -162,6 +171,8 @@ int Run(int cells, int repeats) {
   std::printf("plain FMM (best of %d):                     %8.0f ms\n", repeats, fmm_ms);
   std::printf("first open-boundary query (domain built):   %8.0f ms  %.2f x FMM\n", first_ms,
               first_ms / fmm_ms);
+  std::printf("  its CPU time, all threads:                 %8.0f ms  %.2f x FMM's (%.0f ms)\n",
+              first_cpu_ms, first_cpu_ms / fmm_cpu_ms, fmm_cpu_ms);
   std::printf("later query (reference + march, best of %d): %7.0f ms  %.2f x FMM\n", repeats,
               later_ms, later_ms / fmm_ms);
   std::printf("later query, reference reused (march only): %8.0f ms  %.2f x FMM\n", pass_ms,
