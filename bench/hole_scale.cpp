@@ -12,7 +12,10 @@
 // Prints the times and their ratios to plain FMM, and the first query's CPU time (all threads)
 // against plain FMM's.
 //
-//   hole_scale [--cells N] [--repeats R]
+//   hole_scale [--cells N] [--repeats R] [--uncalibrated-fills]
+//
+// --uncalibrated-fills: the fills as they are, not lengthened by their calibration
+// (FilledDomainOptions::calibrate = false), to tell the calibration's share of the first query.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -97,7 +100,7 @@ absl::StatusOr<TriangleMesh> MakeHoledSurface(int cells) {
   return TriangleMesh::Create(std::move(kept), std::move(triangles));
 }
 
-int Run(int cells, int repeats) {
+int Run(int cells, int repeats, const FilledDomainOptions& domain_options) {
   absl::StatusOr<TriangleMesh> built = MakeHoledSurface(cells);
   if (!built.ok()) {
     std::fprintf(stderr, "hole_scale: %s\n", std::string(built.status().message()).c_str());
@@ -128,7 +131,7 @@ int Run(int cells, int repeats) {
     }
   }
 
-  auto prepared = PreparedMesh::Create(mesh);
+  auto prepared = PreparedMesh::Create(mesh, domain_options);
   const std::size_t before_bytes = prepared->memory_bytes();
   const SurfacePoint first = SurfacePoint::AtVertex(sources[0]);
   DistanceQuery query;
@@ -191,14 +194,15 @@ int Run(int cells, int repeats) {
 
 int main(int argc, char** argv) {
   int cells = 1000, repeats = 3;
-  for (int i = 1; i + 1 < argc; i += 2) {
+  geodesic::FilledDomainOptions domain_options;
+  for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
-    if (arg == "--cells")
-      cells = std::atoi(argv[i + 1]);
-    else if (arg == "--repeats")
-      repeats = std::atoi(argv[i + 1]);
-    else {
-      std::fprintf(stderr, "usage: hole_scale [--cells N] [--repeats R]\n");
+    if (arg == "--uncalibrated-fills") {
+      domain_options.calibrate = false;
+    } else if ((arg == "--cells" || arg == "--repeats") && i + 1 < argc) {
+      (arg == "--cells" ? cells : repeats) = std::atoi(argv[++i]);
+    } else {
+      std::fprintf(stderr, "usage: hole_scale [--cells N] [--repeats R] [--uncalibrated-fills]\n");
       return 2;
     }
   }
@@ -206,5 +210,5 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "hole_scale: --cells must be >= 100 and --repeats >= 1\n");
     return 2;
   }
-  return geodesic::Run(cells, repeats);
+  return geodesic::Run(cells, repeats, domain_options);
 }
