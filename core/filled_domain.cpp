@@ -1,6 +1,7 @@
 #include "core/filled_domain.h"
 
 #include <cmath>
+#include <functional>
 #include <numbers>
 #include <optional>
 #include <string>
@@ -35,8 +36,9 @@ double InteriorCurvature(const HoleFill& fill, std::size_t rim_size) {
 }
 
 // One loop's fill, made on its own so the loops can be filled and calibrated side by side:
-// `hole` has everything but its place in the domain (first_vertex, first_face); `fill` is set
-// when the loop is filled. The only error is Cancelled.
+// `hole` has everything but its place in the domain (first_vertex, first_face) and its
+// calibration (stretch, calibration_sites); `fill` is set when the loop is filled. The only error
+// is Cancelled.
 struct LoopFill {
   DomainHole hole;
   std::optional<HoleFill> fill;
@@ -107,17 +109,36 @@ absl::StatusOr<LoopFill> FillLoop(const TriangleMesh& mesh, const MeshAnalysis& 
   hole.vertex_count = fill->positions.size() - rim_size;
   hole.face_count = fill->triangles.size();
   hole.rim_crease = hole.total_curvature - InteriorCurvature(*fill, rim_size);
-  if (options.calibrate) {
-    FillStretchOptions stretch_options;
-    stretch_options.execution = execution;
-    stretch_options.direct_solve_fills = true;
-    stretch_options.confidence = options.calibration_quantile;
-    ASSIGN_OR_RETURN(const FillStretch stretch, MeasureFillStretch(mesh, rim, stretch_options));
-    hole.stretch = stretch.factor;
-    hole.calibration_sites = stretch.sites;
-  }
   result.fill = *std::move(fill);
   return result;
+}
+
+// Sets the hole's stretch from its calibration (fill_calibration.h). The only error is Cancelled.
+absl::Status CalibrateLoop(const TriangleMesh& mesh, const BoundaryLoop& rim,
+                           const FilledDomainOptions& options, const ExecutionContext& execution,
+                           DomainHole& hole) {
+  FillStretchOptions stretch_options;
+  stretch_options.execution = execution;
+  stretch_options.direct_solve_fills = true;
+  stretch_options.confidence = options.calibration_quantile;
+  ASSIGN_OR_RETURN(const FillStretch stretch, MeasureFillStretch(mesh, rim, stretch_options));
+  hole.stretch = stretch.factor;
+  hole.calibration_sites = stretch.sites;
+  return absl::OkStatus();
+}
+
+// Runs body(i) for every i of `items` side by side, one item per thread while there are more
+// items than threads; the threads left over share each item's work (the context it is given).
+absl::Status SideBySide(
+    std::size_t items, const ExecutionContext& execution,
+    const std::function<absl::Status(std::size_t, const ExecutionContext&)>& body) {
+  if (items == 0) return absl::OkStatus();
+  const std::size_t threads = static_cast<std::size_t>(ResolveThreadCount(execution.threads));
+  const std::size_t side_by_side = std::min(threads, items);
+  const ExecutionContext per_item =
+      execution.WithThreads(static_cast<int>(std::max<std::size_t>(1, threads / side_by_side)));
+  return ParallelFor(items, static_cast<int>(side_by_side),
+                     [&](std::size_t i) { return body(i, per_item); });
 }
 
 }  // namespace
@@ -139,21 +160,27 @@ absl::StatusOr<std::unique_ptr<const FilledDomain>> FilledDomain::Build(
     return absl::InvalidArgumentError(absl::StrFormat(
         "the calibration quantile must lie in [0, 1], got %g", options.calibration_quantile));
   }
-  // The loops are filled and calibrated side by side, one per thread while there are more loops
-  // than threads; the threads left over share each loop's calibration. Each loop's fill is its
-  // own, so the domain does not depend on the thread count.
+  // The loops are filled side by side, then the filled ones calibrated side by side (most of the
+  // work, so the threads are shared among the loops that have one). Each loop's fill and factor
+  // are its own, so the domain does not depend on the thread count.
   const std::size_t loops = analysis.boundary_loops.size();
   std::vector<LoopFill> fills(loops);
-  if (loops > 0) {
-    const std::size_t threads =
-        static_cast<std::size_t>(ResolveThreadCount(options.execution.threads));
-    const std::size_t side_by_side = std::min(threads, loops);
-    const int per_loop = static_cast<int>(std::max<std::size_t>(1, threads / side_by_side));
-    RETURN_IF_ERROR(ParallelFor(loops, static_cast<int>(side_by_side), [&](std::size_t loop) {
-      ASSIGN_OR_RETURN(fills[loop], FillLoop(mesh, analysis, loop, options,
-                                             options.execution.WithThreads(per_loop)));
-      return absl::OkStatus();
-    }));
+  RETURN_IF_ERROR(SideBySide(
+      loops, options.execution, [&](std::size_t loop, const ExecutionContext& execution) {
+        ASSIGN_OR_RETURN(fills[loop], FillLoop(mesh, analysis, loop, options, execution));
+        return absl::OkStatus();
+      }));
+  if (options.calibrate) {
+    std::vector<std::size_t> filled;
+    for (std::size_t loop = 0; loop < loops; ++loop) {
+      if (fills[loop].fill.has_value()) filled.push_back(loop);
+    }
+    RETURN_IF_ERROR(SideBySide(filled.size(), options.execution,
+                               [&](std::size_t i, const ExecutionContext& execution) {
+                                 const std::size_t loop = filled[i];
+                                 return CalibrateLoop(mesh, analysis.boundary_loops[loop], options,
+                                                      execution, fills[loop].hole);
+                               }));
   }
   // The domain: the mesh's vertices and faces, then each filled loop's interior vertices and
   // faces in loop order, measured longer by the loop's stretch.
