@@ -397,7 +397,11 @@ double SurfaceArea(const TriangleMesh& mesh) {
 // over the mean length of the mesh's edges at the rims (a diagnostic of the fills' shape and
 // density).
 std::pair<double, double> FillShape(const TriangleMesh& closed, const FilledDomain& domain) {
-  const TriangleMesh& filled = domain.mesh();
+  const ExtendedMesh& filled = domain.mesh();
+  auto area = [&](const Triangle& t) {
+    const Vec3& a = filled.position(t[0]);
+    return 0.5 * Norm(Cross(filled.position(t[1]) - a, filled.position(t[2]) - a));
+  };
   const std::size_t nv = domain.original_vertices();
   auto edge = [&](const Triangle& t, int k) {
     return Distance(filled.position(t[k]), filled.position(t[(k + 1) % 3]));
@@ -408,7 +412,7 @@ std::pair<double, double> FillShape(const TriangleMesh& closed, const FilledDoma
   std::size_t fill_count = 0;
   for (FaceId f = static_cast<FaceId>(domain.original_faces()); f < filled.num_faces(); ++f) {
     const Triangle& t = filled.triangle(f);
-    fill_area += TriangleArea(filled, t);
+    fill_area += area(t);
     for (int k = 0; k < 3; ++k) {
       fill_edges += edge(t, k), ++fill_count;
       if (t[k] < nv) rim[t[k]] = 1;
@@ -418,7 +422,7 @@ std::pair<double, double> FillShape(const TriangleMesh& closed, const FilledDoma
   std::size_t rim_count = 0;
   for (FaceId f = 0; f < domain.original_faces(); ++f) {
     const Triangle& t = filled.triangle(f);
-    holed_area += TriangleArea(filled, t);
+    holed_area += area(t);
     for (int k = 0; k < 3; ++k) {
       if (rim[t[k]] || rim[t[(k + 1) % 3]]) rim_edges += edge(t, k), ++rim_count;
     }

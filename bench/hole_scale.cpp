@@ -9,14 +9,19 @@
 //   - later queries from other sources (the reference computed, then the march), best of
 //     --repeats; and the march alone with a reused reference;
 //   - the bytes of the filled domain against those of the mesh.
-// Prints the times and their ratios to plain FMM.
+// Prints the times and their ratios to plain FMM, and the first query's CPU time (all threads)
+// against plain FMM's.
 //
-//   hole_scale [--cells N] [--repeats R]
+//   hole_scale [--cells N] [--repeats R] [--uncalibrated-fills]
+//
+// --uncalibrated-fills: the fills as they are, not lengthened by their calibration
+// (FilledDomainOptions::calibrate = false), to tell the calibration's share of the first query.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <numbers>
 #include <string>
 #include <vector>
@@ -31,6 +36,9 @@ using Clock = std::chrono::steady_clock;
 double Ms(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
 }
+// The process's CPU time, all threads, in ms: on a machine shared with other work a thread may
+// wait for a core, and the wall time then counts the wait; the CPU time counts the work.
+double CpuMs() { return 1000.0 * static_cast<double>(std::clock()) / CLOCKS_PER_SEC; }
 
 // Whether a face centroid (x, y) falls in one of the holes.
 bool InHole(double x, double y) {
@@ -92,7 +100,7 @@ absl::StatusOr<TriangleMesh> MakeHoledSurface(int cells) {
   return TriangleMesh::Create(std::move(kept), std::move(triangles));
 }
 
-int Run(int cells, int repeats) {
+int Run(int cells, int repeats, const FilledDomainOptions& domain_options) {
   absl::StatusOr<TriangleMesh> built = MakeHoledSurface(cells);
   if (!built.ok()) {
     std::fprintf(stderr, "hole_scale: %s\n", std::string(built.status().message()).c_str());
@@ -109,26 +117,30 @@ int Run(int cells, int repeats) {
   const std::vector<VertexId> sources = {VertexId{17},
                                          static_cast<VertexId>(mesh.num_vertices() / 2),
                                          static_cast<VertexId>(mesh.num_vertices() - 40)};
-  double fmm_ms = 1e30;
+  double fmm_ms = 1e30, fmm_cpu_ms = 1e30;
   {
     auto prepared = PreparedMesh::Create(mesh);
     for (int r = 0; r < repeats; ++r) {
       const SurfacePoint s = SurfacePoint::AtVertex(sources[r % sources.size()]);
       const auto t0 = Clock::now();
+      const double c0 = CpuMs();
       absl::StatusOr<DistanceField> field = prepared->fast_marching().Compute({&s, 1});
       fmm_ms = std::min(fmm_ms, Ms(t0, Clock::now()));
+      fmm_cpu_ms = std::min(fmm_cpu_ms, CpuMs() - c0);
       if (!field.ok()) return 1;
     }
   }
 
-  auto prepared = PreparedMesh::Create(mesh);
+  auto prepared = PreparedMesh::Create(mesh, domain_options);
   const std::size_t before_bytes = prepared->memory_bytes();
   const SurfacePoint first = SurfacePoint::AtVertex(sources[0]);
   DistanceQuery query;
   query.sources = {&first, 1};
   auto t0 = Clock::now();
+  const double c0 = CpuMs();
   absl::StatusOr<DistanceResult> result = prepared->Compute(query);
   const double first_ms = Ms(t0, Clock::now());
+  const double first_cpu_ms = CpuMs() - c0;
   if (!result.ok()) return 1;
   const FilledDomain* domain = prepared->open_boundary().filled_domain();
   std::size_t filled = 0, fill_vertices = 0;
@@ -162,6 +174,8 @@ int Run(int cells, int repeats) {
   std::printf("plain FMM (best of %d):                     %8.0f ms\n", repeats, fmm_ms);
   std::printf("first open-boundary query (domain built):   %8.0f ms  %.2f x FMM\n", first_ms,
               first_ms / fmm_ms);
+  std::printf("  its CPU time, all threads:                 %8.0f ms  %.2f x FMM's (%.0f ms)\n",
+              first_cpu_ms, first_cpu_ms / fmm_cpu_ms, fmm_cpu_ms);
   std::printf("later query (reference + march, best of %d): %7.0f ms  %.2f x FMM\n", repeats,
               later_ms, later_ms / fmm_ms);
   std::printf("later query, reference reused (march only): %8.0f ms  %.2f x FMM\n", pass_ms,
@@ -180,14 +194,15 @@ int Run(int cells, int repeats) {
 
 int main(int argc, char** argv) {
   int cells = 1000, repeats = 3;
-  for (int i = 1; i + 1 < argc; i += 2) {
+  geodesic::FilledDomainOptions domain_options;
+  for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
-    if (arg == "--cells")
-      cells = std::atoi(argv[i + 1]);
-    else if (arg == "--repeats")
-      repeats = std::atoi(argv[i + 1]);
-    else {
-      std::fprintf(stderr, "usage: hole_scale [--cells N] [--repeats R]\n");
+    if (arg == "--uncalibrated-fills") {
+      domain_options.calibrate = false;
+    } else if ((arg == "--cells" || arg == "--repeats") && i + 1 < argc) {
+      (arg == "--cells" ? cells : repeats) = std::atoi(argv[++i]);
+    } else {
+      std::fprintf(stderr, "usage: hole_scale [--cells N] [--repeats R] [--uncalibrated-fills]\n");
       return 2;
     }
   }
@@ -195,5 +210,5 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "hole_scale: --cells must be >= 100 and --repeats >= 1\n");
     return 2;
   }
-  return geodesic::Run(cells, repeats);
+  return geodesic::Run(cells, repeats, domain_options);
 }

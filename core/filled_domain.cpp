@@ -1,13 +1,16 @@
 #include "core/filled_domain.h"
 
 #include <cmath>
+#include <functional>
 #include <numbers>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "core/parallel_for.h"
 #include "core/status_macros.h"
 
 namespace geodesic {
@@ -32,147 +35,202 @@ double InteriorCurvature(const HoleFill& fill, std::size_t rim_size) {
   return curvature;
 }
 
+// One loop's fill, made on its own so the loops can be filled and calibrated side by side:
+// `hole` has everything but its place in the domain (first_vertex, first_face) and its
+// calibration (stretch, calibration_sites); `fill` is set when the loop is filled. The only error
+// is Cancelled.
+struct LoopFill {
+  DomainHole hole;
+  std::optional<HoleFill> fill;
+};
+
+absl::StatusOr<LoopFill> FillLoop(const TriangleMesh& mesh, const MeshAnalysis& analysis,
+                                  std::size_t loop, const FilledDomainOptions& options,
+                                  const ExecutionContext& execution) {
+  const BoundaryLoop& rim = analysis.boundary_loops[loop];
+  LoopFill result;
+  DomainHole& hole = result.hole;
+  hole.loop = loop;
+  double total_turning = 0;
+  for (double t : RimTurningAngles(mesh, rim.vertices)) total_turning += t;
+  hole.total_curvature = 2 * std::numbers::pi - total_turning;
+  if (rim.vertices.size() < 3) {
+    hole.open_reason = "the loop has fewer than 3 vertices";
+    return result;
+  }
+  if (!options.fill_every_loop && !BoundsDiskLikeHole(total_turning)) {
+    hole.open_reason = "its rim does not turn like the boundary of a disk";
+    return result;
+  }
+  // A disk spanning a rim of perimeter P has an area of at most P^2 / 4 pi. A loop whose rim
+  // is so long that such a disk would cover the whole mesh is left open unfilled: the border of
+  // an open surface, or a long winding slot, which the ring layout of hole_fill.h (star-shaped
+  // around the rim's centroid) would span with a membrane over the surface between its bends
+  // (measured on bench/hole_scale's slot: a fill across the land, and a march 8.5 x plain FMM
+  // as label correction chased the shortcuts it offered).
+  if (rim.perimeter * rim.perimeter / (4 * std::numbers::pi) >
+      4 * options.max_fill_area_fraction * analysis.total_area) {
+    hole.open_reason =
+        "its rim is too long for a hole in this mesh: the border of an open surface, or a long "
+        "winding slot";
+    return result;
+  }
+  RETURN_IF_ERROR(execution.CheckNotCancelled("hole fill"));
+  HoleFillOptions fill_options;
+  fill_options.max_vertices = options.max_fill_vertices;
+  fill_options.direct_solve = true;
+  fill_options.continuity = options.continuity;
+  fill_options.shape = options.fill_shape;
+  fill_options.execution = execution;
+  absl::StatusOr<HoleFill> fill = FillHole(mesh, rim, fill_options);
+  double fill_area = 0;
+  if (fill.ok()) {
+    // The fill alone must be a valid mesh (no degenerate triangle), or it is left out.
+    absl::StatusOr<TriangleMesh> patch = TriangleMesh::Create(fill->positions, fill->triangles);
+    if (!patch.ok()) {
+      fill = patch.status();
+    } else {
+      fill_area = AnalyzeMesh(*patch).total_area;
+    }
+  }
+  if (!fill.ok()) {
+    if (absl::IsCancelled(fill.status())) return fill.status();
+    hole.open_reason = absl::StrCat("its fill failed: ", fill.status().message());
+    return result;
+  }
+  if (fill_area > options.max_fill_area_fraction * analysis.total_area) {
+    hole.open_reason = absl::StrFormat(
+        "its fill would cover %.0f %% of the mesh's area: the border of an open surface, not a "
+        "hole in it",
+        100 * fill_area / analysis.total_area);
+    return result;
+  }
+  const std::size_t rim_size = rim.vertices.size();
+  hole.filled = true;
+  hole.vertex_count = fill->positions.size() - rim_size;
+  hole.face_count = fill->triangles.size();
+  hole.rim_crease = hole.total_curvature - InteriorCurvature(*fill, rim_size);
+  result.fill = *std::move(fill);
+  return result;
+}
+
+// Sets the hole's stretch from its calibration (fill_calibration.h). The only error is Cancelled.
+absl::Status CalibrateLoop(const TriangleMesh& mesh, const BoundaryLoop& rim,
+                           const FilledDomainOptions& options, const ExecutionContext& execution,
+                           DomainHole& hole) {
+  FillStretchOptions stretch_options;
+  stretch_options.execution = execution;
+  stretch_options.direct_solve_fills = true;
+  stretch_options.fill_shape = options.fill_shape;
+  stretch_options.confidence = options.calibration_quantile;
+  ASSIGN_OR_RETURN(const FillStretch stretch, MeasureFillStretch(mesh, rim, stretch_options));
+  hole.stretch = stretch.factor;
+  hole.calibration_sites = stretch.sites;
+  return absl::OkStatus();
+}
+
+// Runs body(i) for every i of `items` side by side, one item per thread while there are more
+// items than threads; the threads left over share each item's work (the context it is given).
+absl::Status SideBySide(
+    std::size_t items, const ExecutionContext& execution,
+    const std::function<absl::Status(std::size_t, const ExecutionContext&)>& body) {
+  if (items == 0) return absl::OkStatus();
+  const std::size_t threads = static_cast<std::size_t>(ResolveThreadCount(execution.threads));
+  const std::size_t side_by_side = std::min(threads, items);
+  const ExecutionContext per_item =
+      execution.WithThreads(static_cast<int>(std::max<std::size_t>(1, threads / side_by_side)));
+  return ParallelFor(items, static_cast<int>(side_by_side),
+                     [&](std::size_t i) { return body(i, per_item); });
+}
+
 }  // namespace
 
-FilledDomain::FilledDomain(TriangleMesh domain, std::size_t original_vertices,
-                           std::size_t original_faces, std::vector<DomainHole> holes,
-                           std::vector<int> fill_hole_of_vertex)
+FilledDomain::FilledDomain(ExtendedMesh domain, const MarchingStencils& mesh_stencils,
+                           std::vector<DomainHole> holes, std::vector<int> fill_hole_of_vertex)
     : domain_(std::move(domain)),
-      solver_(std::make_unique<FastMarchingSolver>(domain_)),
-      original_vertices_(original_vertices),
-      original_faces_(original_faces),
+      stencils_(domain_, mesh_stencils),
+      original_vertices_(domain_.base().num_vertices()),
+      original_faces_(domain_.base().num_faces()),
       holes_(std::move(holes)),
       fill_hole_of_vertex_(std::move(fill_hole_of_vertex)) {}
 
 absl::StatusOr<std::unique_ptr<const FilledDomain>> FilledDomain::Build(
-    const TriangleMesh& mesh, const MeshAnalysis& analysis, const FilledDomainOptions& options) {
+    const FastMarchingSolver& mesh_solver, const MeshAnalysis& analysis,
+    const FilledDomainOptions& options) {
+  const TriangleMesh& mesh = mesh_solver.mesh();
   if (!(options.calibration_quantile >= 0 && options.calibration_quantile <= 1)) {
     return absl::InvalidArgumentError(absl::StrFormat(
         "the calibration quantile must lie in [0, 1], got %g", options.calibration_quantile));
   }
-  const std::size_t n = mesh.num_vertices();
-  std::vector<Vec3> positions(mesh.positions().begin(), mesh.positions().end());
-  std::vector<Triangle> triangles(mesh.triangles().begin(), mesh.triangles().end());
+  // The loops are filled side by side, then the filled ones calibrated side by side (most of the
+  // work, so the threads are shared among the loops that have one). Each loop's fill and factor
+  // are its own, so the domain does not depend on the thread count.
+  const std::size_t loops = analysis.boundary_loops.size();
+  std::vector<LoopFill> fills(loops);
+  RETURN_IF_ERROR(SideBySide(
+      loops, options.execution, [&](std::size_t loop, const ExecutionContext& execution) {
+        ASSIGN_OR_RETURN(fills[loop], FillLoop(mesh, analysis, loop, options, execution));
+        return absl::OkStatus();
+      }));
+  if (options.calibrate) {
+    std::vector<std::size_t> filled;
+    for (std::size_t loop = 0; loop < loops; ++loop) {
+      if (fills[loop].fill.has_value()) filled.push_back(loop);
+    }
+    RETURN_IF_ERROR(SideBySide(filled.size(), options.execution,
+                               [&](std::size_t i, const ExecutionContext& execution) {
+                                 const std::size_t loop = filled[i];
+                                 return CalibrateLoop(mesh, analysis.boundary_loops[loop], options,
+                                                      execution, fills[loop].hole);
+                               }));
+  }
+  // The domain: the mesh's vertices and faces, then each filled loop's interior vertices and
+  // faces in loop order, measured longer by the loop's stretch.
+  const std::size_t n = mesh.num_vertices(), faces = mesh.num_faces();
+  std::vector<Vec3> positions;
+  std::vector<Triangle> triangles;
+  std::vector<double> face_scale;
   std::vector<DomainHole> holes;
   std::vector<int> hole_of_vertex;
-  auto leave_open = [&](DomainHole& hole, std::string reason) {
-    hole.open_reason = std::move(reason);
-    holes.push_back(std::move(hole));
-  };
-  for (std::size_t loop = 0; loop < analysis.boundary_loops.size(); ++loop) {
-    const BoundaryLoop& rim = analysis.boundary_loops[loop];
-    DomainHole hole;
-    hole.loop = loop;
-    hole.first_vertex = static_cast<VertexId>(positions.size());
-    hole.first_face = static_cast<FaceId>(triangles.size());
-    double total_turning = 0;
-    for (double t : RimTurningAngles(mesh, rim.vertices)) total_turning += t;
-    hole.total_curvature = 2 * std::numbers::pi - total_turning;
-    if (rim.vertices.size() < 3) {
-      leave_open(hole, "the loop has fewer than 3 vertices");
-      continue;
-    }
-    if (!options.fill_every_loop && !BoundsDiskLikeHole(total_turning)) {
-      leave_open(hole, "its rim does not turn like the boundary of a disk");
-      continue;
-    }
-    // A disk spanning a rim of perimeter P has an area of at most P^2 / 4 pi. A loop whose rim
-    // is so long that such a disk would cover the whole mesh is left open unfilled: the border of
-    // an open surface, or a long winding slot, which the ring layout of hole_fill.h (star-shaped
-    // around the rim's centroid) would span with a membrane over the surface between its bends
-    // (measured on bench/hole_scale's slot: a fill across the land, and a march 8.5 x plain FMM
-    // as label correction chased the shortcuts it offered).
-    if (rim.perimeter * rim.perimeter / (4 * std::numbers::pi) >
-        4 * options.max_fill_area_fraction * analysis.total_area) {
-      leave_open(hole,
-                 "its rim is too long for a hole in this mesh: the border of an open surface, "
-                 "or a long winding slot");
-      continue;
-    }
-    RETURN_IF_ERROR(options.execution.CheckNotCancelled("hole fill"));
-    HoleFillOptions fill_options;
-    fill_options.max_vertices = options.max_fill_vertices;
-    fill_options.direct_solve = true;
-    fill_options.continuity = options.continuity;
-    fill_options.shape = options.fill_shape;
-    fill_options.execution = options.execution;
-    absl::StatusOr<HoleFill> fill = FillHole(mesh, rim, fill_options);
-    double fill_area = 0;
-    if (fill.ok()) {
-      // The fill alone must be a valid mesh (no degenerate triangle), or it is left out.
-      absl::StatusOr<TriangleMesh> patch = TriangleMesh::Create(fill->positions, fill->triangles);
-      if (!patch.ok()) {
-        fill = patch.status();
-      } else {
-        fill_area = AnalyzeMesh(*patch).total_area;
+  for (std::size_t loop = 0; loop < loops; ++loop) {
+    DomainHole& hole = fills[loop].hole;
+    hole.first_vertex = static_cast<VertexId>(n + positions.size());
+    hole.first_face = static_cast<FaceId>(faces + triangles.size());
+    if (fills[loop].fill.has_value()) {
+      const HoleFill& fill = *fills[loop].fill;
+      const std::vector<VertexId>& rim = analysis.boundary_loops[loop].vertices;
+      // Fill vertex i < rim size is rim vertex i; the others are appended to the domain.
+      auto domain_vertex = [&](VertexId local) {
+        return local < rim.size() ? rim[local]
+                                  : static_cast<VertexId>(hole.first_vertex + (local - rim.size()));
+      };
+      for (std::size_t i = rim.size(); i < fill.positions.size(); ++i) {
+        positions.push_back(fill.positions[i]);
+        hole_of_vertex.push_back(static_cast<int>(holes.size()));
       }
-    }
-    if (!fill.ok()) {
-      if (absl::IsCancelled(fill.status())) return fill.status();
-      leave_open(hole, absl::StrCat("its fill failed: ", fill.status().message()));
-      continue;
-    }
-    if (fill_area > options.max_fill_area_fraction * analysis.total_area) {
-      leave_open(hole, absl::StrFormat("its fill would cover %.0f %% of the mesh's area: the "
-                                       "border of an open surface, not a hole in it",
-                                       100 * fill_area / analysis.total_area));
-      continue;
-    }
-    // Fill vertex i < rim size is rim vertex i; the others are appended to the domain.
-    const std::size_t rim_size = rim.vertices.size();
-    auto domain_vertex = [&](VertexId local) {
-      return local < rim_size ? rim.vertices[local]
-                              : static_cast<VertexId>(hole.first_vertex + (local - rim_size));
-    };
-    for (std::size_t i = rim_size; i < fill->positions.size(); ++i) {
-      positions.push_back(fill->positions[i]);
-      hole_of_vertex.push_back(static_cast<int>(holes.size()));
-    }
-    for (const Triangle& t : fill->triangles) {
-      triangles.push_back({domain_vertex(t[0]), domain_vertex(t[1]), domain_vertex(t[2])});
-    }
-    hole.filled = true;
-    hole.vertex_count = fill->positions.size() - rim_size;
-    hole.face_count = fill->triangles.size();
-    hole.rim_crease = hole.total_curvature - InteriorCurvature(*fill, rim_size);
-    if (options.calibrate) {
-      FillStretchOptions stretch_options;
-      stretch_options.execution = options.execution;
-      stretch_options.direct_solve_fills = true;
-      stretch_options.fill_shape = options.fill_shape;
-      stretch_options.confidence = options.calibration_quantile;
-      ASSIGN_OR_RETURN(const FillStretch stretch, MeasureFillStretch(mesh, rim, stretch_options));
-      hole.stretch = stretch.factor;
-      hole.calibration_sites = stretch.sites;
+      for (const Triangle& t : fill.triangles) {
+        triangles.push_back({domain_vertex(t[0]), domain_vertex(t[1]), domain_vertex(t[2])});
+        face_scale.push_back(hole.stretch);
+      }
     }
     holes.push_back(std::move(hole));
   }
-  // The two steps left (the domain's mesh, then its stencils) cannot stop half way; the build
-  // polls before each.
+  // The two steps left (the domain, then its stencils) cannot stop half way; the build polls
+  // before each.
   RETURN_IF_ERROR(options.execution.CheckNotCancelled("hole fill"));
-  const std::size_t face_total = triangles.size();
-  absl::StatusOr<TriangleMesh> domain =
-      TriangleMesh::Create(std::move(positions), std::move(triangles));
-  if (domain.ok()) {
-    std::vector<double> face_scale(face_total, 1.0);
-    for (const DomainHole& hole : holes) {
-      for (std::size_t k = 0; k < hole.face_count; ++k) {
-        face_scale[hole.first_face + k] = hole.stretch;
-      }
-    }
-    domain = TriangleMesh::WithScaledFaceMetric(*std::move(domain), face_scale);
-  }
+  absl::StatusOr<ExtendedMesh> domain =
+      ExtendedMesh::Create(mesh, std::move(positions), std::move(triangles), std::move(face_scale));
   if (!domain.ok()) {
     return absl::InternalError(
         absl::StrCat("the mesh with its holes filled is not valid: ", domain.status().message()));
   }
   RETURN_IF_ERROR(options.execution.CheckNotCancelled("hole fill"));
   return std::unique_ptr<const FilledDomain>(new FilledDomain(
-      *std::move(domain), n, mesh.num_faces(), std::move(holes), std::move(hole_of_vertex)));
+      *std::move(domain), mesh_solver.stencils(), std::move(holes), std::move(hole_of_vertex)));
 }
 
 std::size_t FilledDomain::memory_bytes() const {
-  return sizeof(*this) + domain_.memory_bytes() + solver_->memory_bytes() +
+  return sizeof(*this) + domain_.memory_bytes() + stencils_.memory_bytes() +
          holes_.capacity() * sizeof(DomainHole) + fill_hole_of_vertex_.capacity() * sizeof(int);
 }
 

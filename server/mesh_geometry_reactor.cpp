@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstring>
 #include <memory>
+#include <optional>
 #include <string>
 #include <utility>
 
@@ -14,8 +15,8 @@ namespace {
 
 // GetMeshGeometry: copying out of the immutable mesh is cheap, so it streams from gRPC's
 // threads; only a mesh evicted from memory goes through a worker first, to be read back, and a
-// filled mesh whose fills are not built yet, to build them (the build the first open-boundary
-// query would do, cancelled with the call).
+// filled mesh, to build its fills if no open-boundary query has (cancelled with the call) and
+// assemble them with the mesh into one.
 
 class MeshGeometryReactor final : public StreamingWriteReactor<v1::MeshChunk> {
  public:
@@ -49,12 +50,17 @@ class MeshGeometryReactor final : public StreamingWriteReactor<v1::MeshChunk> {
       }
       geometry_ = ReadyGeometry();
       if (geometry_ == nullptr) {
+        // The domain marches the mesh's arrays in place with the fills beside them; the call
+        // streams it as one mesh of its own.
         const ExecutionContext execution{cancellation_.AsCallback(),
                                          1 + state_.pool->idle_threads()};
         absl::StatusOr<const FilledDomain*> domain =
             mesh_->mesh->open_boundary().BuildDomain(execution);
         if (!domain.ok()) return FinishWith(cancellation_.Translate(domain.status()));
-        geometry_ = &(*domain)->mesh();
+        absl::StatusOr<TriangleMesh> filled = (*domain)->FilledMesh();
+        if (!filled.ok()) return FinishWith(filled.status());
+        filled_mesh_ = *std::move(filled);
+        geometry_ = &*filled_mesh_;
       }
       WriteNext();
     });
@@ -80,13 +86,12 @@ class MeshGeometryReactor final : public StreamingWriteReactor<v1::MeshChunk> {
  private:
   static constexpr std::size_t kChunkBytes = std::size_t{1} << 20;
 
-  // What the call streams, once it is at hand: the mesh, or its filled domain once built;
-  // nullptr while the fills are still to be built.
+  // The mesh, when that is what the call streams; nullptr when a worker must build the filled
+  // mesh first.
   const TriangleMesh* ReadyGeometry() const {
     const TriangleMesh& mesh = mesh_->mesh->mesh();
     if (!filled_ || !mesh.has_boundary()) return &mesh;  // a closed mesh is its own filling
-    const FilledDomain* domain = mesh_->mesh->open_boundary().filled_domain();
-    return domain != nullptr ? &domain->mesh() : nullptr;
+    return nullptr;
   }
 
   void WriteNext() {
@@ -130,7 +135,8 @@ class MeshGeometryReactor final : public StreamingWriteReactor<v1::MeshChunk> {
   MeshRepository::Location location_;  // of an evicted mesh, until a worker has read it back
   const bool filled_;
   std::shared_ptr<const CachedMesh> mesh_;
-  const TriangleMesh* geometry_ = nullptr;  // in mesh_: the mesh or its filled domain
+  std::optional<TriangleMesh> filled_mesh_;
+  const TriangleMesh* geometry_ = nullptr;  // the mesh in mesh_, or filled_mesh_
   bool header_sent_ = false;
   std::size_t next_vertex_ = 0;
   std::size_t next_face_ = 0;

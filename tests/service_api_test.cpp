@@ -137,9 +137,11 @@ TEST_F(ServiceApiTest, TheFilledMeshIsTheLocalFillExactly) {
       client_->GetMeshGeometry(mesh_id_, {}, MeshGeometry::kFilled);
   ASSERT_TRUE(filled.ok()) << filled.status();
   absl::StatusOr<std::unique_ptr<const FilledDomain>> local =
-      FilledDomain::Build(local_->mesh(), local_->analysis(), FilledDomainOptions{});
+      FilledDomain::Build(local_->fast_marching(), local_->analysis(), FilledDomainOptions{});
   ASSERT_TRUE(local.ok()) << local.status();
-  const TriangleMesh& expected = (*local)->mesh();
+  absl::StatusOr<TriangleMesh> assembled = (*local)->FilledMesh();
+  ASSERT_TRUE(assembled.ok()) << assembled.status();
+  const TriangleMesh& expected = *assembled;
   ASSERT_GT(expected.num_vertices(), local_->mesh().num_vertices());
   ASSERT_EQ(filled->num_vertices(), expected.num_vertices());
   ASSERT_EQ(filled->num_faces(), expected.num_faces());
