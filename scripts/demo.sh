@@ -20,14 +20,8 @@ G=$BUILD_DIR/client/cli/geodesic
 SERVER=$BUILD_DIR/server/geodesic-server
 
 scripts/install-deps.sh
-if [ ! -f "$BUILD_DIR/CMakeCache.txt" ]; then
-  echo "demo: configuring $BUILD_DIR/"
-  generator=()
-  command -v ninja >/dev/null && generator=(-G Ninja)
-  cmake -S . -B "$BUILD_DIR" "${generator[@]}" -DCMAKE_BUILD_TYPE=Release >/dev/null
-fi
 echo "demo: building geodesic and geodesic-server (the first build takes a few minutes)"
-cmake --build "$BUILD_DIR" --target geodesic geodesic-server -j "$(nproc)" >/dev/null
+scripts/build-targets.sh demo "$BUILD_DIR" geodesic geodesic-server
 
 mkdir -p "$OUT"
 

@@ -19,14 +19,8 @@ G=$BUILD_DIR/client/cli/geodesic
 
 scripts/install-deps.sh --bench # gnuplot for Fig. 10; python3 and libpng come with the build set
 
-if [ ! -f "$BUILD_DIR/CMakeCache.txt" ]; then
-  echo "figures: configuring $BUILD_DIR/"
-  generator=()
-  command -v ninja >/dev/null && generator=(-G Ninja)
-  cmake -S . -B "$BUILD_DIR" "${generator[@]}" -DCMAKE_BUILD_TYPE=Release >/dev/null
-fi
 echo "figures: building geodesic and open_boundary_ablation"
-cmake --build "$BUILD_DIR" --target geodesic open_boundary_ablation -j "$(nproc)" >/dev/null
+scripts/build-targets.sh figures "$BUILD_DIR" geodesic open_boundary_ablation
 
 rm -rf "$WORK"
 mkdir -p "$WORK" "$IMAGES"

@@ -67,52 +67,37 @@ add_dependencies(render_test geodesic)
 if(GEODESIC_BUILD_SERVICE)
   geodesic_add_test(mesh_upload_test mesh_upload_test.cpp LIBS geodesic::mesh_upload)
   geodesic_add_test(service_components_test service_components_test.cpp LIBS geodesic::server)
-  geodesic_add_test(service_api_test service_api_test.cpp LIBS geodesic::server geodesic::client)
-  geodesic_add_test(service_pipeline_test service_pipeline_test.cpp
-                    LIBS geodesic::server geodesic::client)
-  geodesic_add_test(service_status_test service_status_test.cpp
-                    LIBS geodesic::server geodesic::client)
-  geodesic_add_test(service_scale_test service_scale_test.cpp
-                    LIBS geodesic::server geodesic::client)
-  # docs/reliability.md, "Bad input": one test per row of the table.
-  geodesic_add_test(service_bad_input_test service_bad_input_test.cpp
-                    LIBS geodesic::server geodesic::client)
-  # docs/reliability.md, "Load and faults": the geodesic-server executable as a child process
-  # (resident memory under small budgets, SIGTERM under load).
-  geodesic_add_test(service_process_test service_process_test.cpp
-                    LIBS geodesic::server geodesic::client)
-  # GEODESIC_TEST_TIME_SCALE: the drain period of the SIGTERM test grows with the timeouts in a
-  # sanitizer build, where four queries on two workers take most of the normal 20 s.
+  # Each with a real server in process and a client on it:
+  #   service_bad_input_test: docs/reliability.md, "Bad input", one test per row of the table;
+  #   service_process_test: docs/reliability.md, "Load and faults", the geodesic-server
+  #   executable as a child process (resident memory under small budgets, SIGTERM under load,
+  #   a client killed mid-upload).
+  foreach(name api pipeline status scale bad_input process store security limits)
+    geodesic_add_test(service_${name}_test service_${name}_test.cpp
+                      LIBS geodesic::server geodesic::client)
+  endforeach()
   # The client that is killed mid-upload (truncated uploads are never stored).
   add_executable(truncated_upload_child truncated_upload_child.cpp)
   target_link_libraries(truncated_upload_child PRIVATE geodesic::client)
+  # GEODESIC_TEST_TIME_SCALE: the drain period of the SIGTERM test grows with the timeouts in a
+  # sanitizer build, where four queries on two workers take most of the normal 20 s.
   target_compile_definitions(service_process_test
                              PRIVATE GEODESIC_SERVER="$<TARGET_FILE:geodesic-server>"
                                      TRUNCATED_UPLOAD_CHILD="$<TARGET_FILE:truncated_upload_child>"
                                      GEODESIC_TEST_TIME_SCALE=${GEODESIC_TEST_TIMEOUT_SCALE})
   add_dependencies(service_process_test geodesic-server truncated_upload_child)
-  geodesic_add_test(service_store_test service_store_test.cpp
-                    LIBS geodesic::server geodesic::client)
-  geodesic_add_test(service_security_test service_security_test.cpp
-                    LIBS geodesic::server geodesic::client)
-  geodesic_add_test(service_limits_test service_limits_test.cpp
-                    LIBS geodesic::server geodesic::client)
-  # The executables end to end: remote CLI commands, identical files, SIGTERM drain.
-  add_test(NAME service_cli_test
-    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/service_cli_test.sh $<TARGET_FILE:geodesic>
-            $<TARGET_FILE:geodesic-server> ${PROJECT_SOURCE_DIR}/data/max_planck.obj)
-  set_tests_properties(service_cli_test PROPERTIES TIMEOUT ${GEODESIC_TIMEOUT_120})
-  # --store through the executables: uploads acknowledged before a kill -9 are all there after
-  # a restart; limit flags reach the service.
-  add_test(NAME service_store_cli_test
-    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/service_store_cli_test.sh $<TARGET_FILE:geodesic>
-            $<TARGET_FILE:geodesic-server> ${PROJECT_SOURCE_DIR}/data/max_planck.obj)
-  set_tests_properties(service_store_cli_test PROPERTIES TIMEOUT ${GEODESIC_TIMEOUT_120})
-  # TLS and bearer tokens through the executables (certificates made with openssl at test time).
-  add_test(NAME service_security_cli_test
-    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/service_security_cli_test.sh $<TARGET_FILE:geodesic>
-            $<TARGET_FILE:geodesic-server> ${PROJECT_SOURCE_DIR}/data/max_planck.obj)
-  set_tests_properties(service_security_cli_test PROPERTIES TIMEOUT ${GEODESIC_TIMEOUT_120})
+  # The executables end to end, each script given the CLI, the server and a mesh:
+  #   service_cli_test: remote CLI commands, identical files, SIGTERM drain;
+  #   service_store_cli_test: --store (uploads acknowledged before a kill -9 are all there after
+  #   a restart) and the limit flags;
+  #   service_security_cli_test: TLS and bearer tokens (certificates made with openssl at test
+  #   time).
+  foreach(name service_cli_test service_store_cli_test service_security_cli_test)
+    add_test(NAME ${name}
+      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${name}.sh $<TARGET_FILE:geodesic>
+              $<TARGET_FILE:geodesic-server> ${PROJECT_SOURCE_DIR}/data/max_planck.obj)
+    set_tests_properties(${name} PROPERTIES TIMEOUT ${GEODESIC_TIMEOUT_120})
+  endforeach()
   # The Python client (client/python) with pytest against a real geodesic-server. Without an
   # interpreter that has its modules the test fails, saying so, rather than being skipped.
   if(GEODESIC_PYTHON_INTERPRETER)

@@ -28,12 +28,9 @@ namespace {
 using namespace client;        // NOLINT(google-build-using-namespace)
 using namespace test_support;  // NOLINT(google-build-using-namespace)
 
-class ServiceApiTest : public ::testing::Test {
+class ServiceApiTest : public ServerAndClientTest {
  protected:
-  void SetUp() override {
-    server_ = StartTestServer();
-    ASSERT_NE(server_, nullptr);
-    client_ = ConnectTo(*server_);
+  void SetUpMeshes() override {
     local_ = PreparedMesh::Create(MakeHoledGrid(40));
     absl::StatusOr<v1::MeshInfo> info = client_->UploadMesh(local_->mesh(), "holed grid");
     ASSERT_TRUE(info.ok()) << info.status();
@@ -48,8 +45,6 @@ class ServiceApiTest : public ::testing::Test {
     return request;
   }
 
-  std::unique_ptr<GeodesicServer> server_;
-  std::unique_ptr<GeodesicClient> client_;
   std::shared_ptr<const PreparedMesh> local_;
   std::string mesh_id_;
 };

@@ -20,12 +20,9 @@ namespace {
 using namespace client;        // NOLINT(google-build-using-namespace)
 using namespace test_support;  // NOLINT(google-build-using-namespace)
 
-class ServicePipelineTest : public ::testing::Test {
+class ServicePipelineTest : public ServerAndClientTest {
  protected:
-  void SetUp() override {
-    server_ = StartTestServer();
-    ASSERT_NE(server_, nullptr);
-    client_ = ConnectTo(*server_);
+  void SetUpMeshes() override {
     holed_ = PreparedMesh::Create(MakeHoledGrid(40));
     closed_ = PreparedMesh::Create(analytic::MakeIcosphere(4));
     for (const PreparedMesh* mesh : {holed_.get(), closed_.get()}) {
@@ -41,8 +38,6 @@ class ServicePipelineTest : public ::testing::Test {
             SurfacePoint::AtVertex(mesh.num_vertices() / 3)};
   }
 
-  std::unique_ptr<GeodesicServer> server_;
-  std::unique_ptr<GeodesicClient> client_;
   std::shared_ptr<const PreparedMesh> holed_;
   std::shared_ptr<const PreparedMesh> closed_;
   std::vector<std::string> ids_;

@@ -60,6 +60,22 @@ inline std::unique_ptr<client::GeodesicClient> ConnectTo(const GeodesicServer& s
   return client::GeodesicClient::Connect(server.address(), options);
 }
 
+// A test with a real server (StartTestServer, default options) and a client connected to it,
+// both started before SetUpMeshes, which a fixture overrides to upload what its tests query.
+class ServerAndClientTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    server_ = StartTestServer();
+    ASSERT_NE(server_, nullptr);
+    client_ = ConnectTo(*server_);
+    SetUpMeshes();
+  }
+  virtual void SetUpMeshes() {}
+
+  std::unique_ptr<GeodesicServer> server_;
+  std::unique_ptr<client::GeodesicClient> client_;
+};
+
 // A flat nx x nx grid on [0, 1]^2 with two round holes: three boundary loops.
 inline TriangleMesh MakeHoledGrid(int n) {
   const TriangleMesh grid = analytic::MakeGrid(n, n, 1.0);
