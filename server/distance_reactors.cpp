@@ -21,9 +21,7 @@ class ComputeDistanceReactor final : public StreamingWriteReactor<v1::DistanceCh
  public:
   ComputeDistanceReactor(ServiceState& state, grpc::CallbackServerContext* context,
                          const v1::DistanceRequest& request)
-      : StreamingWriteReactor(context, state.config.idle_timeout),
-        state_(state),
-        context_(context) {
+      : StreamingWriteReactor(state, context) {
     mesh_id_ = request.mesh_id().substr(0, 64);
     num_sources_ = static_cast<std::size_t>(request.sources_size());
     absl::StatusOr<ParsedDistanceRequest> parsed = ParseDistanceRequest(state_, request);
@@ -77,8 +75,6 @@ class ComputeDistanceReactor final : public StreamingWriteReactor<v1::DistanceCh
     WriteChunk(next_offset_ == outcome_->answer.distance().size());
   }
 
-  ServiceState& state_;
-  grpc::CallbackServerContext* const context_;
   const Clock::time_point start_ = Clock::now();
   std::string mesh_id_;
   std::size_t num_sources_ = 0;

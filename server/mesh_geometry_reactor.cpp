@@ -22,9 +22,7 @@ class MeshGeometryReactor final : public StreamingWriteReactor<v1::MeshChunk> {
  public:
   MeshGeometryReactor(ServiceState& state, grpc::CallbackServerContext* context,
                       const v1::GetMeshInfoRequest& request)
-      : StreamingWriteReactor(context, state.config.idle_timeout),
-        state_(state),
-        context_(context),
+      : StreamingWriteReactor(state, context),
         mesh_id_(request.mesh_id().substr(0, 64)),
         filled_(request.filled()) {
     absl::StatusOr<MeshRepository::Location> location = state_.repository.Locate(request.mesh_id());
@@ -128,8 +126,6 @@ class MeshGeometryReactor final : public StreamingWriteReactor<v1::MeshChunk> {
     WriteChunk(next_vertex_ == mesh.num_vertices() && next_face_ == mesh.num_faces());
   }
 
-  ServiceState& state_;
-  grpc::CallbackServerContext* const context_;
   const Clock::time_point start_ = Clock::now();
   std::string mesh_id_;
   MeshRepository::Location location_;  // of an evicted mesh, until a worker has read it back

@@ -13,6 +13,7 @@
 #include "proto/conversions.h"
 #include "server/idle_timer.h"
 #include "server/request_log.h"
+#include "server/service_state.h"
 #include "server/tsan_annotations.h"
 
 namespace geodesic::service {
@@ -125,10 +126,12 @@ class CallCancellation {
 template <typename Chunk>
 class StreamingWriteReactor : public grpc::ServerWriteReactor<Chunk> {
  protected:
-  StreamingWriteReactor(grpc::CallbackServerContext* context,
-                        std::chrono::milliseconds idle_timeout)
-      : cancellation_(context),
-        idle_(context, idle_timeout, IdleTimeoutStatus("the client read nothing", idle_timeout),
+  StreamingWriteReactor(ServiceState& state, grpc::CallbackServerContext* context)
+      : state_(state),
+        context_(context),
+        cancellation_(context),
+        idle_(context, state.config.idle_timeout,
+              IdleTimeoutStatus("the client read nothing", state.config.idle_timeout),
               &cancellation_) {}
 
   // Sends chunk_; after the last one the call finishes with OK.
@@ -152,6 +155,8 @@ class StreamingWriteReactor : public grpc::ServerWriteReactor<Chunk> {
     this->Finish(ToGrpcStatus(status));
   }
 
+  ServiceState& state_;
+  grpc::CallbackServerContext* const context_;
   CallCancellation cancellation_;
   IdleTimer idle_;
   Chunk chunk_;
