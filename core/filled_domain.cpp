@@ -129,20 +129,6 @@ absl::Status CalibrateLoop(const TriangleMesh& mesh, const BoundaryLoop& rim,
   return absl::OkStatus();
 }
 
-// Runs body(i) for every i of `items` side by side, one item per thread while there are more
-// items than threads; the threads left over share each item's work (the context it is given).
-absl::Status SideBySide(
-    std::size_t items, const ExecutionContext& execution,
-    const std::function<absl::Status(std::size_t, const ExecutionContext&)>& body) {
-  if (items == 0) return absl::OkStatus();
-  const std::size_t threads = static_cast<std::size_t>(ResolveThreadCount(execution.threads));
-  const std::size_t side_by_side = std::min(threads, items);
-  const ExecutionContext per_item =
-      execution.WithThreads(static_cast<int>(std::max<std::size_t>(1, threads / side_by_side)));
-  return ParallelFor(items, static_cast<int>(side_by_side),
-                     [&](std::size_t i) { return body(i, per_item); });
-}
-
 }  // namespace
 
 FilledDomain::FilledDomain(ExtendedMesh domain, const MarchingStencils& mesh_stencils,
@@ -167,7 +153,7 @@ absl::StatusOr<std::unique_ptr<const FilledDomain>> FilledDomain::Build(
   // are its own, so the domain does not depend on the thread count.
   const std::size_t loops = analysis.boundary_loops.size();
   std::vector<LoopFill> fills(loops);
-  RETURN_IF_ERROR(SideBySide(
+  RETURN_IF_ERROR(ParallelForSharing(
       loops, options.execution, [&](std::size_t loop, const ExecutionContext& execution) {
         ASSIGN_OR_RETURN(fills[loop], FillLoop(mesh, analysis, loop, options, execution));
         return absl::OkStatus();
@@ -177,12 +163,12 @@ absl::StatusOr<std::unique_ptr<const FilledDomain>> FilledDomain::Build(
     for (std::size_t loop = 0; loop < loops; ++loop) {
       if (fills[loop].fill.has_value()) filled.push_back(loop);
     }
-    RETURN_IF_ERROR(SideBySide(filled.size(), options.execution,
-                               [&](std::size_t i, const ExecutionContext& execution) {
-                                 const std::size_t loop = filled[i];
-                                 return CalibrateLoop(mesh, analysis.boundary_loops[loop], options,
-                                                      execution, fills[loop].hole);
-                               }));
+    RETURN_IF_ERROR(ParallelForSharing(filled.size(), options.execution,
+                                       [&](std::size_t i, const ExecutionContext& execution) {
+                                         const std::size_t loop = filled[i];
+                                         return CalibrateLoop(mesh, analysis.boundary_loops[loop],
+                                                              options, execution, fills[loop].hole);
+                                       }));
   }
   // The domain: the mesh's vertices and faces, then each filled loop's interior vertices and
   // faces in loop order, measured longer by the loop's stretch.

@@ -126,17 +126,12 @@ absl::Status OpenBoundarySolver::BuildTables(const std::vector<std::size_t>& loo
   for (std::size_t loop : loops) {
     if (!holes_[loop].HasTable(options.patch_model)) missing.push_back(loop);
   }
-  if (missing.empty()) return absl::OkStatus();
   // One table per thread while there are more tables than threads; the threads left over share
   // each table's marches.
-  const std::size_t threads =
-      static_cast<std::size_t>(ResolveThreadCount(options.execution.threads));
-  const std::size_t side_by_side = std::min(threads, missing.size());
-  const int per_table = static_cast<int>(std::max<std::size_t>(1, threads / side_by_side));
-  return ParallelFor(missing.size(), static_cast<int>(side_by_side), [&](std::size_t i) {
-    return holes_[missing[i]].BuildTable(options.patch_model,
-                                         options.execution.WithThreads(per_table));
-  });
+  return ParallelForSharing(missing.size(), options.execution,
+                            [&](std::size_t i, const ExecutionContext& execution) {
+                              return holes_[missing[i]].BuildTable(options.patch_model, execution);
+                            });
 }
 
 std::size_t OpenBoundarySolver::memory_bytes() const {

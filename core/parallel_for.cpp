@@ -59,4 +59,16 @@ absl::Status ParallelFor(std::size_t count, int threads,
   return failure;
 }
 
+absl::Status ParallelForSharing(
+    std::size_t count, const ExecutionContext& execution,
+    const std::function<absl::Status(std::size_t, const ExecutionContext&)>& body) {
+  if (count == 0) return absl::OkStatus();
+  const std::size_t threads = static_cast<std::size_t>(ResolveThreadCount(execution.threads));
+  const std::size_t side_by_side = std::min(threads, count);
+  const ExecutionContext per_item =
+      execution.WithThreads(static_cast<int>(std::max<std::size_t>(1, threads / side_by_side)));
+  return ParallelFor(count, static_cast<int>(side_by_side),
+                     [&](std::size_t i) { return body(i, per_item); });
+}
+
 }  // namespace geodesic

@@ -11,6 +11,7 @@
 #include <functional>
 
 #include "absl/status/status.h"
+#include "core/execution_context.h"
 
 namespace geodesic {
 
@@ -22,5 +23,12 @@ int ResolveThreadCount(int requested);
 // skipped. Returns OK, or the error of the lowest-numbered item that failed.
 absl::Status ParallelFor(std::size_t count, int threads,
                          const std::function<absl::Status(std::size_t)>& body);
+
+// ParallelFor over `count` items within `execution`'s thread budget: one item per thread while
+// there are more items than threads; the threads left over share each item's own work, through
+// the context body(i, context) is given (its threads: the budget over the items side by side).
+absl::Status ParallelForSharing(
+    std::size_t count, const ExecutionContext& execution,
+    const std::function<absl::Status(std::size_t, const ExecutionContext&)>& body);
 
 }  // namespace geodesic
