@@ -620,15 +620,11 @@ class Harness {
     }
 #ifdef GEODESIC_HAVE_CGAL_FILL
     start = std::chrono::steady_clock::now();
-    absl::StatusOr<CgalFilledMesh> filled = FillHolesWithCgal(holed->mesh());
-    if (filled.ok()) {
-      absl::StatusOr<DistanceField> on_fill = ComputeFastMarching(filled->mesh, {&s, 1});
+    const absl::StatusOr<std::vector<double>> on_fill = MarchOnCgalFill(holed->mesh(), {&s, 1});
+    if (on_fill.ok()) {
       row.fill_ms = Milliseconds(std::chrono::steady_clock::now() - start);
-      if (on_fill.ok()) {
-        on_fill->distance.resize(holed->mesh().num_vertices());  // the fills' vertices dropped
-        row.e_hole_fill = MeanRelativeError(on_fill->distance, closed, original_vertex).mean;
-        row.fill_ratio = row.e_hole_fmm > 0 ? row.e_hole_fill / row.e_hole_fmm : NAN;
-      }
+      row.e_hole_fill = MeanRelativeError(*on_fill, closed, original_vertex).mean;
+      row.fill_ratio = row.e_hole_fmm > 0 ? row.e_hole_fill / row.e_hole_fmm : NAN;
     }
 #endif
     for (double lambda : o_.lambda_sweep) {

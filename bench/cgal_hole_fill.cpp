@@ -87,8 +87,7 @@ absl::StatusOr<std::vector<double>> MarchOnCgalFill(const TriangleMesh& mesh,
                                                     std::span<const SurfacePoint> sources) {
   absl::StatusOr<CgalFilledMesh> filled = FillHolesWithCgal(mesh);
   if (!filled.ok()) return filled.status();
-  const FastMarchingSolver solver(filled->mesh);
-  absl::StatusOr<DistanceField> field = solver.Compute(sources);
+  absl::StatusOr<DistanceField> field = ComputeFastMarching(filled->mesh, sources);
   if (!field.ok()) return field.status();
   field->distance.resize(mesh.num_vertices());  // the fills' vertices dropped
   return std::move(field->distance);
