@@ -23,6 +23,10 @@ namespace {
 
 using service::FromGrpcStatus;
 
+// Meshes asked for per ListMeshes page by ListAllMeshes; the server returns fewer when their
+// infos would pass its response limit.
+constexpr std::uint32_t kListPageSize = 1000;
+
 // Copies the values of one chunk into the result, checking that it stays inside the field.
 absl::Status AbsorbChunk(const v1::DistanceChunk& chunk, bool first, RemoteDistanceResult* result,
                          std::size_t* received, v1::ValueEncoding* encoding) {
@@ -336,6 +340,25 @@ absl::StatusOr<v1::ListMeshesResponse> GeodesicClient::ListMeshesPage(std::uint3
   request.set_page_size(page_size);
   request.set_page_token(page_token);
   return Unary(&v1::GeodesicService::Stub::ListMeshes, request, call);
+}
+
+absl::StatusOr<v1::ListMeshesResponse> GeodesicClient::ListAllMeshes(const CallOptions& call) {
+  v1::ListMeshesResponse all;
+  std::string token;
+  do {
+    ASSIGN_OR_RETURN(v1::ListMeshesResponse page, ListMeshesPage(kListPageSize, token, call));
+    // Tokens are mesh ids in increasing order; one that does not advance would loop forever.
+    if (!page.next_page_token().empty() && page.next_page_token() <= token) {
+      return absl::InternalError(absl::StrCat("the server's page token '",
+                                              page.next_page_token().substr(0, 64),
+                                              "' does not advance past '", token, "'"));
+    }
+    token = page.next_page_token();
+    for (v1::MeshInfo& info : *page.mutable_meshes()) *all.add_meshes() = std::move(info);
+    all.set_cache_bytes_used(page.cache_bytes_used());
+    all.set_cache_bytes_budget(page.cache_bytes_budget());
+  } while (!token.empty());
+  return all;
 }
 
 absl::StatusOr<std::uint64_t> GeodesicClient::DeleteMesh(const std::string& mesh_id,

@@ -174,7 +174,12 @@ class GeodesicClient {
 
   absl::StatusOr<v1::MeshInfo> GetMeshInfo(const std::string& mesh_id,
                                            const CallOptions& call = {});
+  // Every mesh in one response, most recently used first (page_size 0). RESOURCE_EXHAUSTED
+  // when the server holds more than one response may carry: ListAllMeshes has no such limit.
   absl::StatusOr<v1::ListMeshesResponse> ListMeshes(const CallOptions& call = {});
+  // Every mesh, in id order, fetched page by page (each call gets `call`'s deadline); the
+  // cache figures are the last page's.
+  absl::StatusOr<v1::ListMeshesResponse> ListAllMeshes(const CallOptions& call = {});
   // One page of at most page_size (> 0) meshes in id order, after the page whose
   // next_page_token is `page_token` (empty: the first page).
   absl::StatusOr<v1::ListMeshesResponse> ListMeshesPage(std::uint32_t page_size,

@@ -2,6 +2,8 @@
 
 #include <optional>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "core/status_macros.h"
@@ -59,12 +61,30 @@ grpc::ServerUnaryReactor* GeodesicServiceImpl::ListMeshes(grpc::CallbackServerCo
   return ServeUnary(state_, context, "ListMeshes", "", [&]() -> absl::Status {
     response->set_cache_bytes_used(state_.repository.bytes_used());
     response->set_cache_bytes_budget(state_.repository.budget_bytes());
+    // Mesh infos are added while their serialized bytes stay under the limit, so a response
+    // never trips a client's receive limit, however many meshes the store holds.
+    const std::size_t byte_limit = state_.config.limits.max_list_response_bytes;
+    std::size_t bytes = 0;
+    const auto add_within_limit = [&](const MeshInfo& info) {
+      v1::MeshInfo proto = ToProto(info);
+      const std::size_t size = proto.ByteSizeLong();
+      if (response->meshes_size() > 0 && bytes + size > byte_limit) return false;
+      bytes += size;
+      *response->add_meshes() = std::move(proto);
+      return true;
+    };
     if (request->page_size() == 0) {
       if (!request->page_token().empty()) {
         return absl::InvalidArgumentError("page_token given without a page_size");
       }
-      for (const MeshInfo& info : state_.repository.List()) {
-        *response->add_meshes() = ToProto(info);
+      const std::vector<MeshInfo> infos = state_.repository.List();
+      for (const MeshInfo& info : infos) {
+        if (!add_within_limit(info)) {
+          return absl::ResourceExhaustedError(
+              absl::StrCat("the ", infos.size(), " meshes' infos pass the ", byte_limit,
+                           " bytes of one response (--max-list-response-bytes); list them in pages "
+                           "(page_size), as geodesic list does"));
+        }
       }
       return absl::OkStatus();
     }
@@ -80,8 +100,11 @@ grpc::ServerUnaryReactor* GeodesicServiceImpl::ListMeshes(grpc::CallbackServerCo
       after = *id;
     }
     const MeshRepository::Page page = state_.repository.ListPage(request->page_size(), after);
-    for (const MeshInfo& info : page.meshes) *response->add_meshes() = ToProto(info);
-    if (page.more) response->set_next_page_token(page.meshes.back().id.str());
+    std::size_t listed = 0;
+    while (listed < page.meshes.size() && add_within_limit(page.meshes[listed])) ++listed;
+    if (page.more || listed < page.meshes.size()) {
+      response->set_next_page_token(page.meshes[listed - 1].id.str());
+    }
     return absl::OkStatus();
   });
 }

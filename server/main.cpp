@@ -3,9 +3,9 @@
 //   geodesic-server [--listen HOST:PORT] [--workers N] [--cache-bytes B]
 //                   [--reference-cache-bytes B] [--drain-seconds S] [--quiet]
 //                   [--store DIR] [--tls-cert FILE --tls-key FILE] [--auth-token-file FILE]
-//                   [--max-vertices N] [--max-faces N] [--max-sources N]
+//                   [--max-vertices N] [--max-faces N] [--max-sources N] [--max-targets N]
 //                   [--max-concurrent-uploads N] [--max-message-bytes B]
-//                   [--max-upload-bytes B] [--idle-timeout S]
+//                   [--max-upload-bytes B] [--max-list-response-bytes B] [--idle-timeout S]
 //
 // Per-request log lines go to stderr. On SIGTERM, SIGINT or SIGHUP the health service turns
 // NOT_SERVING, running calls get --drain-seconds to finish, and the process exits with status 0.
@@ -52,9 +52,9 @@ constexpr char kUsage[] =
     "                       [--reference-cache-bytes B] [--drain-seconds S] [--quiet]\n"
     "                       [--store DIR] [--tls-cert FILE --tls-key FILE]\n"
     "                       [--auth-token-file FILE] [--max-vertices N] [--max-faces N]\n"
-    "                       [--max-sources N] [--max-concurrent-uploads N]\n"
+    "                       [--max-sources N] [--max-targets N] [--max-concurrent-uploads N]\n"
     "                       [--max-message-bytes B] [--max-upload-bytes B]\n"
-    "                       [--idle-timeout S]\n";
+    "                       [--max-list-response-bytes B] [--idle-timeout S]\n";
 
 constexpr char kHelp[] =
     "Serves geodesic distance queries over gRPC (geodesic.v1.GeodesicService, grpc.health.v1,\n"
@@ -90,12 +90,16 @@ constexpr char kHelp[] =
     "  --max-vertices N             vertices per uploaded mesh (default 10000000)\n"
     "  --max-faces N                faces per uploaded mesh (default 20000000)\n"
     "  --max-sources N              sources per distance request (default 100000)\n"
+    "  --max-targets N              targets per distance request or matrix (default 1000000)\n"
     "  --max-concurrent-uploads N   uploads received at once; one more is refused at once\n"
     "                               (default 4)\n"
     "  --max-message-bytes B        largest request message (default 16M, at least 2M: uploads\n"
     "                               arrive in 1 MiB chunks)\n"
     "  --max-upload-bytes B         bytes of one file upload, refused as they arrive (default\n"
-    "                               1K per --max-vertices vertex, from 1M to 4G)\n";
+    "                               1K per --max-vertices vertex, from 1M to 4G)\n"
+    "  --max-list-response-bytes B  mesh infos in one ListMeshes response (default 3M, under\n"
+    "                               gRPC clients' default 4 MiB receive limit); pages stop short\n"
+    "                               of it, and an unpaged listing over it is refused\n";
 
 // "123", "64K", "512M", "4G", "1T" (binary multiples; an optional trailing "B" or "iB").
 absl::StatusOr<std::size_t> ParseByteSize(const std::string& text) {
@@ -136,6 +140,8 @@ absl::StatusOr<std::size_t> ParseByteSize(const std::string& text) {
 
 // Clients send uploads in 1 MiB chunks; a smaller limit would refuse every large upload.
 constexpr std::size_t kMinMessageBytes = std::size_t{2} << 20;
+// A mesh's info with a 1 KiB name and a few boundary loops.
+constexpr std::size_t kMinListResponseBytes = std::size_t{4} << 10;
 
 struct Flags {
   ServerOptions options;
@@ -198,7 +204,7 @@ absl::StatusOr<Flags> ParseFlags(int argc, char** argv) {
                                                  : flags.options.auth_token_file;
       field = *v;
     } else if (arg == "--max-vertices" || arg == "--max-faces" || arg == "--max-sources" ||
-               arg == "--max-concurrent-uploads") {
+               arg == "--max-targets" || arg == "--max-concurrent-uploads") {
       absl::StatusOr<std::string> v = take_value();
       if (!v.ok()) return v.status();
       // Vertex indices are 32-bit, so no count limit needs to go past 2^32.
@@ -211,6 +217,7 @@ absl::StatusOr<Flags> ParseFlags(int argc, char** argv) {
       if (arg == "--max-vertices") limits.max_mesh_vertices = count;
       if (arg == "--max-faces") limits.max_mesh_faces = count;
       if (arg == "--max-sources") limits.max_sources = count;
+      if (arg == "--max-targets") limits.max_targets = count;
       if (arg == "--max-concurrent-uploads") limits.max_concurrent_uploads = count;
     } else if (arg == "--max-message-bytes") {
       absl::StatusOr<std::string> v = take_value();
@@ -232,6 +239,15 @@ absl::StatusOr<Flags> ParseFlags(int argc, char** argv) {
             absl::StrCat(arg, ": \"", *v, "\" is not a byte count in 1..4G"));
       }
       flags.options.service.limits.max_file_bytes = *bytes;
+    } else if (arg == "--max-list-response-bytes") {
+      absl::StatusOr<std::string> v = take_value();
+      if (!v.ok()) return v.status();
+      absl::StatusOr<std::size_t> bytes = ParseByteSize(*v);
+      if (!bytes.ok() || *bytes < kMinListResponseBytes || *bytes > (std::size_t{1} << 30)) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            arg, ": \"", *v, "\" is not a byte count in 4K..1G (one mesh's info must fit)"));
+      }
+      flags.options.service.limits.max_list_response_bytes = *bytes;
     } else if (arg == "--idle-timeout") {
       absl::StatusOr<std::string> v = take_value();
       if (!v.ok()) return v.status();

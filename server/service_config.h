@@ -32,7 +32,7 @@ struct ServiceLimits {
   // Targets per request (and per matrix). A matrix's rows are bounded by max_sources; its
   // memory is not, by rows times targets, because only a few rows per worker are computed
   // ahead of the stream.
-  std::size_t max_targets = 1'000'000;
+  std::size_t max_targets = 1'000'000;  // --max-targets
   // Uploads being received or prepared at once (--max-concurrent-uploads): each holds its whole
   // mesh in memory until it is stored, so this bounds upload memory. One more is refused at once.
   std::size_t max_concurrent_uploads = 4;
@@ -40,6 +40,11 @@ struct ServiceLimits {
   // the largest a request may ask for (keeps every message under gRPC's default 4 MiB limit).
   std::uint32_t default_values_per_chunk = 131072;
   std::uint32_t max_values_per_chunk = 393216;
+  // --max-list-response-bytes: the serialized meshes of one ListMeshes response. A page stops
+  // short of its page_size when the next mesh would pass it (a mesh's info grows with its name
+  // and boundary loops), and a listing of every mesh (page_size 0) over it is refused, so
+  // that no response trips a client's receive limit (gRPC's default is 4 MiB).
+  std::size_t max_list_response_bytes = std::size_t{3} << 20;
 };
 
 struct ServiceConfig {

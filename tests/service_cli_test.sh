@@ -15,7 +15,8 @@ source "$(dirname "${BASH_SOURCE[0]}")/cli_test_lib.sh"
   --map "$T/holed.map" >"$T/punch.out" || { echo "FAIL: punch"; exit 1; }
 HOLED=$T/holed.obj
 
-start_server "$T/server.log"
+# A small ListMeshes response limit, so that list has to fetch pages below.
+start_server "$T/server.log" --max-list-response-bytes 4K
 
 check "health is SERVING with exit 0" \
   bash -c 'out=$("$0" --server "$1" health) && [ "$out" = SERVING ]' "$G" "$ADDR"
@@ -38,6 +39,14 @@ check "remote info --json is JSON with the boundary loops" \
   "$G" "$ADDR" "$ID"
 check "list shows the mesh" \
   bash -c '"$0" --server "$1" list | grep -q "^$2 "' "$G" "$ADDR" "$ID"
+# 30 more meshes with 150-byte names: about 6 KB of infos, over the 4 KiB of one response.
+for i in $(seq 30); do
+  printf 'v 0 0 0\nv 1 0 0\nv 0 %d 0\nf 1 2 3\n' "$i" >"$T/triangle$i.obj"
+  "$G" --server "$ADDR" upload "$T/triangle$i.obj" --name "$(printf '%0150d' "$i")" >/dev/null
+done
+check "list fetches pages: every one of 31 meshes, more than one response carries" \
+  bash -c '"$0" --server "$1" list >"$2/list" && [ "$(grep -c "^[0-9a-f]\{32\} " "$2/list")" = 31 ] &&
+           grep -q "^31 meshes" "$2/list"' "$G" "$ADDR" "$T"
 
 for method in fmm open-boundary; do
   for ext in txt npy ply; do

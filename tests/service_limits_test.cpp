@@ -1,8 +1,10 @@
 // The request limits (--max-vertices, --max-faces, --max-sources, --max-concurrent-uploads,
-// --max-message-bytes): a request over one fails with RESOURCE_EXHAUSTED naming the limit, and
-// the server goes on serving (health SERVING, the next request within the limits succeeds).
+// --max-message-bytes, --max-list-response-bytes): a request over one fails with RESOURCE_EXHAUSTED
+// naming the limit, and the server goes on serving (health SERVING, the next request within the
+// limits succeeds).
 #include <chrono>
 #include <memory>
+#include <set>
 #include <string>
 #include <thread>
 #include <vector>
@@ -78,6 +80,48 @@ TEST_F(ServiceLimitsTest, AMeshWithTooManyFacesIsRefused) {
   const TriangleMesh big = analytic::MakeGrid(5, 5, 1.0);  // 50 faces
   ExpectExhausted(client_->UploadMesh(big).status(),
                   "50 faces; the server accepts at most 40 (--max-faces)");
+  ExpectStillServing();
+}
+
+// However many meshes the server holds, no ListMeshes response passes the response limit:
+// pages stop short of it, an unpaged listing over it is refused with the way out, and
+// ListAllMeshes (geodesic list) still lists every mesh.
+TEST_F(ServiceLimitsTest, ListingsStayUnderTheResponseLimit) {
+  ServerOptions options;
+  options.service.limits.max_list_response_bytes = 8 << 10;
+  Start(options);
+  std::set<std::string> uploaded;
+  for (int n = 3; n < 33; ++n) {
+    // 1000-byte names: 30 infos take about 31 KB, four times the limit.
+    absl::StatusOr<v1::MeshInfo> info =
+        client_->UploadMesh(analytic::MakeGrid(n, n, 1.0), std::string(1000, 'a' + n % 26));
+    ASSERT_TRUE(info.ok()) << info.status();
+    uploaded.insert(info->mesh_id());
+  }
+  ExpectExhausted(client_->ListMeshes().status(), "(--max-list-response-bytes)");
+
+  const auto meshes_bytes = [](const v1::ListMeshesResponse& response) {
+    std::size_t bytes = 0;
+    for (const v1::MeshInfo& info : response.meshes()) bytes += info.ByteSizeLong();
+    return bytes;
+  };
+  absl::StatusOr<v1::ListMeshesResponse> first = client_->ListMeshesPage(1000, "");
+  ASSERT_TRUE(first.ok()) << first.status();
+  EXPECT_GT(first->meshes_size(), 1);
+  EXPECT_LT(first->meshes_size(), 30);
+  EXPECT_LE(meshes_bytes(*first), options.service.limits.max_list_response_bytes);
+  EXPECT_FALSE(first->next_page_token().empty());
+  absl::StatusOr<v1::ListMeshesResponse> two = client_->ListMeshesPage(2, "");
+  ASSERT_TRUE(two.ok()) << two.status();
+  EXPECT_EQ(two->meshes_size(), 2);
+
+  absl::StatusOr<v1::ListMeshesResponse> all = client_->ListAllMeshes();
+  ASSERT_TRUE(all.ok()) << all.status();
+  std::set<std::string> listed;
+  for (const v1::MeshInfo& info : all->meshes()) listed.insert(info.mesh_id());
+  EXPECT_EQ(all->meshes_size(), 30);
+  EXPECT_EQ(listed, uploaded);
+  EXPECT_EQ(all->cache_bytes_used(), server_->stats().mesh_cache_bytes);
   ExpectStillServing();
 }
 

@@ -250,14 +250,14 @@ constexpr absl::string_view kList = "geodesic list";
 int RunList(const GlobalOptions& global, std::span<const std::string> args) {
   double timeout = kDefaultTimeoutSeconds;
   ArgumentParser parser(std::string(kList), "",
-                        "Lists the meshes stored on the server, most recently used first: one\n"
-                        "line per mesh with its id, sizes, boundary loops, memory and name, then\n"
-                        "a line with the cache's use.");
+                        "Lists the meshes stored on the server, in id order (fetched in pages):\n"
+                        "one line per mesh with its id, sizes, boundary loops, memory and name,\n"
+                        "then a line with the cache's use.");
   AddTimeoutFlag(parser, &timeout);
   if (std::optional<int> exit = ParseOrExit(parser, kList, args)) return *exit;
   absl::StatusOr<std::unique_ptr<GeodesicClient>> client = MakeClient(global, timeout);
   if (!client.ok()) return ReportUsageError(kList, client.status(), parser.UsageLine());
-  absl::StatusOr<v1::ListMeshesResponse> list = (*client)->ListMeshes();
+  absl::StatusOr<v1::ListMeshesResponse> list = (*client)->ListAllMeshes();
   if (!list.ok()) return ReportRemoteFailure(kList, global, list.status());
   std::string out;
   for (const v1::MeshInfo& mesh : list->meshes()) {
