@@ -103,6 +103,15 @@ std::span<const std::uint8_t> DistanceAnswer::shadow() const {
   return zero_shadow_;
 }
 
+std::size_t DistanceAnswer::memory_bytes() const {
+  std::size_t bytes = sizeof(DistanceAnswer) + (reference ? reference->memory_bytes() : 0) +
+                      open_boundary.distance.capacity() * sizeof(double) +
+                      open_boundary.shadow.capacity() + zero_shadow_.capacity() +
+                      target_distance_.capacity() * sizeof(double) + target_shadow_.capacity();
+  for (const std::string& reason : open_boundary.holes_left_open) bytes += reason.capacity();
+  return bytes;
+}
+
 absl::StatusOr<DistanceAnswer> AnswerFromReference(const PreparedMesh& mesh,
                                                    std::span<const SurfacePoint> sources,
                                                    const DistanceOptions& options,

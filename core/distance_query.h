@@ -95,6 +95,10 @@ struct DistanceAnswer {
   OpenBoundaryField open_boundary;  // empty for FMM
   bool uses_reference_values = false;
 
+  // Bytes the answer keeps alive: its own arrays and the reference field it shares (which a
+  // cache may hold as well, or may have dropped since).
+  std::size_t memory_bytes() const;
+
  private:
   friend absl::StatusOr<DistanceAnswer> AnswerFromReference(const PreparedMesh&,
                                                             std::span<const SurfacePoint>,

@@ -54,6 +54,12 @@ struct DistanceField {
   // point-source update pivoting at a boundary vertex: the region the holes cast a shadow on.
   // Empty when the mesh has no boundary.
   std::vector<std::uint8_t> boundary_shadow;
+
+  // Bytes the field holds (what a cache of fields counts).
+  std::size_t memory_bytes() const {
+    return sizeof(DistanceField) + distance.capacity() * sizeof(double) +
+           boundary_shadow.capacity() * sizeof(std::uint8_t);
+  }
 };
 
 // Precomputes the marching stencils (including obtuse-corner unfoldings) once per mesh; Compute

@@ -23,6 +23,7 @@ add_library(geodesic_server_lib STATIC
   mesh_store.cpp
   reference_cache.cpp
   request_log.cpp
+  result_budget.cpp
   upload_reactor.cpp
   worker_pool.cpp
 )

@@ -74,8 +74,13 @@ absl::StatusOr<DistanceOutcome> ComputeParsed(ServiceState& state, ParsedDistanc
   // thread plus the workers idle right now, so that first queries arriving together share the
   // cores instead of starting --workers threads each.
   const ExecutionContext execution{cancellation.AsCallback(), 1 + state.pool->idle_threads()};
-  return state.repository.Compute(*mesh, request.sources, request.options, execution,
-                                  request.target_span());
+  ASSIGN_OR_RETURN(DistanceOutcome outcome,
+                   state.repository.Compute(*mesh, request.sources, request.options, execution,
+                                            request.target_span()));
+  // The call holds the answer until its client has read it: counted, so that calls nobody
+  // reads cannot make the server hold a field each.
+  ASSIGN_OR_RETURN(outcome.held, state.results.TryHold(outcome.answer.memory_bytes()));
+  return outcome;
 }
 
 std::size_t FillDistanceChunk(const DistanceOutcome& outcome, const ParsedDistanceRequest& request,

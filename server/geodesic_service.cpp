@@ -155,6 +155,7 @@ ServiceStats GeodesicServiceImpl::stats() const {
   stats.computes = state_.computes.load();
   stats.meshes = state_.repository.size();
   stats.mesh_cache_bytes = state_.repository.bytes_used();
+  stats.result_bytes_held = state_.results.bytes_held();
   stats.reference_cache = state_.repository.reference_cache_stats();
   return stats;
 }

@@ -27,6 +27,7 @@ struct ServiceStats {
   std::uint64_t computes = 0;       // distance computations run (batch items included)
   std::size_t meshes = 0;
   std::size_t mesh_cache_bytes = 0;
+  std::size_t result_bytes_held = 0;  // computed results held for calls still streaming them
   ReferenceCacheStats reference_cache;
 };
 

@@ -1,7 +1,8 @@
 // geodesic-server: serves geodesic.v1.GeodesicService until SIGTERM or SIGINT.
 //
 //   geodesic-server [--listen HOST:PORT] [--workers N] [--cache-bytes B]
-//                   [--reference-cache-bytes B] [--drain-seconds S] [--quiet]
+//                   [--reference-cache-bytes B] [--max-result-bytes B]
+//                   [--drain-seconds S] [--quiet]
 //                   [--store DIR] [--tls-cert FILE --tls-key FILE] [--auth-token-file FILE]
 //                   [--max-vertices N] [--max-faces N] [--max-sources N] [--max-targets N]
 //                   [--max-concurrent-uploads N] [--max-message-bytes B]
@@ -49,7 +50,8 @@ using geodesic::service::ServiceLimits;
 
 constexpr char kUsage[] =
     "usage: geodesic-server [--listen HOST:PORT] [--workers N] [--cache-bytes B]\n"
-    "                       [--reference-cache-bytes B] [--drain-seconds S] [--quiet]\n"
+    "                       [--reference-cache-bytes B] [--max-result-bytes B]\n"
+    "                       [--drain-seconds S] [--quiet]\n"
     "                       [--store DIR] [--tls-cert FILE --tls-key FILE]\n"
     "                       [--auth-token-file FILE] [--max-vertices N] [--max-faces N]\n"
     "                       [--max-sources N] [--max-targets N] [--max-concurrent-uploads N]\n"
@@ -65,6 +67,9 @@ constexpr char kHelp[] =
     "  --workers N                  compute threads (default: one per hardware thread)\n"
     "  --cache-bytes B              mesh cache budget (default 4G); suffixes K, M, G, T (x1024)\n"
     "  --reference-cache-bytes B    reference-field cache budget (default 1G)\n"
+    "  --max-result-bytes B         computed results held for calls still streaming them\n"
+    "                               (default 1G, at least 1M); a result past it fails with\n"
+    "                               RESOURCE_EXHAUSTED\n"
     "  --drain-seconds S            on SIGTERM/SIGINT/SIGHUP, time running calls get to finish\n"
     "                               (default 30)\n"
     "  --quiet                      no per-request log lines\n"
@@ -140,6 +145,8 @@ absl::StatusOr<std::size_t> ParseByteSize(const std::string& text) {
 
 // Clients send uploads in 1 MiB chunks; a smaller limit would refuse every large upload.
 constexpr std::size_t kMinMessageBytes = std::size_t{2} << 20;
+// A few small fields.
+constexpr std::size_t kMinResultBytes = std::size_t{1} << 20;
 // A mesh's info with a 1 KiB name and a few boundary loops.
 constexpr std::size_t kMinListResponseBytes = std::size_t{4} << 10;
 
@@ -239,6 +246,15 @@ absl::StatusOr<Flags> ParseFlags(int argc, char** argv) {
             absl::StrCat(arg, ": \"", *v, "\" is not a byte count in 1..4G"));
       }
       flags.options.service.limits.max_file_bytes = *bytes;
+    } else if (arg == "--max-result-bytes") {
+      absl::StatusOr<std::string> v = take_value();
+      if (!v.ok()) return v.status();
+      absl::StatusOr<std::size_t> bytes = ParseByteSize(*v);
+      if (!bytes.ok() || *bytes < kMinResultBytes) {
+        return absl::InvalidArgumentError(
+            absl::StrCat(arg, ": \"", *v, "\" is not a byte count of at least 1M"));
+      }
+      flags.options.service.result_bytes = *bytes;
     } else if (arg == "--max-list-response-bytes") {
       absl::StatusOr<std::string> v = take_value();
       if (!v.ok()) return v.status();

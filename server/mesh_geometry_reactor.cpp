@@ -57,6 +57,10 @@ class MeshGeometryReactor final : public StreamingWriteReactor<v1::MeshChunk> {
         if (!domain.ok()) return FinishWith(cancellation_.Translate(domain.status()));
         absl::StatusOr<TriangleMesh> filled = (*domain)->FilledMesh();
         if (!filled.ok()) return FinishWith(filled.status());
+        // A copy of its own, held until the client has read it: in the result budget.
+        absl::StatusOr<ResultBudget::Hold> held = state_.results.TryHold(filled->memory_bytes());
+        if (!held.ok()) return FinishWith(held.status());
+        filled_held_ = *std::move(held);
         filled_mesh_ = *std::move(filled);
         geometry_ = &*filled_mesh_;
       }
@@ -132,6 +136,7 @@ class MeshGeometryReactor final : public StreamingWriteReactor<v1::MeshChunk> {
   const bool filled_;
   std::shared_ptr<const CachedMesh> mesh_;
   std::optional<TriangleMesh> filled_mesh_;
+  ResultBudget::Hold filled_held_;          // filled_mesh_'s bytes in the result budget
   const TriangleMesh* geometry_ = nullptr;  // the mesh in mesh_, or filled_mesh_
   bool header_sent_ = false;
   std::size_t next_vertex_ = 0;

@@ -31,6 +31,7 @@
 #include "server/mesh_cache.h"
 #include "server/mesh_store.h"
 #include "server/reference_cache.h"
+#include "server/result_budget.h"
 
 namespace geodesic::service {
 
@@ -48,6 +49,9 @@ struct DistanceOutcome {
   std::size_t num_vertices = 0;  // the mesh's
   bool reference_cache_hit = false;
   double compute_ms = 0;
+  // The answer's bytes in the service's result budget, while a call holds it to stream it
+  // (set by the caller that keeps it, see ComputeParsed; empty otherwise).
+  ResultBudget::Hold held;
 };
 
 class MeshRepository {

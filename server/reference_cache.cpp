@@ -61,11 +61,6 @@ ReferenceKey MakeReferenceKey(const std::string& mesh_id, std::span<const Surfac
   return key;
 }
 
-std::size_t ReferenceFieldCache::FieldBytes(const DistanceField& field) {
-  return sizeof(DistanceField) + field.distance.capacity() * sizeof(double) +
-         field.boundary_shadow.capacity() * sizeof(std::uint8_t);
-}
-
 std::shared_ptr<const DistanceField> ReferenceFieldCache::Find(const ReferenceKey& key) {
   std::lock_guard<std::mutex> lock(mutex_);
   auto it = index_.find(key.bytes);
@@ -80,7 +75,7 @@ std::shared_ptr<const DistanceField> ReferenceFieldCache::Find(const ReferenceKe
 
 void ReferenceFieldCache::Insert(const ReferenceKey& key,
                                  std::shared_ptr<const DistanceField> field) {
-  const std::size_t bytes = FieldBytes(*field);
+  const std::size_t bytes = field->memory_bytes();
   if (bytes > budget_bytes_) return;
   std::lock_guard<std::mutex> lock(mutex_);
   if (auto it = index_.find(key.bytes); it != index_.end()) {

@@ -51,8 +51,6 @@ class ReferenceFieldCache {
 
   ReferenceCacheStats stats() const;
 
-  static std::size_t FieldBytes(const DistanceField& field);
-
  private:
   struct Entry {
     ReferenceKey key;

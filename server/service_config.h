@@ -50,6 +50,9 @@ struct ServiceLimits {
 struct ServiceConfig {
   std::size_t cache_bytes = std::size_t{4} << 30;            // mesh cache budget
   std::size_t reference_cache_bytes = std::size_t{1} << 30;  // reference-field cache budget
+  // --max-result-bytes: computed results held for calls still streaming them (server/
+  // result_budget.h); a result that would pass it fails with RESOURCE_EXHAUSTED.
+  std::size_t result_bytes = std::size_t{1} << 30;
   ServiceLimits limits;
   // --idle-timeout: how long an upload may send nothing, and a result stream go unread, before
   // the call is ended with DEADLINE_EXCEEDED (server/idle_timer.h); zero never ends one.

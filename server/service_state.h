@@ -1,5 +1,5 @@
 // What every reactor of the service shares: its configuration, the worker pool, the request
-// log, the mesh repository and the service's counters.
+// log, the mesh repository, the budget of results held for streams and the service's counters.
 #pragma once
 
 #include <atomic>
@@ -8,6 +8,7 @@
 
 #include "server/mesh_repository.h"
 #include "server/request_log.h"
+#include "server/result_budget.h"
 #include "server/service_config.h"
 #include "server/worker_pool.h"
 
@@ -19,12 +20,14 @@ struct ServiceState {
       : config(service_config),
         pool(worker_pool),
         log(request_log),
-        repository(service_config.cache_bytes, service_config.reference_cache_bytes, store) {}
+        repository(service_config.cache_bytes, service_config.reference_cache_bytes, store),
+        results(service_config.result_bytes) {}
 
   const ServiceConfig config;
   WorkerPool* const pool;
   RequestLog* const log;
   MeshRepository repository;
+  ResultBudget results;  // what calls still streaming hold of computed results
   std::atomic<std::uint64_t> uploads{0};
   std::atomic<std::size_t> active_uploads{0};  // being received or prepared now
   std::atomic<std::uint64_t> computes{0};      // distance computations (batch items included)

@@ -2,6 +2,7 @@
 // the compute pool.
 #include <atomic>
 #include <chrono>
+#include <limits>
 #include <memory>
 #include <string>
 #include <thread>
@@ -12,6 +13,7 @@
 #include "gtest/gtest.h"
 #include "server/mesh_cache.h"
 #include "server/reference_cache.h"
+#include "server/result_budget.h"
 #include "server/worker_pool.h"
 #include "tests/analytic_meshes.h"
 
@@ -144,7 +146,7 @@ std::shared_ptr<const DistanceField> FieldOfSize(std::size_t n) {
 }
 
 TEST(ReferenceFieldCacheTest, CountsHitsAndEvictsWithinItsBudget) {
-  const std::size_t one = ReferenceFieldCache::FieldBytes(*FieldOfSize(1000));
+  const std::size_t one = FieldOfSize(1000)->memory_bytes();
   ReferenceFieldCache cache(2 * one + one / 2);
   const auto key = [](const char* mesh, VertexId v) {
     return MakeReferenceKey(mesh, std::vector{SurfacePoint::AtVertex(v)}, kInfinity);
@@ -170,6 +172,29 @@ TEST(ReferenceFieldCacheTest, CountsHitsAndEvictsWithinItsBudget) {
   cache.Insert(key("n", 3), FieldOfSize(100000));  // larger than the whole budget: not stored
   EXPECT_EQ(cache.Find(key("n", 3)), nullptr);
   EXPECT_NE(cache.Find(key("n", 2)), nullptr);
+}
+
+TEST(ResultBudgetTest, HoldsUpToItsLimitAndReturnsWhatAHoldReleases) {
+  ResultBudget budget(1000);
+  absl::StatusOr<ResultBudget::Hold> a = budget.TryHold(600);
+  ASSERT_TRUE(a.ok()) << a.status();
+  absl::StatusOr<ResultBudget::Hold> b = budget.TryHold(400);
+  ASSERT_TRUE(b.ok()) << b.status();
+  EXPECT_EQ(budget.bytes_held(), 1000u);
+  absl::StatusOr<ResultBudget::Hold> c = budget.TryHold(1);
+  ASSERT_EQ(c.status().code(), absl::StatusCode::kResourceExhausted);
+  EXPECT_NE(c.status().message().find("--max-result-bytes"), std::string_view::npos);
+  // Larger than the whole budget, and large enough to overflow a sum.
+  EXPECT_FALSE(budget.TryHold(std::numeric_limits<std::size_t>::max()).ok());
+
+  ResultBudget::Hold moved = *std::move(a);
+  EXPECT_EQ(budget.bytes_held(), 1000u);  // a move keeps the bytes held, once
+  moved = ResultBudget::Hold();
+  EXPECT_EQ(budget.bytes_held(), 400u);
+  { ResultBudget::Hold released = *std::move(b); }
+  EXPECT_EQ(budget.bytes_held(), 0u);
+  EXPECT_TRUE(budget.TryHold(1000).ok());
+  EXPECT_EQ(budget.bytes_held(), 0u);  // the hold was a temporary
 }
 
 TEST(WorkerPoolTest, RunsAsManyTasksAtOnceAsItHasThreads) {

@@ -629,6 +629,112 @@ TEST(ServiceProcessTest, AnUnreadBatchHoldsFewResultsAndEndsAtTheIdleTimeout) {
   EXPECT_TRUE(client->ComputeDistance(query).ok());
 }
 
+// Many calls that each get a result and read none of it: the results held for them are bounded
+// by --max-result-bytes, past which a call fails at once with RESOURCE_EXHAUSTED naming the
+// flag, and the server's memory stays within that budget. Before, every such call held its
+// field until --idle-timeout: 400 unread calls on a 50K-vertex mesh took the server from 35 to
+// 192 MB, and the held bytes grow with the calls a client opens within one timeout.
+TEST(ServiceProcessTest, UnreadResultStreamsHoldNoMoreThanTheResultBudget) {
+  constexpr int kCalls = 140;
+  constexpr std::size_t kBudget = std::size_t{8} << 20;
+  std::unique_ptr<ServerProcess> server =
+      ServerProcess::Start({"--workers", "2", "--idle-timeout", "600", "--reference-cache-bytes",
+                            "64K", "--max-result-bytes", "8M"});
+  ASSERT_NE(server, nullptr);
+  std::unique_ptr<GeodesicClient> client = GeodesicClient::Connect(server->address());
+  // 160K vertices: a field of 1.28 MB, streamed in two chunks, so no call can finish unread.
+  absl::StatusOr<v1::MeshInfo> info = client->UploadMesh(ShiftedHoledGrid(400, 0));
+  ASSERT_TRUE(info.ok()) << info.status();
+  RemoteDistanceRequest query;
+  query.mesh_id = info->mesh_id();
+  query.method = DistanceMethod::kFastMarching;
+  query.sources = {SurfacePoint::AtVertex(0)};
+  absl::StatusOr<RemoteDistanceResult> first = client->ComputeDistance(query);
+  ASSERT_TRUE(first.ok()) << first.status();
+  const std::size_t result_bytes = first->distance.size() * sizeof(double);
+  server->ResetPeakRss();
+  const std::size_t rss_before = server->StatusBytes("VmRSS");
+
+  std::unique_ptr<v1::GeodesicService::Stub> stub = StubFor(server->address());
+  std::vector<std::unique_ptr<grpc::ClientContext>> contexts;  // one per call, kept with it
+  std::vector<std::unique_ptr<grpc::ClientReader<v1::DistanceChunk>>> readers;
+  for (int i = 0; i < kCalls; ++i) {
+    v1::DistanceRequest request;
+    request.set_mesh_id(info->mesh_id());
+    request.set_method(v1::METHOD_FMM);
+    *request.add_sources() = ToProto(SurfacePoint::AtVertex(static_cast<VertexId>(97 * i + 1)));
+    contexts.push_back(std::make_unique<grpc::ClientContext>());
+    readers.push_back(stub->ComputeDistance(contexts.back().get(), request));
+  }
+  // Each held result has at least result_bytes, so at most kBudget / result_bytes are held. A
+  // call whose chunks the transport took whole finishes (status OK, its bytes in the client's
+  // receive window, not the server); every other call is refused, each with a log line.
+  const std::size_t max_held = kBudget / result_bytes;
+  std::size_t refused_lines = 0;
+  std::size_t finished_lines = 0;
+  const auto count_lines = [&] {
+    refused_lines = finished_lines = 0;
+    std::istringstream in(server->Log());
+    for (std::string line; std::getline(in, line);) {
+      if (line.find("rpc=ComputeDistance") == std::string::npos) continue;
+      refused_lines += line.find("status=RESOURCE_EXHAUSTED") != std::string::npos &&
+                       line.find("--max-result-bytes") != std::string::npos;
+      finished_lines += line.find("status=OK") != std::string::npos;
+    }
+    --finished_lines;  // the first query's
+  };
+  for (int wait = 0; wait < 2400 && refused_lines + finished_lines + max_held < kCalls; ++wait) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(25));
+    count_lines();
+  }
+  const std::size_t peak_rss = server->StatusBytes("VmHWM");
+  EXPECT_GE(refused_lines + finished_lines + max_held, static_cast<std::size_t>(kCalls))
+      << server->Log();
+  EXPECT_GT(refused_lines, 0u);
+
+  // The budget, gRPC's copy of each held call's first chunk (at most max_held MiB), the chunks of
+  // finished calls the transport may not have sent yet, the marches on the two workers and
+  // 16 MiB of allocator and transport slack.
+  const std::size_t bound = rss_before + kBudget + max_held * (std::size_t{1} << 20) +
+                            (finished_lines + 4) * result_bytes + (std::size_t{16} << 20);
+  std::printf(
+      "result %.2f MiB x %d: %zu refused, %zu finished; RSS before %.1f MiB, peak %.1f MiB, "
+      "bound %.1f MiB\n",
+      MiB(result_bytes), kCalls, refused_lines, finished_lines, MiB(rss_before), MiB(peak_rss),
+      MiB(bound));
+  // Unbounded, every call not finished would hold its field.
+  EXPECT_GT((kCalls - finished_lines) * result_bytes, 3 * (bound - rss_before) / 2)
+      << "too few calls to tell";
+  EXPECT_LT(peak_rss, bound);
+
+  // Read now, each call either was refused, with the flag in its message, or streams its field.
+  std::size_t refused_calls = 0;
+  for (int i = 0; i < kCalls; ++i) {
+    std::size_t values = 0;
+    for (v1::DistanceChunk chunk; readers[i]->Read(&chunk);) {
+      values += chunk.values_size();
+    }
+    const grpc::Status status = readers[i]->Finish();
+    if (status.error_code() == grpc::StatusCode::RESOURCE_EXHAUSTED) {
+      EXPECT_NE(status.error_message().find("of --max-result-bytes; retry later"),
+                std::string::npos)
+          << status.error_message();
+      ++refused_calls;
+    } else {
+      EXPECT_TRUE(status.ok()) << status.error_message();
+      EXPECT_EQ(values, first->distance.size());
+    }
+  }
+  // A refused call's line is written once its status is on the way: wait for the last ones.
+  for (int wait = 0; wait < 400 && refused_lines != refused_calls; ++wait) {
+    count_lines();
+    if (refused_lines != refused_calls) std::this_thread::sleep_for(std::chrono::milliseconds(25));
+  }
+  EXPECT_EQ(refused_calls, refused_lines);
+  // The held results were let go of with their calls: the server serves on.
+  EXPECT_TRUE(client->ComputeDistance(query).ok());
+}
+
 // A file upload is refused once its bytes pass --max-upload-bytes, as they arrive, whether the
 // header declares its size (refused on the header) or not (refused at the first message past
 // the limit): the server never buffers more than the limit. Before, a server limited to 1000

@@ -57,7 +57,8 @@ SERVER_PID=
 
 "$S" --help >"$T/help"
 for flag in --store --tls-cert --tls-key --auth-token-file --max-vertices --max-faces \
-  --max-sources --max-concurrent-uploads --max-message-bytes --max-upload-bytes --idle-timeout; do
+  --max-sources --max-targets --max-concurrent-uploads --max-message-bytes --max-upload-bytes \
+  --max-result-bytes --max-list-response-bytes --idle-timeout; do
   check "--help lists $flag" grep -q -- "$flag" "$T/help"
 done
 check "--max-message-bytes below 2M is a usage error (exit 2)" \
@@ -68,6 +69,12 @@ check "a negative --idle-timeout is a usage error (exit 2)" \
   bash -c '"$0" --idle-timeout -1 2>"$1/err"; [ $? -eq 2 ] && grep -q "idle-timeout" "$1/err"' "$S" "$T"
 check "--max-concurrent-uploads 0 is a usage error (exit 2)" \
   bash -c '"$0" --max-concurrent-uploads 0 2>/dev/null; [ $? -eq 2 ]' "$S"
+check "--max-targets 0 is a usage error (exit 2)" \
+  bash -c '"$0" --max-targets 0 2>"$1/err"; [ $? -eq 2 ] && grep -q "max-targets" "$1/err"' "$S" "$T"
+check "--max-result-bytes below 1M is a usage error (exit 2)" \
+  bash -c '"$0" --max-result-bytes 64K 2>"$1/err"; [ $? -eq 2 ] && grep -q "max-result-bytes" "$1/err"' "$S" "$T"
+check "--max-list-response-bytes below 4K is a usage error (exit 2)" \
+  bash -c '"$0" --max-list-response-bytes 1K 2>"$1/err"; [ $? -eq 2 ] && grep -q "max-list-response-bytes" "$1/err"' "$S" "$T"
 check "a store path that is a file stops the start with exit 1 naming it" \
   bash -c 'touch "$1/file"; "$0" --listen 127.0.0.1:0 --store "$1/file" 2>"$1/err"; [ $? -eq 1 ] && grep -q "$1/file" "$1/err"' "$S" "$T"
 
