@@ -629,6 +629,57 @@ TEST(ServiceProcessTest, AnUnreadBatchHoldsFewResultsAndEndsAtTheIdleTimeout) {
   EXPECT_TRUE(client->ComputeDistance(query).ok());
 }
 
+// A ComputeDistance and a GetMeshGeometry whose client reads nothing are ended once a write has
+// waited --idle-timeout, with DEADLINE_EXCEEDED naming the flag, which the client reads after the
+// chunks that reached it. The client's receive window is held at its initial 64 KiB (no
+// bandwidth probing), so neither 1.3 MB stream can finish into it unread.
+TEST(ServiceProcessTest, UnreadDistanceAndGeometryStreamsEndAtTheIdleTimeout) {
+  std::unique_ptr<ServerProcess> server = ServerProcess::Start({"--idle-timeout", "2"});
+  ASSERT_NE(server, nullptr);
+  std::unique_ptr<GeodesicClient> client = GeodesicClient::Connect(server->address());
+  absl::StatusOr<v1::MeshInfo> info = client->UploadMesh(ShiftedHoledGrid(400, 0));
+  ASSERT_TRUE(info.ok()) << info.status();
+
+  grpc::ChannelArguments arguments;
+  arguments.SetInt(GRPC_ARG_HTTP2_BDP_PROBE, 0);
+  std::unique_ptr<v1::GeodesicService::Stub> stub = v1::GeodesicService::NewStub(
+      grpc::CreateCustomChannel(server->address(), grpc::InsecureChannelCredentials(), arguments));
+  v1::DistanceRequest request;
+  request.set_mesh_id(info->mesh_id());
+  request.set_method(v1::METHOD_FMM);
+  *request.add_sources() = ToProto(SurfacePoint::AtVertex(0));
+  grpc::ClientContext distance_context;
+  std::unique_ptr<grpc::ClientReader<v1::DistanceChunk>> distance =
+      stub->ComputeDistance(&distance_context, request);
+  v1::GetMeshInfoRequest geometry_request;
+  geometry_request.set_mesh_id(info->mesh_id());
+  grpc::ClientContext geometry_context;
+  std::unique_ptr<grpc::ClientReader<v1::MeshChunk>> geometry =
+      stub->GetMeshGeometry(&geometry_context, geometry_request);
+
+  for (const std::string rpc : {"ComputeDistance", "GetMeshGeometry"}) {
+    const std::string line = WaitForCallLine(*server, rpc);
+    ASSERT_FALSE(line.empty()) << server->Log();
+    EXPECT_NE(line.find("status=DEADLINE_EXCEEDED"), std::string::npos) << line;
+    EXPECT_NE(line.find("the client read nothing for 2s (--idle-timeout)"), std::string::npos)
+        << line;
+  }
+  for (v1::DistanceChunk chunk; distance->Read(&chunk);) {
+  }
+  for (v1::MeshChunk chunk; geometry->Read(&chunk);) {
+  }
+  for (const grpc::Status& status : {distance->Finish(), geometry->Finish()}) {
+    EXPECT_EQ(status.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << status.error_message();
+    EXPECT_NE(status.error_message().find("(--idle-timeout)"), std::string::npos)
+        << status.error_message();
+  }
+  // The server serves on.
+  RemoteDistanceRequest query;
+  query.mesh_id = info->mesh_id();
+  query.sources = {SurfacePoint::AtVertex(0)};
+  EXPECT_TRUE(client->ComputeDistance(query).ok());
+}
+
 // Many calls that each get a result and read none of it: the results held for them are bounded
 // by --max-result-bytes, past which a call fails at once with RESOURCE_EXHAUSTED naming the
 // flag, and the server's memory stays within that budget. Before, every such call held its
