@@ -1,5 +1,6 @@
 #include "common/mesh_info.h"
 
+#include <algorithm>
 #include <utility>
 
 namespace geodesic {
@@ -19,8 +20,12 @@ MeshInfo MeshInfo::Describe(MeshId id, std::string name, const PreparedMesh& mes
   info.watertight = analysis.watertight;
   info.orientable = analysis.orientable;
   info.nonorientable_genus = analysis.nonorientable_genus;
-  info.boundary_loops.reserve(analysis.boundary_loops.size());
-  for (const BoundaryLoop& loop : analysis.boundary_loops) {
+  info.num_boundary_loops = analysis.boundary_loops.size();
+  // The analysis lists the loops longest first.
+  const std::size_t listed = std::min(analysis.boundary_loops.size(), kMaxListedLoops);
+  info.boundary_loops.reserve(listed);
+  for (std::size_t i = 0; i < listed; ++i) {
+    const BoundaryLoop& loop = analysis.boundary_loops[i];
     info.boundary_loops.push_back({loop.vertices.size(), loop.perimeter});
   }
   info.bounding_box = analysis.bounding_box;

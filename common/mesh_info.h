@@ -14,6 +14,10 @@
 namespace geodesic {
 
 struct MeshInfo {
+  // Loops listed per mesh: the info of a triangle soup would otherwise hold a loop per face, in
+  // the store's catalogue for as long as the mesh is stored and in every listing of it.
+  static constexpr std::size_t kMaxListedLoops = 1024;
+
   struct Loop {
     std::size_t num_vertices = 0;
     double perimeter = 0;
@@ -31,7 +35,8 @@ struct MeshInfo {
   bool watertight = false;
   bool orientable = true;
   long long nonorientable_genus = 0;  // meaningful when not orientable
-  std::vector<Loop> boundary_loops;  // longest perimeter first
+  std::size_t num_boundary_loops = 0;
+  std::vector<Loop> boundary_loops;  // the kMaxListedLoops longest, longest perimeter first
   BoundingBox bounding_box;
   double mean_edge_length = 0;
   double total_area = 0;

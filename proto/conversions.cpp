@@ -170,6 +170,7 @@ v1::MeshInfo ToProto(const MeshInfo& info) {
   out.set_watertight(info.watertight);
   out.set_nonorientable(!info.orientable);
   out.set_nonorientable_genus(info.nonorientable_genus);
+  out.set_num_boundary_loops(info.num_boundary_loops);
   for (const MeshInfo::Loop& loop : info.boundary_loops) {
     v1::BoundaryLoopInfo* loop_out = out.add_boundary_loops();
     loop_out->set_num_vertices(loop.num_vertices);

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "client/geodesic_client.h"
+#include "common/mesh_info.h"
 #include "core/filled_domain.h"
 #include "core/mesh_io.h"
 #include "core/prepared_mesh.h"
@@ -61,6 +62,7 @@ TEST_F(ServiceApiTest, UploadReportsTheBoundaryAnalysisAndAContentId) {
   EXPECT_EQ(info->num_edges(), analysis.num_edges);
   EXPECT_EQ(info->num_components(), 1u);
   EXPECT_FALSE(info->watertight());
+  EXPECT_EQ(info->num_boundary_loops(), 3u);
   ASSERT_EQ(info->boundary_loops_size(), 3);                    // the square's rim and two holes
   EXPECT_NEAR(info->boundary_loops(0).perimeter(), 4.0, 1e-9);  // longest first: the rim
   for (int i = 0; i < 3; ++i) {
@@ -73,6 +75,44 @@ TEST_F(ServiceApiTest, UploadReportsTheBoundaryAnalysisAndAContentId) {
   EXPECT_GT(info->memory_bytes(),
             analysis.num_vertices * sizeof(Vec3) + analysis.num_faces * sizeof(Triangle));
   EXPECT_FALSE(info->already_stored());
+}
+
+// A triangle soup has a loop per face: its info lists the longest kMaxListedLoops, longest
+// first, and counts them all, so an info (held in the store's catalogue for as long as the mesh
+// is stored, and in every listing) stays small whatever the mesh.
+TEST_F(ServiceApiTest, AnInfoListsTheLongestLoopsAndCountsThemAll) {
+  constexpr int kTriangles = 1500;
+  std::vector<Vec3> positions;
+  std::vector<Triangle> triangles;
+  for (int i = 0; i < kTriangles; ++i) {
+    const double size = 1.0 + 0.001 * ((i * 7919) % kTriangles);  // distinct perimeters, shuffled
+    const double x = 3.0 * i;
+    const VertexId first = static_cast<VertexId>(positions.size());
+    positions.push_back({x, 0, 0});
+    positions.push_back({x + size, 0, 0});
+    positions.push_back({x, size, 0});
+    triangles.push_back({first, first + 1, first + 2});
+  }
+  absl::StatusOr<TriangleMesh> soup = TriangleMesh::Create(positions, triangles);
+  ASSERT_TRUE(soup.ok()) << soup.status();
+  absl::StatusOr<v1::MeshInfo> info = client_->UploadMesh(*soup);
+  ASSERT_TRUE(info.ok()) << info.status();
+  EXPECT_EQ(info->num_boundary_loops(), static_cast<std::uint64_t>(kTriangles));
+  ASSERT_EQ(info->boundary_loops_size(), static_cast<int>(MeshInfo::kMaxListedLoops));
+  const double longest = (2 + std::sqrt(2.0)) * (1.0 + 0.001 * (kTriangles - 1));
+  EXPECT_NEAR(info->boundary_loops(0).perimeter(), longest, 1e-9);
+  for (int i = 1; i < info->boundary_loops_size(); ++i) {
+    EXPECT_GE(info->boundary_loops(i - 1).perimeter(), info->boundary_loops(i).perimeter());
+  }
+  // The shortest listed loop is the kMaxListedLoops-th longest: the others are shorter.
+  const double shortest_listed =
+      (2 + std::sqrt(2.0)) * (1.0 + 0.001 * (kTriangles - MeshInfo::kMaxListedLoops));
+  EXPECT_NEAR(info->boundary_loops(info->boundary_loops_size() - 1).perimeter(), shortest_listed,
+              1e-9);
+  absl::StatusOr<v1::MeshInfo> again = client_->GetMeshInfo(info->mesh_id());
+  ASSERT_TRUE(again.ok()) << again.status();
+  EXPECT_EQ(again->num_boundary_loops(), static_cast<std::uint64_t>(kTriangles));
+  EXPECT_EQ(again->boundary_loops_size(), info->boundary_loops_size());
 }
 
 TEST_F(ServiceApiTest, UploadingTheSameMeshTwiceStoresItOnce) {

@@ -26,6 +26,13 @@
 namespace geodesic::cli {
 namespace {
 
+// The mesh's boundary loops, listed or not (the server lists the longest 1024; one without
+// num_boundary_loops lists all).
+std::uint64_t LoopCount(const v1::MeshInfo& info) {
+  return std::max<std::uint64_t>(info.num_boundary_loops(),
+                                 static_cast<std::uint64_t>(info.boundary_loops_size()));
+}
+
 using client::GeodesicClient;
 
 constexpr double kDefaultTimeoutSeconds = 300;
@@ -131,7 +138,7 @@ int RunUpload(const GlobalOptions& global, std::span<const std::string> args) {
   std::string out;
   absl::StrAppendFormat(&out, "uploaded: %s\n", mesh_path);
   absl::StrAppendFormat(&out, "vertices: %d, faces: %d, boundary loops: %d\n", info->num_vertices(),
-                        info->num_faces(), info->boundary_loops_size());
+                        info->num_faces(), LoopCount(*info));
   if (info->already_stored()) {
     absl::StrAppend(&out, "stored: already on the server (nothing new stored)\n");
   } else {
@@ -165,15 +172,14 @@ void PrintInfoText(const v1::MeshInfo& info) {
                       : absl::StrCat("no (non-orientable genus ", info.nonorientable_genus(), ")"),
                   "\n");
   absl::StrAppendFormat(&out, "watertight: %s\n", info.watertight() ? "yes" : "no");
-  absl::StrAppendFormat(&out, "boundary loops: %d\n", info.boundary_loops_size());
+  absl::StrAppendFormat(&out, "boundary loops: %d\n", LoopCount(info));
   for (int i = 0; i < info.boundary_loops_size() && i < kLoopsListed; ++i) {
     absl::StrAppendFormat(&out, "  loop %d: %d vertices, perimeter %.6g\n", i,
                           info.boundary_loops(i).num_vertices(),
                           info.boundary_loops(i).perimeter());
   }
-  if (info.boundary_loops_size() > kLoopsListed) {
-    absl::StrAppendFormat(&out, "  ... %d more (see --json)\n",
-                          info.boundary_loops_size() - kLoopsListed);
+  if (LoopCount(info) > kLoopsListed) {
+    absl::StrAppendFormat(&out, "  ... %d more (see --json)\n", LoopCount(info) - kLoopsListed);
   }
   absl::StrAppendFormat(&out,
                         "bounding box: (%.6g, %.6g, %.6g) - (%.6g, %.6g, %.6g), diagonal %.6g\n",
@@ -198,7 +204,7 @@ void PrintInfoJson(const v1::MeshInfo& info) {
   absl::StrAppend(&out, "  \"orientable\": ", info.nonorientable() ? "false" : "true", ",\n");
   absl::StrAppend(&out, "  \"nonorientable_genus\": ", info.nonorientable_genus(), ",\n");
   absl::StrAppend(&out, "  \"watertight\": ", info.watertight() ? "true" : "false", ",\n");
-  absl::StrAppend(&out, "  \"num_boundary_loops\": ", info.boundary_loops_size(), ",\n");
+  absl::StrAppend(&out, "  \"num_boundary_loops\": ", LoopCount(info), ",\n");
   absl::StrAppend(&out, "  \"boundary_loops\": [");
   for (int i = 0; i < info.boundary_loops_size(); ++i) {
     absl::StrAppend(&out, i == 0 ? "\n" : ",\n",
@@ -262,8 +268,8 @@ int RunList(const GlobalOptions& global, std::span<const std::string> args) {
   std::string out;
   for (const v1::MeshInfo& mesh : list->meshes()) {
     absl::StrAppendFormat(&out, "%s  vertices %d  faces %d  loops %d  bytes %d  %s\n",
-                          mesh.mesh_id(), mesh.num_vertices(), mesh.num_faces(),
-                          mesh.boundary_loops_size(), mesh.memory_bytes(), mesh.name());
+                          mesh.mesh_id(), mesh.num_vertices(), mesh.num_faces(), LoopCount(mesh),
+                          mesh.memory_bytes(), mesh.name());
   }
   absl::StrAppendFormat(&out, "%d meshes, %d of %d cache bytes used\n", list->meshes_size(),
                         list->cache_bytes_used(), list->cache_bytes_budget());

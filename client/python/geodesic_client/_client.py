@@ -70,6 +70,8 @@ class MeshInfo:
     watertight: bool
     orientable: bool
     nonorientable_genus: int
+    # Every boundary loop; boundary_loops lists the 1024 longest of them.
+    num_boundary_loops: int
     boundary_loops: tuple[BoundaryLoop, ...]
     bounding_box_min: tuple[float, float, float]
     bounding_box_max: tuple[float, float, float]
@@ -97,6 +99,8 @@ class MeshInfo:
             watertight=info.watertight,
             orientable=not info.nonorientable,
             nonorientable_genus=info.nonorientable_genus,
+            # A server without the field lists every loop.
+            num_boundary_loops=max(info.num_boundary_loops, len(info.boundary_loops)),
             boundary_loops=tuple(
                 BoundaryLoop(loop.num_vertices, loop.perimeter) for loop in info.boundary_loops
             ),

@@ -45,6 +45,7 @@ def test_upload_gives_the_server_id_and_the_analysis(client: Client, holed_mesh)
     assert info.mesh_id == geodesic_client.mesh_id(vertices, faces) == Client.mesh_id(vertices, faces)
     assert info.num_vertices == len(vertices) and info.num_faces == len(faces)
     assert len(info.boundary_loops) == 2 and not info.watertight and info.orientable
+    assert info.num_boundary_loops == 2
     again = client.upload(vertices, faces)
     assert again.already_stored and again.mesh_id == info.mesh_id
     assert client.info(info.mesh_id) == dataclasses.replace(info, already_stored=False)
