@@ -11,6 +11,7 @@
 #include "common/auth_token.h"
 #include "common/mesh_id.h"
 #include "common/tls_files.h"
+#include "common/utf8.h"
 #include "core/file_bytes.h"
 #include "core/mesh_io.h"
 #include "core/status_macros.h"
@@ -209,6 +210,10 @@ absl::StatusOr<v1::MeshInfo> GeodesicClient::Upload(const v1::MeshUploadHeader& 
                                                     std::string_view bytes,
                                                     const std::string& mesh_id,
                                                     const CallOptions& call) {
+  if (!IsValidUtf8(header.name())) {
+    return absl::InvalidArgumentError(
+        "the mesh name is not valid UTF-8 (names are protobuf strings, which must be)");
+  }
   grpc::ClientContext context;
   Prepare(&context, call, mesh_id);
   internal::CancellerScope canceller_scope(call.canceller, &context);

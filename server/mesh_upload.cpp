@@ -111,7 +111,10 @@ absl::Status MeshUploadAssembler::Absorb(const v1::MeshChunk& chunk) {
 }
 
 absl::Status MeshUploadAssembler::CheckComplete() const {
-  if (!header_.has_value()) return absl::InvalidArgumentError("empty upload: no header received");
+  if (!header_.has_value())
+    return absl::InvalidArgumentError(
+        "empty upload: no header received (the stream ended before its first message, or that "
+        "message could not be parsed: a string field that is not UTF-8, such as the name)");
   if (header_->has_raw()) {
     const v1::RawMeshLayout& raw = header_->raw();
     if (coordinates_.size() != 3 * raw.num_vertices()) {

@@ -166,6 +166,12 @@ std::vector<BadInputRow> Rows() {
   // ---- uploads ----
   rows.push_back(
       {"EmptyFile", StatusCode::kInvalidArgument, "empty", [] { return UploadBytes("", "obj"); }});
+  // Caught by the client before anything is sent: protobuf would not serialize the header.
+  rows.push_back(
+      {"NameNotUtf8", StatusCode::kInvalidArgument, "the mesh name is not valid UTF-8", [] {
+         const TriangleMesh grid = analytic::MakeGrid(3, 3, 1.0);
+         return RowOutcome{table->client->UploadMesh(grid, "bad\xff name").status(), ""};
+       }});
   rows.push_back({"UnsupportedFormat", StatusCode::kInvalidArgument,
                   "unsupported mesh format \"3ds\"", [] { return UploadBytes("solid x", "3ds"); }});
   rows.push_back({"EmptyArrays", StatusCode::kInvalidArgument, "mesh has no vertices",

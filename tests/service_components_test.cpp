@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "common/mesh_id.h"
+#include "common/utf8.h"
 #include "core/prepared_mesh.h"
 #include "gtest/gtest.h"
 #include "server/mesh_cache.h"
@@ -19,6 +20,25 @@
 
 namespace geodesic::service {
 namespace {
+
+TEST(Utf8Test, AcceptsWellFormedTextAndRejectsEveryMalformedKind) {
+  for (const std::string_view good :
+       {"", "plain ascii", "caf\xc3\xa9", "\xe2\x82\xac", "\xf0\x9f\x98\x80", "\xf4\x8f\xbf\xbf"}) {
+    EXPECT_TRUE(IsValidUtf8(good)) << good;
+  }
+  for (const std::string_view bad : {
+           "\xff",              // no code point starts so
+           "\x80",              // a lone continuation byte
+           "caf\xc3",           // cut short
+           "\xc3(",             // a lead byte without its continuation
+           "\xc0\xaf",          // overlong '/'
+           "\xe0\x80\xaf",      // overlong, three bytes
+           "\xed\xa0\x80",      // a surrogate (U+D800)
+           "\xf4\x90\x80\x80",  // past U+10FFFF
+       }) {
+    EXPECT_FALSE(IsValidUtf8(bad)) << testing::PrintToString(std::string(bad));
+  }
+}
 
 TEST(MeshIdTest, IsContentDerivedAndWellFormed) {
   const TriangleMesh a = analytic::MakeGrid(4, 4, 1.0);
