@@ -563,6 +563,35 @@ std::unique_ptr<v1::GeodesicService::Stub> StubFor(const std::string& address) {
       grpc::CreateChannel(address, grpc::InsecureChannelCredentials()));
 }
 
+// A server started with `args`, ShiftedHoledGrid(n, 0) uploaded to it, and a first plain-FMM
+// query from vertex 0, whose field has the size of every result of the test. The peak RSS is
+// reset after it, and the RSS read.
+struct GridServer {
+  std::unique_ptr<ServerProcess> server;
+  std::unique_ptr<GeodesicClient> client;
+  v1::MeshInfo info;
+  RemoteDistanceRequest query;
+  std::size_t result_bytes = 0;
+  std::size_t rss_before = 0;
+};
+
+void StartWithGrid(const std::vector<std::string>& args, int n, GridServer* grid) {
+  grid->server = ServerProcess::Start(args);
+  ASSERT_NE(grid->server, nullptr);
+  grid->client = GeodesicClient::Connect(grid->server->address());
+  absl::StatusOr<v1::MeshInfo> info = grid->client->UploadMesh(ShiftedHoledGrid(n, 0));
+  ASSERT_TRUE(info.ok()) << info.status();
+  grid->info = *std::move(info);
+  grid->query.mesh_id = grid->info.mesh_id();
+  grid->query.method = DistanceMethod::kFastMarching;
+  grid->query.sources = {SurfacePoint::AtVertex(0)};
+  absl::StatusOr<RemoteDistanceResult> first = grid->client->ComputeDistance(grid->query);
+  ASSERT_TRUE(first.ok()) << first.status();
+  grid->result_bytes = first->distance.size() * sizeof(double);
+  grid->server->ResetPeakRss();
+  grid->rss_before = grid->server->StatusBytes("VmRSS");
+}
+
 // A client that sends a batch and reads none of it: the server computes only a few results ahead
 // of what the client has read (twice the workers), so its memory does not grow with the batch,
 // and once a write has waited --idle-timeout the call ends with DEADLINE_EXCEEDED, which the
@@ -572,27 +601,16 @@ TEST(ServiceProcessTest, AnUnreadBatchHoldsFewResultsAndEndsAtTheIdleTimeout) {
   constexpr int kRequests = 128;
   // A reference cache too small for one field: every result owns its field (the answer of a
   // cached FMM field shares it).
-  std::unique_ptr<ServerProcess> server = ServerProcess::Start(
-      {"--workers", "1", "--idle-timeout", "4", "--reference-cache-bytes", "64K"});
-  ASSERT_NE(server, nullptr);
-  std::unique_ptr<GeodesicClient> client = GeodesicClient::Connect(server->address());
-  absl::StatusOr<v1::MeshInfo> info = client->UploadMesh(ShiftedHoledGrid(200, 0));
-  ASSERT_TRUE(info.ok()) << info.status();
-  RemoteDistanceRequest query;
-  query.mesh_id = info->mesh_id();
-  query.method = DistanceMethod::kFastMarching;
-  query.sources = {SurfacePoint::AtVertex(0)};
-  absl::StatusOr<RemoteDistanceResult> first = client->ComputeDistance(query);
-  ASSERT_TRUE(first.ok()) << first.status();
-  const std::size_t result_bytes = first->distance.size() * sizeof(double);
-  server->ResetPeakRss();
-  const std::size_t rss_before = server->StatusBytes("VmRSS");
+  GridServer grid;
+  ASSERT_NO_FATAL_FAILURE(StartWithGrid(
+      {"--workers", "1", "--idle-timeout", "4", "--reference-cache-bytes", "64K"}, 200, &grid));
+  const auto& [server, client, info, query, result_bytes, rss_before] = grid;
 
   // Plain FMM from a different vertex each: a field of its own, a few milliseconds each.
   v1::BatchComputeRequest batch;
   for (int i = 0; i < kRequests; ++i) {
     v1::DistanceRequest* request = batch.add_requests();
-    request->set_mesh_id(info->mesh_id());
+    request->set_mesh_id(info.mesh_id());
     request->set_method(v1::METHOD_FMM);
     *request->add_sources() = ToProto(SurfacePoint::AtVertex(static_cast<VertexId>(97 * i)));
   }
@@ -688,30 +706,20 @@ TEST(ServiceProcessTest, UnreadDistanceAndGeometryStreamsEndAtTheIdleTimeout) {
 TEST(ServiceProcessTest, UnreadResultStreamsHoldNoMoreThanTheResultBudget) {
   constexpr int kCalls = 140;
   constexpr std::size_t kBudget = std::size_t{8} << 20;
-  std::unique_ptr<ServerProcess> server =
-      ServerProcess::Start({"--workers", "2", "--idle-timeout", "600", "--reference-cache-bytes",
-                            "64K", "--max-result-bytes", "8M"});
-  ASSERT_NE(server, nullptr);
-  std::unique_ptr<GeodesicClient> client = GeodesicClient::Connect(server->address());
-  // 160K vertices: a field of 1.28 MB, streamed in two chunks, so no call can finish unread.
-  absl::StatusOr<v1::MeshInfo> info = client->UploadMesh(ShiftedHoledGrid(400, 0));
-  ASSERT_TRUE(info.ok()) << info.status();
-  RemoteDistanceRequest query;
-  query.mesh_id = info->mesh_id();
-  query.method = DistanceMethod::kFastMarching;
-  query.sources = {SurfacePoint::AtVertex(0)};
-  absl::StatusOr<RemoteDistanceResult> first = client->ComputeDistance(query);
-  ASSERT_TRUE(first.ok()) << first.status();
-  const std::size_t result_bytes = first->distance.size() * sizeof(double);
-  server->ResetPeakRss();
-  const std::size_t rss_before = server->StatusBytes("VmRSS");
+  // 160K vertices: a field of 1.28 MB, streamed in two chunks.
+  GridServer grid;
+  ASSERT_NO_FATAL_FAILURE(
+      StartWithGrid({"--workers", "2", "--idle-timeout", "600", "--reference-cache-bytes", "64K",
+                     "--max-result-bytes", "8M"},
+                    400, &grid));
+  const auto& [server, client, info, query, result_bytes, rss_before] = grid;
 
   std::unique_ptr<v1::GeodesicService::Stub> stub = StubFor(server->address());
   std::vector<std::unique_ptr<grpc::ClientContext>> contexts;  // one per call, kept with it
   std::vector<std::unique_ptr<grpc::ClientReader<v1::DistanceChunk>>> readers;
   for (int i = 0; i < kCalls; ++i) {
     v1::DistanceRequest request;
-    request.set_mesh_id(info->mesh_id());
+    request.set_mesh_id(info.mesh_id());
     request.set_method(v1::METHOD_FMM);
     *request.add_sources() = ToProto(SurfacePoint::AtVertex(static_cast<VertexId>(97 * i + 1)));
     contexts.push_back(std::make_unique<grpc::ClientContext>());
@@ -773,7 +781,7 @@ TEST(ServiceProcessTest, UnreadResultStreamsHoldNoMoreThanTheResultBudget) {
       ++refused_calls;
     } else {
       EXPECT_TRUE(status.ok()) << status.error_message();
-      EXPECT_EQ(values, first->distance.size());
+      EXPECT_EQ(values * sizeof(double), result_bytes);
     }
   }
   // A refused call's line is written once its status is on the way: wait for the last ones.
