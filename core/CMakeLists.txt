@@ -9,6 +9,9 @@ add_library(geodesic_core
   file_bytes.cpp
   field_io.cpp
   fill_calibration.cpp
+  funnel_straightening.cpp
+  geodesic_path.cpp
+  gradient_trace.cpp
   filled_domain.cpp
   hole_fill.cpp
   hole_model.cpp

@@ -433,6 +433,11 @@ absl::Status OpenBoundarySolver::MarchFilledDomain(std::span<const SurfacePoint>
     result.distance[v] = std::min(d, reference_distance[v]);
     if (result.distance[v] < reference_distance[v]) ++result.corrected_count;
   }
+  result.fill_distance.assign(nd - nv, kInfinity);
+  for (std::size_t v = nv; v < nd; ++v) {
+    const VertexId u = static_cast<VertexId>(v);
+    if (target[v] && front.is_accepted(u)) result.fill_distance[v - nv] = front.distance(u);
+  }
   return absl::OkStatus();
 }
 

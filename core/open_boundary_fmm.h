@@ -85,6 +85,11 @@ struct OpenBoundaryField {
   // the field still bends around a hole.
   std::size_t holes_crossed = 0;
   std::vector<std::string> holes_left_open;
+  // PatchModel::kMarchedFill on a mesh with boundary: the marched value of every fill vertex of
+  // the filled domain, in the domain's order (domain vertex mesh.num_vertices() + i), +inf on
+  // the fills of holes this query does not cross. With `distance` it is the field on the whole
+  // domain, which a path across a hole descends (geodesic_path.h). Empty otherwise.
+  std::vector<double> fill_distance;
 };
 
 // Per mesh: the hole models (one per boundary loop). Compute is const and thread-safe.

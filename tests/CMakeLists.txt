@@ -42,6 +42,7 @@ geodesic_add_test(boundary_analysis_test boundary_analysis_test.cpp)
 geodesic_add_test(field_io_test field_io_test.cpp)
 geodesic_add_test(surface_point_test surface_point_test.cpp)
 geodesic_add_test(target_query_test target_query_test.cpp)
+geodesic_add_test(geodesic_path_test geodesic_path_test.cpp)
 geodesic_add_test(error_metrics_test error_metrics_test.cpp)
 # Scaling a mesh scales every distance: no tolerance in absolute units.
 geodesic_add_test(scale_invariance_test scale_invariance_test.cpp)
