@@ -11,6 +11,7 @@ add_library(geodesic_core
   fill_calibration.cpp
   funnel_straightening.cpp
   geodesic_path.cpp
+  path_io.cpp
   gradient_trace.cpp
   filled_domain.cpp
   hole_fill.cpp

@@ -239,4 +239,71 @@ values = struct.unpack("<6d", data[10 + header_len:])
 assert values[0] > 0 and values[3] > 0, values
 PY
 
+# --- path: the geodesic path from each target back to its source ---
+check "path --help exits 0" bash -c '"$0" path --help | grep -q "^usage: geodesic path"' "$G"
+check "path without targets: usage error" \
+  expect_status 2 path "$MESH" --source 0 --method fmm --output "$T/p.obj"
+check "path .txt: usage error" \
+  expect_status 2 path "$MESH" --source 0 --target 1 --method fmm --output "$T/p.txt"
+check "path target out of range: failure naming the target" bash -c '
+"$0" path "$1" --source 0 --method fmm --target 3 --target 99999999 --output "$2/p.obj" 2>"$2/perr";
+test $? = 1 && grep -q "target 1" "$2/perr"' "$G" "$MESH" "$T"
+for ext in obj csv json; do
+  check "path .$ext exits 0" expect_status 0 path "$MESH" --source 0 --target 500 \
+    --target-point 10:0.2,0.3,0.5 --target 0 --method open-boundary --output "$T/p.$ext"
+  cp "$T/out" "$T/path-$ext.out"
+done
+check "path summary: one line per path with its length and hole share" bash -c '
+grep -qE "^path 0: length [0-9.]+ to source 0, across holes 0 \(0.0 %\)" "$0" &&
+grep -qE "^path 2: length 0 to source 0" "$0"' "$T/path-obj.out"
+check "path .obj: v lines, then one l line per path of two points or more" python3 - "$T/p.obj" <<'PY'
+import sys
+lines = [l.split() for l in open(sys.argv[1]) if l.strip() and not l.startswith("#")]
+v = [l for l in lines if l[0] == "v"]
+l = [l for l in lines if l[0] == "l"]
+assert lines.index(l[0]) == len(v), "l lines come after the v lines"
+assert len(l) == 2, l  # the third target is the source: one point, no line
+for line in l:
+    idx = [int(i) for i in line[1:]]
+    assert all(1 <= i <= len(v) for i in idx) and idx == list(range(idx[0], idx[0] + len(idx)))
+PY
+check "path .csv and .json hold the same points; json lengths match the summary" \
+  python3 - "$T/p.csv" "$T/p.json" "$T/path-obj.out" <<'PY'
+import csv, json, math, re, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+assert list(rows[0].keys()) == "target,index,x,y,z,face,b0,b1,b2,across_hole".split(","), rows[0]
+paths = json.load(open(sys.argv[2]))["paths"]
+assert len(paths) == 3
+assert len(rows) == sum(len(p["points"]) for p in paths)
+summary = open(sys.argv[3]).read()
+for t, p in enumerate(paths):
+    pts = [r for r in rows if int(r["target"]) == t]
+    assert [int(r["index"]) for r in pts] == list(range(len(pts)))
+    for r, q in zip(pts, p["points"]):
+        assert math.isclose(float(r["x"]), q["x"]) and int(r["face"]) == q["face"]
+        assert abs(sum(float(r[k]) for k in ("b0", "b1", "b2")) - 1) < 1e-9
+    # The polyline's length is the path's (a closed mesh: no fill stretches it).
+    length = sum(math.dist((a["x"], a["y"], a["z"]), (b["x"], b["y"], b["z"]))
+                 for a, b in zip(p["points"], p["points"][1:]))
+    assert math.isclose(length, p["length"], rel_tol=1e-12, abs_tol=1e-12), (length, p["length"])
+    m = re.search(r"^path %d: length ([0-9.e+-]+)" % t, summary, re.M)
+    assert m and math.isclose(float(m.group(1)), p["length"], rel_tol=1e-8), (m, p["length"])
+assert paths[2]["length"] == 0 and len(paths[2]["points"]) == 1
+PY
+"$G" punch "$MESH" --holes 3 --radius 0.08 --seed 3 --keep 0 --output "$T/ph.obj" \
+  --map "$T/ph.map" >/dev/null 2>&1
+check "path across holes: open-boundary's path crosses a fill, fmm's walks around it" bash -c '
+"$0" path "$1" --source 0 --target 4000 --method fmm --output "$2/pf.json" >"$2/pf.out" 2>&1 &&
+"$0" path "$1" --source 0 --target 4000 --method open-boundary --output "$2/po.json" >"$2/po.out" 2>&1 &&
+grep -qE "^path 0: .* across holes 0 \(0.0 %\)" "$2/pf.out" &&
+grep -qE "^path 0: .* across holes [0-9.]+ \([1-9][0-9.]* %\)" "$2/po.out"' "$G" "$T/ph.obj" "$T"
+check "path across holes: shorter than the detour, fill points flagged" python3 - "$T/pf.json" "$T/po.json" <<'PY'
+import json, sys
+fmm = json.load(open(sys.argv[1]))["paths"][0]
+ob = json.load(open(sys.argv[2]))["paths"][0]
+assert ob["length"] < fmm["length"], (ob["length"], fmm["length"])
+assert any(p["across_hole"] for p in ob["points"]) and not any(p["across_hole"] for p in fmm["points"])
+assert ob["across_hole_length"] > 0
+PY
+
 finish cli_test

@@ -18,6 +18,7 @@ add_executable(geodesic
   local_commands.cpp
   main.cpp
   matrix_command.cpp
+  path_command.cpp
   progress.cpp
   render_command.cpp
 )

@@ -14,6 +14,7 @@
 #include "client/cli/progress.h"
 #include "core/field_io.h"
 #include "core/mesh_io.h"
+#include "core/path_io.h"
 
 namespace geodesic::cli {
 
@@ -141,8 +142,9 @@ void AddComputeFlags(ArgumentParser& parser, ComputeFlags& flags, ComputeCommand
       /*required=*/false, /*repeatable=*/true);
   parser.AddFlag(
       "--target", "V",
-      command == ComputeCommand::kMatrix
-          ? "target vertex index (a column)"
+      command == ComputeCommand::kMatrix ? "target vertex index (a column)"
+      : command == ComputeCommand::kPath
+          ? "trace the path from this vertex (repeatable: one path per target, in order)"
           : "write the distance at this vertex only (repeatable: one value per target, in order)",
       [&flags](absl::string_view text) {
         absl::StatusOr<SurfacePoint> point = ParseVertexPoint(text);
@@ -176,6 +178,11 @@ void AddComputeFlags(ArgumentParser& parser, ComputeFlags& flags, ComputeCommand
                      /*required=*/true);
     return;
   }
+  if (command == ComputeCommand::kPath) {
+    parser.AddString("--output", "FILE", "paths output (.obj, .csv or .json)", &flags.output_path,
+                     /*required=*/true);
+    return;
+  }
   parser.AddString("--output", "FILE", "distance output (.txt, .csv, .npy or .ply)",
                    &flags.output_path, /*required=*/true);
   parser.AddString("--shadow-output", "FILE", "shadow mask output, one 0/1 per line",
@@ -205,6 +212,16 @@ absl::StatusOr<DistanceOptions> CheckComputeFlags(const ComputeFlags& flags,
   if (!ValidateMaxDistance(options.max_distance).ok()) {
     return absl::InvalidArgumentError(
         absl::StrCat("bad value for --max-distance: ", options.max_distance, " is not positive"));
+  }
+  if (command == ComputeCommand::kPath) {
+    if (absl::Status s = CheckPathOutputPath(flags.output_path); !s.ok()) {
+      return absl::InvalidArgumentError(absl::StrCat("bad value for --output: ", s.message()));
+    }
+    if (flags.targets.empty()) {
+      return absl::InvalidArgumentError(
+          "no target given: use --target V or --target-point F:b0,b1,b2 (one path each)");
+    }
+    return options;
   }
   absl::StatusOr<FieldFormat> format = FieldFormatFromPath(flags.output_path);
   if (!format.ok()) {

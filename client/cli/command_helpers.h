@@ -60,8 +60,9 @@ struct ComputeFlags {
   std::vector<SurfacePoint> targets;
 };
 
-// `compute` writes a field (or its values at the targets); `matrix` a sources x targets matrix.
-enum class ComputeCommand { kCompute, kMatrix };
+// `compute` writes a field (or its values at the targets); `matrix` a sources x targets matrix;
+// `path` the geodesic path from each target to its nearest source.
+enum class ComputeCommand { kCompute, kMatrix, kPath };
 
 // Registers the flags above on `parser`, writing into `flags` (which must outlive parsing);
 // `matrix` has no --shadow-output.
@@ -70,7 +71,8 @@ void AddComputeFlags(ArgumentParser& parser, ComputeFlags& flags,
 
 // The checks that need no mesh, in the order they are reported: the method, that there is a
 // source, --lambda, --max-distance and the --output format (a field's, or with --target not
-// .ply; a matrix's .npy or .csv, and that it has targets). Returns the query's options (the
+// .ply; a matrix's .npy or .csv, and that it has targets; paths' .obj, .csv or .json, and that
+// there are targets). Returns the query's options (the
 // method from --method), or an InvalidArgument error whose message is the usage error to print.
 absl::StatusOr<DistanceOptions> CheckComputeFlags(
     const ComputeFlags& flags, ComputeCommand command = ComputeCommand::kCompute);

@@ -21,6 +21,7 @@
 #include "client/cli/commands.h"
 #include "client/cli/fill_command.h"
 #include "client/cli/matrix_command.h"
+#include "client/cli/path_command.h"
 #include "client/cli/progress.h"
 #include "client/cli/render_command.h"
 #include "core/boundary_analysis.h"
@@ -378,6 +379,8 @@ constexpr Command kLocalCommands[] = {
     {"render", "draw fields on a mesh as a PNG: colour map, isolines, panels", RunRender},
     {"fill", "fill a mesh's holes with faired patches and write the filled mesh", RunFill},
     {"matrix", "distances from sources to targets as a matrix (.npy or .csv)", RunMatrix},
+    {"path", "geodesic paths from targets to their nearest source (.obj, .csv or .json)",
+     RunPath},
 };
 
 }  // namespace
