@@ -57,6 +57,11 @@ if(CGAL_FOUND)
   target_link_libraries(paper_table PRIVATE geodesic_bench_common geodesic_exact_geodesics
                         geodesic_cgal_fill)
   geodesic_bench_warnings(paper_table)
+
+  # Geodesic paths against exact distance, on closed and holed meshes, and their speed.
+  add_executable(path_accuracy path_accuracy.cpp)
+  target_link_libraries(path_accuracy PRIVATE geodesic_bench_common geodesic_exact_geodesics)
+  geodesic_bench_warnings(path_accuracy)
 else()
   message(STATUS "CGAL not found: skipping exact_reference_check, update_rule_accuracy and paper_table; "
                  "accuracy_harness builds without --exact (scripts/install-deps.sh --bench)")
