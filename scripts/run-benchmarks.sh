@@ -29,7 +29,8 @@ parse_bench_args run-benchmarks "$@"
 cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release \
   -DGEODESIC_BUILD_TESTS=OFF -DGEODESIC_BUILD_SERVICE=OFF >/dev/null
 cmake --build "$build" -j "$jobs" \
-  --target accuracy_harness update_rule_accuracy fmm_speed exact_reference_check paper_table
+  --target accuracy_harness update_rule_accuracy fmm_speed exact_reference_check paper_table \
+  path_accuracy
 
 out="$build/bench-results"
 rm -rf "$out"  # no stale result of an earlier run may reach the report
@@ -42,6 +43,7 @@ if [ "$quick" -eq 1 ]; then
   seeds_a=3; seeds_b=3; sweep_args=(); speed_args=(--benchmark_min_time=0.1)
   reference_args=()
   table_args=(--meshes "$meshes" --meshes-list bunny,camel --seeds 2 --min-seconds 0.1)
+  path_args=(--meshes "$meshes" --meshes-list bunny,camel --pairs 3 --speed-mesh camel)
 else
   mesh_args=(--meshes "$meshes")
   seeds_a=5; seeds_b=8
@@ -49,6 +51,7 @@ else
   speed_args=(--benchmark_repetitions=5 --benchmark_report_aggregates_only=true)
   reference_args=(--no-cache)  # recompute, so the check is of the current CGAL code
   table_args=(--meshes "$meshes" --seeds 3)
+  path_args=(--meshes "$meshes" --pairs 8 --speed-mesh lucy)
 fi
 
 # run_step NAME COMMAND...: runs it, keeps its output in $out/NAME.log, and records the command
@@ -83,6 +86,8 @@ run_step holes_b "$bin/accuracy_harness" "${mesh_args[@]}" --seeds "$seeds_b" --
 # do not compete with each other for the cores they are timed on.
 run_step table1 "$bin/paper_table" "${table_args[@]}" --exact-jobs "$jobs" \
   --work-dir "$out/table1-meshes" --csv "$out/table1.csv" --markdown "$out/table1.md"
+# Paths: 8 pairs per mesh; their sources are update_rule_accuracy's, whose exact fields it cached.
+run_step paths "$bin/path_accuracy" "${path_args[@]}" --exact-jobs "$jobs" --markdown "$out/paths.md"
 run_step speed "$bin/fmm_speed" "${mesh_args[@]}" "${speed_args[@]}" \
   --benchmark_out="$out/speed.json" --benchmark_out_format=json --markdown "$out/speed.md"
 
@@ -211,6 +216,18 @@ section="$out/section.md"
     echo "![mean E_hole(open-boundary) against lambda]($(realpath -m --relative-to="$(dirname "$target")" "$lambda_png"))"
   fi
   echo
+  echo "## Geodesic paths against exact distance"
+  echo
+  echo "The path from a target back to its source (core/geodesic_path.h): the field's descent"
+  echo "face by face gives a strip of faces, the funnel pulls the path taut in the unfolded strip,"
+  echo "and where it bends round a vertex whose other side has less than pi of surface the strip"
+  echo "is re-routed round that side and the funnel run again (the default). Sources are the"
+  echo "update-rule step's (SourceFromSeed 1-8); each pair costs one exact single-source field."
+  echo
+  echo "\`${step_command[paths]}\` (${step_seconds[paths]} s)"
+  echo
+  cat "$out/paths.md"
+  echo
   echo "## Speed"
   echo
   echo "On this shared machine even CPU time grows when the other core is busy (shared caches and"
@@ -222,7 +239,7 @@ section="$out/section.md"
   cat "$out/speed.md"
   echo
   failed=""
-  for name in reference update_rules holes_a holes_b table1 speed; do
+  for name in reference update_rules holes_a holes_b table1 paths speed; do
     [ "${step_status[$name]}" -eq 0 ] || failed+=" $name (exit ${step_status[$name]})"
   done
   if [ -n "$failed" ]; then
