@@ -2,7 +2,7 @@
 //
 //   path_accuracy [--meshes DIR] [--meshes-list A,B] [--pairs N (8)] [--cache-dir DIR]
 //                 [--exact-jobs N] [--holes K (3)] [--radius R (0.08)] [--speed-mesh NAME (lucy)]
-//                 [--markdown OUT]
+//                 [--cached-only] [--markdown OUT]
 //
 // On every closed mesh of the folder, N source/target pairs: the source is SourceFromSeed(seed)
 // for seeds 1..N (the vertices the other accuracy programs use, so their exact fields are
@@ -16,11 +16,15 @@
 // the seed, PunchHolesForSeed): the paths of plain FMM (around the holes) and of the
 // hole-aware open-boundary field (across them), against exact distance on the closed mesh.
 //
+// --cached-only measures only the pairs whose exact field is cached already (the tables say how
+// many), for a quick run on a busy machine; the speed rows need no exact field.
+//
 // Speed: on the speed mesh, the time to trace and straighten one path against the time of the
 // march that made its field (each the fastest of 3 runs); target ratio <= 0.1.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <map>
@@ -44,7 +48,7 @@ constexpr const char* kUsage =
     "usage: path_accuracy [--meshes DIR] [--meshes-list A,B] [--pairs N (default 8)]\n"
     "                     [--cache-dir DIR] [--exact-jobs N] [--holes K (default 3)]\n"
     "                     [--radius R (default 0.08)] [--speed-mesh NAME (default lucy)]\n"
-    "                     [--markdown OUT]\n";
+    "                     [--cached-only] [--markdown OUT]\n";
 
 constexpr std::uint64_t kTargetSalt = 0x7A26E7ull;
 constexpr double kMedianTarget = 1.005, kWorstTarget = 1.02, kSpeedTarget = 0.1;
@@ -130,11 +134,16 @@ int Run(int argc, char** argv) {
   std::vector<std::string> names;
   int pairs = 8, jobs = 1, holes = 3;
   double radius = 0.08;
+  bool cached_only = false;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     if (arg == "--help" || arg == "-h") {
       std::cout << kUsage;
       return 0;
+    }
+    if (arg == "--cached-only") {
+      cached_only = true;
+      continue;
     }
     if (i + 1 >= argc) {
       std::cerr << "path_accuracy: " << arg << ": unknown argument or missing value\n" << kUsage;
@@ -211,7 +220,7 @@ int Run(int argc, char** argv) {
       sources.push_back(SourceFromSeed(m, static_cast<std::uint64_t>(p)));
       targets.push_back(TargetForSeed(m, static_cast<std::uint64_t>(p), sources.back()));
     }
-    if (jobs > 1 && !cache_dir.empty()) {
+    if (jobs > 1 && !cache_dir.empty() && !cached_only) {
       if (absl::Status s = PrefillExactCache(closed_copy, cache_dir, sources, jobs); !s.ok()) {
         std::cerr << "path_accuracy: " << s.message() << "\n";
         return 1;
@@ -222,14 +231,22 @@ int Run(int argc, char** argv) {
     const bool timed = file.name == speed_mesh;
     std::vector<double> speed_ratio;
     std::vector<std::vector<double>> exact_fields;
+    auto has_exact = [&](VertexId source) {
+      return !cached_only || std::filesystem::exists(exact.CachePath(source));
+    };
     for (int p = 0; p < pairs; ++p) {
-      absl::StatusOr<ExactField> truth = exact.FromVertex(sources[p]);
-      if (!truth.ok()) {
-        std::cerr << "path_accuracy: " << truth.status().message() << "\n";
-        return 1;
+      double d_exact = NAN;
+      exact_fields.emplace_back();
+      if (has_exact(sources[p])) {
+        absl::StatusOr<ExactField> truth = exact.FromVertex(sources[p]);
+        if (!truth.ok()) {
+          std::cerr << "path_accuracy: " << truth.status().message() << "\n";
+          return 1;
+        }
+        d_exact = truth->distance[targets[p]];
+        exact_fields.back() = std::move(truth->distance);
       }
-      const double d_exact = truth->distance[targets[p]];
-      exact_fields.push_back(std::move(truth->distance));
+      if (std::isnan(d_exact) && !timed) continue;
       const SurfacePoint s = SurfacePoint::AtVertex(sources[p]);
       double march_ms = 0;
       absl::StatusOr<DistanceAnswer> answer = Fastest(
@@ -252,6 +269,12 @@ int Run(int argc, char** argv) {
         }
       }
       if (!traced.ok() || !funnel.ok() || !path.ok()) continue;
+      if (timed) {
+        stats.march_ms.push_back(march_ms);
+        stats.path_ms.push_back(path_ms);
+        speed_ratio.push_back(path_ms / march_ms);
+      }
+      if (std::isnan(d_exact)) continue;
       stats.traced.push_back(traced->length / d_exact);
       stats.funnel.push_back(funnel->length / d_exact);
       stats.rerouted.push_back(path->length / d_exact);
@@ -262,11 +285,6 @@ int Run(int argc, char** argv) {
       stats.points += path->points.size();
       stats.field_gap.push_back(std::abs(path->length - path->field_value) / d_exact);
       stats.field_error.push_back(std::abs(path->field_value - d_exact) / d_exact);
-      if (timed) {
-        stats.march_ms.push_back(march_ms);
-        stats.path_ms.push_back(path_ms);
-        speed_ratio.push_back(path_ms / march_ms);
-      }
     }
     closed.AddRow(
         {file.name, std::to_string(m.num_vertices()), std::to_string(stats.rerouted.size()),
@@ -307,12 +325,13 @@ int Run(int argc, char** argv) {
       std::vector<double> closed_exact;
       if (config->source == sources[p]) {
         closed_exact = exact_fields[p];
-      } else {
+      } else if (has_exact(config->source)) {
         absl::StatusOr<ExactField> truth = exact.FromVertex(config->source);
         if (!truth.ok()) return (std::cerr << truth.status() << "\n", 1);
         closed_exact = std::move(truth->distance);
       }
-      const double d_exact = closed_exact[targets[p]];
+      if (closed_exact.empty() && !timed) continue;
+      const double d_exact = closed_exact.empty() ? NAN : closed_exact[targets[p]];
       const auto holed_mesh = PreparedMesh::Create(config->punched.mesh);
       const SurfacePoint s = SurfacePoint::AtVertex(*config->punched.kept_vertex);
       double lengths[2] = {0, 0};
@@ -353,7 +372,7 @@ int Run(int argc, char** argv) {
           ob_speed.push_back(path_ms / march_ms);
         }
       }
-      if (std::isnan(lengths[0]) || std::isnan(lengths[1])) continue;
+      if (std::isnan(lengths[0]) || std::isnan(lengths[1]) || std::isnan(d_exact)) continue;
       fmm_ratio.push_back(lengths[0] / d_exact);
       ob_ratio.push_back(lengths[1] / d_exact);
       if (lengths[0] > 1.01 * d_exact) {

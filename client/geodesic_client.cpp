@@ -450,6 +450,46 @@ absl::StatusOr<RemoteDistanceMatrix> GeodesicClient::ComputeDistanceMatrix(
   return matrix;
 }
 
+absl::StatusOr<RemotePaths> GeodesicClient::ComputePaths(const RemoteDistanceRequest& request,
+                                                         const CallOptions& call) {
+  grpc::ClientContext context;
+  Prepare(&context, call, request.mesh_id);
+  internal::CancellerScope canceller_scope(call.canceller, &context);
+  v1::PathRequest path_request;
+  *path_request.mutable_request() = ToProto(request);
+  std::unique_ptr<grpc::ClientReader<v1::PathChunk>> reader =
+      stub_->ComputePath(&context, path_request);
+  RemotePaths result;
+  absl::Status stream_status;
+  bool summarized = false;
+  v1::PathChunk message;
+  while (reader->Read(&message)) {
+    if (!stream_status.ok()) continue;
+    if (message.has_summary()) {
+      summarized = true;
+      result.reference_cache_hit = message.summary().reference_cache_hit();
+      result.compute_ms = message.summary().compute_ms();
+      result.queue_ms = message.summary().queue_ms();
+      absl::StatusOr<DistanceMethod> method = service::FromProto(message.summary().method());
+      if (method.ok()) result.method = *method;
+    }
+    if (message.target() != result.paths.size()) {
+      stream_status = absl::DataLossError(absl::StrCat(
+          "path for target ", message.target(), " where ", result.paths.size(), " was expected"));
+      continue;
+    }
+    result.paths.push_back(service::FromProto(message.path()));
+  }
+  const grpc::Status status = reader->Finish();
+  if (!status.ok()) return FromGrpcStatus(status);
+  if (!stream_status.ok()) return stream_status;
+  if (!summarized || result.paths.size() != request.targets.size()) {
+    return absl::DataLossError(absl::StrCat("received ", result.paths.size(), " paths for ",
+                                            request.targets.size(), " targets"));
+  }
+  return result;
+}
+
 absl::StatusOr<std::vector<absl::StatusOr<RemoteDistanceResult>>> GeodesicClient::BatchCompute(
     std::span<const RemoteDistanceRequest> requests, const CallOptions& call) {
   grpc::ClientContext context;

@@ -27,6 +27,7 @@
 #include "absl/status/statusor.h"
 #include "absl/time/time.h"
 #include "core/fast_marching.h"
+#include "core/geodesic_path.h"
 #include "core/prepared_mesh.h"
 #include "core/surface_point.h"
 #include "core/triangle_mesh.h"
@@ -133,6 +134,16 @@ struct RemoteDistanceMatrix {
   std::vector<double> values;
 };
 
+// The geodesic path from each target of a request back to its nearest source, in target order
+// (core/geodesic_path.h), as the server traced them.
+struct RemotePaths {
+  std::vector<GeodesicPath> paths;
+  DistanceMethod method = DistanceMethod::kOpenBoundary;
+  bool reference_cache_hit = false;
+  double compute_ms = 0;  // the field and the paths, on the server's worker
+  double queue_ms = 0;
+};
+
 // True for a well-formed mesh id (32 lower-case hex digits), so tools can reject a typo before
 // calling the server.
 bool IsWellFormedMeshId(std::string_view id);
@@ -202,6 +213,12 @@ class GeodesicClient {
   // per source on the server's workers; the other fields apply to every row.
   absl::StatusOr<RemoteDistanceMatrix> ComputeDistanceMatrix(const RemoteDistanceRequest& request,
                                                              const CallOptions& call = {});
+
+  // The path from each of request.targets (required) to its nearest of request.sources, along
+  // the field of request.method; return_shadow, values_per_chunk and value_encoding do not
+  // apply.
+  absl::StatusOr<RemotePaths> ComputePaths(const RemoteDistanceRequest& request,
+                                           const CallOptions& call = {});
 
   // grpc.health.v1 Check; `service` empty for the server as a whole.
   absl::StatusOr<ServingStatus> CheckHealth(const std::string& service = "",

@@ -188,4 +188,45 @@ v1::MeshInfo ToProto(const MeshInfo& info) {
   return out;
 }
 
+v1::GeodesicPath ToProto(const GeodesicPath& path) {
+  v1::GeodesicPath out;
+  for (const PathPoint& p : path.points) {
+    v1::PathPoint* q = out.add_points();
+    q->set_face(p.face);
+    q->set_b0(p.barycentric[0]);
+    q->set_b1(p.barycentric[1]);
+    q->set_b2(p.barycentric[2]);
+    q->mutable_position()->set_x(p.position.x);
+    q->mutable_position()->set_y(p.position.y);
+    q->mutable_position()->set_z(p.position.z);
+    q->set_across_hole(p.across_hole);
+  }
+  out.set_length(path.length);
+  out.set_across_hole_length(path.across_hole_length);
+  out.set_field_value(path.field_value);
+  out.set_source(static_cast<std::uint32_t>(path.source));
+  out.set_unreached(path.unreached);
+  out.set_traced_length(path.traced_length);
+  return out;
+}
+
+GeodesicPath FromProto(const v1::GeodesicPath& path) {
+  GeodesicPath out;
+  for (const v1::PathPoint& q : path.points()) {
+    PathPoint p;
+    p.face = q.face();
+    p.barycentric = {q.b0(), q.b1(), q.b2()};
+    p.position = {q.position().x(), q.position().y(), q.position().z()};
+    p.across_hole = q.across_hole();
+    out.points.push_back(p);
+  }
+  out.length = path.length();
+  out.across_hole_length = path.across_hole_length();
+  out.field_value = path.field_value();
+  out.source = path.source();
+  out.unreached = path.unreached();
+  out.traced_length = path.traced_length();
+  return out;
+}
+
 }  // namespace geodesic::service

@@ -11,6 +11,7 @@
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
 #include "common/mesh_info.h"
+#include "core/geodesic_path.h"
 #include "core/prepared_mesh.h"
 #include "core/surface_point.h"
 #include "geodesic/v1/geodesic.pb.h"
@@ -51,6 +52,10 @@ absl::StatusOr<std::size_t> ChunkValueCount(const v1::DistanceChunk& chunk,
                                             v1::ValueEncoding encoding);
 // Copies the chunk's values (ChunkValueCount of them) to `out` as doubles.
 void CopyChunkValues(const v1::DistanceChunk& chunk, v1::ValueEncoding encoding, double* out);
+
+// A geodesic path on the wire and back, every field unchanged.
+v1::GeodesicPath ToProto(const GeodesicPath& path);
+GeodesicPath FromProto(const v1::GeodesicPath& path);
 
 // The wire form of a mesh summary (already_stored left false: it describes a call, not a mesh).
 v1::MeshInfo ToProto(const MeshInfo& info);

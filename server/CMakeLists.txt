@@ -14,6 +14,7 @@ add_library(geodesic_server_lib STATIC
   call_admission.cpp
   distance_reactors.cpp
   distance_request.cpp
+  path_reactor.cpp
   geodesic_server.cpp
   geodesic_service.cpp
   idle_timer.cpp

@@ -66,7 +66,8 @@ absl::StatusOr<std::vector<ParsedDistanceRequest>> ParseDistanceMatrixRequest(
 }
 
 absl::StatusOr<DistanceOutcome> ComputeParsed(ServiceState& state, ParsedDistanceRequest& request,
-                                              const CallCancellation& cancellation) {
+                                              const CallCancellation& cancellation,
+                                              std::shared_ptr<const CachedMesh>* held_mesh) {
   ASSIGN_OR_RETURN(std::shared_ptr<const CachedMesh> mesh,
                    state.repository.Get(std::move(request.mesh)));
   state.computes.fetch_add(1, std::memory_order_relaxed);
@@ -74,8 +75,10 @@ absl::StatusOr<DistanceOutcome> ComputeParsed(ServiceState& state, ParsedDistanc
   // thread plus the workers idle right now, so that first queries arriving together share the
   // cores instead of starting --workers threads each.
   const ExecutionContext execution{cancellation.AsCallback(), 1 + state.pool->idle_threads()};
-  return state.repository.Compute(*mesh, request.sources, request.options, execution,
-                                  request.target_span());
+  absl::StatusOr<DistanceOutcome> outcome = state.repository.Compute(
+      *mesh, request.sources, request.options, execution, request.target_span());
+  if (held_mesh != nullptr) *held_mesh = std::move(mesh);
+  return outcome;
 }
 
 std::size_t FillDistanceChunk(const DistanceOutcome& outcome, const ParsedDistanceRequest& request,

@@ -48,9 +48,11 @@ absl::StatusOr<std::vector<ParsedDistanceRequest>> ParseDistanceMatrixRequest(
 
 // On a worker: answers a parsed request, reading its mesh back from the store first if it was
 // evicted. The outcome owns (or shares) its values, so the mesh is let go of before returning:
-// it may be evicted while the values are streamed.
-absl::StatusOr<DistanceOutcome> ComputeParsed(ServiceState& state, ParsedDistanceRequest& request,
-                                              const CallCancellation& cancellation);
+// it may be evicted while the values are streamed. With `held_mesh`, the mesh is kept there
+// instead, for a caller that goes on computing on it (paths along the field).
+absl::StatusOr<DistanceOutcome> ComputeParsed(
+    ServiceState& state, ParsedDistanceRequest& request, const CallCancellation& cancellation,
+    std::shared_ptr<const CachedMesh>* held_mesh = nullptr);
 
 // Fills `chunk` with values [offset, offset + count) of the outcome, plus the summary for the
 // first chunk. Returns the offset after the chunk.

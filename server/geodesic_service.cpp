@@ -9,6 +9,7 @@
 #include "server/call_admission.h"
 #include "server/distance_reactors.h"
 #include "server/mesh_geometry_reactor.h"
+#include "server/path_reactor.h"
 #include "server/upload_reactor.h"
 
 namespace geodesic::service {
@@ -122,6 +123,12 @@ grpc::ServerWriteReactor<v1::BatchComputeChunk>* GeodesicServiceImpl::BatchCompu
   return AdmitStreaming<grpc::ServerWriteReactor<v1::BatchComputeChunk>>(
       state_, context, "BatchCompute",
       [&] { return StartBatchCompute(state_, context, *request); });
+}
+
+grpc::ServerWriteReactor<v1::PathChunk>* GeodesicServiceImpl::ComputePath(
+    grpc::CallbackServerContext* context, const v1::PathRequest* request) {
+  return AdmitStreaming<grpc::ServerWriteReactor<v1::PathChunk>>(
+      state_, context, "ComputePath", [&] { return StartComputePath(state_, context, *request); });
 }
 
 ServiceStats GeodesicServiceImpl::stats() const {

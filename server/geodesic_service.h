@@ -62,6 +62,8 @@ class GeodesicServiceImpl final : public v1::GeodesicService::CallbackService {
       grpc::CallbackServerContext* context, const v1::BatchComputeRequest* request) override;
   grpc::ServerWriteReactor<v1::DistanceMatrixChunk>* ComputeDistanceMatrix(
       grpc::CallbackServerContext* context, const v1::DistanceMatrixRequest* request) override;
+  grpc::ServerWriteReactor<v1::PathChunk>* ComputePath(grpc::CallbackServerContext* context,
+                                                       const v1::PathRequest* request) override;
 
   ServiceStats stats() const;
 

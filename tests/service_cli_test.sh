@@ -82,6 +82,21 @@ cmp -s "$3/rt_$4.csv" "$3/lt_$4.csv" && test "$(grep -c "" "$3/rt_$4.csv")" = 4'
 cmp -s "$3/rm_$4.$6" "$3/lm_$4.$6"' "$G" "$ADDR" "$ID" "$T" "$method" "$HOLED" "$ext"
   done
 done
+for method in fmm open-boundary; do
+  for ext in obj csv json; do
+    check "remote and local path ($method, .$ext) write identical files" bash -c '
+"$0" --server "$1" path --mesh-id "$2" --source 0 --target 40 --target 900 \
+  --target-point 5:0.2,0.3,0.5 --method "$4" --output "$3/rp_$4.$6" >/dev/null &&
+"$0" path "$5" --source 0 --target 40 --target 900 \
+  --target-point 5:0.2,0.3,0.5 --method "$4" --output "$3/lp_$4.$6" >/dev/null 2>&1 &&
+cmp -s "$3/rp_$4.$6" "$3/lp_$4.$6"' "$G" "$ADDR" "$ID" "$T" "$method" "$HOLED" "$ext"
+  done
+done
+check "a remote path without targets is a usage error (exit 2)" \
+  expect_status 2 --server "$ADDR" path --mesh-id "$ID" --source 0 --method fmm --output "$T/x.obj"
+check "a remote path target out of range exits 1 naming it" bash -c '
+"$0" --server "$1" path --mesh-id "$2" --source 0 --target 0 --target 99999999 --method fmm \
+  --output "$3/x.obj" 2>"$3/perr"; test $? = 1 && grep -q "target 1" "$3/perr"' "$G" "$ADDR" "$ID" "$T"
 check "remote matrix rows equal remote compute --target of each source" bash -c '
 for s in 0 17; do
   "$0" --server "$1" compute --mesh-id "$2" --source $s --method open-boundary --target 3 \
@@ -104,7 +119,7 @@ check "an unknown flag is a usage error (exit 2)" expect_status 2 --server "$ADD
 check "a malformed mesh id is a usage error (exit 2)" \
   expect_status 2 --server "$ADDR" info not-a-mesh-id
 check "every remote command has --help" \
-  bash -c 'for c in upload info list delete health compute fill matrix; do "$0" --server "$1" $c --help | grep -q usage || exit 1; done' \
+  bash -c 'for c in upload info list delete health compute fill matrix path; do "$0" --server "$1" $c --help | grep -q usage || exit 1; done' \
   "$G" "$ADDR"
 
 # Bad input through the CLI (docs/reliability.md, "Bad input"): exit 1 with the reason for what

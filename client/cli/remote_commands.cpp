@@ -16,10 +16,12 @@
 #include "client/cli/command_helpers.h"
 #include "client/cli/commands.h"
 #include "client/cli/matrix_command.h"
+#include "client/cli/path_command.h"
 #include "client/cli/progress.h"
 #include "client/geodesic_client.h"
 #include "core/field_io.h"
 #include "core/mesh_io.h"
+#include "core/path_io.h"
 #include "core/prepared_mesh.h"
 #include "core/surface_point.h"
 
@@ -487,6 +489,67 @@ int RunRemoteMatrix(const GlobalOptions& global, std::span<const std::string> ar
   return kExitSuccess;
 }
 
+// ------------------------------------------------------------------------------------- path --
+
+constexpr absl::string_view kPath = "geodesic path";
+
+int RunRemotePath(const GlobalOptions& global, std::span<const std::string> args) {
+  std::string mesh_id;
+  ComputeFlags flags;
+  double timeout = kDefaultTimeoutSeconds;
+  ArgumentParser parser(std::string(kPath),
+                        "--mesh-id ID --source V ... [--source-point F:b0,b1,b2 ...]\n"
+                        "       --target V ... [--target-point F:b0,b1,b2 ...]\n"
+                        "       --method fmm|open-boundary [--lambda L] [--max-distance D] "
+                        "--output P.obj|P.csv|P.json",
+                        absl::StrCat(kPathDescription,
+                                     "\nOn the server, the field and the paths are computed on "
+                                     "one of its workers."));
+  parser.AddString("--mesh-id", "ID", "mesh id (printed by upload)", &mesh_id, /*required=*/true);
+  AddComputeFlags(parser, flags, ComputeCommand::kPath);
+  AddTimeoutFlag(parser, &timeout);
+  if (std::optional<int> exit = ParseOrExit(parser, kPath, args)) return *exit;
+  auto usage = [&](std::string message) {
+    return ReportUsageError(kPath, absl::InvalidArgumentError(message), parser.UsageLine());
+  };
+  if (absl::Status status = CheckMeshIdArgument("--mesh-id", mesh_id); !status.ok()) {
+    return usage(std::string(status.message()));
+  }
+  absl::StatusOr<DistanceOptions> checked = CheckComputeFlags(flags, ComputeCommand::kPath);
+  if (!checked.ok()) return usage(std::string(checked.status().message()));
+  absl::StatusOr<std::unique_ptr<GeodesicClient>> connected = MakeClient(global, timeout);
+  if (!connected.ok()) return usage(std::string(connected.status().message()));
+
+  client::RemoteDistanceRequest request;
+  request.mesh_id = mesh_id;
+  static_cast<DistanceOptions&>(request) = *checked;
+  request.sources = flags.sources_in_order;
+  request.targets = flags.targets;
+  const Clock::time_point start = Clock::now();
+  absl::StatusOr<client::RemotePaths> paths;
+  {
+    ProgressLine progress("computing on the server");
+    paths = (*connected)->ComputePaths(request);
+  }
+  if (!paths.ok()) return ReportRemoteFailure(kPath, global, paths.status());
+  const double round_trip_ms = MillisecondsSince(start);
+  {
+    ProgressLine progress(absl::StrCat("writing ", flags.output_path));
+    if (absl::Status status = WritePaths(flags.output_path, paths->paths); !status.ok()) {
+      return ReportFailure(kPath, status);
+    }
+  }
+  std::cout << FormatPathSummary(
+      *checked, mesh_id, paths->paths,
+      absl::StrFormat("time: server compute %.1f ms (reference field %s), queue %.1f ms, round "
+                      "trip %.1f ms",
+                      paths->compute_ms,
+                      paths->reference_cache_hit ? "from the server's cache" : "computed",
+                      paths->queue_ms, round_trip_ms),
+      flags.output_path);
+  return kExitSuccess;
+}
+
 // ------------------------------------------------------------------------------------- fill --
 
 constexpr absl::string_view kFill = "geodesic fill";
@@ -537,6 +600,7 @@ constexpr Command kRemoteCommands[] = {
     {"fill", "write a stored mesh with its holes filled (--mesh-id ID)", RunFill},
     {"matrix", "distances from sources to targets on a stored mesh, as .npy or .csv",
      RunRemoteMatrix},
+    {"path", "geodesic paths from targets to their nearest source on a stored mesh", RunRemotePath},
 };
 
 }  // namespace

@@ -17,6 +17,7 @@ from geodesic_client._client import (
     DistanceRequest,
     GeodesicError,
     MeshInfo,
+    Path,
 )
 from geodesic_client._mesh_id import mesh_id
 
@@ -26,5 +27,6 @@ __all__ = [
     "DistanceRequest",
     "GeodesicError",
     "MeshInfo",
+    "Path",
     "mesh_id",
 ]

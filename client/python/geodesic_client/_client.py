@@ -123,6 +123,47 @@ class DistanceRequest:
     dtype: Any = field(default=np.float64)
 
 
+@dataclass
+class Path:
+    """A geodesic path from a target back to its nearest source (:meth:`Client.path`).
+
+    ``points`` (n, 3) float64 positions from the target to the source; ``faces`` (n,) and
+    ``barycentric`` (n, 3) locate each point on a face (across a hole, a face of the hole's fill,
+    numbered after the mesh's faces); ``across_hole`` (n,) bool: the segment ending at the point
+    lies on a fill. ``length`` is in the field's metric (fills count with their calibration
+    stretch). An unreached target has no points and ``unreached`` says why.
+    """
+
+    points: np.ndarray
+    faces: np.ndarray
+    barycentric: np.ndarray
+    across_hole: np.ndarray
+    length: float
+    across_hole_length: float
+    field_value: float
+    source: int
+    unreached: str
+
+    @staticmethod
+    def from_proto(path: pb.GeodesicPath) -> "Path":
+        n = len(path.points)
+        return Path(
+            points=np.array(
+                [(p.position.x, p.position.y, p.position.z) for p in path.points], dtype=np.float64
+            ).reshape(n, 3),
+            faces=np.array([p.face for p in path.points], dtype=np.uint32),
+            barycentric=np.array(
+                [(p.b0, p.b1, p.b2) for p in path.points], dtype=np.float64
+            ).reshape(n, 3),
+            across_hole=np.array([p.across_hole for p in path.points], dtype=bool),
+            length=path.length,
+            across_hole_length=path.across_hole_length,
+            field_value=path.field_value,
+            source=path.source,
+            unreached=path.unreached,
+        )
+
+
 # A distance result: the values, or (values, shadow mask) when the shadow was asked for.
 DistanceResult = Union[np.ndarray, tuple[np.ndarray, np.ndarray]]
 
@@ -450,6 +491,35 @@ class Client:
                 raise GeodesicError(grpc.StatusCode.DATA_LOSS, f"matrix row {i} is incomplete")
             matrix[i] = values
         return matrix
+
+    def path(
+        self,
+        mesh_id: str,
+        sources: Sequence[SurfacePoint],
+        targets: Sequence[SurfacePoint],
+        method: str = "open-boundary",
+        lam: float = 0.5,
+        max_distance: Optional[float] = None,
+    ) -> list[Path]:
+        """The geodesic path from each target back to its nearest source, in target order,
+        along the method's field and straightened (with "open-boundary" on a mesh with holes, a
+        path may cross a hole on its fill). The arguments are :meth:`distance`'s; targets are
+        required."""
+        request = DistanceRequest(mesh_id, sources, method, lam, max_distance, targets)
+        message, _ = _distance_request(request)
+        paths: list[Path] = []
+        for chunk in self._stream(self._stub.ComputePath, pb.PathRequest(request=message), mesh_id):
+            if chunk.target != len(paths):
+                raise GeodesicError(
+                    grpc.StatusCode.DATA_LOSS, f"unexpected path for target {chunk.target}"
+                )
+            paths.append(Path.from_proto(chunk.path))
+        if len(paths) != len(message.targets):
+            raise GeodesicError(
+                grpc.StatusCode.DATA_LOSS,
+                f"received {len(paths)} paths for {len(message.targets)} targets",
+            )
+        return paths
 
     def batch(
         self, requests: Sequence[Union[DistanceRequest, dict]]

@@ -279,3 +279,46 @@ def test_tls_with_the_server_certificate_as_ca(server_executable: str, tmp_path:
             assert e.value.code == grpc.StatusCode.UNAVAILABLE
     finally:
         secure.stop()
+
+
+def test_path_crosses_the_hole_and_equals_the_cli(client: Client, stored: str, holed_mesh,
+                                                  server: RunningServer, cli: str,
+                                                  tmp_path: Path) -> None:
+    import json
+
+    vertices, _ = holed_mesh
+
+    def at(x: float, y: float) -> int:
+        return int(np.argmin(np.hypot(vertices[:, 0] - x, vertices[:, 1] - y)))
+
+    s, t = at(0.1, 0.5), at(0.9, 0.5)
+    (detour,) = client.path(stored, [s], [t], method="fmm")
+    (across,) = client.path(stored, [s], [t])
+    assert isinstance(across, geodesic_client.Path)
+    assert detour.across_hole_length == 0 and not detour.across_hole.any()
+    assert across.across_hole.any() and across.across_hole_length > 0.2
+    assert across.length < detour.length
+    assert across.length >= np.linalg.norm(vertices[t] - vertices[s]) * (1 - 1e-9)
+    assert np.array_equal(across.points[0], vertices[t])
+    assert np.array_equal(across.points[-1], vertices[s])
+    assert across.points.shape == across.barycentric.shape == (len(across.faces), 3)
+    assert np.allclose(across.barycentric.sum(axis=1), 1)
+    # The CLI's remote path (the C++ client) gets the same path.
+    out = tmp_path / "p.json"
+    run_cli(cli, "--server", server.address, "path", "--mesh-id", stored, "--source", str(s),
+            "--target", str(t), "--method", "open-boundary", "--output", str(out))
+    remote = json.loads(out.read_text())["paths"][0]
+    assert remote["length"] == across.length
+    assert [p["face"] for p in remote["points"]] == across.faces.tolist()
+    # A target at the source: one point, zero length.
+    (zero,) = client.path(stored, [s], [s])
+    assert zero.length == 0 and len(zero.points) == 1
+
+
+def test_path_bad_input(client: Client, stored: str) -> None:
+    with pytest.raises(GeodesicError) as error:
+        client.path(stored, [0], [10**6])
+    assert error.value.code == grpc.StatusCode.INVALID_ARGUMENT and "target 0" in error.value.message
+    with pytest.raises(GeodesicError) as error:
+        client.path(stored, [0], [])
+    assert error.value.code == grpc.StatusCode.INVALID_ARGUMENT and "targets" in error.value.message
