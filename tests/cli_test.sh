@@ -306,4 +306,15 @@ assert any(p["across_hole"] for p in ob["points"]) and not any(p["across_hole"] 
 assert ob["across_hole_length"] > 0
 PY
 
+"$G" compute "$T/ph.obj" --source 0 --method open-boundary --output "$T/po.txt" >/dev/null 2>&1
+"$G" path "$T/ph.obj" --source 0 --target 4000 --method open-boundary --output "$T/po.obj" >/dev/null 2>&1
+check "render --path draws the path over the field" bash -c '
+"$0" render "$1" --field "$2/po.txt" --width 64 --height 64 --output "$2/plain.png" >/dev/null 2>&1 &&
+"$0" render "$1" --field "$2/po.txt" --path "$2/po.obj" --width 64 --height 64 --output "$2/path.png" >/dev/null 2>&1 &&
+! cmp -s "$2/plain.png" "$2/path.png"' "$G" "$T/ph.obj" "$T"
+check "render --path with a malformed .obj: failure naming the line" bash -c '
+printf "v 0 0 0\nl 1 7\n" > "$2/bad.obj";
+"$0" render "$1" --field "$2/po.txt" --path "$2/bad.obj" --output "$2/x.png" 2>"$2/rerr"; test $? = 1 &&
+grep -q "line 2" "$2/rerr"' "$G" "$T/ph.obj" "$T"
+
 finish cli_test

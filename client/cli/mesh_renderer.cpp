@@ -245,7 +245,15 @@ MeshRenderer::Coverage MeshRenderer::coverage() const {
 absl::StatusOr<RgbImage> MeshRenderer::RenderPanel(std::span<const double> field,
                                                    std::span<const std::uint8_t> highlight,
                                                    std::span<const VertexMarker> markers,
-                                                   const PanelStyle& style) const {
+                                                   const PanelStyle& style,
+                                                   std::span<const Polyline> polylines) const {
+  for (std::size_t i = 0; i < polylines.size(); ++i) {
+    for (const Point3& p : polylines[i].points) {
+      if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2])) {
+        return absl::InvalidArgumentError(absl::StrFormat("polyline %d has a non-finite point", i));
+      }
+    }
+  }
   if (field.size() != positions_.size()) {
     return absl::InvalidArgumentError(absl::StrFormat(
         "the field has %d values, but the mesh has %d vertices", field.size(), positions_.size()));
@@ -352,6 +360,40 @@ absl::StatusOr<RgbImage> MeshRenderer::RenderPanel(std::span<const double> field
     discs.push_back({p[0], p[1], (m.radius - 1.5) * ss, m.radius * ss, m.color});
   }
 
+  // Polylines: stamped into a per-sample overlay, a disc of their width every half sample
+  // along each segment, where the point is the visible surface (as for markers). A path lies on
+  // the surface, so its depth matches the z-buffer; across a hole (on its fill) it shows where
+  // nothing is in front of it.
+  std::vector<std::int32_t> overlay;
+  if (!polylines.empty()) overlay.assign(samples_.size(), -1);
+  for (std::size_t i = 0; i < polylines.size(); ++i) {
+    const std::vector<Point3>& points = polylines[i].points;
+    const double radius = polylines[i].width * ss / 2;
+    const int reach = static_cast<int>(std::ceil(radius));
+    for (std::size_t k = 1; k < points.size(); ++k) {
+      const std::array<double, 2> a = Project(points[k - 1]), b = Project(points[k]);
+      const int steps = 1 + static_cast<int>(2 * std::hypot(b[0] - a[0], b[1] - a[1]));
+      for (int j = 0; j <= steps; ++j) {
+        const double t = static_cast<double>(j) / steps;
+        Point3 p;
+        for (int c = 0; c < 3; ++c) p[c] = points[k - 1][c] + t * (points[k][c] - points[k - 1][c]);
+        const double px = a[0] + t * (b[0] - a[0]), py = a[1] + t * (b[1] - a[1]);
+        const int cx = static_cast<int>(std::floor(px)), cy = static_cast<int>(std::floor(py));
+        if (cx < 0 || cy < 0 || cx >= samples_x_ || cy >= samples_y_) continue;
+        const Sample& at = samples_[static_cast<std::size_t>(cy) * samples_x_ + cx];
+        if (at.face >= 0 && Depth(p) < at.depth - depth_tolerance) continue;
+        for (int dy = -reach; dy <= reach; ++dy) {
+          for (int dx = -reach; dx <= reach; ++dx) {
+            const int sx = cx + dx, sy = cy + dy;
+            if (sx < 0 || sy < 0 || sx >= samples_x_ || sy >= samples_y_) continue;
+            if (std::hypot(sx + 0.5 - px, sy + 0.5 - py) > radius) continue;
+            overlay[static_cast<std::size_t>(sy) * samples_x_ + sx] = static_cast<std::int32_t>(i);
+          }
+        }
+      }
+    }
+  }
+
   // Shade and box-filter down to pixels in one pass, so no full-resolution colour buffer.
   RgbImage image(options_.width, options_.height, options_.background);
   const double weight = 1.0 / (ss * ss);
@@ -361,7 +403,9 @@ absl::StatusOr<RgbImage> MeshRenderer::RenderPanel(std::span<const double> field
       for (int dy = 0; dy < ss; ++dy) {
         for (int dx = 0; dx < ss; ++dx) {
           const int sx = x * ss + dx, sy = y * ss + dy;
-          Rgb c = shade(samples_[static_cast<std::size_t>(sy) * samples_x_ + sx]);
+          const std::size_t index = static_cast<std::size_t>(sy) * samples_x_ + sx;
+          Rgb c = overlay.empty() || overlay[index] < 0 ? shade(samples_[index])
+                                                        : polylines[overlay[index]].color;
           for (const Disc& d : discs) {
             const double r = std::hypot(sx + 0.5 - d.x, sy + 0.5 - d.y);
             if (r <= d.inner) {

@@ -85,6 +85,13 @@ struct VertexMarker {
   Rgb color = {0.90, 0.05, 0.10};
 };
 
+// A polyline drawn on top of the surface where it is visible (e.g. a geodesic path).
+struct Polyline {
+  std::vector<Point3> points;
+  double width = 3;  // pixels
+  Rgb color = {0.95, 0.10, 0.45};
+};
+
 // The perceptually uniform 'viridis' colour map (matplotlib, CC0), t clamped to [0, 1].
 Rgb Viridis(double t);
 
@@ -100,11 +107,13 @@ class MeshRenderer {
 
   // One panel of options.width x options.height: `field` has one value per vertex (+inf or NaN
   // marks unreached vertices); `highlight` is empty or has one 0/1 per vertex, and the region
-  // where its interpolation exceeds 1/2 is tinted; `markers` are drawn where visible.
+  // where its interpolation exceeds 1/2 is tinted; `markers` and `polylines` (InvalidArgument
+  // for a non-finite point) are drawn where visible.
   absl::StatusOr<RgbImage> RenderPanel(std::span<const double> field,
                                        std::span<const std::uint8_t> highlight,
                                        std::span<const VertexMarker> markers,
-                                       const PanelStyle& style) const;
+                                       const PanelStyle& style,
+                                       std::span<const Polyline> polylines = {}) const;
 
   // How many samples show front faces, back faces and background (for tests and diagnostics).
   struct Coverage {

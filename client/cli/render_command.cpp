@@ -28,6 +28,7 @@
 #include "client/cli/progress.h"
 #include "core/field_io.h"
 #include "core/mesh_io.h"
+#include "core/path_io.h"
 
 namespace geodesic::cli {
 namespace {
@@ -73,7 +74,7 @@ void DrawLabel(RgbImage& panel, const std::string& label) {
 
 int RunRender(const GlobalOptions&, std::span<const std::string> args) {
   std::string mesh_path, output_path, shadow_path;
-  std::vector<std::string> field_paths, labels;
+  std::vector<std::string> field_paths, labels, polyline_paths;
   std::vector<std::uint64_t> marks;
   RenderOptions options;
   RenderCamera camera;
@@ -88,7 +89,7 @@ int RunRender(const GlobalOptions&, std::span<const std::string> args) {
       "MESH --field FILE [--field FILE ...] --output OUT.png [--shadow FILE]\n"
       "       [--label TEXT ...] [--mark V ...] [--width W] [--height H] [--view X,Y,Z]\n"
       "       [--up X,Y,Z] [--zoom Z] [--focus V] [--isolines N] [--min-value A]\n"
-      "       [--max-value B]",
+      "       [--max-value B] [--path P.obj ...]",
       "Draws each field (one value per vertex, .txt or .npy as written by 'geodesic compute')\n"
       "on the mesh, one panel per --field, side by side with the same camera, and writes a PNG.\n"
       "The surface is lit (Lambert + ambient) and coloured with the viridis colour map over one\n"
@@ -118,6 +119,16 @@ int RunRender(const GlobalOptions&, std::span<const std::string> args) {
       [&](absl::string_view text) {
         if (absl::Status status = CheckDrawable(text); !status.ok()) return status;
         labels.emplace_back(text);
+        return absl::OkStatus();
+      },
+      /*required=*/false, /*repeatable=*/true);
+  parser.AddFlag(
+      "--path", "P.obj",
+      "polylines to draw over the next panel, in --field order (e.g. from 'geodesic path'); "
+      "one --path alone is drawn over every panel",
+      [&](absl::string_view text) {
+        if (text.empty()) return absl::InvalidArgumentError("the value is empty");
+        polyline_paths.emplace_back(text);
         return absl::OkStatus();
       },
       /*required=*/false, /*repeatable=*/true);
@@ -252,6 +263,16 @@ int RunRender(const GlobalOptions&, std::span<const std::string> args) {
       shadow[v] = m == 1;
     }
   }
+  std::vector<std::vector<Polyline>> panel_polylines;
+  for (const std::string& path : polyline_paths) {
+    absl::StatusOr<std::vector<std::vector<Vec3>>> lines = ReadPolylinesObj(path);
+    if (!lines.ok()) return ReportFailure(kRender, lines.status());
+    std::vector<Polyline>& panel = panel_polylines.emplace_back();
+    for (const std::vector<Vec3>& line : *lines) {
+      Polyline& polyline = panel.emplace_back();
+      for (const Vec3& p : line) polyline.points.push_back({p.x, p.y, p.z});
+    }
+  }
   std::vector<VertexMarker> markers;
   for (std::uint64_t v : marks) {
     if (v >= n) {
@@ -308,7 +329,11 @@ int RunRender(const GlobalOptions&, std::span<const std::string> args) {
     absl::StatusOr<MeshRenderer> renderer = MeshRenderer::Create(positions, faces, camera, options);
     if (!renderer.ok()) return ReportFailure(kRender, renderer.status());
     for (std::size_t i = 0; i < fields.size(); ++i) {
-      absl::StatusOr<RgbImage> panel = renderer->RenderPanel(fields[i], shadow, markers, style);
+      std::span<const Polyline> polylines;
+      if (panel_polylines.size() == 1) polylines = panel_polylines[0];
+      if (panel_polylines.size() > 1 && i < panel_polylines.size()) polylines = panel_polylines[i];
+      absl::StatusOr<RgbImage> panel =
+          renderer->RenderPanel(fields[i], shadow, markers, style, polylines);
       if (!panel.ok()) return ReportFailure(kRender, panel.status());
       if (i < labels.size()) DrawLabel(*panel, labels[i]);
       panels.push_back(*std::move(panel));
