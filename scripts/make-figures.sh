@@ -249,6 +249,21 @@ print(f"\n({len(shared)} shared vertices: the level-4 vertices that every holed 
 PY
 sed 's/^/  /' "$WORK/fig12.md"
 
+
+echo "figures: a geodesic path across a hole, and plain fmm's detour"
+# On the bunny of Fig. 1, from the source to the vertex where the two fields differ most: its
+# path crosses a hole.
+d=$WORK/bunny
+read -r _ _ _ _ focus <<<"$(summary_of bunny)"
+for method in fmm open-boundary; do
+  "$G" path "$d/holed.obj" --source "$(cat "$d/source.txt")" --target "$focus" \
+    --method "$method" --output "$d/path_$method.obj" >"$d/path_$method.out"
+done
+render fig_path_across_hole.png "$d/holed.obj" --field "$d/fmm.txt" --label fmm \
+  --path "$d/path_fmm.obj" --field "$d/open-boundary.txt" --label open-boundary \
+  --path "$d/path_open-boundary.obj" --mark "$(cat "$d/source.txt")" --focus "$focus" \
+  --zoom 1.4 --width 420 --height 420
+
 # ---------------------------------------------------------------------------- docs/figures.md --
 command_of() { awk -F '\t' -v png="$1" '$1 == png { print $2 }' "$RENDERS"; }
 caption_numbers() { # caption_numbers NAME -> "E_hole: fmm X %, open-boundary Y %"
@@ -288,6 +303,16 @@ fmm's isolines wrap around the rim; open-boundary's cross the hole as on the clo
 MD
   figure fig06c_shadow.png "Orange: the shadow, the vertices whose plain-fmm value came through a \
 hole's rim; only these are re-marched by open-boundary. Left fmm, right open-boundary."
+  cat <<'MD'
+## Geodesic paths: across a hole, and around it
+
+MD
+  path_fmm=$(grep -o 'length [0-9.e+-]*' "$WORK/bunny/path_fmm.out" | head -1)
+  path_ob=$(grep -Eo 'length [0-9.e+-]+ to source [0-9]+, across holes [0-9.e+-]+ \([0-9.]+ %\)' \
+    "$WORK/bunny/path_open-boundary.out" | sed 's/ to source [0-9]*//' | head -1)
+  figure fig_path_across_hole.png "The path from the source to the vertex where the two fields \
+differ most (geodesic path, pink): plain fmm's walks around the hole ($path_fmm), \
+open-boundary's crosses it on the hole's fill ($path_ob)."
   cat <<'MD'
 ## Fig. 10: mean error against λ
 
