@@ -433,45 +433,66 @@ int RunCompute(const GlobalOptions& global, std::span<const std::string> args) {
   return kExitSuccess;
 }
 
+// A remote command on a stored mesh's sources and targets (matrix, path): its flags parsed and
+// checked for `command`, a client connected, the request built. Holds the exit status instead
+// when the command stops before calling the server (help shown or a usage error reported).
+struct RemoteQuery {
+  std::optional<int> exit;
+  ComputeFlags flags;
+  DistanceOptions options;
+  std::unique_ptr<GeodesicClient> client;
+  client::RemoteDistanceRequest request;
+};
+RemoteQuery ParseRemoteQuery(const GlobalOptions& global, std::span<const std::string> args,
+                             absl::string_view name, ComputeCommand command,
+                             const std::string& usage_line, const std::string& description) {
+  RemoteQuery query;
+  std::string mesh_id;
+  double timeout = kDefaultTimeoutSeconds;
+  ArgumentParser parser(std::string(name), usage_line, description);
+  parser.AddString("--mesh-id", "ID", "mesh id (printed by upload)", &mesh_id, /*required=*/true);
+  AddComputeFlags(parser, query.flags, command);
+  AddTimeoutFlag(parser, &timeout);
+  if ((query.exit = ParseOrExit(parser, name, args))) return query;
+  auto usage = [&](absl::string_view message) {
+    query.exit = ReportUsageError(name, absl::InvalidArgumentError(message), parser.UsageLine());
+    return std::move(query);
+  };
+  if (absl::Status status = CheckMeshIdArgument("--mesh-id", mesh_id); !status.ok()) {
+    return usage(status.message());
+  }
+  absl::StatusOr<DistanceOptions> checked = CheckComputeFlags(query.flags, command);
+  if (!checked.ok()) return usage(checked.status().message());
+  absl::StatusOr<std::unique_ptr<GeodesicClient>> connected = MakeClient(global, timeout);
+  if (!connected.ok()) return usage(connected.status().message());
+  query.options = *checked;
+  query.client = *std::move(connected);
+  query.request.mesh_id = mesh_id;
+  static_cast<DistanceOptions&>(query.request) = *checked;
+  query.request.sources = query.flags.sources_in_order;
+  query.request.targets = query.flags.targets;
+  return query;
+}
+
 constexpr absl::string_view kMatrix = "geodesic matrix";
 
 int RunRemoteMatrix(const GlobalOptions& global, std::span<const std::string> args) {
-  std::string mesh_id;
-  ComputeFlags flags;
-  double timeout = kDefaultTimeoutSeconds;
-  ArgumentParser parser(std::string(kMatrix),
-                        "--mesh-id ID --source V ... [--source-point F:b0,b1,b2 ...]\n"
-                        "       --target V ... [--target-point F:b0,b1,b2 ...]\n"
-                        "       --method fmm|open-boundary [--lambda L] [--max-distance D] "
-                        "--output FILE",
-                        absl::StrCat(kMatrixDescription,
-                                     "\nOn the server, the rows run on its workers and stream "
-                                     "back as each is done."));
-  parser.AddString("--mesh-id", "ID", "mesh id (printed by upload)", &mesh_id, /*required=*/true);
-  AddComputeFlags(parser, flags, ComputeCommand::kMatrix);
-  AddTimeoutFlag(parser, &timeout);
-  if (std::optional<int> exit = ParseOrExit(parser, kMatrix, args)) return *exit;
-  auto usage = [&](std::string message) {
-    return ReportUsageError(kMatrix, absl::InvalidArgumentError(message), parser.UsageLine());
-  };
-  if (absl::Status status = CheckMeshIdArgument("--mesh-id", mesh_id); !status.ok()) {
-    return usage(std::string(status.message()));
-  }
-  absl::StatusOr<DistanceOptions> checked = CheckComputeFlags(flags, ComputeCommand::kMatrix);
-  if (!checked.ok()) return usage(std::string(checked.status().message()));
-  absl::StatusOr<std::unique_ptr<GeodesicClient>> connected = MakeClient(global, timeout);
-  if (!connected.ok()) return usage(std::string(connected.status().message()));
-
-  client::RemoteDistanceRequest request;
-  request.mesh_id = mesh_id;
-  static_cast<DistanceOptions&>(request) = *checked;
-  request.sources = flags.sources_in_order;
-  request.targets = flags.targets;
+  RemoteQuery query = ParseRemoteQuery(
+      global, args, kMatrix, ComputeCommand::kMatrix,
+      "--mesh-id ID --source V ... [--source-point F:b0,b1,b2 ...]\n"
+      "       --target V ... [--target-point F:b0,b1,b2 ...]\n"
+      "       --method fmm|open-boundary [--lambda L] [--max-distance D] --output FILE",
+      absl::StrCat(kMatrixDescription,
+                   "\nOn the server, the rows run on its workers and stream back as each is "
+                   "done."));
+  if (query.exit) return *query.exit;
+  const ComputeFlags& flags = query.flags;
+  const std::string& mesh_id = query.request.mesh_id;
   const Clock::time_point start = Clock::now();
   absl::StatusOr<client::RemoteDistanceMatrix> matrix;
   {
     ProgressLine progress("computing on the server");
-    matrix = (*connected)->ComputeDistanceMatrix(request);
+    matrix = query.client->ComputeDistanceMatrix(query.request);
   }
   if (!matrix.ok()) return ReportRemoteFailure(kMatrix, global, matrix.status());
   const double round_trip_ms = MillisecondsSince(start);
@@ -483,9 +504,9 @@ int RunRemoteMatrix(const GlobalOptions& global, std::span<const std::string> ar
       return ReportFailure(kMatrix, status);
     }
   }
-  std::cout << FormatMatrixSummary(*checked, mesh_id, matrix->rows, matrix->columns, matrix->values,
-                                   absl::StrFormat("time: round trip %.1f ms", round_trip_ms),
-                                   flags.output_path);
+  std::cout << FormatMatrixSummary(
+      query.options, mesh_id, matrix->rows, matrix->columns, matrix->values,
+      absl::StrFormat("time: round trip %.1f ms", round_trip_ms), flags.output_path);
   return kExitSuccess;
 }
 
@@ -494,42 +515,22 @@ int RunRemoteMatrix(const GlobalOptions& global, std::span<const std::string> ar
 constexpr absl::string_view kPath = "geodesic path";
 
 int RunRemotePath(const GlobalOptions& global, std::span<const std::string> args) {
-  std::string mesh_id;
-  ComputeFlags flags;
-  double timeout = kDefaultTimeoutSeconds;
-  ArgumentParser parser(std::string(kPath),
-                        "--mesh-id ID --source V ... [--source-point F:b0,b1,b2 ...]\n"
-                        "       --target V ... [--target-point F:b0,b1,b2 ...]\n"
-                        "       --method fmm|open-boundary [--lambda L] [--max-distance D] "
-                        "--output P.obj|P.csv|P.json",
-                        absl::StrCat(kPathDescription,
-                                     "\nOn the server, the field and the paths are computed on "
-                                     "one of its workers."));
-  parser.AddString("--mesh-id", "ID", "mesh id (printed by upload)", &mesh_id, /*required=*/true);
-  AddComputeFlags(parser, flags, ComputeCommand::kPath);
-  AddTimeoutFlag(parser, &timeout);
-  if (std::optional<int> exit = ParseOrExit(parser, kPath, args)) return *exit;
-  auto usage = [&](std::string message) {
-    return ReportUsageError(kPath, absl::InvalidArgumentError(message), parser.UsageLine());
-  };
-  if (absl::Status status = CheckMeshIdArgument("--mesh-id", mesh_id); !status.ok()) {
-    return usage(std::string(status.message()));
-  }
-  absl::StatusOr<DistanceOptions> checked = CheckComputeFlags(flags, ComputeCommand::kPath);
-  if (!checked.ok()) return usage(std::string(checked.status().message()));
-  absl::StatusOr<std::unique_ptr<GeodesicClient>> connected = MakeClient(global, timeout);
-  if (!connected.ok()) return usage(std::string(connected.status().message()));
-
-  client::RemoteDistanceRequest request;
-  request.mesh_id = mesh_id;
-  static_cast<DistanceOptions&>(request) = *checked;
-  request.sources = flags.sources_in_order;
-  request.targets = flags.targets;
+  RemoteQuery query = ParseRemoteQuery(
+      global, args, kPath, ComputeCommand::kPath,
+      "--mesh-id ID --source V ... [--source-point F:b0,b1,b2 ...]\n"
+      "       --target V ... [--target-point F:b0,b1,b2 ...]\n"
+      "       --method fmm|open-boundary [--lambda L] [--max-distance D] "
+      "--output P.obj|P.csv|P.json",
+      absl::StrCat(kPathDescription,
+                   "\nOn the server, the field and the paths are computed on one of its "
+                   "workers."));
+  if (query.exit) return *query.exit;
+  const ComputeFlags& flags = query.flags;
   const Clock::time_point start = Clock::now();
   absl::StatusOr<client::RemotePaths> paths;
   {
     ProgressLine progress("computing on the server");
-    paths = (*connected)->ComputePaths(request);
+    paths = query.client->ComputePaths(query.request);
   }
   if (!paths.ok()) return ReportRemoteFailure(kPath, global, paths.status());
   const double round_trip_ms = MillisecondsSince(start);
@@ -540,7 +541,7 @@ int RunRemotePath(const GlobalOptions& global, std::span<const std::string> args
     }
   }
   std::cout << FormatPathSummary(
-      *checked, mesh_id, paths->paths,
+      query.options, query.request.mesh_id, paths->paths,
       absl::StrFormat("time: server compute %.1f ms (reference field %s), queue %.1f ms, round "
                       "trip %.1f ms",
                       paths->compute_ms,
