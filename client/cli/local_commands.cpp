@@ -379,8 +379,7 @@ constexpr Command kLocalCommands[] = {
     {"render", "draw fields on a mesh as a PNG: colour map, isolines, panels", RunRender},
     {"fill", "fill a mesh's holes with faired patches and write the filled mesh", RunFill},
     {"matrix", "distances from sources to targets as a matrix (.npy or .csv)", RunMatrix},
-    {"path", "geodesic paths from targets to their nearest source (.obj, .csv or .json)",
-     RunPath},
+    {"path", "geodesic paths from targets to their nearest source (.obj, .csv or .json)", RunPath},
 };
 
 }  // namespace
