@@ -66,7 +66,8 @@ absl::StatusOr<std::vector<ParsedDistanceRequest>> ParseDistanceMatrixRequest(
 }
 
 absl::StatusOr<DistanceOutcome> ComputeParsed(ServiceState& state, ParsedDistanceRequest& request,
-                                              const CallCancellation& cancellation) {
+                                              const CallCancellation& cancellation,
+                                              std::shared_ptr<const CachedMesh>* held_mesh) {
   ASSIGN_OR_RETURN(std::shared_ptr<const CachedMesh> mesh,
                    state.repository.Get(std::move(request.mesh)));
   state.computes.fetch_add(1, std::memory_order_relaxed);
@@ -80,6 +81,7 @@ absl::StatusOr<DistanceOutcome> ComputeParsed(ServiceState& state, ParsedDistanc
   // The call holds the answer until its client has read it: counted, so that calls nobody
   // reads cannot make the server hold a field each.
   ASSIGN_OR_RETURN(outcome.held, state.results.TryHold(outcome.answer.memory_bytes()));
+  if (held_mesh != nullptr) *held_mesh = std::move(mesh);
   return outcome;
 }
 
