@@ -3,11 +3,15 @@
 #include <algorithm>
 #include <chrono>
 #include <cstring>
+#include <list>
+#include <map>
 #include <optional>
+#include <set>
 #include <utility>
 
 #include "absl/strings/ascii.h"
 #include "absl/strings/str_cat.h"
+#include "absl/time/clock.h"
 #include "common/auth_token.h"
 #include "common/mesh_id.h"
 #include "common/tls_files.h"
@@ -107,6 +111,70 @@ class CancellerScope {
   CallCanceller* canceller_;
 };
 
+// The meshes a client uploaded as arrays under its retry policy, for uploading again after a
+// NOT_FOUND: copies of their arrays, the least recently used dropped first past the budget.
+class KeptMeshes {
+ public:
+  struct Mesh {
+    std::string name;
+    std::vector<Vec3> positions;
+    std::vector<Triangle> triangles;
+    std::size_t bytes() const {
+      return positions.size() * sizeof(Vec3) + triangles.size() * sizeof(Triangle);
+    }
+  };
+
+  explicit KeptMeshes(std::size_t budget_bytes) : budget_bytes_(budget_bytes) {}
+
+  void Keep(const std::string& id, std::span<const Vec3> positions,
+            std::span<const Triangle> triangles, const std::string& name) {
+    if (budget_bytes_ == 0 || positions.size_bytes() + triangles.size_bytes() > budget_bytes_) {
+      return;
+    }
+    auto mesh = std::make_shared<const Mesh>(
+        Mesh{name, {positions.begin(), positions.end()}, {triangles.begin(), triangles.end()}});
+    std::lock_guard<std::mutex> lock(mutex_);
+    EraseLocked(id);
+    recency_.push_front(id);
+    bytes_ += mesh->bytes();
+    meshes_.emplace(id, Entry{std::move(mesh), recency_.begin()});
+    while (bytes_ > budget_bytes_) EraseLocked(recency_.back());
+  }
+
+  std::shared_ptr<const Mesh> Find(const std::string& id) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto it = meshes_.find(id);
+    if (it == meshes_.end()) return nullptr;
+    recency_.splice(recency_.begin(), recency_, it->second.recency);
+    return it->second.mesh;
+  }
+
+  void Forget(const std::string& id) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    EraseLocked(id);
+  }
+
+ private:
+  struct Entry {
+    std::shared_ptr<const Mesh> mesh;
+    std::list<std::string>::iterator recency;
+  };
+
+  void EraseLocked(const std::string& id) {
+    const auto it = meshes_.find(id);
+    if (it == meshes_.end()) return;
+    bytes_ -= it->second.mesh->bytes();
+    recency_.erase(it->second.recency);
+    meshes_.erase(it);
+  }
+
+  const std::size_t budget_bytes_;
+  std::mutex mutex_;
+  std::list<std::string> recency_;  // most recently used first
+  std::map<std::string, Entry> meshes_;
+  std::size_t bytes_ = 0;
+};
+
 }  // namespace internal
 
 // ---------------------------------------------------------------------------------------------
@@ -186,7 +254,67 @@ absl::Status UseAuthTokenFile(const std::string& path, ClientOptions* options) {
 GeodesicClient::GeodesicClient(std::shared_ptr<grpc::Channel> channel, const ClientOptions& options)
     : channel_(std::move(channel)),
       options_(options),
-      stub_(v1::GeodesicService::NewStub(channel_)) {}
+      stub_(v1::GeodesicService::NewStub(channel_)),
+      kept_(std::make_unique<internal::KeptMeshes>(options.retry.max_attempts > 1 &&
+                                                           options.retry.reupload_on_not_found
+                                                       ? options.retry.keep_uploaded_bytes
+                                                       : 0)) {}
+
+GeodesicClient::~GeodesicClient() = default;
+
+RetryStats GeodesicClient::retry_stats() const {
+  return {.retries = retries_.load(), .reuploads = reuploads_.load()};
+}
+
+bool GeodesicClient::BackOff(int attempt, absl::Duration* backoff) {
+  if (attempt >= options_.retry.max_attempts) return false;
+  absl::SleepFor(*backoff);
+  *backoff = std::min(2 * *backoff, options_.retry.max_backoff);
+  retries_.fetch_add(1, std::memory_order_relaxed);
+  return true;
+}
+
+template <typename Attempt>
+auto GeodesicClient::WithRetry(const std::string& mesh_id, const CallOptions& call, Attempt attempt)
+    -> decltype(attempt()) {
+  absl::Duration backoff = options_.retry.initial_backoff;
+  for (int n = 1;; ++n) {
+    auto result = attempt();
+    if (result.ok() || n >= options_.retry.max_attempts) return result;
+    const absl::StatusCode code = result.status().code();
+    if (code == absl::StatusCode::kUnavailable) {
+      if (!BackOff(n, &backoff)) return result;
+      continue;
+    }
+    // Another upload is cheap next to a failed workload: it lands, by its id, on the replica
+    // the balancer now sends the mesh's calls to.
+    if (code == absl::StatusCode::kNotFound && !mesh_id.empty() &&
+        options_.retry.reupload_on_not_found && Reupload(mesh_id, call)) {
+      continue;
+    }
+    return result;
+  }
+}
+
+bool GeodesicClient::Reupload(const std::string& mesh_id, const CallOptions& call) {
+  absl::StatusOr<v1::MeshInfo> uploaded = absl::NotFoundError("no copy of the mesh");
+  std::optional<TriangleMesh> provided;
+  if (options_.retry.mesh_provider) provided = options_.retry.mesh_provider(mesh_id);
+  if (provided.has_value()) {
+    // A provider that answers with another mesh must not make this call succeed on it.
+    if (MeshId::OfArrays(provided->positions(), provided->triangles()).str() != mesh_id) {
+      return false;
+    }
+    uploaded = UploadArrays(provided->positions(), provided->triangles(), "", mesh_id, call);
+  } else if (std::shared_ptr<const internal::KeptMeshes::Mesh> kept = kept_->Find(mesh_id)) {
+    uploaded = UploadArrays(kept->positions, kept->triangles, kept->name, mesh_id, call);
+  } else {
+    return false;
+  }
+  if (!uploaded.ok()) return false;
+  reuploads_.fetch_add(1, std::memory_order_relaxed);
+  return true;
+}
 
 void GeodesicClient::Prepare(grpc::ClientContext* context, const CallOptions& call,
                              const std::string& mesh_id) const {
@@ -262,12 +390,24 @@ absl::StatusOr<v1::MeshInfo> GeodesicClient::UploadMesh(std::span<const Vec3> po
                                                         std::span<const Triangle> triangles,
                                                         const std::string& name,
                                                         const CallOptions& call) {
+  const std::string mesh_id = MeshId::OfArrays(positions, triangles).str();
+  absl::StatusOr<v1::MeshInfo> info = UploadArrays(positions, triangles, name, mesh_id, call);
+  if (info.ok()) kept_->Keep(mesh_id, positions, triangles, name);
+  return info;
+}
+
+absl::StatusOr<v1::MeshInfo> GeodesicClient::UploadArrays(std::span<const Vec3> positions,
+                                                          std::span<const Triangle> triangles,
+                                                          const std::string& name,
+                                                          const std::string& mesh_id,
+                                                          const CallOptions& call) {
   v1::MeshUploadHeader header;
   header.set_name(name);
   header.mutable_raw()->set_num_vertices(positions.size());
   header.mutable_raw()->set_num_faces(triangles.size());
-  return Upload(header, positions, triangles, {}, MeshId::OfArrays(positions, triangles).str(),
-                call);
+  // Uploads are idempotent (the id is the content's), so an UNAVAILABLE one is sent again.
+  return WithRetry("", call,
+                   [&] { return Upload(header, positions, triangles, {}, mesh_id, call); });
 }
 
 absl::StatusOr<v1::MeshInfo> GeodesicClient::UploadMesh(const TriangleMesh& mesh,
@@ -284,7 +424,7 @@ absl::StatusOr<v1::MeshInfo> GeodesicClient::UploadMeshBytes(std::string_view by
   header.set_name(name);
   header.mutable_file()->set_format(format);
   header.mutable_file()->set_size_bytes(bytes.size());
-  return Upload(header, {}, {}, bytes, "", call);
+  return WithRetry("", call, [&] { return Upload(header, {}, {}, bytes, "", call); });
 }
 
 absl::StatusOr<v1::MeshInfo> GeodesicClient::UploadMeshFile(const std::string& path,
@@ -322,11 +462,15 @@ absl::StatusOr<v1::MeshInfo> GeodesicClient::GetMeshInfo(const std::string& mesh
                                                          const CallOptions& call) {
   v1::GetMeshInfoRequest request;
   request.set_mesh_id(mesh_id);
-  return Unary(&v1::GeodesicService::Stub::GetMeshInfo, request, call, mesh_id);
+  return WithRetry(mesh_id, call, [&] {
+    return Unary(&v1::GeodesicService::Stub::GetMeshInfo, request, call, mesh_id);
+  });
 }
 
 absl::StatusOr<v1::ListMeshesResponse> GeodesicClient::ListMeshes(const CallOptions& call) {
-  return Unary(&v1::GeodesicService::Stub::ListMeshes, v1::ListMeshesRequest(), call);
+  return WithRetry("", call, [&] {
+    return Unary(&v1::GeodesicService::Stub::ListMeshes, v1::ListMeshesRequest(), call);
+  });
 }
 
 absl::StatusOr<v1::ListMeshesResponse> GeodesicClient::ListMeshesPage(std::uint32_t page_size,
@@ -335,13 +479,16 @@ absl::StatusOr<v1::ListMeshesResponse> GeodesicClient::ListMeshesPage(std::uint3
   v1::ListMeshesRequest request;
   request.set_page_size(page_size);
   request.set_page_token(page_token);
-  return Unary(&v1::GeodesicService::Stub::ListMeshes, request, call);
+  return WithRetry("", call,
+                   [&] { return Unary(&v1::GeodesicService::Stub::ListMeshes, request, call); });
 }
 
 absl::StatusOr<std::uint64_t> GeodesicClient::DeleteMesh(const std::string& mesh_id,
                                                          const CallOptions& call) {
   v1::DeleteMeshRequest request;
   request.set_mesh_id(mesh_id);
+  // Never retried: a second attempt after a delete that did happen would answer NOT_FOUND.
+  kept_->Forget(mesh_id);
   absl::StatusOr<v1::DeleteMeshResponse> response =
       Unary(&v1::GeodesicService::Stub::DeleteMesh, request, call, mesh_id);
   if (!response.ok()) return response.status();
@@ -351,6 +498,12 @@ absl::StatusOr<std::uint64_t> GeodesicClient::DeleteMesh(const std::string& mesh
 absl::StatusOr<TriangleMesh> GeodesicClient::GetMeshGeometry(const std::string& mesh_id,
                                                              const CallOptions& call,
                                                              MeshGeometry which) {
+  return WithRetry(mesh_id, call, [&] { return GetMeshGeometryOnce(mesh_id, call, which); });
+}
+
+absl::StatusOr<TriangleMesh> GeodesicClient::GetMeshGeometryOnce(const std::string& mesh_id,
+                                                                 const CallOptions& call,
+                                                                 MeshGeometry which) {
   grpc::ClientContext context;
   Prepare(&context, call, mesh_id);
   internal::CancellerScope canceller_scope(call.canceller, &context);
@@ -388,6 +541,11 @@ absl::StatusOr<TriangleMesh> GeodesicClient::GetMeshGeometry(const std::string& 
 
 absl::StatusOr<RemoteDistanceResult> GeodesicClient::ComputeDistance(
     const RemoteDistanceRequest& request, const CallOptions& call) {
+  return WithRetry(request.mesh_id, call, [&] { return ComputeDistanceOnce(request, call); });
+}
+
+absl::StatusOr<RemoteDistanceResult> GeodesicClient::ComputeDistanceOnce(
+    const RemoteDistanceRequest& request, const CallOptions& call) {
   grpc::ClientContext context;
   Prepare(&context, call, request.mesh_id);
   internal::CancellerScope canceller_scope(call.canceller, &context);
@@ -407,6 +565,11 @@ absl::StatusOr<RemoteDistanceResult> GeodesicClient::ComputeDistance(
 }
 
 absl::StatusOr<RemoteDistanceMatrix> GeodesicClient::ComputeDistanceMatrix(
+    const RemoteDistanceRequest& request, const CallOptions& call) {
+  return WithRetry(request.mesh_id, call, [&] { return ComputeDistanceMatrixOnce(request, call); });
+}
+
+absl::StatusOr<RemoteDistanceMatrix> GeodesicClient::ComputeDistanceMatrixOnce(
     const RemoteDistanceRequest& request, const CallOptions& call) {
   grpc::ClientContext context;
   Prepare(&context, call, request.mesh_id);
@@ -452,12 +615,35 @@ absl::StatusOr<RemoteDistanceMatrix> GeodesicClient::ComputeDistanceMatrix(
 
 absl::StatusOr<std::vector<absl::StatusOr<RemoteDistanceResult>>> GeodesicClient::BatchCompute(
     std::span<const RemoteDistanceRequest> requests, const CallOptions& call) {
-  grpc::ClientContext context;
   // Route by mesh id when the whole batch is on one mesh.
   std::string batch_mesh_id = requests.empty() ? "" : requests.front().mesh_id;
   for (const RemoteDistanceRequest& request : requests) {
     if (request.mesh_id != batch_mesh_id) batch_mesh_id.clear();
   }
+  for (int attempt = 1;; ++attempt) {
+    absl::StatusOr<std::vector<absl::StatusOr<RemoteDistanceResult>>> results = WithRetry(
+        batch_mesh_id, call, [&] { return BatchComputeOnce(requests, batch_mesh_id, call); });
+    if (!results.ok() || attempt >= options_.retry.max_attempts ||
+        !options_.retry.reupload_on_not_found) {
+      return results;
+    }
+    // A missing mesh fails its requests, not the call: upload those meshes again and repeat.
+    std::set<std::string> missing;
+    for (std::size_t i = 0; i < results->size(); ++i) {
+      if ((*results)[i].status().code() == absl::StatusCode::kNotFound) {
+        missing.insert(requests[i].mesh_id);
+      }
+    }
+    bool reuploaded = false;
+    for (const std::string& mesh_id : missing) reuploaded |= Reupload(mesh_id, call);
+    if (!reuploaded) return results;
+  }
+}
+
+absl::StatusOr<std::vector<absl::StatusOr<RemoteDistanceResult>>> GeodesicClient::BatchComputeOnce(
+    std::span<const RemoteDistanceRequest> requests, const std::string& batch_mesh_id,
+    const CallOptions& call) {
+  grpc::ClientContext context;
   Prepare(&context, call, batch_mesh_id);
   internal::CancellerScope canceller_scope(call.canceller, &context);
   v1::BatchComputeRequest batch;

@@ -13,12 +13,20 @@
 //       client->ComputeDistance(request);
 //
 // A client is thread-safe: any number of threads may issue calls on one instance.
+//
+// Under ClientOptions::retry (off by default), uploads, GetMeshInfo, ListMeshes,
+// GetMeshGeometry and the distance calls are tried again after UNAVAILABLE, and the calls that
+// name a mesh upload it again after NOT_FOUND and repeat (see RetryPolicy). DeleteMesh and
+// CheckHealth are never retried.
 #pragma once
 
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -45,6 +53,35 @@ namespace geodesic::client {
 // (docs/service.md, "Several replicas").
 inline constexpr char kMeshIdMetadataKey[] = "x-mesh-id";
 
+// Opt-in: what the client does by itself when a call fails in a way another attempt can mend,
+// for clients of several replicas behind a balancer (docs/service.md, "Several replicas").
+// Off by default (max_attempts 1): every failure is returned as it came.
+struct RetryPolicy {
+  // Attempts of one call, the first included; 1 turns the policy off.
+  int max_attempts = 1;
+  // UNAVAILABLE (the server, or the replica behind a balancer, went away or is draining) is
+  // tried again after a pause that doubles from initial_backoff up to max_backoff. Each
+  // attempt has the call's whole timeout.
+  absl::Duration initial_backoff = absl::Milliseconds(50);
+  absl::Duration max_backoff = absl::Seconds(2);
+  // NOT_FOUND for the mesh a call names (the replica that held it was lost or restarted, or
+  // the mesh moved to another one): upload the mesh again and repeat the call. The mesh comes
+  // from `mesh_provider` when it is set and returns one, otherwise from the meshes this client
+  // uploaded as arrays under the policy, of which it keeps copies up to keep_uploaded_bytes
+  // (24 bytes per vertex and 12 per face; the least recently used are dropped first; 0 keeps
+  // none). DeleteMesh through this client forgets its copy, so a deleted mesh is not brought
+  // back by this client; one deleted by another client is.
+  bool reupload_on_not_found = true;
+  std::size_t keep_uploaded_bytes = std::size_t{256} << 20;
+  std::function<std::optional<TriangleMesh>(const std::string& mesh_id)> mesh_provider;
+};
+
+// What the retry policy has done so far (GeodesicClient::retry_stats).
+struct RetryStats {
+  std::uint64_t retries = 0;    // attempts after an UNAVAILABLE
+  std::uint64_t reuploads = 0;  // meshes uploaded again after a NOT_FOUND
+};
+
 struct ClientOptions {
   // Deadline of every call, counted from its start.
   absl::Duration timeout = absl::Seconds(60);
@@ -60,6 +97,8 @@ struct ClientOptions {
   // When not empty, every call carries "authorization: Bearer <auth_token>" (servers started
   // with --auth-token-file require it). See UseAuthTokenFile.
   std::string auth_token;
+  // Retries and re-uploads, off by default (see RetryPolicy).
+  RetryPolicy retry;
 };
 
 // Sets `options` to TLS with the CA certificate(s) in the PEM file; InvalidArgument naming the
@@ -71,7 +110,8 @@ absl::Status UseAuthTokenFile(const std::string& path, ClientOptions* options);
 
 namespace internal {
 class CancellerScope;
-}
+class KeptMeshes;
+}  // namespace internal
 
 // Cancels the call it is attached to (see CallOptions) from any thread. A canceller is reusable:
 // Cancel affects only the call running at that moment.
@@ -151,6 +191,7 @@ class GeodesicClient {
   static std::unique_ptr<GeodesicClient> Connect(const std::string& address,
                                                  const ClientOptions& options = {});
   GeodesicClient(std::shared_ptr<grpc::Channel> channel, const ClientOptions& options);
+  ~GeodesicClient();
 
   // Uploads vertex and face arrays; returns the stored mesh's info (its id is content-derived;
   // already_stored tells whether the server had it).
@@ -208,8 +249,31 @@ class GeodesicClient {
                                             const CallOptions& call = {});
 
   const ClientOptions& options() const { return options_; }
+  RetryStats retry_stats() const;
 
  private:
+  // Runs `attempt` under the retry policy: again after UNAVAILABLE, and after NOT_FOUND once
+  // the mesh `mesh_id` (when not empty) has been uploaded again.
+  template <typename Attempt>
+  auto WithRetry(const std::string& mesh_id, const CallOptions& call, Attempt attempt)
+      -> decltype(attempt());
+  // Pauses before the next attempt, or false when the policy allows none.
+  bool BackOff(int attempt, absl::Duration* backoff);
+  // Uploads the mesh again from the provider or the kept copies; false when neither has it.
+  bool Reupload(const std::string& mesh_id, const CallOptions& call);
+  absl::StatusOr<TriangleMesh> GetMeshGeometryOnce(const std::string& mesh_id,
+                                                   const CallOptions& call, MeshGeometry which);
+  absl::StatusOr<RemoteDistanceResult> ComputeDistanceOnce(const RemoteDistanceRequest& request,
+                                                           const CallOptions& call);
+  absl::StatusOr<RemoteDistanceMatrix> ComputeDistanceMatrixOnce(
+      const RemoteDistanceRequest& request, const CallOptions& call);
+  absl::StatusOr<std::vector<absl::StatusOr<RemoteDistanceResult>>> BatchComputeOnce(
+      std::span<const RemoteDistanceRequest> requests, const std::string& batch_mesh_id,
+      const CallOptions& call);
+  absl::StatusOr<v1::MeshInfo> UploadArrays(std::span<const Vec3> positions,
+                                            std::span<const Triangle> triangles,
+                                            const std::string& name, const std::string& mesh_id,
+                                            const CallOptions& call);
   // Sets the deadline, and the routing metadata when `mesh_id` is not empty.
   void Prepare(grpc::ClientContext* context, const CallOptions& call,
                const std::string& mesh_id = "") const;
@@ -227,6 +291,9 @@ class GeodesicClient {
   std::shared_ptr<grpc::Channel> channel_;
   ClientOptions options_;
   std::unique_ptr<v1::GeodesicService::Stub> stub_;
+  std::unique_ptr<internal::KeptMeshes> kept_;  // the uploads kept for re-uploading
+  std::atomic<std::uint64_t> retries_{0};
+  std::atomic<std::uint64_t> reuploads_{0};
 };
 
 // The proto form of a request, as the client sends it (exposed for tools that build batches).
