@@ -181,12 +181,21 @@ class KeptMeshes {
 
 void CallCanceller::Cancel() {
   std::lock_guard<std::mutex> lock(mutex_);
-  if (context_ != nullptr) context_->TryCancel();
+  if (context_ != nullptr) {
+    context_->TryCancel();
+    cancelled_ = true;
+  }
 }
 
 void CallCanceller::Attach(grpc::ClientContext* context) {
   std::lock_guard<std::mutex> lock(mutex_);
   context_ = context;
+  cancelled_ = false;
+}
+
+bool CallCanceller::cancelled_attached_call() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return cancelled_;
 }
 
 void CallCanceller::Detach() {
@@ -282,7 +291,10 @@ auto GeodesicClient::WithRetry(const std::string& mesh_id, const CallOptions& ca
     auto result = attempt();
     if (result.ok() || n >= options_.retry.max_attempts) return result;
     const absl::StatusCode code = result.status().code();
-    if (code == absl::StatusCode::kUnavailable) {
+    const bool cancelled_elsewhere =
+        code == absl::StatusCode::kCancelled &&
+        (call.canceller == nullptr || !call.canceller->cancelled_attached_call());
+    if (code == absl::StatusCode::kUnavailable || cancelled_elsewhere) {
       if (!BackOff(n, &backoff)) return result;
       continue;
     }

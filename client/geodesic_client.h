@@ -60,8 +60,9 @@ struct RetryPolicy {
   // Attempts of one call, the first included; 1 turns the policy off.
   int max_attempts = 1;
   // UNAVAILABLE (the server, or the replica behind a balancer, went away or is draining) is
-  // tried again after a pause that doubles from initial_backoff up to max_backoff. Each
-  // attempt has the call's whole timeout.
+  // tried again after a pause that doubles from initial_backoff up to max_backoff, and so is
+  // CANCELLED that the caller's CallCanceller did not cause (a proxy resetting the stream of a
+  // replica that went away). Each attempt has the call's whole timeout.
   absl::Duration initial_backoff = absl::Milliseconds(50);
   absl::Duration max_backoff = absl::Seconds(2);
   // NOT_FOUND for the mesh a call names (the replica that held it was lost or restarted, or
@@ -112,6 +113,7 @@ namespace internal {
 class CancellerScope;
 class KeptMeshes;
 }  // namespace internal
+class GeodesicClient;
 
 // Cancels the call it is attached to (see CallOptions) from any thread. A canceller is reusable:
 // Cancel affects only the call running at that moment.
@@ -121,10 +123,14 @@ class CallCanceller {
 
  private:
   friend class internal::CancellerScope;
+  friend class GeodesicClient;
   void Attach(grpc::ClientContext* context);
   void Detach();
+  // Whether Cancel reached the call attached last (the retry policy never repeats those).
+  bool cancelled_attached_call();
   std::mutex mutex_;
   grpc::ClientContext* context_ = nullptr;
+  bool cancelled_ = false;
 };
 
 struct CallOptions {

@@ -14,6 +14,7 @@ build_packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   python3-grpcio python3-protobuf python3-numpy python3-xxhash python3-pytest  # client/python
   openssl
+  nginx-light  # the balancer of scripts/test-replicas.sh (docker/nginx-grpc.conf)
   clang-14 libclang-rt-14-dev  # the libFuzzer targets and their smoke test (tests/fuzz)
 )
 bench_packages=(libcgal-dev libgmp-dev libmpfr-dev gnuplot-nox)

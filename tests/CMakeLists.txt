@@ -98,6 +98,15 @@ if(GEODESIC_BUILD_SERVICE)
               $<TARGET_FILE:geodesic-server> ${PROJECT_SOURCE_DIR}/data/max_planck.obj)
     set_tests_properties(${name} PROPERTIES TIMEOUT ${GEODESIC_TIMEOUT_120})
   endforeach()
+  # Three geodesic-server processes behind Debian's nginx running docker/nginx-grpc.conf:
+  # routing by mesh id, a replica killed mid-run, a rolling restart (scripts/test-replicas.sh,
+  # docs/reliability.md, "Several replicas"). The client side is replica_driver.
+  add_executable(replica_driver replica_driver.cpp)
+  target_link_libraries(replica_driver PRIVATE geodesic_test_support geodesic::client)
+  add_test(NAME replicas_test
+    COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/test-replicas.sh $<TARGET_FILE:geodesic-server>
+            $<TARGET_FILE:geodesic> $<TARGET_FILE:replica_driver>)
+  set_tests_properties(replicas_test PROPERTIES TIMEOUT ${GEODESIC_TIMEOUT_300})
   # The Python client (client/python) with pytest against a real geodesic-server. Without an
   # interpreter that has its modules the test fails, saying so, rather than being skipped.
   if(GEODESIC_PYTHON_INTERPRETER)

@@ -2,9 +2,12 @@
 // real server: a mesh the server lost is uploaded again and the call repeated, from the
 // client's kept copy or a mesh provider; UNAVAILABLE is retried up to max_attempts; without the
 // policy every failure is returned as it came.
+#include <atomic>
+#include <chrono>
 #include <memory>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "client/geodesic_client.h"
@@ -139,6 +142,30 @@ TEST_F(ServiceRetryTest, AMeshOverTheKeepBudgetIsNotKept) {
   ASSERT_TRUE(retrying->UploadMesh(local_->mesh()).ok());
   LoseTheMesh();
   EXPECT_EQ(retrying->ComputeDistance(Request()).status().code(), absl::StatusCode::kNotFound);
+}
+
+TEST_F(ServiceRetryTest, ACallTheCallerCancelledIsNotRepeated) {
+  std::unique_ptr<GeodesicClient> retrying = ConnectTo(*server_, RetryingOptions());
+  const TriangleMesh large = MakeHoledGrid(200);  // a first open-boundary query of ~0.1 s or more
+  absl::StatusOr<v1::MeshInfo> info = retrying->UploadMesh(large);
+  ASSERT_TRUE(info.ok()) << info.status();
+  RemoteDistanceRequest request;
+  request.mesh_id = info->mesh_id();
+  request.sources = {SurfacePoint::AtVertex(0)};
+  CallCanceller canceller;
+  std::atomic<bool> done{false};
+  std::thread cancelling([&] {
+    while (!done.load()) {  // cancels the call as soon as it is attached
+      canceller.Cancel();
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+  });
+  absl::StatusOr<RemoteDistanceResult> result =
+      retrying->ComputeDistance(request, {.canceller = &canceller});
+  done.store(true);
+  cancelling.join();
+  EXPECT_EQ(result.status().code(), absl::StatusCode::kCancelled) << result.status();
+  EXPECT_EQ(retrying->retry_stats().retries, 0u);
 }
 
 TEST(ServiceRetryUnavailableTest, UnavailableIsTriedAgainUpToMaxAttempts) {
