@@ -17,6 +17,8 @@ from geodesic_client._client import (
     DistanceRequest,
     GeodesicError,
     MeshInfo,
+    RetryPolicy,
+    RetryStats,
 )
 from geodesic_client._mesh_id import mesh_id
 
@@ -26,5 +28,7 @@ __all__ = [
     "DistanceRequest",
     "GeodesicError",
     "MeshInfo",
+    "RetryPolicy",
+    "RetryStats",
     "mesh_id",
 ]

@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
+import threading
+import time
+from collections import OrderedDict
 from dataclasses import dataclass, field
-from typing import Any, Iterable, Iterator, Optional, Sequence, Union
+from typing import Any, Callable, Iterable, Iterator, Optional, Sequence, TypeVar, Union
 
 import grpc
 import numpy as np
@@ -33,6 +37,84 @@ _ENCODINGS = {
     np.dtype(np.float64): (pb.VALUE_ENCODING_FLOAT64_LE, "<f8"),
     np.dtype(np.float32): (pb.VALUE_ENCODING_FLOAT32_LE, "<f4"),
 }
+
+
+_T = TypeVar("_T")
+
+
+@dataclass
+class RetryPolicy:
+    """Opt-in: what the client does by itself when a call fails in a way another attempt can
+    mend, for clients of several replicas behind a balancer (docs/service.md, "Several
+    replicas"); the C++ client's RetryPolicy, field for field.
+
+    Attributes:
+        max_attempts: attempts of one call, the first included; 1 turns the policy off (4 by
+            default here: passing a policy is the opt-in).
+        initial_backoff, max_backoff: seconds. UNAVAILABLE (the server, or the replica behind a
+            balancer, went away or is draining) and CANCELLED (this client never cancels, so it
+            is a proxy resetting the stream of a replica that went away) are tried again after
+            a pause that doubles from initial_backoff up to max_backoff. Each attempt has the
+            client's whole timeout.
+        reupload_on_not_found: NOT_FOUND for the mesh a call names: upload the mesh again and
+            repeat the call. The arrays come from mesh_provider(mesh_id) when it is set and
+            returns (vertices, faces), otherwise from the meshes this client uploaded under the
+            policy, of which it keeps copies up to keep_uploaded_bytes (24 bytes per vertex and
+            12 per face; the least recently used are dropped first; 0 keeps none). delete()
+            through this client forgets its copy.
+    """
+
+    max_attempts: int = 4
+    initial_backoff: float = 0.05
+    max_backoff: float = 2.0
+    reupload_on_not_found: bool = True
+    keep_uploaded_bytes: int = 256 << 20
+    mesh_provider: Optional[Callable[[str], Optional[tuple[npt.ArrayLike, npt.ArrayLike]]]] = None
+
+
+@dataclass
+class RetryStats:
+    """What the retry policy has done so far (:attr:`Client.retry_stats`)."""
+
+    retries: int = 0  # attempts after an UNAVAILABLE or CANCELLED
+    reuploads: int = 0  # meshes uploaded again after a NOT_FOUND
+
+
+class _KeptMeshes:
+    """The meshes uploaded under the retry policy, for uploading again after NOT_FOUND."""
+
+    def __init__(self, budget_bytes: int) -> None:
+        self._budget = budget_bytes
+        self._meshes: "OrderedDict[str, tuple[str, np.ndarray, np.ndarray]]" = OrderedDict()
+        self._bytes = 0
+        self._lock = threading.Lock()
+
+    def keep(self, mesh_id: str, name: str, positions: np.ndarray, triangles: np.ndarray) -> None:
+        size = positions.nbytes + triangles.nbytes
+        if self._budget <= 0 or size > self._budget:
+            return
+        with self._lock:
+            self._forget_locked(mesh_id)
+            self._meshes[mesh_id] = (name, positions.copy(), triangles.copy())
+            self._bytes += size
+            while self._bytes > self._budget:
+                self._forget_locked(next(iter(self._meshes)))
+
+    def find(self, mesh_id: str) -> Optional[tuple[str, np.ndarray, np.ndarray]]:
+        with self._lock:
+            kept = self._meshes.get(mesh_id)
+            if kept is not None:
+                self._meshes.move_to_end(mesh_id)
+            return kept
+
+    def forget(self, mesh_id: str) -> None:
+        with self._lock:
+            self._forget_locked(mesh_id)
+
+    def _forget_locked(self, mesh_id: str) -> None:
+        kept = self._meshes.pop(mesh_id, None)
+        if kept is not None:
+            self._bytes -= kept[1].nbytes + kept[2].nbytes
 
 
 class GeodesicError(Exception):
@@ -232,6 +314,10 @@ class Client:
         tls_ca: a PEM file (path) or PEM bytes of the CA that signed the server's certificate;
             the channel is TLS when given, plaintext otherwise.
         timeout: deadline of every call in seconds; None for none.
+        retry: a :class:`RetryPolicy` (None, the default: every failure is raised as it came).
+            Under it, uploads, info, list and the distance calls are tried again after
+            UNAVAILABLE, and the calls that name a mesh upload it again after NOT_FOUND; delete
+            and health are never retried.
 
     A client may be shared by threads: every call is independent.
     """
@@ -242,6 +328,7 @@ class Client:
         token: Optional[str] = None,
         tls_ca: Union[str, bytes, os.PathLike, None] = None,
         timeout: Optional[float] = None,
+        retry: Optional[RetryPolicy] = None,
     ) -> None:
         options = [("grpc.max_receive_message_length", _MAX_RECEIVE_MESSAGE_BYTES)]
         if tls_ca is None:
@@ -261,6 +348,20 @@ class Client:
         )
         self._token = token
         self._timeout = timeout
+        self._retry = retry or RetryPolicy(max_attempts=1)
+        self._kept = _KeptMeshes(
+            self._retry.keep_uploaded_bytes
+            if self._retry.max_attempts > 1 and self._retry.reupload_on_not_found
+            else 0
+        )
+        self._stats = RetryStats()
+        self._stats_lock = threading.Lock()
+
+    @property
+    def retry_stats(self) -> RetryStats:
+        """A copy of the retry policy's counts so far."""
+        with self._stats_lock:
+            return dataclasses.replace(self._stats)
 
     def __enter__(self) -> "Client":
         return self
@@ -286,8 +387,13 @@ class Client:
             positions, triangles = canonical_arrays(vertices, faces)
         except ValueError as e:
             raise _invalid(str(e)) from None
+        info = self._upload_arrays(positions, triangles, name or "")
+        self._kept.keep(info.mesh_id, name or "", positions, triangles)
+        return info
+
+    def _upload_arrays(self, positions: np.ndarray, triangles: np.ndarray, name: str) -> MeshInfo:
         header = pb.MeshUploadHeader(
-            name=name or "",
+            name=name,
             raw=pb.RawMeshLayout(
                 num_vertices=positions.shape[0], num_faces=triangles.shape[0]
             ),
@@ -308,7 +414,10 @@ class Client:
             for start in range(0, flat_triangles.size, per_message):
                 yield pb.MeshChunk(triangles=flat_triangles[start : start + per_message].tolist())
 
-        return MeshInfo.from_proto(self._call(self._stub.UploadMesh, chunks(), routing))
+        # Uploads are idempotent (the id is the content's), so an UNAVAILABLE one is sent again.
+        return self._with_retry(
+            "", lambda: MeshInfo.from_proto(self._call(self._stub.UploadMesh, chunks(), routing))
+        )
 
     def upload_file(self, path: Union[str, os.PathLike], name: Optional[str] = None) -> MeshInfo:
         """Uploads a mesh file (.obj, .off, .ply or .stl) for the server to parse.
@@ -333,7 +442,9 @@ class Client:
             for start in range(0, len(data), _UPLOAD_CHUNK_BYTES):
                 yield pb.MeshChunk(file_bytes=data[start : start + _UPLOAD_CHUNK_BYTES])
 
-        return MeshInfo.from_proto(self._call(self._stub.UploadMesh, chunks()))
+        return self._with_retry(
+            "", lambda: MeshInfo.from_proto(self._call(self._stub.UploadMesh, chunks()))
+        )
 
     @staticmethod
     def mesh_id(vertices: npt.ArrayLike, faces: npt.ArrayLike) -> str:
@@ -357,7 +468,10 @@ class Client:
     def info(self, mesh_id: str) -> MeshInfo:
         """The stored mesh's info; NOT_FOUND for an unknown id."""
         request = pb.GetMeshInfoRequest(mesh_id=mesh_id)
-        return MeshInfo.from_proto(self._call(self._stub.GetMeshInfo, request, mesh_id))
+        return self._with_retry(
+            mesh_id,
+            lambda: MeshInfo.from_proto(self._call(self._stub.GetMeshInfo, request, mesh_id)),
+        )
 
     def list(self) -> list[MeshInfo]:
         """Every stored mesh, in id order (fetched in pages)."""
@@ -365,7 +479,7 @@ class Client:
         token = ""
         while True:
             request = pb.ListMeshesRequest(page_size=_LIST_PAGE_SIZE, page_token=token)
-            response = self._call(self._stub.ListMeshes, request)
+            response = self._with_retry("", lambda: self._call(self._stub.ListMeshes, request))
             meshes.extend(MeshInfo.from_proto(info) for info in response.meshes)
             token = response.next_page_token
             if not token:
@@ -374,6 +488,8 @@ class Client:
     def delete(self, mesh_id: str) -> int:
         """Removes the mesh; returns the bytes the server freed. NOT_FOUND for an unknown id."""
         request = pb.DeleteMeshRequest(mesh_id=mesh_id)
+        # Never retried: a second attempt after a delete that did happen would be NOT_FOUND.
+        self._kept.forget(mesh_id)
         return self._call(self._stub.DeleteMesh, request, mesh_id).freed_bytes
 
     def health(self) -> str:
@@ -413,10 +529,14 @@ class Client:
             mesh_id, sources, method, lam, max_distance, targets, shadow, dtype
         )
         message, wire_dtype = _distance_request(request)
-        result = _Result(wire_dtype)
-        for chunk in self._stream(self._stub.ComputeDistance, message, mesh_id):
-            result.absorb(chunk)
-        return result.finish(np.dtype(dtype))
+
+        def attempt() -> DistanceResult:
+            result = _Result(wire_dtype)
+            for chunk in self._stream(self._stub.ComputeDistance, message, mesh_id):
+                result.absorb(chunk)
+            return result.finish(np.dtype(dtype))
+
+        return self._with_retry(mesh_id, attempt)
 
     def distance_matrix(
         self,
@@ -432,6 +552,13 @@ class Client:
         at the targets. The rows are marched in parallel on the server's workers."""
         request = DistanceRequest(mesh_id, sources, method, lam, max_distance, targets, False, dtype)
         message, wire_dtype = _distance_request(request)
+        return self._with_retry(
+            mesh_id, lambda: self._distance_matrix_once(mesh_id, message, wire_dtype, dtype)
+        )
+
+    def _distance_matrix_once(
+        self, mesh_id: str, message: pb.DistanceRequest, wire_dtype: str, dtype: Any
+    ) -> np.ndarray:
         rows = [_Result(wire_dtype) for _ in range(len(message.sources))]
         done = [False] * len(rows)
         for chunk in self._stream(
@@ -464,7 +591,24 @@ class Client:
         parsed = [r if isinstance(r, DistanceRequest) else DistanceRequest(**r) for r in requests]
         messages = [_distance_request(r) for r in parsed]
         mesh_ids = {r.mesh_id for r in parsed}
-        routing = mesh_ids.pop() if len(mesh_ids) == 1 else ""
+        routing = next(iter(mesh_ids)) if len(mesh_ids) == 1 else ""
+        for attempt in range(1, max(1, self._retry.max_attempts) + 1):
+            outcomes = self._with_retry(routing, lambda: self._batch_once(parsed, messages, routing))
+            if attempt >= self._retry.max_attempts or not self._retry.reupload_on_not_found:
+                return outcomes
+            # A missing mesh fails its requests, not the call: upload those again and repeat.
+            missing = {
+                parsed[i].mesh_id
+                for i, outcome in enumerate(outcomes)
+                if isinstance(outcome, GeodesicError) and outcome.code == grpc.StatusCode.NOT_FOUND
+            }
+            if not any([self._reupload(mesh_id) for mesh_id in sorted(missing)]):
+                return outcomes
+        return outcomes
+
+    def _batch_once(
+        self, parsed: list[DistanceRequest], messages: list, routing: str
+    ) -> list[Union[DistanceResult, GeodesicError]]:
         results = [_Result(wire_dtype) for _, wire_dtype in messages]
         outcomes: list[Optional[Union[DistanceResult, GeodesicError]]] = [None] * len(parsed)
         batch = pb.BatchComputeRequest(requests=[m for m, _ in messages])
@@ -488,6 +632,55 @@ class Client:
         return outcomes  # type: ignore[return-value]
 
     # -- plumbing -----------------------------------------------------------------------------
+
+    def _with_retry(self, mesh_id: str, attempt: Callable[[], _T]) -> _T:
+        """Runs attempt() under the retry policy (see RetryPolicy)."""
+        backoff = self._retry.initial_backoff
+        number = 1
+        while True:
+            try:
+                return attempt()
+            except GeodesicError as e:
+                if number >= self._retry.max_attempts:
+                    raise
+                if e.code in (grpc.StatusCode.UNAVAILABLE, grpc.StatusCode.CANCELLED):
+                    time.sleep(backoff)
+                    backoff = min(2 * backoff, self._retry.max_backoff)
+                    with self._stats_lock:
+                        self._stats.retries += 1
+                elif not (
+                    e.code == grpc.StatusCode.NOT_FOUND
+                    and mesh_id
+                    and self._retry.reupload_on_not_found
+                    and self._reupload(mesh_id)
+                ):
+                    raise
+            number += 1
+
+    def _reupload(self, mesh_id: str) -> bool:
+        """Uploads the mesh again from the provider or the kept copy; False when neither has it
+        (or the provider's arrays are another mesh)."""
+        provided = self._retry.mesh_provider(mesh_id) if self._retry.mesh_provider else None
+        if provided is not None:
+            try:
+                positions, triangles = canonical_arrays(*provided)
+            except ValueError:
+                return False
+            name = ""
+        else:
+            kept = self._kept.find(mesh_id)
+            if kept is None:
+                return False
+            name, positions, triangles = kept
+        if compute_mesh_id(positions, triangles) != mesh_id:
+            return False
+        try:
+            self._upload_arrays(positions, triangles, name)
+        except GeodesicError:
+            return False
+        with self._stats_lock:
+            self._stats.reuploads += 1
+        return True
 
     def _metadata(self, mesh_id: str) -> list[tuple[str, str]]:
         metadata = []

@@ -279,3 +279,65 @@ def test_tls_with_the_server_certificate_as_ca(server_executable: str, tmp_path:
             assert e.value.code == grpc.StatusCode.UNAVAILABLE
     finally:
         secure.stop()
+
+
+def test_the_retry_policy_uploads_a_lost_mesh_again_and_repeats_the_call(
+    server: RunningServer, client: Client, holed_mesh
+) -> None:
+    vertices, faces = holed_mesh
+    with Client(server.address, timeout=120, retry=geodesic_client.RetryPolicy()) as retrying:
+        mesh_id = retrying.upload(vertices, faces, name="kept").mesh_id
+        expected = retrying.distance(mesh_id, sources=[3])
+        for call in (
+            lambda: retrying.distance(mesh_id, sources=[3]),
+            lambda: retrying.distance_matrix(mesh_id, sources=[3], targets=[0, 7])[0],
+            lambda: retrying.batch([DistanceRequest(mesh_id, [3])])[0],
+            lambda: retrying.info(mesh_id),
+        ):
+            client.delete(mesh_id)  # behind the retrying client's back, as a lost replica
+            result = call()
+            if isinstance(result, np.ndarray) and result.size == expected.size:
+                assert same_bits(result, expected)
+        assert retrying.retry_stats.reuploads == 4
+        assert client.info(mesh_id).name == "kept"
+        # A delete through the retrying client forgets its copy.
+        retrying.delete(mesh_id)
+        with pytest.raises(GeodesicError) as e:
+            retrying.distance(mesh_id, sources=[3])
+        assert e.value.code == grpc.StatusCode.NOT_FOUND
+        assert retrying.retry_stats.reuploads == 4
+
+
+def test_without_a_policy_not_found_is_raised(client: Client, holed_mesh) -> None:
+    vertices, faces = holed_mesh
+    mesh_id = client.upload(vertices, faces).mesh_id
+    client.delete(mesh_id)
+    with pytest.raises(GeodesicError) as e:
+        client.distance(mesh_id, sources=[3])
+    assert e.value.code == grpc.StatusCode.NOT_FOUND
+    assert client.retry_stats.reuploads == 0
+
+
+def test_a_mesh_provider_supplies_meshes_and_a_wrong_one_is_refused(
+    server: RunningServer, holed_mesh
+) -> None:
+    vertices, faces = holed_mesh
+    mesh_id = Client.mesh_id(vertices, faces)
+    other = holed_grid(8)
+    policy = geodesic_client.RetryPolicy(mesh_provider=lambda wanted: other)
+    with Client(server.address, timeout=120, retry=policy) as retrying:
+        with pytest.raises(GeodesicError) as e:
+            retrying.distance(mesh_id, sources=[0])
+        assert e.value.code == grpc.StatusCode.NOT_FOUND
+        policy.mesh_provider = lambda wanted: (vertices, faces) if wanted == mesh_id else None
+        assert retrying.distance(mesh_id, sources=[0]).size == len(vertices)
+        assert retrying.retry_stats.reuploads == 1
+
+
+def test_unavailable_is_tried_again_up_to_max_attempts() -> None:
+    policy = geodesic_client.RetryPolicy(max_attempts=3, initial_backoff=0.01)
+    with Client("127.0.0.1:1", timeout=5, retry=policy) as retrying:
+        with pytest.raises(GeodesicError) as e:
+            retrying.distance("a" * 32, sources=[0])
+    assert e.value.code == grpc.StatusCode.UNAVAILABLE
+    assert retrying.retry_stats.retries == 2
