@@ -17,10 +17,16 @@ absl::Status Authenticate(const ServiceState& state, const grpc::CallbackServerC
 
 void FinishUnary(ServiceState& state, grpc::CallbackServerContext* context, std::string_view rpc,
                  std::string_view mesh_id, Clock::time_point start, const absl::Status& status) {
+  FinishUnary(state, context, context->DefaultReactor(), rpc, mesh_id, start, status);
+}
+
+void FinishUnary(ServiceState& state, grpc::CallbackServerContext* context,
+                 grpc::ServerUnaryReactor* reactor, std::string_view rpc, std::string_view mesh_id,
+                 Clock::time_point start, const absl::Status& status) {
   RequestLog::Line line = StartCallLine(rpc, context);
   if (!mesh_id.empty()) line.Add("mesh", mesh_id.substr(0, 64));
   WriteCallLine(state.log, line, start, status);
-  context->DefaultReactor()->Finish(ToGrpcStatus(status));
+  reactor->Finish(ToGrpcStatus(status));
 }
 
 }  // namespace geodesic::service

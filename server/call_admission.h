@@ -54,9 +54,13 @@ Reactor* AdmitStreaming(ServiceState& state, grpc::CallbackServerContext* contex
   return start();
 }
 
-// Logs a unary call's line and finishes it.
+// Logs a unary call's line and finishes it, on its default reactor (made anew by each call of
+// context->DefaultReactor(), so once the handler has returned it, pass that one).
 void FinishUnary(ServiceState& state, grpc::CallbackServerContext* context, std::string_view rpc,
                  std::string_view mesh_id, Clock::time_point start, const absl::Status& status);
+void FinishUnary(ServiceState& state, grpc::CallbackServerContext* context,
+                 grpc::ServerUnaryReactor* reactor, std::string_view rpc, std::string_view mesh_id,
+                 Clock::time_point start, const absl::Status& status);
 
 // A unary RPC answered on the gRPC thread: `answer()` fills the response and returns the
 // status, once the call is authenticated. `mesh_id` (from the request; may be empty) goes into
@@ -73,6 +77,26 @@ grpc::ServerUnaryReactor* ServeUnary(ServiceState& state, grpc::CallbackServerCo
   }
   const absl::Status status = answer();
   FinishUnary(state, context, rpc, mesh_id, start, status);
+  return reactor;
+}
+
+// ServeUnary for an answer that may read a file: `answer()` runs on a worker, and the call is
+// finished from there. `answer` must own (or point to) what it uses: it outlives this call.
+template <typename Answer>
+grpc::ServerUnaryReactor* ServeUnaryOnWorker(ServiceState& state,
+                                             grpc::CallbackServerContext* context,
+                                             std::string_view rpc, std::string_view mesh_id,
+                                             Answer answer) {
+  const Clock::time_point start = Clock::now();
+  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+  if (absl::Status status = Authenticate(state, context); !status.ok()) {
+    FinishUnary(state, context, rpc, "", start, status);
+    return reactor;
+  }
+  state.pool->Submit([&state, context, reactor, rpc = std::string(rpc),
+                      mesh_id = std::string(mesh_id), start, answer = std::move(answer)]() mutable {
+    FinishUnary(state, context, reactor, rpc, mesh_id, start, answer());
+  });
   return reactor;
 }
 

@@ -107,12 +107,17 @@ absl::StatusOr<std::unique_ptr<GeodesicServer>> GeodesicServer::Start(
       MakeServerCredentials(options);
   if (!credentials.ok()) return credentials.status();
   server->uses_tls_ = !options.tls_cert_file.empty();
+  if (options.store_shared && options.store_directory.empty()) {
+    return absl::InvalidArgumentError("a shared store (--store-shared) needs --store DIR");
+  }
   if (!options.store_directory.empty()) {
     // A stored file larger than any mesh within the limits is skipped before it is read.
-    ASSIGN_OR_RETURN(server->store_, MeshStore::Open(options.store_directory,
-                                                     MeshStore::MaxFileBytes(
-                                                         options.service.limits.max_mesh_vertices,
-                                                         options.service.limits.max_mesh_faces)));
+    ASSIGN_OR_RETURN(
+        server->store_,
+        MeshStore::Open(options.store_directory,
+                        MeshStore::MaxFileBytes(options.service.limits.max_mesh_vertices,
+                                                options.service.limits.max_mesh_faces),
+                        options.store_shared ? StoreSharing::kShared : StoreSharing::kExclusive));
   }
 
   const int workers = options.workers > 0
@@ -127,6 +132,7 @@ absl::StatusOr<std::unique_ptr<GeodesicServer>> GeodesicServer::Start(
     server->store_report_ = server->service_->LoadStore(&events);
     events.Write(RequestLog::Line("event", "store_loaded")
                      .Add("store", options.store_directory)
+                     .Add("shared", options.store_shared)
                      .Add("meshes", server->store_report_.loaded)
                      .Add("skipped", server->store_report_.skipped)
                      .Add("temp_files_removed", server->store_report_.temp_files_removed)

@@ -39,6 +39,8 @@ struct ServerOptions {
   // --store DIR: the durable mesh store (server/mesh_store.h); empty keeps meshes in memory only.
   // Start loads every mesh in it before serving.
   std::string store_directory;
+  // --store-shared: several servers share store_directory (StoreSharing::kShared).
+  bool store_shared = false;
   // --tls-cert / --tls-key: PEM files; both or neither. Without them the port is plaintext.
   std::string tls_cert_file;
   std::string tls_key_file;

@@ -45,12 +45,17 @@ grpc::ServerReadReactor<v1::MeshChunk>* GeodesicServiceImpl::UploadMesh(
 grpc::ServerUnaryReactor* GeodesicServiceImpl::GetMeshInfo(grpc::CallbackServerContext* context,
                                                            const v1::GetMeshInfoRequest* request,
                                                            v1::MeshInfo* response) {
-  return ServeUnary(state_, context, "GetMeshInfo", request->mesh_id(), [&]() -> absl::Status {
-    // An evicted mesh is answered from the store's record of it: no file is read on this thread.
+  const auto answer = [this, request, response]() -> absl::Status {
     ASSIGN_OR_RETURN(const MeshInfo info, state_.repository.Info(request->mesh_id()));
     *response = ToProto(info);
     return absl::OkStatus();
-  });
+  };
+  // An evicted mesh is answered from the store's record of it: no file is read on this thread.
+  // Only a mesh another server put in a shared store is read, on a worker.
+  if (state_.repository.InfoNeedsRead(request->mesh_id())) {
+    return ServeUnaryOnWorker(state_, context, "GetMeshInfo", request->mesh_id(), answer);
+  }
+  return ServeUnary(state_, context, "GetMeshInfo", request->mesh_id(), answer);
 }
 
 grpc::ServerUnaryReactor* GeodesicServiceImpl::ListMeshes(grpc::CallbackServerContext* context,

@@ -2,7 +2,8 @@
 //
 //   geodesic-server [--listen HOST:PORT] [--workers N] [--cache-bytes B]
 //                   [--reference-cache-bytes B] [--drain-seconds S] [--quiet]
-//                   [--store DIR] [--tls-cert FILE --tls-key FILE] [--auth-token-file FILE]
+//                   [--store DIR [--store-shared]] [--tls-cert FILE --tls-key FILE]
+//                   [--auth-token-file FILE]
 //                   [--max-vertices N] [--max-faces N] [--max-sources N]
 //                   [--max-concurrent-uploads N] [--max-message-bytes B]
 //                   [--max-upload-bytes B] [--idle-timeout S]
@@ -50,7 +51,7 @@ using geodesic::service::ServiceLimits;
 constexpr char kUsage[] =
     "usage: geodesic-server [--listen HOST:PORT] [--workers N] [--cache-bytes B]\n"
     "                       [--reference-cache-bytes B] [--drain-seconds S] [--quiet]\n"
-    "                       [--store DIR] [--tls-cert FILE --tls-key FILE]\n"
+    "                       [--store DIR [--store-shared]] [--tls-cert FILE --tls-key FILE]\n"
     "                       [--auth-token-file FILE] [--max-vertices N] [--max-faces N]\n"
     "                       [--max-sources N] [--max-concurrent-uploads N]\n"
     "                       [--max-message-bytes B] [--max-upload-bytes B]\n"
@@ -78,6 +79,9 @@ constexpr char kHelp[] =
     "                               start (damaged files are skipped with a log line), removed\n"
     "                               by delete; a mesh evicted from memory is read back on use;\n"
     "                               one server per DIR (it holds DIR/.lock while it runs)\n"
+    "  --store-shared               several servers share DIR (e.g. a ReadWriteMany volume):\n"
+    "                               each finds the meshes the others stored, and a delete\n"
+    "                               through one is seen by all; every server on DIR needs it\n"
     "\n"
     "security (default: plaintext, no authentication, loopback only):\n"
     "  --tls-cert FILE              PEM certificate chain; serve TLS (needs --tls-key)\n"
@@ -165,6 +169,8 @@ absl::StatusOr<Flags> ParseFlags(int argc, char** argv) {
       flags.help = true;
     } else if (arg == "--quiet") {
       flags.quiet = true;
+    } else if (arg == "--store-shared") {
+      flags.options.store_shared = true;
     } else if (arg == "--listen") {
       absl::StatusOr<std::string> v = take_value();
       if (!v.ok()) return v.status();
@@ -346,7 +352,8 @@ int main(int argc, char** argv) {
                    .Add("auth", !flags->options.auth_token_file.empty())
                    .Add("store", std::string_view(flags->options.store_directory.empty()
                                                       ? "none"
-                                                      : flags->options.store_directory)));
+                                                      : flags->options.store_directory))
+                   .Add("store_shared", flags->options.store_shared));
 
   (*server)->Wait();
   signal_thread.join();

@@ -34,9 +34,22 @@ absl::StatusOr<MeshCache::InsertResult> MeshRepository::Insert(
   return inserted;
 }
 
+// In a shared store another server may have deleted a mesh this one still caches: the file is
+// the truth, so the cached copy goes too.
+std::shared_ptr<const CachedMesh> MeshRepository::FindCached(const MeshId& id) {
+  std::shared_ptr<const CachedMesh> cached = meshes_.Find(id);
+  if (cached != nullptr && store_ != nullptr && store_->shared() && !store_->Contains(id.str())) {
+    cached.reset();
+    meshes_.Erase(id);
+    references_.EraseMesh(id.str());
+  }
+  return cached;
+}
+
 absl::StatusOr<MeshRepository::Location> MeshRepository::Locate(std::string_view mesh_id) {
   ASSIGN_OR_RETURN(MeshId id, MeshId::Parse(mesh_id));
-  Location location{id, meshes_.Find(id)};
+  Location location{id, FindCached(id)};
+  // Shared: a mesh another server stored is found here too, and read back by Get.
   if (location.cached != nullptr || (store_ != nullptr && store_->Contains(id.str()))) {
     return location;
   }
@@ -52,7 +65,7 @@ absl::StatusOr<std::shared_ptr<const CachedMesh>> MeshRepository::Get(Location l
 }
 
 std::shared_ptr<const CachedMesh> MeshRepository::FindStored(const MeshId& id) {
-  std::shared_ptr<const CachedMesh> stored = meshes_.Find(id);
+  std::shared_ptr<const CachedMesh> stored = FindCached(id);
   if (stored == nullptr && store_ != nullptr && store_->Contains(id.str())) {
     Reloaded reloaded = ReloadFromStore(id);
     if (reloaded.ok()) stored = *std::move(reloaded);  // otherwise: to be stored anew
@@ -122,7 +135,8 @@ absl::StatusOr<MeshRepository::PutResult> MeshRepository::Put(
   absl::StatusOr<MeshCache::InsertResult> inserted = Insert(id, name, std::move(mesh));
   if (!inserted.ok()) {
     // Not acknowledged, so not kept; a file that was there before stays (it was acknowledged).
-    if (newly_stored) (void)store_->Remove(id.str());
+    // In a shared store another server may have acknowledged the same file meanwhile.
+    if (newly_stored && !store_->shared()) (void)store_->Remove(id.str());
     return inserted.status();
   }
   result.entry = std::move(inserted->entry);
@@ -135,16 +149,28 @@ absl::StatusOr<MeshInfo> MeshRepository::Info(std::string_view mesh_id) {
   if (location.cached != nullptr) return location.cached->info;
   // An evicted mesh is answered from the store's record of it.
   std::optional<MeshInfo> stored = store_->Info(location.id.str());
-  if (!stored.has_value()) {
-    return absl::NotFoundError(absl::StrCat("no mesh with id ", location.id.str(), " (deleted)"));
+  if (stored.has_value()) return *std::move(stored);
+  if (store_->shared()) {
+    // Stored by another server of the shared store: this one reads it back (InfoNeedsRead).
+    ASSIGN_OR_RETURN(std::shared_ptr<const CachedMesh> read, Get(std::move(location)));
+    return read->info;
   }
-  return *std::move(stored);
+  return absl::NotFoundError(absl::StrCat("no mesh with id ", location.id.str(), " (deleted)"));
+}
+
+bool MeshRepository::InfoNeedsRead(std::string_view mesh_id) {
+  if (store_ == nullptr || !store_->shared()) return false;
+  absl::StatusOr<MeshId> id = MeshId::Parse(mesh_id);
+  return id.ok() && meshes_.Find(*id) == nullptr && !store_->Info(id->str()).has_value() &&
+         store_->Contains(id->str());
 }
 
 std::vector<MeshInfo> MeshRepository::List() const {
   std::vector<MeshInfo> infos;
   std::set<MeshId> listed;
   for (const std::shared_ptr<const CachedMesh>& entry : meshes_.List()) {
+    // Shared: not a mesh another server deleted since this one cached it.
+    if (store_ != nullptr && store_->shared() && !store_->Contains(entry->id.str())) continue;
     infos.push_back(entry->info);
     listed.insert(entry->id);
   }

@@ -84,8 +84,11 @@ class MeshRepository {
   absl::StatusOr<PutResult> Put(const MeshId& id, const std::string& name,
                                 std::shared_ptr<const PreparedMesh> mesh);
 
-  // The mesh's summary, from memory or the store's record (no file is read).
+  // The mesh's summary, from memory or the store's record (no file is read), except for a mesh
+  // of a shared store that another server stored: that one is read back (see InfoNeedsRead).
   absl::StatusOr<MeshInfo> Info(std::string_view mesh_id);
+  // Whether Info must read a file for this mesh (then call it on a worker).
+  bool InfoNeedsRead(std::string_view mesh_id);
   // Every mesh: those in memory, most recently used first, then those only in the store, in id
   // order.
   std::vector<MeshInfo> List() const;
@@ -97,7 +100,8 @@ class MeshRepository {
   };
   Page ListPage(std::size_t page_size, const std::optional<MeshId>& after) const;
   // Removes the mesh from memory, its reference fields and its file. Returns the bytes freed in
-  // memory; NotFound when neither memory nor the store held it.
+  // memory; NotFound when neither memory nor the store held it. In a shared store the other
+  // servers drop their cached copies at their next call that names the mesh (FindCached).
   absl::StatusOr<std::size_t> Erase(std::string_view mesh_id);
 
   // Answers a query on a mesh the caller holds, taking the reference field from the reference
@@ -126,6 +130,8 @@ class MeshRepository {
  private:
   using Reloaded = absl::StatusOr<std::shared_ptr<const CachedMesh>>;
 
+  // The cached mesh; in a shared store only while its file is there (else it is dropped).
+  std::shared_ptr<const CachedMesh> FindCached(const MeshId& id);
   absl::StatusOr<MeshCache::InsertResult> Insert(const MeshId& id, const std::string& name,
                                                  std::shared_ptr<const PreparedMesh> mesh);
   Reloaded ReloadFromStore(const MeshId& id);

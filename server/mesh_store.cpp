@@ -9,6 +9,7 @@
 #include <atomic>
 #include <bit>
 #include <cerrno>
+#include <chrono>
 #include <cstring>
 #include <filesystem>
 #include <system_error>
@@ -82,10 +83,10 @@ bool IsStoredMeshFileName(std::string_view name, std::string* id) {
   return MeshId::IsWellFormed(*id);
 }
 
-// The single point that makes a store directory belong to one server: an exclusive flock on its
-// lock file, held until the store is destroyed (the kernel drops it when the process ends, so a
-// crash leaves no stale lock). Serving one directory from several replicas would replace this.
-absl::StatusOr<int> LockDirectory(const std::string& directory) {
+// The single point that makes a store directory belong to one server, or to the servers that
+// share it: a flock on its lock file, exclusive or shared, held until the store is destroyed (the
+// kernel drops it when the process ends, so a crash leaves no stale lock).
+absl::StatusOr<int> LockDirectory(const std::string& directory, StoreSharing sharing) {
   const std::string path = absl::StrCat(directory, "/", MeshStore::kLockFileName);
   const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);
   if (fd < 0) {
@@ -94,13 +95,16 @@ absl::StatusOr<int> LockDirectory(const std::string& directory) {
                                                       ": cannot open its lock file ", path, ": ",
                                                       std::strerror(error)));
   }
-  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+  const bool shared = sharing == StoreSharing::kShared;
+  if (::flock(fd, (shared ? LOCK_SH : LOCK_EX) | LOCK_NB) != 0) {
     const int error = errno;
     ::close(fd);
     if (error == EWOULDBLOCK) {
-      return absl::FailedPreconditionError(
-          absl::StrCat("store directory ", directory, " is in use by another server (", path,
-                       " is locked); give each server its own --store directory"));
+      return absl::FailedPreconditionError(absl::StrCat(
+          "store directory ", directory, " is in use by another server (", path, " is locked",
+          shared ? " by a server without --store-shared)"
+                 : "); give each server its own --store directory, or start every server on "
+                   "it with --store-shared"));
     }
     return absl::FailedPreconditionError(absl::StrCat(
         "store directory ", directory, ": cannot lock ", path, ": ", std::strerror(error)));
@@ -189,7 +193,8 @@ MeshStore::~MeshStore() {
 }
 
 absl::StatusOr<std::unique_ptr<MeshStore>> MeshStore::Open(const std::string& directory,
-                                                           std::uint64_t max_file_bytes) {
+                                                           std::uint64_t max_file_bytes,
+                                                           StoreSharing sharing) {
   if (directory.empty()) return absl::InvalidArgumentError("store directory is empty");
   std::error_code error;
   std::filesystem::create_directories(directory, error);
@@ -202,22 +207,38 @@ absl::StatusOr<std::unique_ptr<MeshStore>> MeshStore::Open(const std::string& di
     return absl::FailedPreconditionError(
         absl::StrCat("store directory ", directory, " is not readable and writable"));
   }
-  std::unique_ptr<MeshStore> store(new MeshStore(directory, max_file_bytes));
-  // Before anything in the directory is touched: another server's temporary files are writes in
-  // flight, not leftovers.
-  ASSIGN_OR_RETURN(store->lock_fd_, LockDirectory(directory));
-  // A temporary file is a write that never reached its rename: its upload was not acknowledged.
-  for (const auto& entry : std::filesystem::directory_iterator(directory, error)) {
-    const std::string name = entry.path().filename().string();
-    if (name.starts_with(kTempPrefix) && entry.is_regular_file()) {
-      std::filesystem::remove(entry.path(), error);
-      if (!error) ++store->temp_files_removed_;
-    }
-  }
+  std::unique_ptr<MeshStore> store(new MeshStore(directory, max_file_bytes, sharing));
+  // Before anything in the directory is touched: an exclusive server's temporary files are
+  // writes in flight, not leftovers.
+  ASSIGN_OR_RETURN(store->lock_fd_, LockDirectory(directory, sharing));
+  store->RemoveLeftoverTempFiles();
   if (store->temp_files_removed_ > 0) {
     if (absl::Status synced = SyncDirectory(directory); !synced.ok()) return synced;
   }
   return store;
+}
+
+// A temporary file is a write that never reached its rename: its upload was not acknowledged.
+// In a shared directory it may also be another server's write in flight, which holds a lock on
+// it (Write); only files no writer holds, and not just created, are leftovers there.
+void MeshStore::RemoveLeftoverTempFiles() {
+  std::error_code error;
+  const auto now = std::filesystem::file_time_type::clock::now();
+  for (const auto& entry : std::filesystem::directory_iterator(directory_, error)) {
+    const std::string name = entry.path().filename().string();
+    if (!name.starts_with(kTempPrefix) || !entry.is_regular_file()) continue;
+    if (shared()) {
+      const auto modified = std::filesystem::last_write_time(entry.path(), error);
+      if (error || now - modified < std::chrono::seconds(kSharedTempGraceSeconds)) continue;
+      const int fd = ::open(entry.path().c_str(), O_RDONLY | O_CLOEXEC | O_NOFOLLOW);
+      if (fd < 0) continue;
+      const bool unheld = ::flock(fd, LOCK_EX | LOCK_NB) == 0;
+      ::close(fd);
+      if (!unheld) continue;
+    }
+    std::filesystem::remove(entry.path(), error);
+    if (!error) ++temp_files_removed_;
+  }
 }
 
 std::string MeshStore::PathOf(const std::string& id) const {
@@ -240,17 +261,18 @@ absl::StatusOr<bool> MeshStore::Write(const std::string& id, const std::string& 
 
   const int fd = ::open(temp_path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
   if (fd < 0) return ErrnoStatus("cannot create", temp_path);
+  // Held until the file is renamed: a server opening a shared store leaves it alone meanwhile.
+  (void)::flock(fd, LOCK_EX | LOCK_NB);
   const bool written = WriteAll(fd, bytes) && ::fsync(fd) == 0;
-  const absl::Status write_status =
-      written ? absl::OkStatus() : ErrnoStatus("cannot write", temp_path);
-  ::close(fd);
-  if (!write_status.ok()) {
-    ::unlink(temp_path.c_str());
-    return write_status;
-  }
+  absl::Status status = written ? absl::OkStatus() : ErrnoStatus("cannot write", temp_path);
+  // The content names the file, so a rename over another server's file of the same id
+  // replaces it with the same bytes: readers see the old file or the new one, never a mix.
   const bool existed = ::access(final_path.c_str(), F_OK) == 0;
-  if (::rename(temp_path.c_str(), final_path.c_str()) != 0) {
-    absl::Status status = ErrnoStatus("cannot rename into", final_path);
+  if (status.ok() && ::rename(temp_path.c_str(), final_path.c_str()) != 0) {
+    status = ErrnoStatus("cannot rename into", final_path);
+  }
+  ::close(fd);
+  if (!status.ok()) {
     ::unlink(temp_path.c_str());
     return status;
   }
@@ -324,23 +346,38 @@ void MeshStore::RecordInfo(const MeshInfo& info) {
   infos_[info.id.str()] = info;
 }
 
+bool MeshStore::FileExists(const std::string& id) const {
+  struct stat info;
+  return ::stat(PathOf(id).c_str(), &info) == 0 && S_ISREG(info.st_mode);
+}
+
 bool MeshStore::Contains(const std::string& id) const {
+  if (shared()) return FileExists(id);
   std::lock_guard<std::mutex> lock(mutex_);
   return infos_.contains(id);
 }
 
 std::optional<MeshInfo> MeshStore::Info(const std::string& id) const {
-  std::lock_guard<std::mutex> lock(mutex_);
-  const auto it = infos_.find(id);
-  if (it == infos_.end()) return std::nullopt;
-  return it->second;
+  std::optional<MeshInfo> info;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto it = infos_.find(id);
+    if (it != infos_.end()) info = it->second;
+  }
+  if (info.has_value() && shared() && !FileExists(id)) return std::nullopt;
+  return info;
 }
 
 std::vector<MeshInfo> MeshStore::Infos() const {
-  std::lock_guard<std::mutex> lock(mutex_);
   std::vector<MeshInfo> infos;
-  infos.reserve(infos_.size());
-  for (const auto& [id, info] : infos_) infos.push_back(info);
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    infos.reserve(infos_.size());
+    for (const auto& [id, info] : infos_) infos.push_back(info);
+  }
+  if (shared()) {
+    std::erase_if(infos, [&](const MeshInfo& info) { return !FileExists(info.id.str()); });
+  }
   return infos;
 }
 

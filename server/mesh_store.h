@@ -44,6 +44,15 @@ struct StoredMesh {
   TriangleMesh mesh;
 };
 
+// Whether one server has the directory to itself (the default) or several share it
+// (--store-shared; docs/service.md, "A shared store").
+//   kExclusive: Open takes the directory's lock file exclusively; a second server on it fails.
+//   kShared: every server on the directory holds the lock shared (so no exclusive server can
+//     open it, nor a shared one a directory an exclusive server holds). The files are the one
+//     truth: Contains and Info ask the directory, not this process's memory, so a mesh another
+//     server stored is found and one another server deleted is gone.
+enum class StoreSharing { kExclusive, kShared };
+
 // A file of the store directory that was not loaded, and why.
 struct SkippedStoreFile {
   std::string file;  // the file name inside the directory
@@ -58,17 +67,23 @@ class MeshStore {
 
   // The lock file Open holds (flock) while the store is open; it is not a stored mesh.
   static constexpr char kLockFileName[] = ".lock";
+  // A shared store leaves younger temporary files alone even when unlocked: a writer locks its
+  // file just after creating it.
+  static constexpr int kSharedTempGraceSeconds = 10;
 
   // The largest file a mesh within these counts (and a name of kMaxStoredNameBytes) can have.
   static std::uint64_t MaxFileBytes(std::uint64_t max_vertices, std::uint64_t max_faces);
 
   // Uses `directory`, creating it (and its parents) when absent, and takes it for this store
-  // alone (see kLockFileName). Removes the temporary files a crash mid-write left behind.
+  // alone or shares it (see StoreSharing and kLockFileName). Removes the temporary files a
+  // crash mid-write left behind: every one when exclusive; when shared, those no writer holds
+  // (each write holds a lock on its temporary file) and older than kSharedTempGraceSeconds.
   // FailedPrecondition when it is not a writable directory, or "store directory ... is in use by
-  // another server" when another store holds it. A file larger than `max_file_bytes` is not
-  // read: loading skips it, Read reports it as DataLoss.
-  static absl::StatusOr<std::unique_ptr<MeshStore>> Open(const std::string& directory,
-                                                         std::uint64_t max_file_bytes);
+  // another server" when another store holds it in the other mode. A file larger than
+  // `max_file_bytes` is not read: loading skips it, Read reports it as DataLoss.
+  static absl::StatusOr<std::unique_ptr<MeshStore>> Open(
+      const std::string& directory, std::uint64_t max_file_bytes,
+      StoreSharing sharing = StoreSharing::kExclusive);
   static absl::StatusOr<std::unique_ptr<MeshStore>> Open(const std::string& directory) {
     return Open(directory,
                 MaxFileBytes(UploadLimits{}.max_mesh_vertices, UploadLimits{}.max_mesh_faces));
@@ -95,25 +110,33 @@ class MeshStore {
   // The catalogue of what the store holds, for listing meshes that are not in memory: the
   // server records each mesh's info when it stores or loads it.
   void RecordInfo(const MeshInfo& info);
+  // Whether the store holds the mesh: the catalogue's word when exclusive, the directory's when
+  // shared (one stat).
   bool Contains(const std::string& id) const;
-  // The recorded info of a stored mesh; nullopt when the store does not hold it.
+  // The recorded info of a stored mesh; nullopt when the store does not hold it, or (shared)
+  // when this server has not recorded it (see Contains for which meshes are held).
   std::optional<MeshInfo> Info(const std::string& id) const;
+  // The recorded infos (shared: of the meshes whose files are still there).
   std::vector<MeshInfo> Infos() const;
+  bool shared() const { return sharing_ == StoreSharing::kShared; }
 
   const std::string& directory() const { return directory_; }
   // The temporary files Open removed.
   std::size_t temp_files_removed() const { return temp_files_removed_; }
 
  private:
-  MeshStore(std::string directory, std::uint64_t max_file_bytes)
-      : directory_(std::move(directory)), max_file_bytes_(max_file_bytes) {}
+  MeshStore(std::string directory, std::uint64_t max_file_bytes, StoreSharing sharing)
+      : directory_(std::move(directory)), max_file_bytes_(max_file_bytes), sharing_(sharing) {}
   std::string PathOf(const std::string& id) const;
+  bool FileExists(const std::string& id) const;
+  void RemoveLeftoverTempFiles();
   absl::StatusOr<StoredMesh> ReadFile(const std::string& file_name,
                                       const std::string& expected_id) const;
 
   const std::string directory_;
   const std::uint64_t max_file_bytes_;
-  int lock_fd_ = -1;  // the open lock file, held with flock(LOCK_EX) while the store is open
+  const StoreSharing sharing_;
+  int lock_fd_ = -1;  // the open lock file, held with flock (LOCK_EX, or LOCK_SH when shared)
   std::size_t temp_files_removed_ = 0;
   mutable std::mutex mutex_;  // guards infos_
   std::map<std::string, MeshInfo> infos_;
