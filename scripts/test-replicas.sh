@@ -8,7 +8,9 @@
 #   2. one replica is killed with SIGKILL mid-run: its meshes' queries move to the others, the
 #      client uploads them again by itself, no query fails;
 #   3. a rolling restart: SIGTERM to each replica in turn (it drains and exits 0), restarted on
-#      its port and waited for through gRPC health before the next; no query fails.
+#      its port and waited for through gRPC health before the next; no query fails;
+#   4. another rolling restart onto one --store-shared directory, then a replica killed: the
+#      others read its meshes from the store, so the client uploads nothing again.
 # Run by ctest (replicas_test) with the binaries' paths; alone it takes them from build/:
 #   scripts/test-replicas.sh [GEODESIC_SERVER GEODESIC REPLICA_DRIVER]
 # Needs nginx (nginx-light, scripts/install-deps.sh). Everything nginx writes (pid, logs,
@@ -63,12 +65,13 @@ wait_for() {  # wait_for SECONDS what command...
 listening_address() { grep -o 'event=listening address=[^ ]*' "$1" | cut -d= -f3; }
 serving() { [ "$("$G" --server "$1" health 2>/dev/null)" = SERVING ]; }
 
-# start_replica I [PORT]: replica I on PORT (0: a free one), waited for until SERVING.
+# start_replica I [PORT [FLAGS...]]: replica I on PORT (0: a free one), waited for until SERVING.
 start_replica() {
   local i=$1 port=${2:-0}
+  shift 2 2>/dev/null || shift
   STARTS[$i]=$((${STARTS[$i]:-0} + 1))
   LOG[$i]=$T/replica$i.${STARTS[$i]}.log
-  "$S" --listen "127.0.0.1:$port" --workers 1 --drain-seconds 20 --cache-bytes 1G \
+  "$S" --listen "127.0.0.1:$port" --workers 1 --drain-seconds 20 --cache-bytes 1G "$@" \
     2>"${LOG[$i]}" &
   PID[$i]=$!
   wait_for 60 "replica $i reports its address" grep -qs 'event=listening' "${LOG[$i]}"
@@ -205,19 +208,49 @@ start_replica "$VICTIM" "${ADDR[$VICTIM]##*:}"
 wait_for 60 "the restarted replica $VICTIM takes queries again" answering "$VICTIM"
 
 # --- 3. a rolling restart ----------------------------------------------------------------
-for i in $(seq 0 $((REPLICAS - 1))); do
-  before=$(progress rounds)
-  kill -TERM "${PID[$i]}"
-  wait "${PID[$i]}"
-  status=$?
-  PID[$i]=
-  check "replica $i drains and exits 0 on SIGTERM (status $status)" \
-    bash -c '[ "$0" -eq 0 ] && grep -q "event=shutdown signal=SIGTERM" "$1" && grep -q "event=stopped" "$1"' \
-    "$status" "${LOG[$i]}"
-  start_replica "$i" "${ADDR[$i]##*:}"
-  wait_for 60 "the restarted replica $i takes queries again" answering "$i"
-  wait_for 120 "the driver goes on after restarting replica $i" rounds_at_least $((before + 2))
-done
+# rolling_restart [FLAGS...]: each replica in turn, restarted with FLAGS.
+rolling_restart() {
+  local i before status
+  for i in $(seq 0 $((REPLICAS - 1))); do
+    before=$(progress rounds)
+    kill -TERM "${PID[$i]}"
+    wait "${PID[$i]}"
+    status=$?
+    PID[$i]=
+    check "replica $i drains and exits 0 on SIGTERM (status $status)" \
+      bash -c '[ "$0" -eq 0 ] && grep -q "event=shutdown signal=SIGTERM" "$1" && grep -q "event=stopped" "$1"' \
+      "$status" "${LOG[$i]}"
+    start_replica "$i" "${ADDR[$i]##*:}" "$@"
+    wait_for 60 "the restarted replica $i takes queries again" answering "$i"
+    wait_for 120 "the driver goes on after restarting replica $i" rounds_at_least $((before + 2))
+  done
+}
+rolling_restart
+check "no query failed or differed through the rolling restart" \
+  [ "$(progress failed)" -eq 0 -a "$(progress mismatched)" -eq 0 ]
+
+# --- 4. a shared store -------------------------------------------------------------------
+# Rolled over to one --store-shared directory: each mesh is stored there once it is uploaded
+# again to its restarted replica. Then a replica killed mid-run costs no re-upload: the others
+# read its meshes from the store.
+SHARED=$T/shared-store
+rolling_restart --store "$SHARED" --store-shared
+stored_meshes() { [ "$(find "$SHARED" -maxdepth 1 -name '*.mesh' | wc -l)" -eq 20 ]; }
+wait_for 60 "all 20 meshes are in the shared store" stored_meshes
+reuploads_before=$(progress reuploads)
+VICTIM=$(( (VICTIM + 1) % REPLICAS ))
+killed_at=$(progress rounds)
+kill -KILL "${PID[$VICTIM]}"
+wait "${PID[$VICTIM]}" 2>/dev/null
+PID[$VICTIM]=
+wait_for 120 "the driver goes on after the kill" rounds_at_least $((killed_at + 3))
+start_replica "$VICTIM" "${ADDR[$VICTIM]##*:}" --store "$SHARED" --store-shared
+wait_for 60 "the restarted replica $VICTIM takes queries again" answering "$VICTIM"
+check "the restarted replica loaded all 20 meshes from the shared store" \
+  grep -q "event=store_loaded .*shared=true meshes=20 " "${LOG[$VICTIM]}"
+wait_for 120 "the driver goes on after the restart" rounds_at_least $(($(progress rounds) + 2))
+check "with a shared store a killed replica's meshes need no re-upload (reuploads stayed $reuploads_before)" \
+  [ "$(progress reuploads)" -eq "$reuploads_before" ]
 
 touch "$W/STOP"
 wait "$DRIVER_PID"

@@ -15,11 +15,6 @@ absl::Status Authenticate(const ServiceState& state, const grpc::CallbackServerC
   return CheckBearerAuthorization(authorization, state.config.auth_token);
 }
 
-void FinishUnary(ServiceState& state, grpc::CallbackServerContext* context, std::string_view rpc,
-                 std::string_view mesh_id, Clock::time_point start, const absl::Status& status) {
-  FinishUnary(state, context, context->DefaultReactor(), rpc, mesh_id, start, status);
-}
-
 void FinishUnary(ServiceState& state, grpc::CallbackServerContext* context,
                  grpc::ServerUnaryReactor* reactor, std::string_view rpc, std::string_view mesh_id,
                  Clock::time_point start, const absl::Status& status) {
@@ -27,6 +22,13 @@ void FinishUnary(ServiceState& state, grpc::CallbackServerContext* context,
   if (!mesh_id.empty()) line.Add("mesh", mesh_id.substr(0, 64));
   WriteCallLine(state.log, line, start, status);
   reactor->Finish(ToGrpcStatus(status));
+}
+
+bool AdmitUnary(ServiceState& state, grpc::CallbackServerContext* context,
+                grpc::ServerUnaryReactor* reactor, std::string_view rpc, Clock::time_point start) {
+  const absl::Status status = Authenticate(state, context);
+  if (!status.ok()) FinishUnary(state, context, reactor, rpc, "", start, status);
+  return status.ok();
 }
 
 }  // namespace geodesic::service

@@ -54,13 +54,16 @@ Reactor* AdmitStreaming(ServiceState& state, grpc::CallbackServerContext* contex
   return start();
 }
 
-// Logs a unary call's line and finishes it, on its default reactor (made anew by each call of
-// context->DefaultReactor(), so once the handler has returned it, pass that one).
-void FinishUnary(ServiceState& state, grpc::CallbackServerContext* context, std::string_view rpc,
-                 std::string_view mesh_id, Clock::time_point start, const absl::Status& status);
+// Logs a unary call's line and finishes it on `reactor`, the one the handler returned
+// (context->DefaultReactor() makes a new one at each call, so it is asked for once).
 void FinishUnary(ServiceState& state, grpc::CallbackServerContext* context,
                  grpc::ServerUnaryReactor* reactor, std::string_view rpc, std::string_view mesh_id,
                  Clock::time_point start, const absl::Status& status);
+
+// Whether a unary call passes admission (the token); when not, it has been logged and finished
+// on `reactor`.
+bool AdmitUnary(ServiceState& state, grpc::CallbackServerContext* context,
+                grpc::ServerUnaryReactor* reactor, std::string_view rpc, Clock::time_point start);
 
 // A unary RPC answered on the gRPC thread: `answer()` fills the response and returns the
 // status, once the call is authenticated. `mesh_id` (from the request; may be empty) goes into
@@ -71,12 +74,9 @@ grpc::ServerUnaryReactor* ServeUnary(ServiceState& state, grpc::CallbackServerCo
                                      Answer answer) {
   const Clock::time_point start = Clock::now();
   grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
-  if (absl::Status status = Authenticate(state, context); !status.ok()) {
-    FinishUnary(state, context, rpc, "", start, status);
-    return reactor;
+  if (AdmitUnary(state, context, reactor, rpc, start)) {
+    FinishUnary(state, context, reactor, rpc, mesh_id, start, answer());
   }
-  const absl::Status status = answer();
-  FinishUnary(state, context, rpc, mesh_id, start, status);
   return reactor;
 }
 
@@ -89,14 +89,13 @@ grpc::ServerUnaryReactor* ServeUnaryOnWorker(ServiceState& state,
                                              Answer answer) {
   const Clock::time_point start = Clock::now();
   grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
-  if (absl::Status status = Authenticate(state, context); !status.ok()) {
-    FinishUnary(state, context, rpc, "", start, status);
-    return reactor;
+  if (AdmitUnary(state, context, reactor, rpc, start)) {
+    state.pool->Submit([&state, context, reactor, rpc = std::string(rpc),
+                        mesh_id = std::string(mesh_id), start,
+                        answer = std::move(answer)]() mutable {
+      FinishUnary(state, context, reactor, rpc, mesh_id, start, answer());
+    });
   }
-  state.pool->Submit([&state, context, reactor, rpc = std::string(rpc),
-                      mesh_id = std::string(mesh_id), start, answer = std::move(answer)]() mutable {
-    FinishUnary(state, context, reactor, rpc, mesh_id, start, answer());
-  });
   return reactor;
 }
 
