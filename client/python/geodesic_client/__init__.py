@@ -18,6 +18,8 @@ from geodesic_client._client import (
     GeodesicError,
     MeshInfo,
     Path,
+    RetryPolicy,
+    RetryStats,
 )
 from geodesic_client._mesh_id import mesh_id
 
@@ -28,5 +30,7 @@ __all__ = [
     "GeodesicError",
     "MeshInfo",
     "Path",
+    "RetryPolicy",
+    "RetryStats",
     "mesh_id",
 ]
