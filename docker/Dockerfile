@@ -16,6 +16,7 @@
 #
 # The server listens on 0.0.0.0:50051 inside the container; arguments after the image name
 # replace CMD (worker count, cache budgets, drain time, limits; see `geodesic-server --help`).
+# Metrics: add --metrics-listen 0.0.0.0:9090 and publish 9090 (Prometheus text at /metrics).
 #
 # Persistence: CMD keeps the uploaded meshes in /var/lib/geodesic (--store), a volume; mount a
 # named volume or a host directory there so meshes survive a new container. A CMD given on

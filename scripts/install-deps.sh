@@ -11,13 +11,14 @@ build_packages=(
   build-essential cmake ninja-build pkg-config python3 libpng-dev
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler grpc-proto
   libabsl-dev libopenmesh-dev libtbb-dev libxxhash-dev libssl-dev libeigen3-dev
+  prometheus-cpp-dev  # the server's metrics endpoint (--metrics-listen)
   libgtest-dev libgmock-dev libbenchmark-dev
   python3-grpcio python3-protobuf python3-numpy python3-xxhash python3-pytest  # client/python
   openssl
   clang-14 libclang-rt-14-dev  # the libFuzzer targets and their smoke test (tests/fuzz)
 )
 bench_packages=(libcgal-dev libgmp-dev libmpfr-dev gnuplot-nox)
-runtime_packages=(libgrpc++1.51 libprotobuf32 libabsl20220623 libopenmesh1 libtbb12 libxxhash0 libpng16-16 libssl3)
+runtime_packages=(libgrpc++1.51 libprotobuf32 libabsl20220623 libopenmesh1 libtbb12 libxxhash0 libpng16-16 libssl3 libprometheus-cpp-core1.0 libprometheus-cpp-pull1.0)
 
 packages=("${build_packages[@]}")
 case "${1:-}" in

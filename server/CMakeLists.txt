@@ -2,6 +2,8 @@
 # executable.
 find_package(gRPC CONFIG REQUIRED)
 find_package(PkgConfig REQUIRED)
+# Debian's prometheus-cpp-dev: the metrics registry (core) and its HTTP exposer (pull, civetweb).
+find_package(prometheus-cpp CONFIG REQUIRED)
 pkg_check_modules(XXHASH REQUIRED IMPORTED_TARGET libxxhash)
 
 # UploadMesh's stream assembly, without transport (the fuzzers link it alone).
@@ -21,8 +23,10 @@ add_library(geodesic_server_lib STATIC
   mesh_geometry_reactor.cpp
   mesh_repository.cpp
   mesh_store.cpp
+  metrics_endpoint.cpp
   reference_cache.cpp
   request_log.cpp
+  service_metrics.cpp
   upload_reactor.cpp
   worker_pool.cpp
 )
@@ -31,7 +35,8 @@ target_compile_options(geodesic_server_lib PRIVATE -Wall -Wextra)
 target_link_libraries(geodesic_server_lib
   PUBLIC geodesic::proto_conversions geodesic::core gRPC::grpc++ TBB::tbb absl::time
   PUBLIC geodesic::common
-  PRIVATE geodesic::mesh_upload gRPC::grpc++_reflection PkgConfig::XXHASH)
+  PRIVATE geodesic::mesh_upload gRPC::grpc++_reflection PkgConfig::XXHASH
+          prometheus-cpp::core prometheus-cpp::pull)
 
 add_executable(geodesic-server main.cpp)
 target_link_libraries(geodesic-server PRIVATE geodesic::server)

@@ -63,6 +63,7 @@ class ComputeDistanceReactor final : public StreamingWriteReactor<v1::DistanceCh
   // On a worker.
   void Run() {
     queue_ms_ = MillisecondsSince(start_);
+    state_.metrics.ObserveQueue(queue_ms_);
     if (cancellation_.ShouldStop()) return FinishWith(cancellation_.StopStatus());
     absl::StatusOr<DistanceOutcome> outcome = ComputeParsed(state_, request_, cancellation_);
     if (!outcome.ok()) return FinishWith(cancellation_.Translate(outcome.status()));
@@ -176,6 +177,7 @@ class ParallelItemsReactor : public grpc::ServerWriteReactor<Message> {
   void Run(std::size_t i) {
     Item& item = items_[i];
     item.queue_ms = MillisecondsSince(start_);
+    state_.metrics.ObserveQueue(item.queue_ms);
     if (cancellation_.ShouldStop()) {
       item.status = cancellation_.StopStatus();
     } else {

@@ -74,8 +74,10 @@ absl::StatusOr<DistanceOutcome> ComputeParsed(ServiceState& state, ParsedDistanc
   // thread plus the workers idle right now, so that first queries arriving together share the
   // cores instead of starting --workers threads each.
   const ExecutionContext execution{cancellation.AsCallback(), 1 + state.pool->idle_threads()};
-  return state.repository.Compute(*mesh, request.sources, request.options, execution,
-                                  request.target_span());
+  absl::StatusOr<DistanceOutcome> outcome = state.repository.Compute(
+      *mesh, request.sources, request.options, execution, request.target_span());
+  if (outcome.ok()) state.metrics.ObserveCompute(outcome->compute_ms);
+  return outcome;
 }
 
 std::size_t FillDistanceChunk(const DistanceOutcome& outcome, const ParsedDistanceRequest& request,

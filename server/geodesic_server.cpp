@@ -5,6 +5,7 @@
 #include <chrono>
 #include <thread>
 #include <utility>
+#include <vector>
 
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
@@ -86,6 +87,11 @@ absl::StatusOr<std::unique_ptr<GeodesicServer>> GeodesicServer::Start(
   if (absl::Status status = ValidateListenAddress(options.listen_address); !status.ok()) {
     return status;
   }
+  if (!options.metrics_listen_address.empty()) {
+    if (absl::Status status = ValidateListenAddress(options.metrics_listen_address); !status.ok()) {
+      return absl::InvalidArgumentError(absl::StrCat("metrics: ", status.message()));
+    }
+  }
   if (options.workers < 0) {
     return absl::InvalidArgumentError(absl::StrCat("workers must be >= 0, got ", options.workers));
   }
@@ -133,6 +139,16 @@ absl::StatusOr<std::unique_ptr<GeodesicServer>> GeodesicServer::Start(
                      .Add("ms", server->store_report_.ms));
   }
 
+  if (!options.metrics_listen_address.empty()) {
+    GeodesicServiceImpl* service = server->service_.get();
+    ASSIGN_OR_RETURN(server->metrics_,
+                     MetricsEndpoint::Start(options.metrics_listen_address, service->metrics(),
+                                            [service] { return service->stats(); }));
+    std::string host, port;
+    SplitHostPort(options.metrics_listen_address, &host, &port);
+    server->metrics_address_ = absl::StrCat(host, ":", server->metrics_->port());
+  }
+
   // Both are process-wide switches read when a server is built. Without the reflection call
   // the linker drops the plugin (--as-needed) and reflection silently disappears.
   grpc::EnableDefaultHealthCheckService(true);
@@ -142,6 +158,11 @@ absl::StatusOr<std::unique_ptr<GeodesicServer>> GeodesicServer::Start(
   builder.AddListeningPort(options.listen_address, *credentials, &server->port_);
   builder.RegisterService(server->service_.get());
   builder.SetMaxReceiveMessageSize(options.max_receive_message_bytes);
+  if (server->metrics_ != nullptr) {
+    std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> counters;
+    counters.push_back(server->service_->metrics().MakeCallCounter());
+    builder.experimental().SetInterceptorCreators(std::move(counters));
+  }
   // gRPC binds with SO_REUSEPORT by default, so a second server on a port in use would start and
   // take part of its connections; without it the bind fails and Start reports the address in use.
   builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
@@ -164,6 +185,8 @@ absl::StatusOr<std::unique_ptr<GeodesicServer>> GeodesicServer::Start(
 }
 
 GeodesicServer::~GeodesicServer() { Shutdown(); }
+
+int GeodesicServer::metrics_port() const { return metrics_ != nullptr ? metrics_->port() : 0; }
 
 void GeodesicServer::Shutdown() {
   std::lock_guard<std::mutex> lock(shutdown_mutex_);

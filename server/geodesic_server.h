@@ -12,6 +12,7 @@
 #include "absl/status/statusor.h"
 #include "absl/time/time.h"
 #include "server/geodesic_service.h"
+#include "server/metrics_endpoint.h"
 
 namespace grpc {
 class Server;
@@ -44,6 +45,10 @@ struct ServerOptions {
   std::string tls_key_file;
   // --auth-token-file: when set, its token (common/auth_token.h) replaces service.auth_token.
   std::string auth_token_file;
+  // --metrics-listen HOST:PORT: serve Prometheus metrics over HTTP there (server/
+  // metrics_endpoint.h; port 0 picks a free port, see metrics_port()). Empty: no endpoint and
+  // no per-call counting.
+  std::string metrics_listen_address;
 };
 
 class GeodesicServer {
@@ -64,6 +69,9 @@ class GeodesicServer {
   int port() const { return port_; }
   const std::string& address() const { return address_; }
   int workers() const { return pool_->num_threads(); }
+  // The metrics endpoint's bound port and "host:port"; 0 and empty without one.
+  int metrics_port() const;
+  const std::string& metrics_address() const { return metrics_address_; }
 
   // Graceful shutdown: health turns NOT_SERVING, no new calls are accepted, running calls get
   // up to drain_timeout to finish (then they are cancelled, which stops their marches), and the
@@ -89,6 +97,9 @@ class GeodesicServer {
   bool uses_tls_ = false;
   std::unique_ptr<WorkerPool> pool_;
   std::unique_ptr<GeodesicServiceImpl> service_;
+  // Declared after the service it samples, so it stops before the service goes.
+  std::unique_ptr<MetricsEndpoint> metrics_;
+  std::string metrics_address_;
   std::unique_ptr<grpc::Server> server_;
   int port_ = 0;
   std::string address_;

@@ -132,7 +132,10 @@ ServiceStats GeodesicServiceImpl::stats() const {
   stats.computes = state_.computes.load();
   stats.meshes = state_.repository.size();
   stats.mesh_cache_bytes = state_.repository.bytes_used();
+  stats.mesh_cache_budget_bytes = state_.repository.budget_bytes();
+  stats.mesh_cache = state_.repository.mesh_cache_counters();
   stats.reference_cache = state_.repository.reference_cache_stats();
+  stats.store = state_.repository.store_counters();
   return stats;
 }
 

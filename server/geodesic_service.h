@@ -27,7 +27,10 @@ struct ServiceStats {
   std::uint64_t computes = 0;       // distance computations run (batch items included)
   std::size_t meshes = 0;
   std::size_t mesh_cache_bytes = 0;
+  std::size_t mesh_cache_budget_bytes = 0;
+  MeshCacheCounters mesh_cache;
   ReferenceCacheStats reference_cache;
+  MeshStoreCounters store;  // all zero without a store
 };
 
 class GeodesicServiceImpl final : public v1::GeodesicService::CallbackService {
@@ -64,6 +67,8 @@ class GeodesicServiceImpl final : public v1::GeodesicService::CallbackService {
       grpc::CallbackServerContext* context, const v1::DistanceMatrixRequest* request) override;
 
   ServiceStats stats() const;
+  // The calls' status codes and the computations' latencies (server/metrics_endpoint.h).
+  ServiceMetrics& metrics() { return state_.metrics; }
 
  private:
   ServiceState state_;

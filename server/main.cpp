@@ -5,7 +5,7 @@
 //                   [--store DIR] [--tls-cert FILE --tls-key FILE] [--auth-token-file FILE]
 //                   [--max-vertices N] [--max-faces N] [--max-sources N]
 //                   [--max-concurrent-uploads N] [--max-message-bytes B]
-//                   [--max-upload-bytes B] [--idle-timeout S]
+//                   [--max-upload-bytes B] [--idle-timeout S] [--metrics-listen HOST:PORT]
 //
 // Per-request log lines go to stderr. On SIGTERM, SIGINT or SIGHUP the health service turns
 // NOT_SERVING, running calls get --drain-seconds to finish, and the process exits with status 0.
@@ -54,7 +54,7 @@ constexpr char kUsage[] =
     "                       [--auth-token-file FILE] [--max-vertices N] [--max-faces N]\n"
     "                       [--max-sources N] [--max-concurrent-uploads N]\n"
     "                       [--max-message-bytes B] [--max-upload-bytes B]\n"
-    "                       [--idle-timeout S]\n";
+    "                       [--idle-timeout S] [--metrics-listen HOST:PORT]\n";
 
 constexpr char kHelp[] =
     "Serves geodesic distance queries over gRPC (geodesic.v1.GeodesicService, grpc.health.v1,\n"
@@ -68,6 +68,9 @@ constexpr char kHelp[] =
     "  --drain-seconds S            on SIGTERM/SIGINT/SIGHUP, time running calls get to finish\n"
     "                               (default 30)\n"
     "  --quiet                      no per-request log lines\n"
+    "  --metrics-listen HOST:PORT   serve Prometheus metrics (text format) over plain HTTP at\n"
+    "                               http://HOST:PORT/metrics (default: off; port 0 picks a free\n"
+    "                               port, reported in the 'listening' log line)\n"
     "  --idle-timeout S             an upload that sends nothing, or a result stream the client\n"
     "                               does not read, for S seconds is ended with DEADLINE_EXCEEDED\n"
     "                               (default 60; 0: never)\n"
@@ -165,10 +168,11 @@ absl::StatusOr<Flags> ParseFlags(int argc, char** argv) {
       flags.help = true;
     } else if (arg == "--quiet") {
       flags.quiet = true;
-    } else if (arg == "--listen") {
+    } else if (arg == "--listen" || arg == "--metrics-listen") {
       absl::StatusOr<std::string> v = take_value();
       if (!v.ok()) return v.status();
-      flags.options.listen_address = *v;
+      (arg == "--listen" ? flags.options.listen_address : flags.options.metrics_listen_address) =
+          *v;
     } else if (arg == "--workers") {
       absl::StatusOr<std::string> v = take_value();
       if (!v.ok()) return v.status();
@@ -344,6 +348,9 @@ int main(int argc, char** argv) {
                    .Add("reference_cache_bytes", flags->options.service.reference_cache_bytes)
                    .Add("tls", (*server)->uses_tls())
                    .Add("auth", !flags->options.auth_token_file.empty())
+                   .Add("metrics", std::string_view((*server)->metrics_address().empty()
+                                                        ? "none"
+                                                        : (*server)->metrics_address()))
                    .Add("store", std::string_view(flags->options.store_directory.empty()
                                                       ? "none"
                                                       : flags->options.store_directory)));

@@ -48,6 +48,7 @@ absl::StatusOr<MeshCache::InsertResult> MeshCache::Insert(
                      budget_bytes_ - (bytes_used_ - reclaimable), " of the cache budget of ",
                      budget_bytes_, " bytes can be freed; the rest is held by running requests"));
   }
+  counters_.evictions += victims.size();
   for (LruList::iterator victim : victims) {
     result.evicted_ids.push_back((*victim)->id);
     bytes_used_ -= (*victim)->bytes;
@@ -65,9 +66,18 @@ absl::StatusOr<MeshCache::InsertResult> MeshCache::Insert(
 std::shared_ptr<const CachedMesh> MeshCache::Find(const MeshId& id) {
   std::lock_guard<std::mutex> lock(mutex_);
   auto it = index_.find(id);
-  if (it == index_.end()) return nullptr;
+  if (it == index_.end()) {
+    ++counters_.misses;
+    return nullptr;
+  }
+  ++counters_.hits;
   lru_.splice(lru_.begin(), lru_, it->second);
   return *it->second;
+}
+
+MeshCacheCounters MeshCache::counters() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return counters_;
 }
 
 bool MeshCache::Contains(const MeshId& id) const {

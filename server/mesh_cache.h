@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <list>
 #include <memory>
 #include <mutex>
@@ -26,6 +27,13 @@ struct CachedMesh {
   std::shared_ptr<const PreparedMesh> mesh;
   std::size_t bytes = 0;  // mesh->memory_bytes()
   MeshInfo info;          // filled once at insertion
+};
+
+// Lookups and evictions since the cache was made (the metrics endpoint's counters).
+struct MeshCacheCounters {
+  std::uint64_t hits = 0;       // Find calls that found the mesh in memory
+  std::uint64_t misses = 0;     // Find calls that did not (evicted, never uploaded, deleted)
+  std::uint64_t evictions = 0;  // meshes Insert evicted to make room
 };
 
 class MeshCache {
@@ -58,6 +66,7 @@ class MeshCache {
   std::size_t bytes_used() const;
   std::size_t budget_bytes() const { return budget_bytes_; }
   std::size_t size() const;
+  MeshCacheCounters counters() const;
 
  private:
   using LruList = std::list<std::shared_ptr<const CachedMesh>>;  // front = most recent
@@ -67,6 +76,7 @@ class MeshCache {
   LruList lru_;
   std::unordered_map<MeshId, LruList::iterator> index_;
   std::size_t bytes_used_ = 0;
+  MeshCacheCounters counters_;
 };
 
 }  // namespace geodesic::service

@@ -122,6 +122,11 @@ class MeshRepository {
   std::size_t budget_bytes() const { return meshes_.budget_bytes(); }
   std::uint64_t store_reloads() const { return store_reloads_.load(); }
   ReferenceCacheStats reference_cache_stats() const { return references_.stats(); }
+  MeshCacheCounters mesh_cache_counters() const { return meshes_.counters(); }
+  // All zero without a store.
+  MeshStoreCounters store_counters() const {
+    return store_ != nullptr ? store_->counters() : MeshStoreCounters{};
+  }
 
  private:
   using Reloaded = absl::StatusOr<std::shared_ptr<const CachedMesh>>;

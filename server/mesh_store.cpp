@@ -226,6 +226,14 @@ std::string MeshStore::PathOf(const std::string& id) const {
 
 absl::StatusOr<bool> MeshStore::Write(const std::string& id, const std::string& name,
                                       const TriangleMesh& mesh) {
+  absl::StatusOr<bool> written = WriteFile(id, name, mesh);
+  writes_.fetch_add(1, std::memory_order_relaxed);
+  if (!written.ok()) write_errors_.fetch_add(1, std::memory_order_relaxed);
+  return written;
+}
+
+absl::StatusOr<bool> MeshStore::WriteFile(const std::string& id, const std::string& name,
+                                          const TriangleMesh& mesh) {
   if (name.size() > kMaxNameBytes) {
     // The reader would take the file for damage: never write what cannot be read back.
     return absl::InvalidArgumentError(absl::StrCat("mesh name has ", name.size(),
@@ -274,6 +282,21 @@ absl::StatusOr<bool> MeshStore::Remove(const std::string& id) {
 
 absl::StatusOr<StoredMesh> MeshStore::ReadFile(const std::string& file_name,
                                                const std::string& expected_id) const {
+  reads_.fetch_add(1, std::memory_order_relaxed);
+  absl::StatusOr<StoredMesh> stored = ReadAndDecode(file_name, expected_id);
+  if (!stored.ok()) read_errors_.fetch_add(1, std::memory_order_relaxed);
+  return stored;
+}
+
+MeshStoreCounters MeshStore::counters() const {
+  return {.reads = reads_.load(),
+          .read_errors = read_errors_.load(),
+          .writes = writes_.load(),
+          .write_errors = write_errors_.load()};
+}
+
+absl::StatusOr<StoredMesh> MeshStore::ReadAndDecode(const std::string& file_name,
+                                                    const std::string& expected_id) const {
   // Checked before reading: the file must be a regular file (a FIFO would block the start) no
   // larger than a mesh within the limits (a huge file would be read into memory whole).
   absl::StatusOr<std::string> bytes =

@@ -18,6 +18,7 @@
 // the arrays hash to the id in the file name and form a valid TriangleMesh.
 #pragma once
 
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <functional>
@@ -48,6 +49,15 @@ struct StoredMesh {
 struct SkippedStoreFile {
   std::string file;  // the file name inside the directory
   std::string reason;
+};
+
+// File reads and writes since the store was opened (the metrics endpoint's counters). A read is
+// one mesh file read back (after an eviction, or at start-up); a write is one durable Write.
+struct MeshStoreCounters {
+  std::uint64_t reads = 0;
+  std::uint64_t read_errors = 0;  // of those, the ones that failed (missing, damaged, unreadable)
+  std::uint64_t writes = 0;
+  std::uint64_t write_errors = 0;
 };
 
 class MeshStore {
@@ -103,6 +113,7 @@ class MeshStore {
   const std::string& directory() const { return directory_; }
   // The temporary files Open removed.
   std::size_t temp_files_removed() const { return temp_files_removed_; }
+  MeshStoreCounters counters() const;
 
  private:
   MeshStore(std::string directory, std::uint64_t max_file_bytes)
@@ -110,6 +121,10 @@ class MeshStore {
   std::string PathOf(const std::string& id) const;
   absl::StatusOr<StoredMesh> ReadFile(const std::string& file_name,
                                       const std::string& expected_id) const;
+  absl::StatusOr<StoredMesh> ReadAndDecode(const std::string& file_name,
+                                           const std::string& expected_id) const;
+  absl::StatusOr<bool> WriteFile(const std::string& id, const std::string& name,
+                                 const TriangleMesh& mesh);
 
   const std::string directory_;
   const std::uint64_t max_file_bytes_;
@@ -117,6 +132,8 @@ class MeshStore {
   std::size_t temp_files_removed_ = 0;
   mutable std::mutex mutex_;  // guards infos_
   std::map<std::string, MeshInfo> infos_;
+  // Counted outside mutex_: reads and writes of different meshes run in parallel.
+  mutable std::atomic<std::uint64_t> reads_{0}, read_errors_{0}, writes_{0}, write_errors_{0};
 };
 
 // The serialized form of a mesh (the file format above); exposed for tests that damage files.

@@ -1,5 +1,5 @@
 // What every reactor of the service shares: its configuration, the worker pool, the request
-// log, the mesh repository and the service's counters.
+// log, the mesh repository, the service's counters and its metrics.
 #pragma once
 
 #include <atomic>
@@ -9,6 +9,7 @@
 #include "server/mesh_repository.h"
 #include "server/request_log.h"
 #include "server/service_config.h"
+#include "server/service_metrics.h"
 #include "server/worker_pool.h"
 
 namespace geodesic::service {
@@ -28,6 +29,7 @@ struct ServiceState {
   std::atomic<std::uint64_t> uploads{0};
   std::atomic<std::size_t> active_uploads{0};  // being received or prepared now
   std::atomic<std::uint64_t> computes{0};      // distance computations (batch items included)
+  ServiceMetrics metrics;  // served when the server has a metrics endpoint (--metrics-listen)
 };
 
 }  // namespace geodesic::service

@@ -72,7 +72,7 @@ if(GEODESIC_BUILD_SERVICE)
   #   service_process_test: docs/reliability.md, "Load and faults", the geodesic-server
   #   executable as a child process (resident memory under small budgets, SIGTERM under load,
   #   a client killed mid-upload).
-  foreach(name api pipeline status scale bad_input process store security limits)
+  foreach(name api pipeline status scale bad_input process store security limits metrics)
     geodesic_add_test(service_${name}_test service_${name}_test.cpp
                       LIBS geodesic::server geodesic::client)
   endforeach()
