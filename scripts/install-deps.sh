@@ -14,6 +14,7 @@ build_packages=(
   prometheus-cpp-dev  # the server's metrics endpoint (--metrics-listen)
   libgtest-dev libgmock-dev libbenchmark-dev
   python3-grpcio python3-protobuf python3-numpy python3-xxhash python3-pytest  # client/python
+  python3-yaml  # tests/k8s_manifests_test.py
   openssl
   clang-14 libclang-rt-14-dev  # the libFuzzer targets and their smoke test (tests/fuzz)
 )

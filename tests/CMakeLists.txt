@@ -112,6 +112,26 @@ if(GEODESIC_BUILD_SERVICE)
       COMMAND sh -c "echo 'python_client_test: no Python 3 imports grpc, google.protobuf, numpy, xxhash and pytest; run scripts/install-deps.sh (python3-grpcio python3-protobuf python3-numpy python3-xxhash python3-pytest) and re-run cmake, or set -DGEODESIC_PYTHON=PATH' >&2; exit 1")
   endif()
   set_tests_properties(python_client_test PROPERTIES TIMEOUT ${GEODESIC_TIMEOUT_120})
+  # The Kubernetes manifests (docker/k8s), offline: they parse (python3-yaml), and their names,
+  # ports, probes, budgets and flags agree with each other, the image and geodesic-server.
+  set(_k8s_python "")
+  foreach(_python IN ITEMS "${Python3_EXECUTABLE}" "${GEODESIC_DEBIAN_PYTHON3}")
+    if(_python AND NOT _k8s_python)
+      execute_process(COMMAND "${_python}" -c "import yaml" RESULT_VARIABLE _imports
+                      OUTPUT_QUIET ERROR_QUIET)
+      if(_imports EQUAL 0)
+        set(_k8s_python "${_python}")
+      endif()
+    endif()
+  endforeach()
+  if(_k8s_python)
+    add_test(NAME k8s_manifests_test
+      COMMAND ${_k8s_python} ${CMAKE_CURRENT_SOURCE_DIR}/k8s_manifests_test.py
+              $<TARGET_FILE:geodesic-server>)
+  else()
+    add_test(NAME k8s_manifests_test
+      COMMAND sh -c "echo 'k8s_manifests_test: no Python 3 imports yaml; run scripts/install-deps.sh (python3-yaml) and re-run cmake' >&2; exit 1")
+  endif()
   # The container's runtime stage installs every shared library the two binaries load.
   add_test(NAME service_runtime_deps_test
     COMMAND bash ${PROJECT_SOURCE_DIR}/docker/check-runtime-deps.sh
