@@ -15,7 +15,7 @@ source "$(dirname "${BASH_SOURCE[0]}")/cli_test_lib.sh"
   --map "$T/holed.map" >"$T/punch.out" || { echo "FAIL: punch"; exit 1; }
 HOLED=$T/holed.obj
 
-start_server "$T/server.log"
+start_server "$T/server.log" --metrics-listen 127.0.0.1:0
 
 check "health is SERVING with exit 0" \
   bash -c 'out=$("$0" --server "$1" health) && [ "$out" = SERVING ]' "$G" "$ADDR"
@@ -38,6 +38,14 @@ check "remote info --json is JSON with the boundary loops" \
   "$G" "$ADDR" "$ID"
 check "list shows the mesh" \
   bash -c '"$0" --server "$1" list | grep -q "^$2 "' "$G" "$ADDR" "$ID"
+
+# --metrics-listen: the listening line names the endpoint, and a plain HTTP GET of /metrics
+# (bash's /dev/tcp, no client needed) counts the upload above.
+METRICS=$(grep -o 'event=listening .* metrics=[^ ]*' "$T/server.log" | sed 's/.* metrics=//')
+check "the listening line names the metrics endpoint" bash -c '[[ "$0" =~ ^127\.0\.0\.1:[0-9]+$ ]]' "$METRICS"
+check "GET /metrics counts the upload" bash -c '
+  exec 3<>"/dev/tcp/${0%:*}/${0##*:}" && printf "GET /metrics HTTP/1.0\r\n\r\n" >&3 &&
+  grep -q "^geodesic_rpc_calls_total{code=\"OK\",rpc=\"UploadMesh\",service=\"geodesic.v1.GeodesicService\"} [1-9]" <&3' "$METRICS"
 
 for method in fmm open-boundary; do
   for ext in txt npy ply; do
