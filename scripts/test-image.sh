@@ -184,7 +184,7 @@ else
   rm -rf "$work/rootfs"
   debootstrap --variant=minbase bookworm "$work/rootfs" http://deb.debian.org/debian \
     > "$work/debootstrap.log" 2>&1 || { tail -20 "$work/debootstrap.log" >&2; fail "debootstrap"; }
-  tar -C "$work/rootfs" -c . | pm import - debian:bookworm > /dev/null
+  tar -C "$work/rootfs" -c . | pm import - debian:bookworm > "$work/import.log" 2>&1
   pm tag debian:bookworm "$base_image"
   rm -rf "$work/rootfs"
   step "imported as $base_image"
