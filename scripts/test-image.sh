@@ -19,7 +19,8 @@
 #   - SIGTERM: the server drains and exits with status 0.
 #
 # Environment: GEODESIC_IMAGE_WORK, the work directory (default: a new one under /var/tmp,
-# removed at the end unless KEEP_WORK=1); BUILD_DIR, the host build.
+# removed at the end unless KEEP_WORK=1); BUILD_DIR, the host build; REUSE_IMAGES=1 skips the
+# builds when an earlier run left both images (to repeat the checks only; a real test builds).
 set -euo pipefail
 
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -70,7 +71,9 @@ if [ "${1:-}" = "--inside" ]; then
   }
 
   step "server: ${entrypoint[*]} ${cmd[*]} (as $user, uid ${ids%%:*})"
-  as_user "${entrypoint[@]}" "${cmd[@]}" 2> "$work/server.log" &
+  # chroot itself, not through as_user: a function in the background is a subshell, and the
+  # pid must be the server's (chroot execs it), for the uid check and SIGTERM.
+  chroot --userspec="$ids" "$server_root" "${entrypoint[@]}" "${cmd[@]}" 2> "$work/server.log" &
   server_pid=$!
   trap 'kill "$server_pid" 2>/dev/null || true' EXIT
   until_ok "$server_pid" "$work/server.log" 600 as_user "${healthcheck[@]}" ||
@@ -79,7 +82,6 @@ if [ "${1:-}" = "--inside" ]; then
   grep -q SERVING <<<"$health" || fail "HEALTHCHECK passed without SERVING: $health"
   step "HEALTHCHECK (${healthcheck[*]}): $health"
   uid=$(awk '/^Uid:/ {print $2}' "/proc/$server_pid/status")
-  # chroot execs the server, so the pid is the server's own.
   [ "$uid" = "${ids%%:*}" ] || fail "the server runs as uid $uid, not ${ids%%:*}"
   step "the entrypoint runs as uid $uid ($user)"
 
@@ -197,14 +199,19 @@ build() {
   pm build --isolation chroot --network host --pull=never --format docker "$@" > "$log" 2>&1 ||
     { tail -40 "$log" >&2; fail "podman build $*"; }
 }
-step "building docker/Dockerfile (compiles the server; the longest step)"
-build "$work/build-server.log" --ignorefile docker/Dockerfile.dockerignore \
-  -f docker/Dockerfile -t "$server_image" .
-step "built $server_image ($(pm image inspect --format '{{.Size}}' "$server_image" |
-  awk '{printf "%d MB", $1 / 1e6}'))"
-step "building docker/balancer.Dockerfile"
-build "$work/build-balancer.log" -f docker/balancer.Dockerfile -t "$balancer_image" docker
-step "built $balancer_image"
+if [ "${REUSE_IMAGES:-0}" = 1 ] && pm image exists "$server_image" &&
+  pm image exists "$balancer_image"; then
+  step "REUSE_IMAGES=1: checking the images an earlier run built ($server_image, $balancer_image)"
+else
+  step "building docker/Dockerfile (compiles the server; the longest step)"
+  build "$work/build-server.log" --ignorefile docker/Dockerfile.dockerignore \
+    -f docker/Dockerfile -t "$server_image" .
+  step "built $server_image ($(pm image inspect --format '{{.Size}}' "$server_image" |
+    awk '{printf "%d MB", $1 / 1e6}'))"
+  step "building docker/balancer.Dockerfile"
+  build "$work/build-balancer.log" -f docker/balancer.Dockerfile -t "$balancer_image" docker
+  step "built $balancer_image"
+fi
 
 # The images' configuration, one argument per line, for the part that runs them.
 pm image inspect "$server_image" > "$work/server-inspect.json"
@@ -216,7 +223,8 @@ def config(name):
     image = json.load(open(f"{work}/{name}-inspect.json"))[0]
     return image, image.get("Config") or {}
 server, server_config = config("server")
-healthcheck = server.get("HealthCheck") or server_config.get("Healthcheck") or {}
+# podman keeps it beside Config ("Healthcheck"); Docker's inspect puts it inside Config.
+healthcheck = server.get("Healthcheck") or server_config.get("Healthcheck") or {}
 test = healthcheck.get("Test") or []
 if not test or test[0] not in ("CMD", "CMD-SHELL"):
     sys.exit(f"test-image: FAIL: the server image has no HEALTHCHECK CMD: {healthcheck}")
@@ -245,4 +253,4 @@ done
 step "copied both images' file systems out of podman"
 
 unshare --net --mount --fork "$script" --inside "$work" "$SECONDS"
-step "PASS: both images built and checked in ${SECONDS}s"
+step "PASS in ${SECONDS}s"
