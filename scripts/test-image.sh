@@ -216,7 +216,7 @@ fi
 # The images' configuration, one argument per line, for the part that runs them.
 pm image inspect "$server_image" > "$work/server-inspect.json"
 pm image inspect "$balancer_image" > "$work/balancer-inspect.json"
-/usr/bin/python3 - "$work" << 'EOF'
+python3 - "$work" << 'EOF'
 import json, sys
 work = sys.argv[1]
 def config(name):
