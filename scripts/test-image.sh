@@ -2,7 +2,7 @@
 # Builds the two container images for real (docker/Dockerfile, docker/balancer.Dockerfile) with
 # Debian's podman and checks what they run, without a container engine that can start them:
 #
-#   scripts/test-image.sh        as root; about 10-30 minutes on two cores (the image compiles
+#   scripts/test-image.sh        as root; about 30 minutes on two cores (the image compiles
 #                                the server); prints each step with the seconds since the start
 #
 # No registry is needed: the base image debian:bookworm-slim is made with debootstrap from the
