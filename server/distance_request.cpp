@@ -78,6 +78,7 @@ absl::StatusOr<DistanceOutcome> ComputeParsed(ServiceState& state, ParsedDistanc
   ASSIGN_OR_RETURN(DistanceOutcome outcome,
                    state.repository.Compute(*mesh, request.sources, request.options, execution,
                                             request.target_span()));
+  state.metrics.ObserveCompute(outcome.compute_ms);
   // The call holds the answer until its client has read it: counted, so that calls nobody
   // reads cannot make the server hold a field each.
   ASSIGN_OR_RETURN(outcome.held, state.results.TryHold(outcome.answer.memory_bytes()));

@@ -28,7 +28,10 @@ struct ServiceStats {
   std::size_t meshes = 0;
   std::size_t mesh_cache_bytes = 0;
   std::size_t result_bytes_held = 0;  // computed results held for calls still streaming them
+  std::size_t mesh_cache_budget_bytes = 0;
+  MeshCacheCounters mesh_cache;
   ReferenceCacheStats reference_cache;
+  MeshStoreCounters store;  // all zero without a store
 };
 
 class GeodesicServiceImpl final : public v1::GeodesicService::CallbackService {
@@ -67,6 +70,8 @@ class GeodesicServiceImpl final : public v1::GeodesicService::CallbackService {
                                                        const v1::PathRequest* request) override;
 
   ServiceStats stats() const;
+  // The calls' status codes and the computations' latencies (server/metrics_endpoint.h).
+  ServiceMetrics& metrics() { return state_.metrics; }
 
  private:
   ServiceState state_;

@@ -16,7 +16,7 @@ source "$(dirname "${BASH_SOURCE[0]}")/cli_test_lib.sh"
 HOLED=$T/holed.obj
 
 # A small ListMeshes response limit, so that list has to fetch pages below.
-start_server "$T/server.log" --max-list-response-bytes 4K
+start_server "$T/server.log" --max-list-response-bytes 4K --metrics-listen 127.0.0.1:0
 
 check "health is SERVING with exit 0" \
   bash -c 'out=$("$0" --server "$1" health) && [ "$out" = SERVING ]' "$G" "$ADDR"
@@ -47,6 +47,14 @@ done
 check "list fetches pages: every one of 31 meshes, more than one response carries" \
   bash -c '"$0" --server "$1" list >"$2/list" && [ "$(grep -c "^[0-9a-f]\{32\} " "$2/list")" = 31 ] &&
            grep -q "^31 meshes" "$2/list"' "$G" "$ADDR" "$T"
+
+# --metrics-listen: the listening line names the endpoint, and a plain HTTP GET of /metrics
+# (bash's /dev/tcp, no client needed) counts the upload above.
+METRICS=$(grep -o 'event=listening .* metrics=[^ ]*' "$T/server.log" | sed 's/.* metrics=//')
+check "the listening line names the metrics endpoint" bash -c '[[ "$0" =~ ^127\.0\.0\.1:[0-9]+$ ]]' "$METRICS"
+check "GET /metrics counts the upload" bash -c '
+  exec 3<>"/dev/tcp/${0%:*}/${0##*:}" && printf "GET /metrics HTTP/1.0\r\n\r\n" >&3 &&
+  grep -q "^geodesic_rpc_calls_total{code=\"OK\",rpc=\"UploadMesh\",service=\"geodesic.v1.GeodesicService\"} [1-9]" <&3' "$METRICS"
 
 for method in fmm open-boundary; do
   for ext in txt npy ply; do
