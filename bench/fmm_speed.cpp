@@ -1,7 +1,7 @@
 // Solver speed on every mesh of a folder, closed and with holes punched.
 //
 //   fmm_speed [--meshes DIR] [--meshes-list A,B] [--holes K] [--radius R] [--seed S]
-//             [--markdown OUT] [Google Benchmark flags, e.g. --benchmark_repetitions=5]
+//             [--grid N] [--markdown OUT] [Google Benchmark flags, e.g. --benchmark_repetitions=5]
 //
 // Benchmarks, named METHOD/MESH/VARIANT (VARIANT = closed or holed):
 //   prepare       PreparedMesh::Create (boundary analysis, stencils, hole models), memory
@@ -10,13 +10,18 @@
 //                 time on one thread per hardware thread (the default)
 //   tables_1_thread  the same on one thread
 // Everything else is single-threaded and timed in CPU time.
+//   dijkstra      a plain binary-heap Dijkstra over the mesh's edges from the same source: the
+//                 same amount of queue work per vertex as a march and no triangle updates, the
+//                 reference for what a march can cost
 //   fmm_virtual   plain FMM, virtual-source update (the default, and the open-boundary reference)
 //   fmm_planar    plain FMM, textbook planar update
 //   open_total    open-boundary FMM computing its own reference
 //   open_reused   open-boundary FMM given a precomputed reference (the correction pass alone)
 // The open-boundary benchmarks run with the tables built, as every query after the first does.
 // Every solve starts from the vertex SourceFromSeed(seed); the holed variant punches --holes
-// holes of radius --radius * sqrt(area) keeping that vertex. After the run, a table gives
+// holes of radius --radius * sqrt(area) keeping that vertex. --grid N adds a flat N x N grid
+// ((N + 1)^2 vertices, alternating diagonals; variant "border": as generated, with its outer
+// border, and not holed) marched from its corner vertex 0. After the run, a table gives
 // ns/vertex and the ratios open / fmm measured in this same run (the minimum over repetitions when
 // --benchmark_repetitions is given).
 #include <benchmark/benchmark.h>
@@ -30,6 +35,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <queue>
 #include <string>
 #include <vector>
 
@@ -99,6 +105,55 @@ void BM_Fmm(benchmark::State& state, const Case* c, UpdateRule rule) {
       break;
     }
     benchmark::DoNotOptimize(field->distance.data());
+  }
+  SetVertexCounters(state, *c);
+}
+
+// Shortest paths along the edges from `source`, with a binary heap and lazy deletion (std::
+// priority_queue): the textbook Dijkstra a march is compared with, allocating its arrays per
+// query as a march does.
+std::vector<double> EdgeDijkstra(const TriangleMesh& mesh, VertexId source) {
+  struct Entry {
+    double key;
+    VertexId vertex;
+    bool operator>(const Entry& other) const { return key > other.key; }
+  };
+  std::vector<double> distance(mesh.num_vertices(), kInfinity);
+  std::vector<std::uint8_t> done(mesh.num_vertices(), 0);
+  std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> queue;
+  distance[source] = 0;
+  queue.push({0, source});
+  while (!queue.empty()) {
+    const Entry e = queue.top();
+    queue.pop();
+    if (done[e.vertex]) continue;
+    done[e.vertex] = 1;
+    // Each face around v gives the edges from v to its two other corners.
+    for (HalfedgeId corner : mesh.vertex_corners(e.vertex)) {
+      const FaceId f = TriangleMesh::face_of(corner);
+      const int k = static_cast<int>(corner % 3);
+      const Triangle& t = mesh.triangle(f);
+      const VertexId next = t[(k + 1) % 3], previous = t[(k + 2) % 3];
+      const double via_next = e.key + mesh.edge_length(corner);
+      const double via_previous = e.key + mesh.edge_length(3 * f + (k + 2) % 3);
+      if (via_next < distance[next]) {
+        distance[next] = via_next;
+        queue.push({via_next, next});
+      }
+      if (via_previous < distance[previous]) {
+        distance[previous] = via_previous;
+        queue.push({via_previous, previous});
+      }
+    }
+  }
+  return distance;
+}
+
+void BM_Dijkstra(benchmark::State& state, const Case* c) {
+  const VertexId source = std::get<VertexId>(c->source.location);
+  for (auto _ : state) {
+    std::vector<double> distance = EdgeDijkstra(c->prepared->mesh(), source);
+    benchmark::DoNotOptimize(distance.data());
   }
   SetVertexCounters(state, *c);
 }
@@ -185,10 +240,34 @@ void Configure(benchmark::internal::Benchmark* b) {
   });
 }
 
+// The flat unit square in n x n cells of two triangles, the diagonal alternating from cell to
+// cell; vertex (i, j) has index j * (n + 1) + i.
+absl::StatusOr<TriangleMesh> FlatGrid(int n) {
+  std::vector<Vec3> positions;
+  std::vector<Triangle> triangles;
+  for (int j = 0; j <= n; ++j) {
+    for (int i = 0; i <= n; ++i) positions.push_back({1.0 * i / n, 1.0 * j / n, 0.0});
+  }
+  for (int j = 0; j < n; ++j) {
+    for (int i = 0; i < n; ++i) {
+      const VertexId a = j * (n + 1) + i, b = a + 1, c = a + n + 2, d = a + n + 1;
+      if ((i + j) % 2 == 0) {
+        triangles.push_back({a, b, c});
+        triangles.push_back({a, c, d});
+      } else {
+        triangles.push_back({a, b, d});
+        triangles.push_back({b, c, d});
+      }
+    }
+  }
+  return TriangleMesh::Create(std::move(positions), std::move(triangles));
+}
+
 int Run(int argc, char** argv) {
   std::string mesh_dir = kDefaultMeshDir, markdown_path;
   std::vector<std::string> names;
   int holes = 3;
+  int grid = 0;
   double radius = 0.08;
   long long seed = 1;
   // Our flags first; everything else goes to Google Benchmark.
@@ -196,7 +275,8 @@ int Run(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     const bool ours = arg == "--meshes" || arg == "--meshes-list" || arg == "--holes" ||
-                      arg == "--radius" || arg == "--seed" || arg == "--markdown";
+                      arg == "--radius" || arg == "--seed" || arg == "--markdown" ||
+                      arg == "--grid";
     if (!ours) {
       rest.push_back(argv[i]);
       continue;
@@ -212,6 +292,7 @@ int Run(int argc, char** argv) {
     if (arg == "--markdown") markdown_path = value;
     if (arg == "--holes") ok = absl::SimpleAtoi(value, &holes) && holes >= 1;
     if (arg == "--radius") ok = absl::SimpleAtod(value, &radius) && radius > 0 && radius <= 0.5;
+    if (arg == "--grid") ok = absl::SimpleAtoi(value, &grid) && grid >= 1 && grid <= 4000;
     if (arg == "--seed") ok = absl::SimpleAtoi(value, &seed) && seed >= 0;
     if (!ok) {
       std::cerr << "fmm_speed: bad value '" << value << "' for " << arg << "\n";
@@ -228,6 +309,27 @@ int Run(int argc, char** argv) {
     return 1;
   }
   std::vector<std::unique_ptr<Case>> cases;
+  auto add_case = [&](const std::string& name, TriangleMesh m, VertexId v,
+                      const char* variant) -> absl::Status {
+    auto c = std::make_unique<Case>();
+    c->mesh_name = name;
+    c->variant = variant;
+    c->prepared = PreparedMesh::Create(std::move(m));
+    c->source = SurfacePoint::AtVertex(v);
+    absl::StatusOr<DistanceField> reference = c->prepared->fast_marching().Compute({&c->source, 1});
+    if (!reference.ok()) return reference.status();
+    c->reference = *std::move(reference);
+    if (absl::Status tables = c->prepared->open_boundary().BuildHoleTables(); !tables.ok()) {
+      return tables;
+    }
+    absl::StatusOr<OpenBoundaryField> open =
+        c->prepared->open_boundary().Compute({&c->source, 1}, c->reference);
+    if (!open.ok()) return open.status();
+    c->shadow_count = open->shadow_count;
+    c->corrected_count = open->corrected_count;
+    cases.push_back(std::move(c));
+    return absl::OkStatus();
+  };
   for (const MeshFile& file : *meshes) {
     absl::StatusOr<TriangleMesh> mesh = LoadMesh(file.path);
     if (!mesh.ok()) {
@@ -256,32 +358,22 @@ int Run(int argc, char** argv) {
       std::cerr << "fmm_speed: " << file.name << ": cannot punch holes: " << error << "\n";
       return 1;
     }
-    auto add_case = [&](TriangleMesh m, VertexId v, const char* variant) -> absl::Status {
-      auto c = std::make_unique<Case>();
-      c->mesh_name = file.name;
-      c->variant = variant;
-      c->prepared = PreparedMesh::Create(std::move(m));
-      c->source = SurfacePoint::AtVertex(v);
-      absl::StatusOr<DistanceField> reference =
-          c->prepared->fast_marching().Compute({&c->source, 1});
-      if (!reference.ok()) return reference.status();
-      c->reference = *std::move(reference);
-      if (absl::Status tables = c->prepared->open_boundary().BuildHoleTables(); !tables.ok()) {
-        return tables;
-      }
-      absl::StatusOr<OpenBoundaryField> open =
-          c->prepared->open_boundary().Compute({&c->source, 1}, c->reference);
-      if (!open.ok()) return open.status();
-      c->shadow_count = open->shadow_count;
-      c->corrected_count = open->corrected_count;
-      cases.push_back(std::move(c));
-      return absl::OkStatus();
-    };
     const VertexId holed_source = *punched->kept_vertex;
-    absl::Status status = add_case(*std::move(mesh), source, "closed");
-    if (status.ok()) status = add_case(std::move(punched->mesh), holed_source, "holed");
+    absl::Status status = add_case(file.name, *std::move(mesh), source, "closed");
+    if (status.ok()) status = add_case(file.name, std::move(punched->mesh), holed_source, "holed");
     if (!status.ok()) {
       std::cerr << "fmm_speed: " << file.name << ": " << status.message() << "\n";
+      return 1;
+    }
+  }
+
+  if (grid > 0) {
+    absl::StatusOr<TriangleMesh> mesh = FlatGrid(grid);
+    absl::Status status = mesh.status();
+    if (status.ok())
+      status = add_case(absl::StrFormat("grid%d", grid), *std::move(mesh), 0, "border");
+    if (!status.ok()) {
+      std::cerr << "fmm_speed: grid: " << status.message() << "\n";
       return 1;
     }
   }
@@ -298,6 +390,7 @@ int Run(int argc, char** argv) {
           ->Apply(Configure)
           ->UseRealTime();
     }
+    benchmark::RegisterBenchmark(("dijkstra" + suffix).c_str(), BM_Dijkstra, p)->Apply(Configure);
     benchmark::RegisterBenchmark(("fmm_virtual" + suffix).c_str(), BM_Fmm, p,
                                  UpdateRule::kVirtualSource)
         ->Apply(Configure);
@@ -314,10 +407,27 @@ int Run(int argc, char** argv) {
 
   // CPU time, not wall time: on a shared machine the wall time of a single-threaded solve also
   // counts the time other processes held the core. Both are in the JSON output.
-  Table table({"mesh", "variant", "V", "prepare ms", "tables ms, 1 thread", "tables ms", "MB",
-               "fmm ms", "fmm ns/vertex", "planar ms", "planar ns/vertex", "open total ms",
-               "open reused ms", "open total / fmm", "open reused / fmm", "shadow %",
-               "corrected % of shadow", "reused / fmm per shadow vertex", "fmm wall ms"});
+  Table table({"mesh",
+               "variant",
+               "V",
+               "prepare ms",
+               "tables ms, 1 thread",
+               "tables ms",
+               "MB",
+               "dijkstra ms",
+               "fmm ms",
+               "fmm ns/vertex",
+               "fmm / dijkstra",
+               "planar ms",
+               "planar ns/vertex",
+               "open total ms",
+               "open reused ms",
+               "open total / fmm",
+               "open reused / fmm",
+               "shadow %",
+               "corrected % of shadow",
+               "reused / fmm per shadow vertex",
+               "fmm wall ms"});
   std::vector<std::string> verdicts;
   for (const auto& c : cases) {
     const std::string suffix = "/" + c->mesh_name + "/" + c->variant;
@@ -328,19 +438,38 @@ int Run(int argc, char** argv) {
         holed ? Fixed(reporter.Get("tables_1_thread" + suffix).real_ms, 2) : "-";
     const std::string tables = holed ? Fixed(reporter.Get("tables" + suffix).real_ms, 2) : "-";
     const double fmm = reporter.Get("fmm_virtual" + suffix).cpu_ms;
+    const double dijkstra = reporter.Get("dijkstra" + suffix).cpu_ms;
     const double fmm_wall = reporter.Get("fmm_virtual" + suffix).real_ms;
     const double planar = reporter.Get("fmm_planar" + suffix).cpu_ms;
     const double total = reporter.Get("open_total" + suffix).cpu_ms;
     const double reused = reporter.Get("open_reused" + suffix).cpu_ms;
     const double shadow = static_cast<double>(c->shadow_count);
     table.AddRow(
-        {c->mesh_name, c->variant, absl::StrFormat("%.0f", vertices), Fixed(prepare, 2),
-         tables_1_thread, tables, Fixed(static_cast<double>(c->prepared->memory_bytes()) / 1e6, 1),
-         Fixed(fmm, 2), Fixed(fmm * 1e6 / vertices, 0), Fixed(planar, 2),
-         Fixed(planar * 1e6 / vertices, 0), Fixed(total, 2), Fixed(reused, 3),
-         Fixed(total / fmm, 2), Fixed(reused / fmm, 2), Fixed(100.0 * shadow / vertices, 0),
+        {c->mesh_name,
+         c->variant,
+         absl::StrFormat("%.0f", vertices),
+         Fixed(prepare, 2),
+         tables_1_thread,
+         tables,
+         Fixed(static_cast<double>(c->prepared->memory_bytes()) / 1e6, 1),
+         Fixed(dijkstra, 2),
+         Fixed(fmm, 2),
+         Fixed(fmm * 1e6 / vertices, 0),
+         Fixed(fmm / dijkstra, 2),
+         Fixed(planar, 2),
+         Fixed(planar * 1e6 / vertices, 0),
+         Fixed(total, 2),
+         Fixed(reused, 3),
+         Fixed(total / fmm, 2),
+         Fixed(reused / fmm, 2),
+         Fixed(100.0 * shadow / vertices, 0),
          shadow > 0 ? Fixed(100.0 * static_cast<double>(c->corrected_count) / shadow, 1) : "-",
-         shadow > 0 ? Fixed((reused / shadow) / (fmm / vertices), 2) : "-", Fixed(fmm_wall, 2)});
+         shadow > 0 ? Fixed((reused / shadow) / (fmm / vertices), 2) : "-",
+         Fixed(fmm_wall, 2)});
+    verdicts.push_back(absl::StrFormat(
+        "%s %s: plain FMM / Dijkstra %s (target <= 2: %s), %s ns/vertex (target <= 150: %s)",
+        c->mesh_name, c->variant, Fixed(fmm / dijkstra, 2), fmm / dijkstra <= 2 ? "met" : "NOT met",
+        Fixed(fmm * 1e6 / vertices, 0), fmm * 1e6 / vertices <= 150 ? "met" : "NOT met"));
     if (c->mesh_name == "bunny" && c->variant == "closed") {
       verdicts.push_back(absl::StrFormat("bunny closed: plain FMM %s ms (target <= 8 ms): %s",
                                          Fixed(fmm, 2), fmm <= 8 ? "met" : "NOT met"));
