@@ -13,6 +13,9 @@ namespace {
 // Up to this many sources the field is clamped to the straight-line distance (a few distance
 // evaluations per vertex); with more, the clamp would cost more than the march.
 constexpr std::size_t kMaxSourcesForChordClamp = 8;
+// d^2 > c2 (1 + this) implies d > sqrt(c2) whatever the round-off of the squares and the root
+// (a few ulps, far below this).
+constexpr double kChordTestSlack = 1e-12;
 }  // namespace
 
 absl::Status ValidateSources(const TriangleMesh& mesh, std::span<const SurfacePoint> sources) {
@@ -87,10 +90,20 @@ absl::StatusOr<DistanceField> FastMarchingSolver::Compute(
     if (v == kInvalidIndex) break;
     if (front.distance(v) > options.max_distance) break;
     if (!source_positions.empty()) {
-      double chord = kInfinity;
-      for (const Vec3& s : source_positions)
-        chord = std::min(chord, Distance(s, mesh_.position(v)));
-      if (front.distance(v) < chord) front.SetAccepted(v, chord);
+      // Compared squared first: only a value within round-off of the chord, or below it, needs
+      // the square roots, which then decide exactly as before.
+      const double d = front.distance(v);
+      const Vec3& x = mesh_.position(v);
+      double chord_squared = kInfinity;
+      for (const Vec3& s : source_positions) {
+        const Vec3 e = s - x;
+        chord_squared = std::min(chord_squared, e.x * e.x + e.y * e.y + e.z * e.z);
+      }
+      if (!(d * d > chord_squared * (1 + kChordTestSlack))) {
+        double chord = kInfinity;
+        for (const Vec3& s : source_positions) chord = std::min(chord, Distance(s, x));
+        if (d < chord) front.SetAccepted(v, chord);
+      }
     }
     front.Accept(v);
     if (awaited_count > 0 && awaited[v] && --awaited_count == 0) break;

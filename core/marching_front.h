@@ -33,8 +33,6 @@ struct Candidate {
 template <typename Surface = TriangleMesh, typename Stencils = MarchingStencils>
 class MarchingFront {
  public:
-  enum State : std::uint8_t { kFar = 0, kTrial = 1, kAccepted = 2 };
-
   MarchingFront(const Surface& mesh, const Stencils& stencils, UpdateRule rule,
                 bool unfold_obtuse_corners = true)
       : mesh_(mesh),
@@ -42,10 +40,9 @@ class MarchingFront {
         rule_(rule),
         unfold_(unfold_obtuse_corners),
         distance_(mesh.num_vertices(), std::numeric_limits<double>::infinity()),
-        key_(mesh.num_vertices(), std::numeric_limits<double>::infinity()),
-        state_(mesh.num_vertices(), kFar),
-        frozen_(mesh.num_vertices(), 0) {
-    heap_.reserve(mesh.num_vertices() / 4 + 16);
+        flags_(mesh.num_vertices(), kFar),
+        heap_position_(mesh.num_vertices(), kNotQueued) {
+    heap_.reserve(1024);
   }
 
   // Fixes the exact distances the sources give: 0 at a vertex source, the straight distance
@@ -63,13 +60,13 @@ class MarchingFront {
   }
 
   double distance(VertexId v) const { return distance_[v]; }
-  bool is_accepted(VertexId v) const { return state_[v] == kAccepted; }
-  bool is_frozen(VertexId v) const { return frozen_[v] != 0; }
+  bool is_accepted(VertexId v) const { return (flags_[v] & kStateMask) == kAccepted; }
+  bool is_frozen(VertexId v) const { return (flags_[v] & kFrozen) != 0; }
 
   // Lowers v's tentative value (and queue key) when `value` improves it. Returns whether it did.
   bool Offer(VertexId v, double value) { return Offer(v, value, value); }
   bool Offer(VertexId v, double value, double key) {
-    if (state_[v] == kAccepted || frozen_[v] || !(value < distance_[v])) return false;
+    if ((flags_[v] & (kAccepted | kFrozen)) != 0 || !(value < distance_[v])) return false;
     distance_[v] = value;
     Push(v, key);
     return true;
@@ -77,31 +74,28 @@ class MarchingFront {
   // Sets a value on an accepted vertex and puts it back in the queue (label correction).
   void Reopen(VertexId v, double value, double key) {
     distance_[v] = value;
-    state_[v] = kTrial;
     Push(v, key);
   }
   // Places a known value without queueing it (the caller accepts it directly).
   void SetAccepted(VertexId v, double value) {
     distance_[v] = value;
-    state_[v] = kAccepted;
+    SetState(v, kAccepted);
   }
 
-  // The trial vertex of smallest key, or kInvalidIndex when the queue is empty. Stale queue
-  // entries (superseded keys) are skipped.
+  // The trial vertex of smallest key, or kInvalidIndex when the queue is empty. Entries of
+  // vertices accepted while queued (SetAccepted) are dropped.
   VertexId PopNext() {
     while (!heap_.empty()) {
-      std::pop_heap(heap_.begin(), heap_.end(), Later);
-      const Entry e = heap_.back();
-      heap_.pop_back();
-      if (state_[e.vertex] == kTrial && e.key == key_[e.vertex]) return e.vertex;
+      const VertexId v = heap_.front().vertex;
+      RemoveTop();
+      if ((flags_[v] & kStateMask) == kTrial) return v;
     }
     return kInvalidIndex;
   }
-  double key(VertexId v) const { return key_[v]; }
   // Limits RelaxNeighbours to targets whose entry in `mask` is non-zero; `mask` must outlive
   // the front.
   void RestrictTargets(const std::vector<std::uint8_t>& mask) { target_mask_ = &mask; }
-  void Accept(VertexId v) { state_[v] = kAccepted; }
+  void Accept(VertexId v) { SetState(v, kAccepted); }
 
   // Calls visit(target, candidate) for every update that accepting v enables: the two-point
   // updates of triangles (and virtual stencils) whose other known vertex is accepted, and the
@@ -122,7 +116,7 @@ class MarchingFront {
         const HalfedgeId target_corner = 3 * f + kt;
         // The direct update runs even at a split obtuse corner: where it is causal it is as good
         // as the virtual stencils, and taking the better of both measured lower E_exact.
-        if (state_[other] == kAccepted) {
+        if (is_accepted(other)) {
           const VertexId p = t[(kt + 1) % 3], q = t[(kt + 2) % 3];
           visit(target, TwoPoint(CornerGeometry(mesh_, f, kt), p, q));
         } else {
@@ -139,7 +133,7 @@ class MarchingFront {
       const VirtualStencil& s = stencils_.virtual_stencil(i);
       if (!IsTarget<kVisitAccepted>(s.target, dv)) continue;
       const VertexId other = s.p == v ? s.q : s.p;
-      if (state_[other] != kAccepted) continue;
+      if (!is_accepted(other)) continue;
       visit(s.target, TwoPoint(s.geometry, s.p, s.q));
     }
   }
@@ -147,36 +141,98 @@ class MarchingFront {
   // The final field: accepted values, +inf elsewhere.
   std::vector<double> TakeAcceptedDistances() {
     for (std::size_t v = 0; v < distance_.size(); ++v) {
-      if (state_[v] != kAccepted) distance_[v] = std::numeric_limits<double>::infinity();
+      if (!is_accepted(static_cast<VertexId>(v)))
+        distance_[v] = std::numeric_limits<double>::infinity();
     }
     return std::move(distance_);
   }
 
  private:
+  // flags_: the state in the low two bits, kFrozen above.
+  enum Flag : std::uint8_t { kFar = 0, kTrial = 1, kAccepted = 2, kStateMask = 3, kFrozen = 4 };
+  static constexpr std::uint32_t kNotQueued = std::numeric_limits<std::uint32_t>::max();
+  // Children per node of the queue: a 4-ary heap is half as deep as a binary one, and a node's
+  // four children's keys share a cache line or two.
+  static constexpr std::size_t kArity = 4;
   struct Entry {
     double key;
     VertexId vertex;
   };
-  static bool Later(const Entry& a, const Entry& b) { return a.key > b.key; }
+
+  void SetState(VertexId v, std::uint8_t state) {
+    flags_[v] = static_cast<std::uint8_t>((flags_[v] & ~kStateMask) | state);
+  }
 
   // Whether relaxing from a vertex at distance `from` may lower v. An accepted vertex already
   // at or below `from` cannot be lowered by a wave passing through the nearer vertex.
   template <bool kVisitAccepted>
   bool IsTarget(VertexId v, double from) const {
-    if (frozen_[v] || (target_mask_ != nullptr && (*target_mask_)[v] == 0)) return false;
-    if (state_[v] != kAccepted) return true;
+    const std::uint8_t flags = flags_[v];
+    if ((flags & kFrozen) || (target_mask_ != nullptr && (*target_mask_)[v] == 0)) return false;
+    if ((flags & kStateMask) != kAccepted) return true;
     return kVisitAccepted && distance_[v] > from;
   }
 
+  // Queues v with `key`, or moves it to `key` when it is queued already (one entry per vertex,
+  // so the queue holds only the trial vertices).
   void Push(VertexId v, double key) {
-    key_[v] = key;
-    state_[v] = kTrial;
-    heap_.push_back({key, v});
-    std::push_heap(heap_.begin(), heap_.end(), Later);
+    SetState(v, kTrial);
+    std::uint32_t at = heap_position_[v];
+    if (at == kNotQueued) {
+      at = static_cast<std::uint32_t>(heap_.size());
+      heap_.push_back({key, v});
+    } else if (key > heap_[at].key) {
+      heap_[at].key = key;
+      SiftDown(at);
+      return;
+    }
+    heap_[at].key = key;
+    SiftUp(at);
+  }
+  void RemoveTop() {
+    heap_position_[heap_.front().vertex] = kNotQueued;
+    const Entry last = heap_.back();
+    heap_.pop_back();
+    if (heap_.empty()) return;
+    heap_.front() = last;
+    SiftDown(0);
+  }
+  // Moves the entry at `at` towards the root while its parent's key is larger.
+  void SiftUp(std::uint32_t at) {
+    const Entry e = heap_[at];
+    while (at > 0) {
+      const std::uint32_t parent = static_cast<std::uint32_t>((at - 1) / kArity);
+      if (!(e.key < heap_[parent].key)) break;
+      heap_[at] = heap_[parent];
+      heap_position_[heap_[at].vertex] = at;
+      at = parent;
+    }
+    heap_[at] = e;
+    heap_position_[e.vertex] = at;
+  }
+  // Moves the entry at `at` towards the leaves while a child's key is smaller.
+  void SiftDown(std::uint32_t at) {
+    const Entry e = heap_[at];
+    const std::size_t size = heap_.size();
+    while (true) {
+      const std::size_t first = kArity * at + 1;
+      if (first >= size) break;
+      std::size_t best = first;
+      const std::size_t end = std::min(first + kArity, size);
+      for (std::size_t c = first + 1; c < end; ++c) {
+        if (heap_[c].key < heap_[best].key) best = c;
+      }
+      if (!(heap_[best].key < e.key)) break;
+      heap_[at] = heap_[best];
+      heap_position_[heap_[at].vertex] = at;
+      at = static_cast<std::uint32_t>(best);
+    }
+    heap_[at] = e;
+    heap_position_[e.vertex] = at;
   }
   void Freeze(VertexId v, double value) {
-    if (frozen_[v] && distance_[v] <= value) return;
-    frozen_[v] = 1;
+    if (is_frozen(v) && distance_[v] <= value) return;
+    flags_[v] |= kFrozen;
     distance_[v] = value;
     Push(v, value);
   }
@@ -200,9 +256,8 @@ class MarchingFront {
   UpdateRule rule_;
   bool unfold_;
   std::vector<double> distance_;
-  std::vector<double> key_;
-  std::vector<std::uint8_t> state_;
-  std::vector<std::uint8_t> frozen_;
+  std::vector<std::uint8_t> flags_;
+  std::vector<std::uint32_t> heap_position_;  // index in heap_, or kNotQueued
   std::vector<Entry> heap_;
   const std::vector<std::uint8_t>* target_mask_ = nullptr;
 };
