@@ -117,6 +117,11 @@ class ExtendedStencils {
   const VirtualStencil& virtual_stencil(std::uint32_t i) const {
     return i < base_count_ ? base_->virtual_stencil(i) : own_[i - base_count_];
   }
+  // The chart of corner h: the mesh's for its own faces, computed here for the extra ones.
+  const CornerChart& corner_chart(HalfedgeId corner) const {
+    return corner < base_corners_ ? base_->corner_chart(corner)
+                                  : own_charts_[corner - base_corners_];
+  }
   // Bytes held beyond the mesh's stencils.
   std::size_t memory_bytes() const;
 
@@ -125,7 +130,9 @@ class ExtendedStencils {
 
   const MarchingStencils* base_ = nullptr;
   std::size_t base_vertices_ = 0;
-  std::uint32_t base_count_ = 0;  // index of the first stencil of own_
+  std::uint32_t base_count_ = 0;         // index of the first stencil of own_
+  HalfedgeId base_corners_ = 0;          // 3 per mesh face: the first corner of own_charts_
+  std::vector<CornerChart> own_charts_;  // 3 per extra face
   std::vector<VirtualStencil> own_;
   std::vector<bool> has_own_list_;      // per mesh vertex
   std::vector<VertexId> own_vertices_;  // mesh vertices with a list of their own, sorted

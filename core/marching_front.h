@@ -29,7 +29,7 @@ struct Candidate {
 // `Surface` is a TriangleMesh, or a mesh extended by extra faces (extended_mesh.h): anything
 // with the TriangleMesh's num_vertices(), position(), triangle(), edge_length() and
 // vertex_corners(); `Stencils` is its MarchingStencils (or the extended mesh's), with
-// virtual_stencils_of() and virtual_stencil().
+// corner_chart(), virtual_stencils_of() and virtual_stencil().
 template <typename Surface = TriangleMesh, typename Stencils = MarchingStencils>
 class MarchingFront {
  public:
@@ -118,7 +118,7 @@ class MarchingFront {
         // as the virtual stencils, and taking the better of both measured lower E_exact.
         if (is_accepted(other)) {
           const VertexId p = t[(kt + 1) % 3], q = t[(kt + 2) % 3];
-          visit(target, TwoPoint(CornerGeometry(mesh_, f, kt), p, q));
+          visit(target, TwoPoint(CornerStencil(f, kt), p, q));
         } else {
           // Edge target -> v: half-edge from corner kt to kt + 1 when v follows target.
           const double length = (t[(kt + 1) % 3] == v) ? mesh_.edge_length(target_corner)
@@ -235,6 +235,14 @@ class MarchingFront {
     flags_[v] |= kFrozen;
     distance_[v] = value;
     Push(v, value);
+  }
+
+  // CornerGeometry(mesh_, f, corner), its chart read from the stencils.
+  StencilGeometry CornerStencil(FaceId f, int corner) const {
+    const HalfedgeId base = 3 * f;
+    const CornerChart& chart = stencils_.corner_chart(base + corner);
+    return {mesh_.edge_length(base + (corner + 1) % 3), mesh_.edge_length(base + corner),
+            mesh_.edge_length(base + (corner + 2) % 3), chart.cx, chart.cy};
   }
 
   Candidate TwoPoint(const StencilGeometry& g, VertexId p, VertexId q) const {

@@ -6,8 +6,10 @@
 // neighbouring triangles (Kimmel and Sethian 1998).
 #pragma once
 
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <span>
 #include <vector>
 
@@ -51,6 +53,13 @@ StencilGeometry CornerGeometry(const Surface& mesh, FaceId f, int target_corner)
   return GeometryFromLengths(pq, pc, qc);
 }
 
+// Where the corner's vertex c lies in its stencil's chart (StencilGeometry::cx, cy), stored per
+// corner so that a march reads it instead of solving for it at every update.
+struct CornerChart {
+  double cx = 0;
+  double cy = 0;
+};
+
 enum class UpdateKind : std::uint8_t {
   kWavefront,  // the two-point update was causal: d(c) = |Sc| (or the planar value)
   kPivotP,     // fell back to d(p) + |pc|: the wave restarted at p
@@ -65,8 +74,52 @@ struct TriangleUpdate {
   double wavefront_value;
 };
 
-// The two-point update of c from known d(p), d(q).
-TriangleUpdate UpdateFromEdge(const StencilGeometry& g, double dp, double dq, UpdateRule rule);
+// The two-point update of c from known d(p), d(q). Inline: it runs a few times per vertex of
+// every march.
+inline TriangleUpdate UpdateFromEdge(const StencilGeometry& g, double dp, double dq,
+                                     UpdateRule rule) {
+  const double via_p = dp + g.pc;
+  const double via_q = dq + g.qc;
+  TriangleUpdate result{via_p <= via_q ? via_p : via_q,
+                        via_p <= via_q ? UpdateKind::kPivotP : UpdateKind::kPivotQ,
+                        std::numeric_limits<double>::infinity()};
+  if (rule == UpdateRule::kVirtualSource) {
+    // The source S seen from edge pq: |Sp| = dp, |Sq| = dq, on the side away from c.
+    const double sx = (dp * dp - dq * dq + g.pq * g.pq) / (2 * g.pq);
+    const double sy_squared = dp * dp - sx * sx;
+    // |dp - dq| > |pq|: no such point (up to round-off, which leaves S on the line pq).
+    if (!(sy_squared >= -kStencilRelativeSlack * dp * dp)) return result;
+    const double sy = -std::sqrt(std::max(0.0, sy_squared));
+    const double dx = g.cx - sx;
+    const double dy = g.cy - sy;
+    const double value = std::sqrt(dx * dx + dy * dy);
+    result.wavefront_value = value;
+    // Causality: the ray S -> c crosses the x axis between p and q.
+    if (dy > 0) {
+      const double crossing = sx - dx * sy / dy;
+      if (crossing >= 0 && crossing <= g.pq && value < result.value) {
+        result.value = value;
+        result.kind = UpdateKind::kWavefront;
+      }
+    }
+    return result;
+  }
+  // Planar update: d(x) = n . x + dp with |n| = 1, n_x = (dq - dp) / |pq|, n_y > 0.
+  const double nx = (dq - dp) / g.pq;
+  if (!(std::abs(nx) <= 1)) return result;
+  const double ny = std::sqrt(1 - nx * nx);
+  const double value = dp + nx * g.cx + ny * g.cy;
+  result.wavefront_value = value;
+  if (ny > 0) {
+    // Trace the characteristic back from c to the x axis.
+    const double crossing = g.cx - nx * g.cy / ny;
+    if (crossing >= 0 && crossing <= g.pq && value < result.value) {
+      result.value = value;
+      result.kind = UpdateKind::kWavefront;
+    }
+  }
+  return result;
+}
 
 struct VirtualStencil {
   VertexId target;
@@ -81,6 +134,8 @@ class MarchingStencils {
   // acute section (up to a few unfolding steps; boundary edges stop the search).
   explicit MarchingStencils(const TriangleMesh& mesh);
 
+  // The chart of corner h (3 * face + corner): CornerGeometry(mesh, face, corner)'s cx, cy.
+  const CornerChart& corner_chart(HalfedgeId corner) const { return corner_chart_[corner]; }
   // True when the direct two-point update at corner h (3 * face + corner) is replaced by
   // virtual stencils.
   bool corner_is_split(HalfedgeId corner) const { return corner_split_[corner] != 0; }
@@ -103,6 +158,7 @@ class MarchingStencils {
   std::size_t memory_bytes() const;
 
  private:
+  std::vector<CornerChart> corner_chart_;
   std::vector<std::uint8_t> corner_split_;
   std::vector<VirtualStencil> virtual_;
   std::vector<std::uint32_t> by_vertex_offsets_;
