@@ -116,7 +116,7 @@ absl::StatusOr<DistanceField> FastMarchingSolver::Compute(
   }
 
   DistanceField field;
-  field.distance = front.TakeAcceptedDistances();
+  field.distance = front.AcceptedDistances();
   for (double d : field.distance) field.unreached_count += std::isinf(d) ? 1 : 0;
   if (track_shadow) {
     for (std::size_t v = 0; v < shadow.size(); ++v) {

@@ -27,9 +27,9 @@ struct Candidate {
 };
 
 // `Surface` is a TriangleMesh, or a mesh extended by extra faces (extended_mesh.h): anything
-// with the TriangleMesh's num_vertices(), position(), triangle(), edge_length() and
-// vertex_corners(); `Stencils` is its MarchingStencils (or the extended mesh's), with
-// corner_chart(), virtual_stencils_of() and virtual_stencil().
+// with the TriangleMesh's num_vertices(), position(), triangle() and vertex_corners();
+// `Stencils` is its MarchingStencils (or the extended mesh's), with face(),
+// virtual_stencils_of() and virtual_stencil().
 template <typename Surface = TriangleMesh, typename Stencils = MarchingStencils>
 class MarchingFront {
  public:
@@ -39,9 +39,7 @@ class MarchingFront {
         stencils_(stencils),
         rule_(rule),
         unfold_(unfold_obtuse_corners),
-        distance_(mesh.num_vertices(), std::numeric_limits<double>::infinity()),
-        flags_(mesh.num_vertices(), kFar),
-        heap_position_(mesh.num_vertices(), kNotQueued) {
+        vertices_(mesh.num_vertices()) {
     heap_.reserve(1024);
   }
 
@@ -59,26 +57,27 @@ class MarchingFront {
     }
   }
 
-  double distance(VertexId v) const { return distance_[v]; }
-  bool is_accepted(VertexId v) const { return (flags_[v] & kStateMask) == kAccepted; }
-  bool is_frozen(VertexId v) const { return (flags_[v] & kFrozen) != 0; }
+  double distance(VertexId v) const { return vertices_[v].distance; }
+  bool is_accepted(VertexId v) const { return (vertices_[v].flags & kStateMask) == kAccepted; }
+  bool is_frozen(VertexId v) const { return (vertices_[v].flags & kFrozen) != 0; }
 
   // Lowers v's tentative value (and queue key) when `value` improves it. Returns whether it did.
   bool Offer(VertexId v, double value) { return Offer(v, value, value); }
   bool Offer(VertexId v, double value, double key) {
-    if ((flags_[v] & (kAccepted | kFrozen)) != 0 || !(value < distance_[v])) return false;
-    distance_[v] = value;
+    VertexState& state = vertices_[v];
+    if ((state.flags & (kAccepted | kFrozen)) != 0 || !(value < state.distance)) return false;
+    state.distance = value;
     Push(v, key);
     return true;
   }
   // Sets a value on an accepted vertex and puts it back in the queue (label correction).
   void Reopen(VertexId v, double value, double key) {
-    distance_[v] = value;
+    vertices_[v].distance = value;
     Push(v, key);
   }
   // Places a known value without queueing it (the caller accepts it directly).
   void SetAccepted(VertexId v, double value) {
-    distance_[v] = value;
+    vertices_[v].distance = value;
     SetState(v, kAccepted);
   }
 
@@ -88,7 +87,7 @@ class MarchingFront {
     while (!heap_.empty()) {
       const VertexId v = heap_.front().vertex;
       RemoveTop();
-      if ((flags_[v] & kStateMask) == kTrial) return v;
+      if ((vertices_[v].flags & kStateMask) == kTrial) return v;
     }
     return kInvalidIndex;
   }
@@ -103,26 +102,25 @@ class MarchingFront {
   // accepted ones unless kVisitAccepted (for label-correcting sweeps).
   template <bool kVisitAccepted = false, typename Visit>
   void RelaxNeighbours(VertexId v, Visit&& visit) const {
-    const double dv = distance_[v];
+    const double dv = vertices_[v].distance;
     for (HalfedgeId corner : mesh_.vertex_corners(v)) {
-      const FaceId f = TriangleMesh::face_of(corner);
+      const MarchingFace& face = stencils_.face(TriangleMesh::face_of(corner));
       const int k = static_cast<int>(corner % 3);
-      const Triangle& t = mesh_.triangle(f);
+      const Triangle& t = face.vertices;
       for (int step = 1; step <= 2; ++step) {
         const int kt = (k + step) % 3;  // target corner
         const VertexId target = t[kt];
         if (!IsTarget<kVisitAccepted>(target, dv)) continue;
         const VertexId other = t[(k + 3 - step) % 3];
-        const HalfedgeId target_corner = 3 * f + kt;
         // The direct update runs even at a split obtuse corner: where it is causal it is as good
         // as the virtual stencils, and taking the better of both measured lower E_exact.
         if (is_accepted(other)) {
           const VertexId p = t[(kt + 1) % 3], q = t[(kt + 2) % 3];
-          visit(target, TwoPoint(CornerStencil(f, kt), p, q));
+          visit(target, TwoPoint(StencilOfCorner(face, kt), p, q));
         } else {
           // Edge target -> v: half-edge from corner kt to kt + 1 when v follows target.
-          const double length = (t[(kt + 1) % 3] == v) ? mesh_.edge_length(target_corner)
-                                                       : mesh_.edge_length(3 * f + (kt + 2) % 3);
+          const double length =
+              (t[(kt + 1) % 3] == v) ? face.length[kt] : face.length[(kt + 2) % 3];
           visit(target,
                 Candidate{dv + length, std::numeric_limits<double>::infinity(), v, {v, v}, 1});
         }
@@ -139,18 +137,27 @@ class MarchingFront {
   }
 
   // The final field: accepted values, +inf elsewhere.
-  std::vector<double> TakeAcceptedDistances() {
-    for (std::size_t v = 0; v < distance_.size(); ++v) {
-      if (!is_accepted(static_cast<VertexId>(v)))
-        distance_[v] = std::numeric_limits<double>::infinity();
+  std::vector<double> AcceptedDistances() const {
+    std::vector<double> distance(vertices_.size());
+    for (std::size_t v = 0; v < vertices_.size(); ++v) {
+      distance[v] = (vertices_[v].flags & kStateMask) == kAccepted
+                        ? vertices_[v].distance
+                        : std::numeric_limits<double>::infinity();
     }
-    return std::move(distance_);
+    return distance;
   }
 
  private:
-  // flags_: the state in the low two bits, kFrozen above.
+  // VertexState::flags: the state in the low two bits, kFrozen above.
   enum Flag : std::uint8_t { kFar = 0, kTrial = 1, kAccepted = 2, kStateMask = 3, kFrozen = 4 };
   static constexpr std::uint32_t kNotQueued = std::numeric_limits<std::uint32_t>::max();
+  // Everything the march keeps per vertex, in 16 bytes: one cache line holds four vertices'
+  // states, where separate arrays cost a miss each.
+  struct VertexState {
+    double distance = std::numeric_limits<double>::infinity();
+    std::uint32_t heap_position = kNotQueued;  // index in heap_, or kNotQueued
+    std::uint8_t flags = kFar;
+  };
   // Children per node of the queue: a 4-ary heap is half as deep as a binary one, and a node's
   // four children's keys share a cache line or two.
   static constexpr std::size_t kArity = 4;
@@ -160,24 +167,27 @@ class MarchingFront {
   };
 
   void SetState(VertexId v, std::uint8_t state) {
-    flags_[v] = static_cast<std::uint8_t>((flags_[v] & ~kStateMask) | state);
+    std::uint8_t& flags = vertices_[v].flags;
+    flags = static_cast<std::uint8_t>((flags & ~kStateMask) | state);
   }
 
   // Whether relaxing from a vertex at distance `from` may lower v. An accepted vertex already
   // at or below `from` cannot be lowered by a wave passing through the nearer vertex.
   template <bool kVisitAccepted>
   bool IsTarget(VertexId v, double from) const {
-    const std::uint8_t flags = flags_[v];
-    if ((flags & kFrozen) || (target_mask_ != nullptr && (*target_mask_)[v] == 0)) return false;
-    if ((flags & kStateMask) != kAccepted) return true;
-    return kVisitAccepted && distance_[v] > from;
+    const VertexState& state = vertices_[v];
+    if ((state.flags & kFrozen) || (target_mask_ != nullptr && (*target_mask_)[v] == 0)) {
+      return false;
+    }
+    if ((state.flags & kStateMask) != kAccepted) return true;
+    return kVisitAccepted && state.distance > from;
   }
 
   // Queues v with `key`, or moves it to `key` when it is queued already (one entry per vertex,
   // so the queue holds only the trial vertices).
   void Push(VertexId v, double key) {
     SetState(v, kTrial);
-    std::uint32_t at = heap_position_[v];
+    std::uint32_t at = vertices_[v].heap_position;
     if (at == kNotQueued) {
       at = static_cast<std::uint32_t>(heap_.size());
       heap_.push_back({key, v});
@@ -190,7 +200,7 @@ class MarchingFront {
     SiftUp(at);
   }
   void RemoveTop() {
-    heap_position_[heap_.front().vertex] = kNotQueued;
+    vertices_[heap_.front().vertex].heap_position = kNotQueued;
     const Entry last = heap_.back();
     heap_.pop_back();
     if (heap_.empty()) return;
@@ -204,11 +214,11 @@ class MarchingFront {
       const std::uint32_t parent = static_cast<std::uint32_t>((at - 1) / kArity);
       if (!(e.key < heap_[parent].key)) break;
       heap_[at] = heap_[parent];
-      heap_position_[heap_[at].vertex] = at;
+      vertices_[heap_[at].vertex].heap_position = at;
       at = parent;
     }
     heap_[at] = e;
-    heap_position_[e.vertex] = at;
+    vertices_[e.vertex].heap_position = at;
   }
   // Moves the entry at `at` towards the leaves while a child's key is smaller.
   void SiftDown(std::uint32_t at) {
@@ -224,29 +234,21 @@ class MarchingFront {
       }
       if (!(heap_[best].key < e.key)) break;
       heap_[at] = heap_[best];
-      heap_position_[heap_[at].vertex] = at;
+      vertices_[heap_[at].vertex].heap_position = at;
       at = static_cast<std::uint32_t>(best);
     }
     heap_[at] = e;
-    heap_position_[e.vertex] = at;
+    vertices_[e.vertex].heap_position = at;
   }
   void Freeze(VertexId v, double value) {
-    if (is_frozen(v) && distance_[v] <= value) return;
-    flags_[v] |= kFrozen;
-    distance_[v] = value;
+    if (is_frozen(v) && vertices_[v].distance <= value) return;
+    vertices_[v].flags |= kFrozen;
+    vertices_[v].distance = value;
     Push(v, value);
   }
 
-  // CornerGeometry(mesh_, f, corner), its chart read from the stencils.
-  StencilGeometry CornerStencil(FaceId f, int corner) const {
-    const HalfedgeId base = 3 * f;
-    const CornerChart& chart = stencils_.corner_chart(base + corner);
-    return {mesh_.edge_length(base + (corner + 1) % 3), mesh_.edge_length(base + corner),
-            mesh_.edge_length(base + (corner + 2) % 3), chart.cx, chart.cy};
-  }
-
   Candidate TwoPoint(const StencilGeometry& g, VertexId p, VertexId q) const {
-    const TriangleUpdate u = UpdateFromEdge(g, distance_[p], distance_[q], rule_);
+    const TriangleUpdate u = UpdateFromEdge(g, vertices_[p].distance, vertices_[q].distance, rule_);
     Candidate c{u.value, u.wavefront_value, kInvalidIndex, {p, q}, 2};
     if (u.kind == UpdateKind::kPivotP) {
       c.pivot = p;
@@ -263,9 +265,7 @@ class MarchingFront {
   const Stencils& stencils_;
   UpdateRule rule_;
   bool unfold_;
-  std::vector<double> distance_;
-  std::vector<std::uint8_t> flags_;
-  std::vector<std::uint32_t> heap_position_;  // index in heap_, or kNotQueued
+  std::vector<VertexState> vertices_;
   std::vector<Entry> heap_;
   const std::vector<std::uint8_t>* target_mask_ = nullptr;
 };

@@ -20,11 +20,10 @@ StencilGeometry GeometryFromLengths(double pq, double pc, double qc) {
 MarchingStencils::MarchingStencils(const TriangleMesh& mesh) {
   const std::size_t nf = mesh.num_faces();
   corner_split_.assign(3 * nf, 0);
-  corner_chart_.resize(3 * nf);
+  faces_.reserve(nf);
   for (FaceId f = 0; f < nf; ++f) {
+    faces_.push_back(MarchingFaceOf(mesh, f));
     for (int k = 0; k < 3; ++k) {
-      const StencilGeometry g = CornerGeometry(mesh, f, k);
-      corner_chart_[3 * f + k] = {g.cx, g.cy};
       const unfolding::CornerUnfolding corner = unfolding::UnfoldCorner(mesh, f, k);
       if (!corner.obtuse) continue;
       ++num_obtuse_corners_;
@@ -54,7 +53,7 @@ MarchingStencils::MarchingStencils(const TriangleMesh& mesh) {
 }
 
 std::size_t MarchingStencils::memory_bytes() const {
-  return sizeof(*this) + corner_chart_.capacity() * sizeof(CornerChart) + corner_split_.capacity() +
+  return sizeof(*this) + faces_.capacity() * sizeof(MarchingFace) + corner_split_.capacity() +
          virtual_.capacity() * sizeof(VirtualStencil) +
          (by_vertex_offsets_.capacity() + by_vertex_.capacity()) * sizeof(std::uint32_t) +
          corners_reaching_boundary_.capacity() * sizeof(HalfedgeId);

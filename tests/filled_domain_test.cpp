@@ -76,7 +76,7 @@ std::vector<double> MarchFrom(const Surface& surface, const Stencils& stencils, 
     front.Accept(v);
     front.RelaxNeighbours(v, [&](VertexId t, const Candidate& c) { front.Offer(t, c.value); });
   }
-  return front.TakeAcceptedDistances();
+  return front.AcceptedDistances();
 }
 
 // The domain reads the mesh and its stencils in place and stores only the fills and what they
