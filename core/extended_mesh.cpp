@@ -255,10 +255,7 @@ std::size_t ExtendedMesh::memory_bytes() const {
 ExtendedStencils::ExtendedStencils(const ExtendedMesh& mesh, const MarchingStencils& base)
     : base_(&base),
       base_vertices_(mesh.base().num_vertices()),
-      base_count_(static_cast<std::uint32_t>(base.num_virtual_stencils())),
-      base_faces_(static_cast<FaceId>(mesh.base().num_faces())) {
-  for (FaceId f = base_faces_; f < mesh.num_faces(); ++f)
-    own_faces_.push_back(MarchingFaceOf(mesh, f));
+      base_count_(static_cast<std::uint32_t>(base.num_virtual_stencils())) {
   // Where a stencil stands in the extension's MarchingStencils, which lists them corner by
   // corner: a mesh stencil at its index (tie 1); a new one of mesh corner h before the mesh
   // stencils of the corners after h, i.e. at twice the split corners before h (tie 0); the extra
@@ -330,8 +327,7 @@ std::size_t ExtendedStencils::OwnSlot(VertexId v) const {
 }
 
 std::size_t ExtendedStencils::memory_bytes() const {
-  return sizeof(*this) + own_.capacity() * sizeof(VirtualStencil) +
-         own_faces_.capacity() * sizeof(MarchingFace) + has_own_list_.capacity() / 8 +
+  return sizeof(*this) + own_.capacity() * sizeof(VirtualStencil) + has_own_list_.capacity() / 8 +
          own_vertices_.capacity() * sizeof(VertexId) +
          (by_vertex_offsets_.capacity() + by_vertex_.capacity()) * sizeof(std::uint32_t);
 }

@@ -117,10 +117,6 @@ class ExtendedStencils {
   const VirtualStencil& virtual_stencil(std::uint32_t i) const {
     return i < base_count_ ? base_->virtual_stencil(i) : own_[i - base_count_];
   }
-  // Face f as a march reads it: the mesh's for its own faces, made here for the extra ones.
-  const MarchingFace& face(FaceId f) const {
-    return f < base_faces_ ? base_->face(f) : own_faces_[f - base_faces_];
-  }
   // Bytes held beyond the mesh's stencils.
   std::size_t memory_bytes() const;
 
@@ -129,9 +125,7 @@ class ExtendedStencils {
 
   const MarchingStencils* base_ = nullptr;
   std::size_t base_vertices_ = 0;
-  std::uint32_t base_count_ = 0;         // index of the first stencil of own_
-  FaceId base_faces_ = 0;                // the first face of own_faces_
-  std::vector<MarchingFace> own_faces_;  // the extra faces
+  std::uint32_t base_count_ = 0;  // index of the first stencil of own_
   std::vector<VirtualStencil> own_;
   std::vector<bool> has_own_list_;      // per mesh vertex
   std::vector<VertexId> own_vertices_;  // mesh vertices with a list of their own, sorted

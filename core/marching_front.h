@@ -27,8 +27,8 @@ struct Candidate {
 };
 
 // `Surface` is a TriangleMesh, or a mesh extended by extra faces (extended_mesh.h): anything
-// with the TriangleMesh's num_vertices(), position(), triangle() and vertex_corners();
-// `Stencils` is its MarchingStencils (or the extended mesh's), with face(),
+// with the TriangleMesh's num_vertices(), position(), triangle(), edge_length() and
+// vertex_corners(); `Stencils` is its MarchingStencils (or the extended mesh's), with
 // virtual_stencils_of() and virtual_stencil().
 template <typename Surface = TriangleMesh, typename Stencils = MarchingStencils>
 class MarchingFront {
@@ -104,9 +104,9 @@ class MarchingFront {
   void RelaxNeighbours(VertexId v, Visit&& visit) const {
     const double dv = vertices_[v].distance;
     for (HalfedgeId corner : mesh_.vertex_corners(v)) {
-      const MarchingFace& face = stencils_.face(TriangleMesh::face_of(corner));
+      const FaceId f = TriangleMesh::face_of(corner);
       const int k = static_cast<int>(corner % 3);
-      const Triangle& t = face.vertices;
+      const Triangle& t = mesh_.triangle(f);
       for (int step = 1; step <= 2; ++step) {
         const int kt = (k + step) % 3;  // target corner
         const VertexId target = t[kt];
@@ -116,11 +116,11 @@ class MarchingFront {
         // as the virtual stencils, and taking the better of both measured lower E_exact.
         if (is_accepted(other)) {
           const VertexId p = t[(kt + 1) % 3], q = t[(kt + 2) % 3];
-          visit(target, TwoPoint(StencilOfCorner(face, kt), p, q));
+          visit(target, TwoPoint(CornerGeometry(mesh_, f, kt), p, q));
         } else {
           // Edge target -> v: half-edge from corner kt to kt + 1 when v follows target.
           const double length =
-              (t[(kt + 1) % 3] == v) ? face.length[kt] : face.length[(kt + 2) % 3];
+              mesh_.edge_length(3 * f + ((t[(kt + 1) % 3] == v) ? kt : (kt + 2) % 3));
           visit(target,
                 Candidate{dv + length, std::numeric_limits<double>::infinity(), v, {v, v}, 1});
         }

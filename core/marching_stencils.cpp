@@ -20,9 +20,7 @@ StencilGeometry GeometryFromLengths(double pq, double pc, double qc) {
 MarchingStencils::MarchingStencils(const TriangleMesh& mesh) {
   const std::size_t nf = mesh.num_faces();
   corner_split_.assign(3 * nf, 0);
-  faces_.reserve(nf);
   for (FaceId f = 0; f < nf; ++f) {
-    faces_.push_back(MarchingFaceOf(mesh, f));
     for (int k = 0; k < 3; ++k) {
       const unfolding::CornerUnfolding corner = unfolding::UnfoldCorner(mesh, f, k);
       if (!corner.obtuse) continue;
@@ -53,8 +51,7 @@ MarchingStencils::MarchingStencils(const TriangleMesh& mesh) {
 }
 
 std::size_t MarchingStencils::memory_bytes() const {
-  return sizeof(*this) + faces_.capacity() * sizeof(MarchingFace) + corner_split_.capacity() +
-         virtual_.capacity() * sizeof(VirtualStencil) +
+  return sizeof(*this) + corner_split_.capacity() + virtual_.capacity() * sizeof(VirtualStencil) +
          (by_vertex_offsets_.capacity() + by_vertex_.capacity()) * sizeof(std::uint32_t) +
          corners_reaching_boundary_.capacity() * sizeof(HalfedgeId);
 }

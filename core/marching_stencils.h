@@ -53,40 +53,6 @@ StencilGeometry CornerGeometry(const Surface& mesh, FaceId f, int target_corner)
   return GeometryFromLengths(pq, pc, qc);
 }
 
-// Where the corner's vertex c lies in its stencil's chart (StencilGeometry::cx, cy).
-struct CornerChart {
-  double cx = 0;
-  double cy = 0;
-};
-
-// What a march reads of a face, in one place: its vertices, its edge lengths and its corners'
-// charts (88 bytes, against three arrays and a chart solved at every update).
-struct MarchingFace {
-  Triangle vertices;
-  double length[3];  // of half-edge 3f + k, from corner k to corner k + 1
-  CornerChart chart[3];
-};
-
-// The stencil of corner `corner` of `face`: CornerGeometry of that corner, bit for bit.
-inline StencilGeometry StencilOfCorner(const MarchingFace& face, int corner) {
-  const CornerChart& chart = face.chart[corner];
-  return {face.length[(corner + 1) % 3], face.length[corner], face.length[(corner + 2) % 3],
-          chart.cx, chart.cy};
-}
-
-// The MarchingFace of face f of `mesh` (a TriangleMesh or anything with its triangle() and
-// edge_length()).
-template <typename Surface>
-MarchingFace MarchingFaceOf(const Surface& mesh, FaceId f) {
-  MarchingFace face{mesh.triangle(f), {}, {}};
-  for (int k = 0; k < 3; ++k) {
-    face.length[k] = mesh.edge_length(3 * f + k);
-    const StencilGeometry g = CornerGeometry(mesh, f, k);
-    face.chart[k] = {g.cx, g.cy};
-  }
-  return face;
-}
-
 enum class UpdateKind : std::uint8_t {
   kWavefront,  // the two-point update was causal: d(c) = |Sc| (or the planar value)
   kPivotP,     // fell back to d(p) + |pc|: the wave restarted at p
@@ -161,8 +127,6 @@ class MarchingStencils {
   // acute section (up to a few unfolding steps; boundary edges stop the search).
   explicit MarchingStencils(const TriangleMesh& mesh);
 
-  // Face f as a march reads it (MarchingFaceOf).
-  const MarchingFace& face(FaceId f) const { return faces_[f]; }
   // True when the direct two-point update at corner h (3 * face + corner) is replaced by
   // virtual stencils.
   bool corner_is_split(HalfedgeId corner) const { return corner_split_[corner] != 0; }
@@ -185,7 +149,6 @@ class MarchingStencils {
   std::size_t memory_bytes() const;
 
  private:
-  std::vector<MarchingFace> faces_;
   std::vector<std::uint8_t> corner_split_;
   std::vector<VirtualStencil> virtual_;
   std::vector<std::uint32_t> by_vertex_offsets_;
