@@ -13,7 +13,10 @@
 //     same client count (target >= 1.8 for 2 workers);
 //  3. upload of an N x N grid (default 1000: 1,002,001 vertices, 2M faces) as raw arrays, end to
 //     end (chunked transfer, validation, hashing, boundary analysis, solver precomputation),
-//     with the in-process share of TriangleMesh::Create and PreparedMesh::Create (target <= 3 s).
+//     with the in-process share of TriangleMesh::Create and PreparedMesh::Create (target <= 3 s);
+//  4. the same grid as an OFF file uploaded as `geodesic --server ADDR upload FILE` does it (read
+//     the file, parse it into a mesh, hash it, send it; the server validates, prepares and
+//     acknowledges), each step's time and share of the end-to-end time (target <= 1.5 s).
 // Every source comes from SourceFromSeed(seed, query index), so runs are repeatable.
 #include <sys/resource.h>
 #include <unistd.h>
@@ -23,6 +26,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <memory>
@@ -36,9 +40,12 @@
 #include "absl/strings/str_format.h"
 #include "bench/bench_common.h"
 #include "client/geodesic_client.h"
+#include "common/mesh_id.h"
+#include "core/file_bytes.h"
 #include "core/hole_punching.h"
 #include "core/mesh_io.h"
 #include "core/prepared_mesh.h"
+#include "core/status_macros.h"
 #include "server/geodesic_server.h"
 
 namespace geodesic::bench {
@@ -121,6 +128,87 @@ RemoteDistanceRequest Query(const std::string& mesh_id, const TriangleMesh& mesh
   request.lambda = 0.5;
   request.sources = {SurfacePoint::AtVertex(SourceFromSeed(mesh, seed * 1000003 + index))};
   return request;
+}
+
+// A number of the server's request-log line `line` (" key=value"), NaN when absent.
+double LogField(const std::string& line, const std::string& key) {
+  const std::size_t at = line.find(" " + key + "=");
+  double value = std::nan("");
+  if (at != std::string::npos) {
+    const std::size_t begin = at + key.size() + 2;
+    if (!absl::SimpleAtod(line.substr(begin, line.find(' ', begin) - begin), &value)) {
+      value = std::nan("");
+    }
+  }
+  return value;
+}
+
+// Section 4: uploads the mesh file at `path` three times as the CLI's upload command does
+// (LoadMesh, then GeodesicClient::UploadMesh of the mesh), each to a fresh server, and appends
+// the median of every step to `report`: read and parse (with the client's validation) in this
+// process, hash (the id the upload carries), and of the call the server's receive, validate and
+// prepare times (its request log) and the rest (hashing again, storing, acknowledging).
+absl::Status ReportFileUpload(const std::string& path, std::string& report) {
+  std::vector<double> read_ms, parse_ms, hash_ms, call_ms, receive_ms, validate_ms, prepare_ms,
+      total_ms;
+  std::size_t vertices = 0, file_bytes = 0;
+  for (int r = 0; r < 3; ++r) {
+    std::ostringstream server_log;
+    std::unique_ptr<service::GeodesicServer> server = StartServer(1, &server_log);
+    std::unique_ptr<GeodesicClient> client = GeodesicClient::Connect(server->address());
+    const Clock::time_point start = Clock::now();
+    ASSIGN_OR_RETURN(const std::string bytes, ReadFileBytes(path));
+    read_ms.push_back(MillisecondsSince(start));
+    Clock::time_point phase = Clock::now();
+    ASSIGN_OR_RETURN(const TriangleMesh mesh, LoadMeshFromBytes(bytes, "off"));
+    parse_ms.push_back(MillisecondsSince(phase));
+    phase = Clock::now();
+    const MeshId id = MeshId::Of(mesh);
+    hash_ms.push_back(MillisecondsSince(phase));
+    if (id.str().empty()) return absl::InternalError("empty mesh id");
+    phase = Clock::now();
+    ASSIGN_OR_RETURN(const v1::MeshInfo info, client->UploadMesh(mesh, "grid"));
+    call_ms.push_back(MillisecondsSince(phase));
+    total_ms.push_back(MillisecondsSince(start));
+    vertices = info.num_vertices();
+    file_bytes = bytes.size();
+    server->Shutdown();  // every log line is written
+    std::istringstream lines(server_log.str());
+    for (std::string line; std::getline(lines, line);) {
+      if (line.find("rpc=UploadMesh") == std::string::npos) continue;
+      receive_ms.push_back(LogField(line, "receive_ms"));
+      validate_ms.push_back(LogField(line, "validate_ms"));
+      prepare_ms.push_back(LogField(line, "prepare_ms"));
+    }
+  }
+  const double total = Median(total_ms);
+  const double call = Median(call_ms), receive = Median(receive_ms), validate = Median(validate_ms),
+               prepare = Median(prepare_ms);
+  Table table({"step", "ms", "share"});
+  auto row = [&](const std::string& step, double ms) {
+    table.AddRow({step, Fixed(ms, 0), Percent(ms / total, 1)});
+  };
+  row("client: read the file", Median(read_ms));
+  row("client: parse it into a mesh (with validation)", Median(parse_ms));
+  row("client: hash (the id the upload carries)", Median(hash_ms));
+  row("send: call start to last chunk received (server)", receive);
+  row("server: validate (TriangleMesh::Create)", validate);
+  row("server: prepare (PreparedMesh::Create)", prepare);
+  row("acknowledge: the rest of the call (server hash, store, answer)",
+      call - receive - validate - prepare);
+  table.AddRow({absl::StrFormat("end to end (%d vertices, %.1f MB OFF), median of 3", vertices,
+                                static_cast<double>(file_bytes) / 1e6),
+                Fixed(total, 0),
+                total <= 1500 ? "target <= 1500 ms: met" : "target <= 1500 ms: NOT met"});
+  std::ostringstream text;
+  report +=
+      "\nUpload of the same grid as an OFF file, as `geodesic --server ADDR upload FILE` does it "
+      "(medians of 3; the server's steps from its request log):\n\n";
+  table.PrintMarkdown(text);
+  report += text.str();
+  std::cout << "\n";
+  table.PrintText(std::cout);
+  return absl::OkStatus();
 }
 
 struct LoadResult {
@@ -429,20 +517,9 @@ int Main(int argc, char** argv) {
           line.find("already_stored=false") == std::string::npos) {
         continue;
       }
-      const auto field = [&](const std::string& key) {
-        const std::size_t at = line.find(" " + key + "=");
-        double value = std::nan("");
-        if (at != std::string::npos) {
-          const std::size_t begin = at + key.size() + 2;
-          if (!absl::SimpleAtod(line.substr(begin, line.find(' ', begin) - begin), &value)) {
-            value = std::nan("");
-          }
-        }
-        return value;
-      };
-      receive_ms.push_back(field("receive_ms"));
-      validate_ms.push_back(field("validate_ms"));
-      server_prepare_ms.push_back(field("prepare_ms"));
+      receive_ms.push_back(LogField(line, "receive_ms"));
+      validate_ms.push_back(LogField(line, "validate_ms"));
+      server_prepare_ms.push_back(LogField(line, "prepare_ms"));
     }
 
     Table table({"step", "ms"});
@@ -463,6 +540,24 @@ int Main(int argc, char** argv) {
     table.PrintMarkdown(text);
     report += text.str();
     table.PrintText(std::cout);
+
+    // 4. The CLI's upload of an OFF file, step by step.
+    absl::StatusOr<TriangleMesh> grid = TriangleMesh::Create(positions, triangles);
+    if (!grid.ok()) return 1;
+    const std::string off_path = (std::filesystem::temp_directory_path() /
+                                  absl::StrFormat("load_service_grid_%d.off", getpid()))
+                                     .string();
+    if (absl::Status written = WriteMesh(*grid, off_path); !written.ok()) {
+      std::cerr << "load_service: " << written << "\n";
+      return 1;
+    }
+    grid = absl::InternalError("released");
+    if (absl::Status uploaded = ReportFileUpload(off_path, report); !uploaded.ok()) {
+      std::filesystem::remove(off_path);
+      std::cerr << "load_service: file upload: " << uploaded << "\n";
+      return 1;
+    }
+    std::filesystem::remove(off_path);
   }
 
   if (!options.markdown.empty()) {
