@@ -184,7 +184,7 @@ absl::Status ReportFileUpload(const std::string& path, std::string& report) {
   const double total = Median(total_ms);
   const double call = Median(call_ms), receive = Median(receive_ms), validate = Median(validate_ms),
                prepare = Median(prepare_ms);
-  Table table({"step", "ms", "share"});
+  Table table({"step", "ms", "share %"});
   auto row = [&](const std::string& step, double ms) {
     table.AddRow({step, Fixed(ms, 0), Percent(ms / total, 1)});
   };

@@ -46,7 +46,8 @@ else
   mesh_args=(--meshes "$meshes")
   seeds_a=5; seeds_b=8
   sweep_args=(--lambda-sweep 0:1:0.1 --lambda-csv "$out/lambda-sweep.csv")
-  speed_args=(--benchmark_repetitions=5 --benchmark_report_aggregates_only=true)
+  speed_args=(--grid 1000 --benchmark_repetitions=5 --benchmark_enable_random_interleaving=true
+    --benchmark_report_aggregates_only=true)
   reference_args=(--no-cache)  # recompute, so the check is of the current CGAL code
   table_args=(--meshes "$meshes" --seeds 3)
 fi
