@@ -260,4 +260,23 @@ absl::StatusOr<std::vector<std::vector<std::string>>> ReadCsv(const std::string&
   return rows;
 }
 
+void AppendFlatGrid(int n, std::vector<Vec3>& positions, std::vector<Triangle>& triangles) {
+  const VertexId first = static_cast<VertexId>(positions.size());
+  for (int j = 0; j <= n; ++j) {
+    for (int i = 0; i <= n; ++i) positions.push_back({1.0 * i / n, 1.0 * j / n, 0.0});
+  }
+  for (int j = 0; j < n; ++j) {
+    for (int i = 0; i < n; ++i) {
+      const VertexId a = first + j * (n + 1) + i, b = a + 1, c = a + n + 2, d = a + n + 1;
+      if ((i + j) % 2 == 0) {
+        triangles.push_back({a, b, c});
+        triangles.push_back({a, c, d});
+      } else {
+        triangles.push_back({a, b, d});
+        triangles.push_back({b, c, d});
+      }
+    }
+  }
+}
+
 }  // namespace geodesic::bench

@@ -87,6 +87,11 @@ std::string Percent(double fraction, int digits = 3);
 // A fraction as a percentage with 3 significant digits ("0.0273", "0.744", "4.4e-05"), so small
 // errors stay readable; "-" for NaN.
 std::string PercentSignificant(double fraction);
+// The flat unit square in n x n cells of two triangles (n >= 1), the diagonal alternating from
+// cell to cell; vertex (i, j) is at (i / n, j / n, 0) with index j * (n + 1) + i. Appended to
+// `positions` and `triangles`.
+void AppendFlatGrid(int n, std::vector<Vec3>& positions, std::vector<Triangle>& triangles);
+
 // Fixed-point with `digits` decimals, "-" for NaN, "inf" for infinity.
 std::string Fixed(double value, int digits);
 

@@ -240,26 +240,11 @@ void Configure(benchmark::internal::Benchmark* b) {
   });
 }
 
-// The flat unit square in n x n cells of two triangles, the diagonal alternating from cell to
-// cell; vertex (i, j) has index j * (n + 1) + i.
+// The flat grid AppendFlatGrid makes, as a mesh.
 absl::StatusOr<TriangleMesh> FlatGrid(int n) {
   std::vector<Vec3> positions;
   std::vector<Triangle> triangles;
-  for (int j = 0; j <= n; ++j) {
-    for (int i = 0; i <= n; ++i) positions.push_back({1.0 * i / n, 1.0 * j / n, 0.0});
-  }
-  for (int j = 0; j < n; ++j) {
-    for (int i = 0; i < n; ++i) {
-      const VertexId a = j * (n + 1) + i, b = a + 1, c = a + n + 2, d = a + n + 1;
-      if ((i + j) % 2 == 0) {
-        triangles.push_back({a, b, c});
-        triangles.push_back({a, c, d});
-      } else {
-        triangles.push_back({a, b, d});
-        triangles.push_back({b, c, d});
-      }
-    }
-  }
+  AppendFlatGrid(n, positions, triangles);
   return TriangleMesh::Create(std::move(positions), std::move(triangles));
 }
 

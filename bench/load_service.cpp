@@ -462,16 +462,7 @@ int Main(int argc, char** argv) {
     const int n = options.upload_grid;
     std::vector<Vec3> positions;
     std::vector<Triangle> triangles;
-    for (int j = 0; j <= n; ++j) {
-      for (int i = 0; i <= n; ++i) positions.push_back({1.0 * i / n, 1.0 * j / n, 0.0});
-    }
-    for (int j = 0; j < n; ++j) {
-      for (int i = 0; i < n; ++i) {
-        const VertexId a = j * (n + 1) + i, b = a + 1, c = a + n + 2, d = a + n + 1;
-        triangles.push_back({a, b, c});
-        triangles.push_back({a, c, d});
-      }
-    }
+    AppendFlatGrid(n, positions, triangles);
     Clock::time_point start = Clock::now();
     absl::StatusOr<TriangleMesh> created = TriangleMesh::Create(positions, triangles);
     const double create_ms = MillisecondsSince(start);
