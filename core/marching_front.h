@@ -33,19 +33,14 @@ struct Candidate {
 template <typename Surface = TriangleMesh, typename Stencils = MarchingStencils>
 class MarchingFront {
  public:
-  enum State : std::uint8_t { kFar = 0, kTrial = 1, kAccepted = 2 };
-
   MarchingFront(const Surface& mesh, const Stencils& stencils, UpdateRule rule,
                 bool unfold_obtuse_corners = true)
       : mesh_(mesh),
         stencils_(stencils),
         rule_(rule),
         unfold_(unfold_obtuse_corners),
-        distance_(mesh.num_vertices(), std::numeric_limits<double>::infinity()),
-        key_(mesh.num_vertices(), std::numeric_limits<double>::infinity()),
-        state_(mesh.num_vertices(), kFar),
-        frozen_(mesh.num_vertices(), 0) {
-    heap_.reserve(mesh.num_vertices() / 4 + 16);
+        vertices_(mesh.num_vertices()) {
+    heap_.reserve(1024);
   }
 
   // Fixes the exact distances the sources give: 0 at a vertex source, the straight distance
@@ -62,46 +57,44 @@ class MarchingFront {
     }
   }
 
-  double distance(VertexId v) const { return distance_[v]; }
-  bool is_accepted(VertexId v) const { return state_[v] == kAccepted; }
-  bool is_frozen(VertexId v) const { return frozen_[v] != 0; }
+  double distance(VertexId v) const { return vertices_[v].distance; }
+  bool is_accepted(VertexId v) const { return (vertices_[v].flags & kStateMask) == kAccepted; }
+  bool is_frozen(VertexId v) const { return (vertices_[v].flags & kFrozen) != 0; }
 
   // Lowers v's tentative value (and queue key) when `value` improves it. Returns whether it did.
   bool Offer(VertexId v, double value) { return Offer(v, value, value); }
   bool Offer(VertexId v, double value, double key) {
-    if (state_[v] == kAccepted || frozen_[v] || !(value < distance_[v])) return false;
-    distance_[v] = value;
+    VertexState& state = vertices_[v];
+    if ((state.flags & (kAccepted | kFrozen)) != 0 || !(value < state.distance)) return false;
+    state.distance = value;
     Push(v, key);
     return true;
   }
   // Sets a value on an accepted vertex and puts it back in the queue (label correction).
   void Reopen(VertexId v, double value, double key) {
-    distance_[v] = value;
-    state_[v] = kTrial;
+    vertices_[v].distance = value;
     Push(v, key);
   }
   // Places a known value without queueing it (the caller accepts it directly).
   void SetAccepted(VertexId v, double value) {
-    distance_[v] = value;
-    state_[v] = kAccepted;
+    vertices_[v].distance = value;
+    SetState(v, kAccepted);
   }
 
-  // The trial vertex of smallest key, or kInvalidIndex when the queue is empty. Stale queue
-  // entries (superseded keys) are skipped.
+  // The trial vertex of smallest key, or kInvalidIndex when the queue is empty. Entries of
+  // vertices accepted while queued (SetAccepted) are dropped.
   VertexId PopNext() {
     while (!heap_.empty()) {
-      std::pop_heap(heap_.begin(), heap_.end(), Later);
-      const Entry e = heap_.back();
-      heap_.pop_back();
-      if (state_[e.vertex] == kTrial && e.key == key_[e.vertex]) return e.vertex;
+      const VertexId v = heap_.front().vertex;
+      RemoveTop();
+      if ((vertices_[v].flags & kStateMask) == kTrial) return v;
     }
     return kInvalidIndex;
   }
-  double key(VertexId v) const { return key_[v]; }
   // Limits RelaxNeighbours to targets whose entry in `mask` is non-zero; `mask` must outlive
   // the front.
   void RestrictTargets(const std::vector<std::uint8_t>& mask) { target_mask_ = &mask; }
-  void Accept(VertexId v) { state_[v] = kAccepted; }
+  void Accept(VertexId v) { SetState(v, kAccepted); }
 
   // Calls visit(target, candidate) for every update that accepting v enables: the two-point
   // updates of triangles (and virtual stencils) whose other known vertex is accepted, and the
@@ -109,7 +102,7 @@ class MarchingFront {
   // accepted ones unless kVisitAccepted (for label-correcting sweeps).
   template <bool kVisitAccepted = false, typename Visit>
   void RelaxNeighbours(VertexId v, Visit&& visit) const {
-    const double dv = distance_[v];
+    const double dv = vertices_[v].distance;
     for (HalfedgeId corner : mesh_.vertex_corners(v)) {
       const FaceId f = TriangleMesh::face_of(corner);
       const int k = static_cast<int>(corner % 3);
@@ -119,16 +112,15 @@ class MarchingFront {
         const VertexId target = t[kt];
         if (!IsTarget<kVisitAccepted>(target, dv)) continue;
         const VertexId other = t[(k + 3 - step) % 3];
-        const HalfedgeId target_corner = 3 * f + kt;
         // The direct update runs even at a split obtuse corner: where it is causal it is as good
         // as the virtual stencils, and taking the better of both measured lower E_exact.
-        if (state_[other] == kAccepted) {
+        if (is_accepted(other)) {
           const VertexId p = t[(kt + 1) % 3], q = t[(kt + 2) % 3];
           visit(target, TwoPoint(CornerGeometry(mesh_, f, kt), p, q));
         } else {
           // Edge target -> v: half-edge from corner kt to kt + 1 when v follows target.
-          const double length = (t[(kt + 1) % 3] == v) ? mesh_.edge_length(target_corner)
-                                                       : mesh_.edge_length(3 * f + (kt + 2) % 3);
+          const double length =
+              mesh_.edge_length(3 * f + ((t[(kt + 1) % 3] == v) ? kt : (kt + 2) % 3));
           visit(target,
                 Candidate{dv + length, std::numeric_limits<double>::infinity(), v, {v, v}, 1});
         }
@@ -139,50 +131,124 @@ class MarchingFront {
       const VirtualStencil& s = stencils_.virtual_stencil(i);
       if (!IsTarget<kVisitAccepted>(s.target, dv)) continue;
       const VertexId other = s.p == v ? s.q : s.p;
-      if (state_[other] != kAccepted) continue;
+      if (!is_accepted(other)) continue;
       visit(s.target, TwoPoint(s.geometry, s.p, s.q));
     }
   }
 
   // The final field: accepted values, +inf elsewhere.
-  std::vector<double> TakeAcceptedDistances() {
-    for (std::size_t v = 0; v < distance_.size(); ++v) {
-      if (state_[v] != kAccepted) distance_[v] = std::numeric_limits<double>::infinity();
+  std::vector<double> AcceptedDistances() const {
+    std::vector<double> distance(vertices_.size());
+    for (std::size_t v = 0; v < vertices_.size(); ++v) {
+      distance[v] = (vertices_[v].flags & kStateMask) == kAccepted
+                        ? vertices_[v].distance
+                        : std::numeric_limits<double>::infinity();
     }
-    return std::move(distance_);
+    return distance;
   }
 
  private:
+  // VertexState::flags: the state in the low two bits, kFrozen above.
+  enum Flag : std::uint8_t { kFar = 0, kTrial = 1, kAccepted = 2, kStateMask = 3, kFrozen = 4 };
+  static constexpr std::uint32_t kNotQueued = std::numeric_limits<std::uint32_t>::max();
+  // Everything the march keeps per vertex, in 16 bytes: one cache line holds four vertices'
+  // states, where separate arrays cost a miss each.
+  struct VertexState {
+    double distance = std::numeric_limits<double>::infinity();
+    std::uint32_t heap_position = kNotQueued;  // index in heap_, or kNotQueued
+    std::uint8_t flags = kFar;
+  };
+  // Children per node of the queue: a 4-ary heap is half as deep as a binary one, and a node's
+  // four children's keys share a cache line or two.
+  static constexpr std::size_t kArity = 4;
   struct Entry {
     double key;
     VertexId vertex;
   };
-  static bool Later(const Entry& a, const Entry& b) { return a.key > b.key; }
+
+  void SetState(VertexId v, std::uint8_t state) {
+    std::uint8_t& flags = vertices_[v].flags;
+    flags = static_cast<std::uint8_t>((flags & ~kStateMask) | state);
+  }
 
   // Whether relaxing from a vertex at distance `from` may lower v. An accepted vertex already
   // at or below `from` cannot be lowered by a wave passing through the nearer vertex.
   template <bool kVisitAccepted>
   bool IsTarget(VertexId v, double from) const {
-    if (frozen_[v] || (target_mask_ != nullptr && (*target_mask_)[v] == 0)) return false;
-    if (state_[v] != kAccepted) return true;
-    return kVisitAccepted && distance_[v] > from;
+    const VertexState& state = vertices_[v];
+    if ((state.flags & kFrozen) || (target_mask_ != nullptr && (*target_mask_)[v] == 0)) {
+      return false;
+    }
+    if ((state.flags & kStateMask) != kAccepted) return true;
+    return kVisitAccepted && state.distance > from;
   }
 
+  // Queues v with `key`, or moves it to `key` when it is queued already (one entry per vertex,
+  // so the queue holds only the trial vertices).
   void Push(VertexId v, double key) {
-    key_[v] = key;
-    state_[v] = kTrial;
-    heap_.push_back({key, v});
-    std::push_heap(heap_.begin(), heap_.end(), Later);
+    SetState(v, kTrial);
+    std::uint32_t at = vertices_[v].heap_position;
+    if (at == kNotQueued) {
+      at = static_cast<std::uint32_t>(heap_.size());
+      heap_.push_back({key, v});
+    } else if (key > heap_[at].key) {
+      heap_[at].key = key;
+      SiftDown(at);
+      return;
+    }
+    heap_[at].key = key;
+    SiftUp(at);
+  }
+  void RemoveTop() {
+    vertices_[heap_.front().vertex].heap_position = kNotQueued;
+    const Entry last = heap_.back();
+    heap_.pop_back();
+    if (heap_.empty()) return;
+    heap_.front() = last;
+    SiftDown(0);
+  }
+  // Moves the entry at `at` towards the root while its parent's key is larger.
+  void SiftUp(std::uint32_t at) {
+    const Entry e = heap_[at];
+    while (at > 0) {
+      const std::uint32_t parent = static_cast<std::uint32_t>((at - 1) / kArity);
+      if (!(e.key < heap_[parent].key)) break;
+      heap_[at] = heap_[parent];
+      vertices_[heap_[at].vertex].heap_position = at;
+      at = parent;
+    }
+    heap_[at] = e;
+    vertices_[e.vertex].heap_position = at;
+  }
+  // Moves the entry at `at` towards the leaves while a child's key is smaller.
+  void SiftDown(std::uint32_t at) {
+    const Entry e = heap_[at];
+    const std::size_t size = heap_.size();
+    while (true) {
+      const std::size_t first = kArity * at + 1;
+      if (first >= size) break;
+      std::size_t best = first;
+      const std::size_t end = std::min(first + kArity, size);
+      for (std::size_t c = first + 1; c < end; ++c) {
+        if (heap_[c].key < heap_[best].key) best = c;
+      }
+      if (!(heap_[best].key < e.key)) break;
+      heap_[at] = heap_[best];
+      vertices_[heap_[at].vertex].heap_position = at;
+      at = static_cast<std::uint32_t>(best);
+    }
+    heap_[at] = e;
+    vertices_[e.vertex].heap_position = at;
   }
   void Freeze(VertexId v, double value) {
-    if (frozen_[v] && distance_[v] <= value) return;
-    frozen_[v] = 1;
-    distance_[v] = value;
+    if (is_frozen(v) && vertices_[v].distance <= value) return;
+    vertices_[v].flags |= kFrozen;
+    vertices_[v].distance = value;
     Push(v, value);
   }
 
   Candidate TwoPoint(const StencilGeometry& g, VertexId p, VertexId q) const {
-    const TriangleUpdate u = UpdateFromEdge(g, distance_[p], distance_[q], rule_);
+    const TriangleUpdate u = UpdateFromEdge(g, vertices_[p].distance, vertices_[q].distance, rule_);
     Candidate c{u.value, u.wavefront_value, kInvalidIndex, {p, q}, 2};
     if (u.kind == UpdateKind::kPivotP) {
       c.pivot = p;
@@ -199,10 +265,7 @@ class MarchingFront {
   const Stencils& stencils_;
   UpdateRule rule_;
   bool unfold_;
-  std::vector<double> distance_;
-  std::vector<double> key_;
-  std::vector<std::uint8_t> state_;
-  std::vector<std::uint8_t> frozen_;
+  std::vector<VertexState> vertices_;
   std::vector<Entry> heap_;
   const std::vector<std::uint8_t>* target_mask_ = nullptr;
 };
