@@ -52,12 +52,9 @@ using geodesic::service::ServiceLimits;
 
 constexpr char kUsage[] =
     "usage: geodesic-server [--listen HOST:PORT] [--workers N] [--cache-bytes B]\n"
-    "                       [--reference-cache-bytes B] [--max-result-bytes B]
-"
-    "                       [--drain-seconds S] [--quiet]
-"
-    "                       [--store DIR [--store-shared]] [--tls-cert FILE --tls-key FILE]
-"
+    "                       [--reference-cache-bytes B] [--max-result-bytes B]\n"
+    "                       [--drain-seconds S] [--quiet]\n"
+    "                       [--store DIR [--store-shared]] [--tls-cert FILE --tls-key FILE]\n"
     "                       [--auth-token-file FILE] [--max-vertices N] [--max-faces N]\n"
     "                       [--max-sources N] [--max-targets N] [--max-concurrent-uploads N]\n"
     "                       [--max-message-bytes B] [--max-upload-bytes B]\n"
