@@ -62,7 +62,9 @@ class ServerProcess {
     const std::string marker = "event=listening address=";
     for (int i = 0; i < 400; ++i) {
       const std::string log = process->Log();
-      if (const std::size_t at = log.find(marker); at != std::string::npos) {
+      // Only a whole line: one read may see the line half written.
+      const std::size_t at = log.find(marker);
+      if (at != std::string::npos && log.find('\n', at) != std::string::npos) {
         const std::size_t begin = at + marker.size();
         process->address_ = log.substr(begin, log.find_first_of(" \n", begin) - begin);
         return process;
@@ -561,6 +563,40 @@ std::string WaitForCallLine(const ServerProcess& server, const std::string& rpc)
 std::unique_ptr<v1::GeodesicService::Stub> StubFor(const std::string& address) {
   return v1::GeodesicService::NewStub(
       grpc::CreateChannel(address, grpc::InsecureChannelCredentials()));
+}
+
+// The case for names: 40 tiny meshes with 8 MiB names under --cache-bytes 1M. Each is
+// refused on its header (names are limited to 1 KiB) and the server's memory stays where it was,
+// but for the message being parsed. Before, names were outside the cache budget and unbounded:
+// the 40 uploads were all acknowledged and took the server to 1.06 GB.
+TEST(ServiceProcessTest, LongNamesAreRefusedOnTheHeaderAndHoldNoMemory) {
+  constexpr int kUploads = 40;
+  const std::string name(std::size_t{8} << 20, 'n');
+  std::unique_ptr<ServerProcess> server =
+      ServerProcess::Start({"--workers", "2", "--quiet", "--cache-bytes", "1M"});
+  ASSERT_NE(server, nullptr);
+  std::unique_ptr<GeodesicClient> client = GeodesicClient::Connect(server->address());
+  absl::StatusOr<client::ServingStatus> health = client->CheckHealth();
+  ASSERT_TRUE(health.ok()) << health.status() << "\n" << server->Log();
+  server->ResetPeakRss();
+  const std::size_t rss_before = server->StatusBytes("VmRSS");
+  for (int i = 0; i < kUploads; ++i) {
+    absl::StatusOr<v1::MeshInfo> info = client->UploadMesh(ShiftedHoledGrid(20, i), name);
+    ASSERT_EQ(info.status().code(), absl::StatusCode::kInvalidArgument) << info.status();
+    EXPECT_NE(info.status().message().find("mesh name has 8388608 bytes"), std::string::npos)
+        << info.status();
+  }
+  absl::StatusOr<v1::ListMeshesResponse> list = client->ListAllMeshes();
+  ASSERT_TRUE(list.ok()) << list.status();
+  EXPECT_EQ(list->meshes_size(), 0);
+  // The header being received and parsed: gRPC's receive buffers, the serialized message and the
+  // parsed name (up to four copies of 8 MiB), two of those while one refused call is still being
+  // torn down as the next arrives, and 16 MiB of allocator slack.
+  const std::size_t peak_rss = server->StatusBytes("VmHWM");
+  const std::size_t bound = rss_before + 6 * name.size() + (std::size_t{16} << 20);
+  std::printf("RSS before %.1f MiB, peak %.1f MiB, bound %.1f MiB (unbounded: %.0f MiB of names)\n",
+              MiB(rss_before), MiB(peak_rss), MiB(bound), MiB(kUploads * name.size()));
+  EXPECT_LT(peak_rss, bound);
 }
 
 // A server started with `args`, ShiftedHoledGrid(n, 0) uploaded to it, and a first plain-FMM
