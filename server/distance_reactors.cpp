@@ -33,17 +33,6 @@ class ComputeDistanceReactor final : public StreamingWriteReactor<v1::DistanceCh
     state_.pool->Submit([this] { Run(); });
   }
 
-  void OnWriteDone(bool ok) override {
-    AfterGrpcCallsBack(this);
-    idle_.ClientActed();
-    if (finished_) return;
-    // A broken stream: the client went away or the call was cancelled.
-    if (!ok) return FinishWith(cancellation_.BrokenStreamStatus());
-    WriteNext();
-  }
-
-  void OnCancel() override { cancellation_.CancelFromGrpc(this); }
-
   void OnDone() override {
     AfterGrpcCallsBack(this);
     RequestLog::Line line = StartCallLine("ComputeDistance", context_);
@@ -71,7 +60,7 @@ class ComputeDistanceReactor final : public StreamingWriteReactor<v1::DistanceCh
     WriteNext();
   }
 
-  void WriteNext() {
+  void WriteNext() override {
     next_offset_ = FillDistanceChunk(*outcome_, request_, queue_ms_, next_offset_, &chunk_);
     WriteChunk(next_offset_ == outcome_->answer.distance().size());
   }

@@ -68,14 +68,6 @@ class MeshGeometryReactor final : public StreamingWriteReactor<v1::MeshChunk> {
     });
   }
 
-  void OnWriteDone(bool ok) override {
-    AfterGrpcCallsBack(this);
-    idle_.ClientActed();
-    if (finished_) return;
-    if (!ok) return FinishWith(cancellation_.BrokenStreamStatus());
-    WriteNext();
-  }
-
   void OnDone() override {
     AfterGrpcCallsBack(this);
     RequestLog::Line line = StartCallLine("GetMeshGeometry", context_);
@@ -96,7 +88,7 @@ class MeshGeometryReactor final : public StreamingWriteReactor<v1::MeshChunk> {
     return nullptr;
   }
 
-  void WriteNext() {
+  void WriteNext() override {
     const TriangleMesh& mesh = *geometry_;
     chunk_.Clear();
     if (!header_sent_) {

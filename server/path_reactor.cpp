@@ -36,16 +36,6 @@ class ComputePathReactor final : public StreamingWriteReactor<v1::PathChunk> {
     state_.pool->Submit([this] { Run(); });
   }
 
-  void OnWriteDone(bool ok) override {
-    AfterGrpcCallsBack(this);
-    idle_.ClientActed();
-    if (finished_) return;
-    if (!ok) return FinishWith(cancellation_.BrokenStreamStatus());
-    WriteNext();
-  }
-
-  void OnCancel() override { cancellation_.CancelFromGrpc(this); }
-
   void OnDone() override {
     AfterGrpcCallsBack(this);
     RequestLog::Line line = StartCallLine("ComputePath", context_);
@@ -79,7 +69,7 @@ class ComputePathReactor final : public StreamingWriteReactor<v1::PathChunk> {
     WriteNext();
   }
 
-  void WriteNext() {
+  void WriteNext() override {
     chunk_.Clear();
     if (next_ == 0) {
       v1::PathSummary* summary = chunk_.mutable_summary();

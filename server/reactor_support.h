@@ -125,6 +125,18 @@ class CallCancellation {
 
 template <typename Chunk>
 class StreamingWriteReactor : public grpc::ServerWriteReactor<Chunk> {
+ public:
+  void OnWriteDone(bool ok) override {
+    AfterGrpcCallsBack(this);
+    idle_.ClientActed();
+    if (finished_) return;
+    // A broken stream: the client went away or the call was cancelled.
+    if (!ok) return FinishWith(cancellation_.BrokenStreamStatus());
+    WriteNext();
+  }
+
+  void OnCancel() override { cancellation_.CancelFromGrpc(this); }
+
  protected:
   StreamingWriteReactor(ServiceState& state, grpc::CallbackServerContext* context)
       : state_(state),
@@ -133,6 +145,9 @@ class StreamingWriteReactor : public grpc::ServerWriteReactor<Chunk> {
         idle_(context, state.config.idle_timeout,
               IdleTimeoutStatus("the client read nothing", state.config.idle_timeout),
               &cancellation_) {}
+
+  // Fills chunk_ with the next chunk and sends it with WriteChunk.
+  virtual void WriteNext() = 0;
 
   // Sends chunk_; after the last one the call finishes with OK.
   void WriteChunk(bool last) {
