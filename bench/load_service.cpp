@@ -41,6 +41,7 @@
 #include "bench/bench_common.h"
 #include "client/geodesic_client.h"
 #include "common/mesh_id.h"
+#include "core/huge_pages.h"
 #include "core/file_bytes.h"
 #include "core/hole_punching.h"
 #include "core/mesh_io.h"
@@ -565,4 +566,9 @@ int Main(int argc, char** argv) {
 }  // namespace
 }  // namespace geodesic::bench
 
-int main(int argc, char** argv) { return geodesic::bench::Main(argc, argv); }
+// The service's binaries allocate on huge pages (core/huge_pages.h); so does the server this
+// program runs in process, and the client it plays.
+int main(int argc, char** argv) {
+  geodesic::ReexecWithMallocHugePages(argv);
+  return geodesic::bench::Main(argc, argv);
+}

@@ -7,6 +7,7 @@ add_library(geodesic_core
   extended_mesh.cpp
   fast_marching.cpp
   file_bytes.cpp
+  huge_pages.cpp
   field_io.cpp
   fill_calibration.cpp
   funnel_straightening.cpp

@@ -40,6 +40,7 @@
 #include "absl/strings/match.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
+#include "core/huge_pages.h"
 #include "server/geodesic_server.h"
 #include "server/request_log.h"
 
@@ -306,6 +307,7 @@ absl::StatusOr<Flags> ParseFlags(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  geodesic::ReexecWithMallocHugePages(argv);
   absl::StatusOr<Flags> flags = ParseFlags(argc, argv);
   if (!flags.ok()) {
     std::cerr << "geodesic-server: " << flags.status().message() << "\n" << kUsage;

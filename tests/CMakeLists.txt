@@ -46,6 +46,12 @@ geodesic_add_test(geodesic_path_test geodesic_path_test.cpp)
 geodesic_add_test(error_metrics_test error_metrics_test.cpp)
 # Scaling a mesh scales every distance: no tolerance in absolute units.
 geodesic_add_test(scale_invariance_test scale_invariance_test.cpp)
+# The binaries' start on huge pages (core/huge_pages.h), through a probe that starts as they do.
+add_executable(huge_pages_probe huge_pages_probe.cpp)
+target_link_libraries(huge_pages_probe PRIVATE geodesic::core)
+geodesic_add_test(huge_pages_test huge_pages_test.cpp)
+target_compile_definitions(huge_pages_test PRIVATE HUGE_PAGES_PROBE="$<TARGET_FILE:huge_pages_probe>")
+add_dependencies(huge_pages_test huge_pages_probe)
 
 # --- CLI: the contract other tools script against, end to end ---
 add_test(NAME cli_test

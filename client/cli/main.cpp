@@ -13,6 +13,7 @@
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
 #include "client/cli/commands.h"
+#include "core/huge_pages.h"
 
 namespace geodesic::cli {
 namespace {
@@ -148,6 +149,7 @@ int Run(const std::vector<std::string>& args) {
 }  // namespace geodesic::cli
 
 int main(int argc, char** argv) {
+  geodesic::ReexecWithMallocHugePages(argv);
   std::vector<std::string> args(argv + 1, argv + argc);
   return geodesic::cli::Run(args);
 }
