@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 #include "absl/strings/str_format.h"
 #include "core/marching_front.h"
@@ -37,6 +38,9 @@ absl::Status ValidateMaxDistance(double max_distance) {
 }
 
 FastMarchingSolver::FastMarchingSolver(const TriangleMesh& mesh) : mesh_(mesh), stencils_(mesh) {}
+
+FastMarchingSolver::FastMarchingSolver(const TriangleMesh& mesh, MarchingStencils stencils)
+    : mesh_(mesh), stencils_(std::move(stencils)) {}
 
 absl::StatusOr<DistanceField> FastMarchingSolver::Compute(
     std::span<const SurfacePoint> sources, const FastMarchingOptions& options) const {

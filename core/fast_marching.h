@@ -68,6 +68,9 @@ class FastMarchingSolver {
  public:
   // `mesh` must outlive the solver.
   explicit FastMarchingSolver(const TriangleMesh& mesh);
+  // The same with the stencils built already (MarchingStencils(mesh)), for a caller that builds
+  // them beside its other precomputations.
+  FastMarchingSolver(const TriangleMesh& mesh, MarchingStencils stencils);
 
   // InvalidArgument for no sources, a source not on the mesh, a bad max_distance or a
   // stop_when_accepted entry that is not a vertex; Cancelled when options.execution.cancel fired.

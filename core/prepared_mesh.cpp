@@ -1,15 +1,46 @@
 #include "core/prepared_mesh.h"
 
+#include <optional>
 #include <utility>
+
+#include "absl/status/status.h"
+#include "core/parallel_for.h"
 
 #include "core/status_macros.h"
 
 namespace geodesic {
 
+struct PreparedMesh::Precomputed {
+  MeshAnalysis analysis;
+  MarchingStencils stencils;
+
+  // The boundary analysis and the marching stencils, side by side: on a 1M-vertex mesh each
+  // takes a few hundred milliseconds, and an upload waits for both.
+  static Precomputed For(const TriangleMesh& mesh) {
+    std::optional<MeshAnalysis> analysis;
+    std::optional<MarchingStencils> stencils;
+    const absl::Status built = ParallelFor(2, 0, [&](std::size_t part) {
+      if (part == 0) {
+        analysis = AnalyzeMesh(mesh);
+      } else {
+        stencils.emplace(mesh);
+      }
+      return absl::OkStatus();
+    });
+    (void)built;  // the parts cannot fail
+    return {std::move(*analysis), std::move(*stencils)};
+  }
+};
+
+// The mesh is read for the precomputations before the delegated constructor moves it in.
 PreparedMesh::PreparedMesh(TriangleMesh mesh, const FilledDomainOptions& domain_options)
+    : PreparedMesh(std::move(mesh), Precomputed::For(mesh), domain_options) {}
+
+PreparedMesh::PreparedMesh(TriangleMesh&& mesh, Precomputed precomputed,
+                           const FilledDomainOptions& domain_options)
     : mesh_(std::move(mesh)),
-      analysis_(AnalyzeMesh(mesh_)),
-      fmm_(mesh_),
+      analysis_(std::move(precomputed.analysis)),
+      fmm_(mesh_, std::move(precomputed.stencils)),
       open_(fmm_, analysis_, domain_options) {}
 
 std::shared_ptr<const PreparedMesh> PreparedMesh::Create(

@@ -50,7 +50,11 @@ class PreparedMesh {
   PreparedMesh& operator=(const PreparedMesh&) = delete;
 
  private:
+  // A mesh's precomputations that do not depend on each other, built side by side.
+  struct Precomputed;
   PreparedMesh(TriangleMesh mesh, const FilledDomainOptions& domain_options);
+  PreparedMesh(TriangleMesh&& mesh, Precomputed precomputed,
+               const FilledDomainOptions& domain_options);
   TriangleMesh mesh_;
   MeshAnalysis analysis_;
   FastMarchingSolver fmm_;
