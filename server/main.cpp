@@ -321,13 +321,18 @@ int main(int argc, char** argv) {
   // A log write to a closed pipe must fail (the line is dropped) rather than end the process.
   signal(SIGPIPE, SIG_IGN);
 
-  // Buffers of 256 KiB and more (upload chunks, meshes, fields) are mapped and unmapped on their
-  // own. By default glibc raises this threshold after the first large free, and from then on
-  // freed large buffers stay resident in the arena of whichever thread freed them: resident
-  // memory then grew with the number of threads that happened to run the work (about 18 MiB more
-  // on a loaded machine in ServiceProcessTest.ResidentMemoryStaysUnderTheCacheBudgets) rather
-  // than with what the caches hold. Setting the threshold fixes it and stops the adjustment.
-  mallopt(M_MMAP_THRESHOLD, 256 << 10);
+  // Buffers of 2 MiB and more (meshes, large fields, a big mesh's marches) are mapped and
+  // unmapped on their own, on huge pages (core/huge_pages.h). By default glibc raises this
+  // threshold after the first large free, and from then on freed large buffers stay resident in
+  // the arena of whichever thread freed them: resident memory then grew with the number of
+  // threads that happened to run the work (about 18 MiB more on a loaded machine in
+  // ServiceProcessTest.ResidentMemoryStaysUnderTheCacheBudgets) rather than with what the
+  // caches hold. Setting the threshold fixes it and stops the adjustment. At 2 MiB, the huge
+  // page size, the smaller buffers a query allocates (a 50K-vertex march's state and field) are
+  // reused from the arenas instead of being mapped, and faulted in page by page, afresh for every
+  // query: a 100 x 100 matrix on 50K vertices took 15 % less time than at 256 KiB
+  // (docs/benchmarks.md, "Python client").
+  mallopt(M_MMAP_THRESHOLD, 2 << 20);
 
   // Block the shutdown signals in every thread (gRPC's and TBB's threads inherit this mask) and
   // take them synchronously on one thread, so the shutdown runs as ordinary code. That thread
