@@ -59,6 +59,10 @@ if(CGAL_FOUND)
   geodesic_bench_warnings(paper_table)
 
   # Geodesic paths against exact distance, on closed and holed meshes, and their speed.
+  # Exact paths as OBJ polylines, drawn beside the engine's in docs/figures.md.
+  add_executable(exact_path exact_path.cpp)
+  target_link_libraries(exact_path PRIVATE geodesic_exact_geodesics)
+  geodesic_bench_warnings(exact_path)
   add_executable(path_accuracy path_accuracy.cpp)
   target_link_libraries(path_accuracy PRIVATE geodesic_bench_common geodesic_exact_geodesics)
   geodesic_bench_warnings(path_accuracy)

@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <iterator>
 #include <limits>
 #include <mutex>
 #include <system_error>
@@ -86,6 +87,60 @@ std::vector<double> RunShortestPath(ShortestPath& path, const TriangleMesh& mesh
   distance[source] = 0;
   return distance;
 }
+
+}  // namespace
+
+absl::StatusOr<std::vector<ExactPath>> ComputeExactPaths(const TriangleMesh& mesh, VertexId source,
+                                                         std::span<const VertexId> targets) {
+  for (VertexId v : targets) {
+    if (v >= mesh.num_vertices()) {
+      return absl::InvalidArgumentError(absl::StrFormat("target %u out of range", v));
+    }
+  }
+  if (source >= mesh.num_vertices()) {
+    return absl::InvalidArgumentError(absl::StrFormat("source %u out of range", source));
+  }
+  absl::StatusOr<CgalMesh> cgal = BuildCgalMesh(mesh);
+  if (!cgal.ok()) return cgal.status();
+  std::vector<ExactPath> paths(targets.size());
+  if (IsIsolated(mesh, source)) {
+    for (std::size_t i = 0; i < targets.size(); ++i) {
+      if (targets[i] == source) {
+        paths[i].points = {mesh.position(source)};
+      } else {
+        paths[i].length = kInf;
+      }
+    }
+    return paths;
+  }
+  ShortestPath shortest(*cgal);
+  shortest.add_source_point(CgalMesh::Vertex_index(source));
+  shortest.build_sequence_tree();
+  for (std::size_t i = 0; i < targets.size(); ++i) {
+    const CgalMesh::Vertex_index target(targets[i]);
+    const double d = IsIsolated(mesh, targets[i])
+                         ? -1
+                         : shortest.shortest_distance_to_source_points(target).first;
+    if (targets[i] == source) {
+      paths[i].points = {mesh.position(source)};
+      continue;
+    }
+    if (!(d >= 0)) {
+      paths[i].length = kInf;
+      continue;
+    }
+    std::vector<Kernel::Point_3> points;
+    shortest.shortest_path_points_to_source_points(target, std::back_inserter(points));
+    paths[i].length = d;
+    for (const Kernel::Point_3& p : points) {
+      paths[i].points.push_back(
+          {CGAL::to_double(p.x()), CGAL::to_double(p.y()), CGAL::to_double(p.z())});
+    }
+  }
+  return paths;
+}
+
+namespace {
 
 bool ReadCache(const std::string& path, std::uint64_t hash, std::size_t num_vertices,
                VertexId source, std::vector<double>& out) {

@@ -37,6 +37,18 @@ struct ExactField {
 absl::StatusOr<std::vector<double>> ComputeExactGeodesics(const TriangleMesh& mesh,
                                                           VertexId source);
 
+// The exact shortest paths (CGAL's, through the sequence tree of its window propagation) from
+// each target back to the source, as points from the target to the source (the first the
+// target's position, the last the source's; the points between on edges or at saddle
+// vertices), with their lengths. An unreachable target gets no points and length +inf.
+// InvalidArgument when a vertex is out of range; FailedPrecondition as ComputeExactGeodesics.
+struct ExactPath {
+  std::vector<Vec3> points;
+  double length = 0;  // CGAL's exact distance of the target
+};
+absl::StatusOr<std::vector<ExactPath>> ComputeExactPaths(const TriangleMesh& mesh, VertexId source,
+                                                         std::span<const VertexId> targets);
+
 // Exact distances on one mesh from many sources, building the CGAL mesh once (lazily, on the
 // first cache miss) and caching every field under `cache_dir` (created when missing; empty
 // disables caching). Not thread-safe; use one instance per thread.

@@ -198,6 +198,12 @@ int Run(int argc, char** argv) {
   Table speed({"mesh", "V", "method", "march ms (median)", "path ms (median)",
                "path / march (median)", "path / march (worst)"});
   ClosedStats all;
+  // The pair whose default path is longest against the exact distance, named in the verdict.
+  struct {
+    double ratio = 0;
+    std::string mesh;
+    VertexId source = 0, target = 0;
+  } worst_pair;
   std::vector<double> all_holed_fmm, all_holed_ob;
   std::vector<std::string> failures;
 
@@ -278,6 +284,9 @@ int Run(int argc, char** argv) {
       stats.traced.push_back(traced->length / d_exact);
       stats.funnel.push_back(funnel->length / d_exact);
       stats.rerouted.push_back(path->length / d_exact);
+      if (!(path->length / d_exact <= worst_pair.ratio)) {
+        worst_pair = {path->length / d_exact, file.name, sources[p], targets[p]};
+      }
       for (double r : {traced->length, funnel->length, path->length}) {
         stats.below_exact += r < d_exact * (1 - 1e-9);
       }
@@ -407,10 +416,12 @@ int Run(int argc, char** argv) {
   std::ostringstream verdict;
   const double median = Median(all.rerouted), worst = Worst(all.rerouted);
   verdict << absl::StrFormat(
-      "closed meshes, %d pairs: median %.4f (target <= %.3f: %s), worst %.4f (target <= %.2f: "
-      "%s), lengths below exact - 1e-9: %d (target 0: %s), points off their faces: %d\n",
+      "closed meshes, %d pairs: median %.4f (target <= %.3f: %s), worst %.4f (%s, source %d, "
+      "target %d; target <= %.2f: %s), lengths below exact - 1e-9: %d (target 0: %s), points off "
+      "their faces: %d\n",
       all.rerouted.size(), median, kMedianTarget, median <= kMedianTarget ? "met" : "MISSED", worst,
-      kWorstTarget, worst <= kWorstTarget ? "met" : "MISSED", all.below_exact,
+      worst_pair.mesh, worst_pair.source, worst_pair.target, kWorstTarget,
+      worst <= kWorstTarget ? "met" : "MISSED", all.below_exact,
       all.below_exact == 0 ? "met" : "MISSED", all.off_faces);
   for (const std::string& f : failures) verdict << "failed: " << f << "\n";
 

@@ -2,7 +2,7 @@
 # Regenerates the pictures of the paper's evaluation with this engine: the PNG files in
 # docs/images/ and docs/figures.md, which shows them with the numbers this run measured.
 #
-#   scripts/make-figures.sh          builds geodesic and open_boundary_ablation into build/,
+#   scripts/make-figures.sh          builds geodesic, open_boundary_ablation and exact_path into build/,
 #                                    reads the shared meshes from ../shared/meshes
 #   BUILD_DIR=... MESHES=... scripts/make-figures.sh
 #
@@ -19,8 +19,8 @@ G=$BUILD_DIR/client/cli/geodesic
 
 scripts/install-deps.sh --bench # gnuplot for Fig. 10; python3 and libpng come with the build set
 
-echo "figures: building geodesic and open_boundary_ablation"
-scripts/build-targets.sh figures "$BUILD_DIR" geodesic open_boundary_ablation
+echo "figures: building geodesic, open_boundary_ablation and exact_path"
+scripts/build-targets.sh figures "$BUILD_DIR" geodesic open_boundary_ablation exact_path
 
 rm -rf "$WORK"
 mkdir -p "$WORK" "$IMAGES"
@@ -264,6 +264,41 @@ render fig_path_across_hole.png "$d/holed.obj" --field "$d/fmm.txt" --label fmm 
   --path "$d/path_open-boundary.obj" --mark "$(cat "$d/source.txt")" --focus "$focus" \
   --zoom 1.4 --width 420 --height 420
 
+echo "figures: geodesic paths against CGAL's exact paths"
+# exact_paths NAME MESH SOURCE TARGET...: the engine's paths (plain fmm field, the default
+# straightening) and CGAL's exact ones from the same targets, and the worst length ratio.
+exact_paths() {
+  local name=$1 mesh=$2 source=$3
+  shift 3
+  local d=$WORK/paths_$name targets=()
+  mkdir -p "$d"
+  for t in "$@"; do targets+=(--target "$t"); done
+  "$G" compute "$mesh" --source "$source" --method fmm --output "$d/fmm.txt" >/dev/null
+  "$G" path "$mesh" --source "$source" "${targets[@]}" --method fmm --output "$d/ours.obj" \
+    >"$d/ours.out"
+  "$BUILD_DIR/bench/exact_path" "$mesh" --source "$source" "${targets[@]}" \
+    --output "$d/exact.obj" >"$d/exact.out"
+  paste <(grep -o '^path [0-9]*: length [0-9.e+-]*' "$d/ours.out" | awk '{print $4}') \
+    <(grep -o 'exact length [0-9.e+-]*' "$d/exact.out" | awk '{print $3}') |
+    awk '{ r = $1 / $2; if (r > worst) worst = r; sum += r } END {
+      printf "%d paths, length / exact: mean %.5f, worst %.5f\n", NR, sum / NR, worst }' \
+    >"$d/summary.txt"
+  echo "  $name: $(cat "$d/summary.txt")"
+}
+# The bunny from the middle of its flank to eight targets spread over the side in view.
+exact_paths bunny "$MESHES/bunny.obj" 8755 10002 2458 7599 6300 11666 991 11720 10420
+d=$WORK/paths_bunny
+render fig_paths_exact_bunny.png "$MESHES/bunny.obj" --field "$d/fmm.txt" \
+  --label "geodesic path (fmm)" --path "$d/ours.obj" --field "$d/fmm.txt" --label "CGAL exact" \
+  --path "$d/exact.obj" --mark 8755 --width 420 --height 420
+# The worst pair of bench/path_accuracy (its verdict names it), seen along the robe's folds.
+exact_paths buddha "$MESHES/buddha.obj" 10223 1530
+d=$WORK/paths_buddha
+render fig_paths_exact_buddha.png "$MESHES/buddha.obj" --field "$d/fmm.txt" \
+  --label "geodesic path (fmm)" --path "$d/ours.obj" --field "$d/fmm.txt" --label "CGAL exact" \
+  --path "$d/exact.obj" --mark 10223 --mark 1530 --focus 4007 --zoom 5 --view 0,-1,-0.6 \
+  --up 0,0,1 --width 360 --height 360
+
 # ---------------------------------------------------------------------------- docs/figures.md --
 command_of() { awk -F '\t' -v png="$1" '$1 == png { print $2 }' "$RENDERS"; }
 caption_numbers() { # caption_numbers NAME -> "E_hole: fmm X %, open-boundary Y %"
@@ -313,6 +348,20 @@ MD
   figure fig_path_across_hole.png "The path from the source to the vertex where the two fields \
 differ most (geodesic path, pink): plain fmm's walks around the hole ($path_fmm), \
 open-boundary's crosses it on the hole's fill ($path_ob)."
+  cat <<'MD'
+## Geodesic paths against CGAL's exact paths
+
+`geodesic path` (the plain fmm field's descent, pulled taut by the funnel and re-routed round
+vertices; pink) beside CGAL's exact shortest paths (`bench/exact_path`, Surface_mesh_shortest_path)
+between the same points, drawn over the same fmm field.
+
+MD
+  figure fig_paths_exact_bunny.png "Bunny, from the red dot to eight targets on the side in view: \
+$(cat "$WORK/paths_bunny/summary.txt")."
+  figure fig_paths_exact_buddha.png "Buddha, the pair that bench/path_accuracy measures worst \
+(source 10223, target 1530, both marked; the target is hidden in the fold): \
+$(cat "$WORK/paths_buddha/summary.txt"). The two part where they near the target: the engine's \
+path goes round the folds of the robe another way."
   cat <<'MD'
 ## Fig. 10: mean error against λ
 
