@@ -94,9 +94,13 @@ std::size_t PointsOffFaces(const TriangleMesh& mesh, const GeodesicPath& path, d
 
 struct Variants {
   GeodesicPathOptions traced, funnel, rerouted;
+  // The stages alone: the descent, then the funnel; the default adds the re-routing and the
+  // retrace of paths longer than the field's value.
   Variants() {
     traced.straighten = false;
+    traced.retrace_long_paths = false;
     funnel.straightening.max_reroutes = 0;
+    funnel.retrace_long_paths = false;
   }
 };
 

@@ -61,8 +61,15 @@ absl::StatusOr<DistanceField> FastMarchingSolver::Compute(
     }
   }
 
+  if (!options.confine_to.empty() && options.confine_to.size() != mesh_.num_vertices()) {
+    return absl::InvalidArgumentError(
+        absl::StrFormat("confine_to has %d entries for a mesh of %d vertices",
+                        options.confine_to.size(), mesh_.num_vertices()));
+  }
+
   const bool track_shadow = mesh_.has_boundary();
   MarchingFront front(mesh_, stencils_, options.update_rule, options.unfold_obtuse_corners);
+  if (!options.confine_to.empty()) front.RestrictTargets(options.confine_to);
   std::vector<std::uint8_t> shadow(track_shadow ? mesh_.num_vertices() : 0, 0);
   front.SeedSources(sources);
 

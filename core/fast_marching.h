@@ -39,6 +39,11 @@ struct FastMarchingOptions {
   // max_distance. For distances to a few vertices (point to point), where a full run would
   // march the whole mesh. Every entry must be a vertex of the mesh.
   std::span<const VertexId> stop_when_accepted;
+  // When not empty, one entry per vertex: only the vertices whose entry is non-zero are marched
+  // (the others, and what only they would reach, report +inf), for a march confined to the
+  // region a result can come from (a path's retrace, geodesic_path.h). The sources' own values
+  // are placed whatever their entries.
+  std::span<const std::uint8_t> confine_to;
   // Its cancel hook is polled every kCancelPollInterval accepted vertices; the march is
   // single-threaded (execution_context.h).
   ExecutionContext execution;
@@ -72,8 +77,9 @@ class FastMarchingSolver {
   // them beside its other precomputations.
   FastMarchingSolver(const TriangleMesh& mesh, MarchingStencils stencils);
 
-  // InvalidArgument for no sources, a source not on the mesh, a bad max_distance or a
-  // stop_when_accepted entry that is not a vertex; Cancelled when options.execution.cancel fired.
+  // InvalidArgument for no sources, a source not on the mesh, a bad max_distance, a
+  // stop_when_accepted entry that is not a vertex or a confine_to of the wrong size; Cancelled when
+  // options.execution.cancel fired.
   absl::StatusOr<DistanceField> Compute(std::span<const SurfacePoint> sources,
                                         const FastMarchingOptions& options = {}) const;
 

@@ -1,5 +1,6 @@
 #include "core/geodesic_path.h"
 
+#include <algorithm>
 #include <cmath>
 #include <utility>
 
@@ -53,6 +54,62 @@ absl::StatusOr<GeodesicPath> TraceOne(const Surface& surface, std::span<const do
     }
     path.points.push_back(p);
   }
+  return path;
+}
+
+// How much longer than the path being replaced a route may be and still be looked for: a margin
+// over the forward field's own error (about a percent), which the confinement below reads.
+constexpr double kRetraceSlack = 0.05;
+
+// The path from `source` to `target` traced the other way: along a plain FMM march from the
+// target that stops once the source is final, from the source, then turned round so it runs
+// from the target to the source like the path it may replace. A shorter route than `length`
+// only passes through vertices x with d(source, x) + |x - target| <= length, d(source, .) read
+// from `forward` (the field the first path descended) with kRetraceSlack of margin: the march
+// is confined to them, an ellipse about the two ends rather than the ball around the target.
+absl::StatusOr<GeodesicPath> RetraceFromSource(const PreparedMesh& mesh,
+                                               std::span<const double> forward, double length,
+                                               const SurfacePoint& source,
+                                               const SurfacePoint& target,
+                                               const GeodesicPathOptions& options) {
+  const TriangleMesh& surface = mesh.mesh();
+  const Vec3 target_position = PositionOf(surface, target);
+  const double reach = length * (1 + kRetraceSlack);
+  std::vector<std::uint8_t> region(surface.num_vertices(), 0);
+  for (VertexId v = 0; v < surface.num_vertices(); ++v) {
+    region[v] = forward[v] + Distance(surface.position(v), target_position) <= reach;
+  }
+  // And one ring more, so the faces the descent crosses near the region's edge have their
+  // corners' values.
+  std::vector<std::uint8_t> grown = region;
+  for (FaceId f = 0; f < surface.num_faces(); ++f) {
+    const Triangle& t = surface.triangle(f);
+    if (region[t[0]] || region[t[1]] || region[t[2]]) grown[t[0]] = grown[t[1]] = grown[t[2]] = 1;
+  }
+  region = std::move(grown);
+  // The source's faces must have every corner final, or the descent cannot start there: the
+  // march stops once the vertices of those faces are accepted, and they are in its region.
+  std::vector<VertexId> stops;
+  for (VertexId v :
+       TargetStopVertices(mesh, DistanceMethod::kFastMarching, std::span(&source, 1))) {
+    for (HalfedgeId corner : surface.vertex_corners(v)) {
+      for (VertexId u : surface.triangle(TriangleMesh::face_of(corner))) {
+        stops.push_back(u);
+        region[u] = 1;
+      }
+    }
+    stops.push_back(v);
+    region[v] = 1;
+  }
+  FastMarchingOptions march;
+  march.stop_when_accepted = stops;
+  march.confine_to = region;
+  march.execution = options.execution;
+  ASSIGN_OR_RETURN(const DistanceField field,
+                   mesh.fast_marching().Compute(std::span(&target, 1), march));
+  ASSIGN_OR_RETURN(GeodesicPath path, TraceOne(surface, field.distance, surface.num_faces(),
+                                               std::span(&target, 1), source, options));
+  std::reverse(path.points.begin(), path.points.end());
   return path;
 }
 
@@ -110,6 +167,19 @@ absl::StatusOr<std::vector<GeodesicPath>> TraceGeodesicPaths(const PreparedMesh&
                           absl::StrFormat("target %d: %s", i, path.status().message()));
     }
     path->field_value = value;
+    if (options.retrace_long_paths && domain == nullptr && answer.uses_reference_values &&
+        path->length > value) {
+      absl::StatusOr<GeodesicPath> retraced = RetraceFromSource(
+          mesh, distance, path->length, sources[path->source], targets[i], options);
+      // A retrace is a second opinion: one that cannot be traced (its confined field ends where
+      // the descent would go on) leaves the first path, and only a cancel stops the call.
+      if (absl::IsCancelled(retraced.status())) return retraced.status();
+      if (retraced.ok() && retraced->length < path->length) {
+        retraced->source = path->source;
+        retraced->field_value = value;
+        path = std::move(retraced);
+      }
+    }
     paths.push_back(*std::move(path));
   }
   return paths;

@@ -93,7 +93,7 @@ class MarchingFront {
   }
   // Limits RelaxNeighbours to targets whose entry in `mask` is non-zero; `mask` must outlive
   // the front.
-  void RestrictTargets(const std::vector<std::uint8_t>& mask) { target_mask_ = &mask; }
+  void RestrictTargets(std::span<const std::uint8_t> mask) { target_mask_ = mask; }
   void Accept(VertexId v) { SetState(v, kAccepted); }
 
   // Calls visit(target, candidate) for every update that accepting v enables: the two-point
@@ -176,7 +176,7 @@ class MarchingFront {
   template <bool kVisitAccepted>
   bool IsTarget(VertexId v, double from) const {
     const VertexState& state = vertices_[v];
-    if ((state.flags & kFrozen) || (target_mask_ != nullptr && (*target_mask_)[v] == 0)) {
+    if ((state.flags & kFrozen) || (!target_mask_.empty() && target_mask_[v] == 0)) {
       return false;
     }
     if ((state.flags & kStateMask) != kAccepted) return true;
@@ -267,7 +267,7 @@ class MarchingFront {
   bool unfold_;
   std::vector<VertexState> vertices_;
   std::vector<Entry> heap_;
-  const std::vector<std::uint8_t>* target_mask_ = nullptr;
+  std::span<const std::uint8_t> target_mask_;
 };
 
 }  // namespace geodesic

@@ -291,7 +291,8 @@ d=$WORK/paths_bunny
 render fig_paths_exact_bunny.png "$MESHES/bunny.obj" --field "$d/fmm.txt" \
   --label "geodesic path (fmm)" --path "$d/ours.obj" --field "$d/fmm.txt" --label "CGAL exact" \
   --path "$d/exact.obj" --mark 8755 --width 420 --height 420
-# The worst pair of bench/path_accuracy (its verdict names it), seen along the robe's folds.
+# The worst pair of bench/path_accuracy before the retrace of long paths, seen along the robe's
+# folds.
 exact_paths buddha "$MESHES/buddha.obj" 10223 1530
 d=$WORK/paths_buddha
 render fig_paths_exact_buddha.png "$MESHES/buddha.obj" --field "$d/fmm.txt" \
@@ -358,10 +359,12 @@ between the same points, drawn over the same fmm field.
 MD
   figure fig_paths_exact_bunny.png "Bunny, from the red dot to eight targets on the side in view: \
 $(cat "$WORK/paths_bunny/summary.txt")."
-  figure fig_paths_exact_buddha.png "Buddha, the pair that bench/path_accuracy measures worst \
-(source 10223, target 1530, both marked; the target is hidden in the fold): \
-$(cat "$WORK/paths_buddha/summary.txt"). The two part where they near the target: the engine's \
-path goes round the folds of the robe another way."
+  figure fig_paths_exact_buddha.png "Buddha, the pair bench/path_accuracy measured worst before \
+paths were retraced (source 10223, target 1530, both marked; the target is hidden in a fold): \
+$(cat "$WORK/paths_buddha/summary.txt"). Descended from the target, the path went round the folds \
+of the robe another way (1.0214 of the exact length, and 0.7 % longer than the field's value \
+there); traced again from the source (GeodesicPathOptions::retrace_long_paths) it takes the exact \
+route."
   cat <<'MD'
 ## Fig. 10: mean error against λ
 

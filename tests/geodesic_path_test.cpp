@@ -8,6 +8,7 @@
 #include <numbers>
 #include <vector>
 
+#include "core/mesh_io.h"
 #include "core/prepared_mesh.h"
 #include "core/surface_point.h"
 #include "gtest/gtest.h"
@@ -254,6 +255,52 @@ TEST(GeodesicPathTest, ACancelledCallStops) {
   options.execution.cancel = [] { return true; };
   EXPECT_EQ(TraceGeodesicPaths(*mesh, sources, *answer, targets, options).status().code(),
             absl::StatusCode::kCancelled);
+}
+
+// The retrace of paths longer than the field's value (GeodesicPathOptions::retrace_long_paths)
+// on the bundled scans, from 24 sources each to 6 targets: it only ever keeps a shorter path,
+// never one shorter than the straight segment, with every point on its face; it runs, and
+// shortens some paths, on these meshes.
+TEST(GeodesicPathTest, RetracedPathsAreNeverLongerAndShortenSome) {
+  std::size_t retraced_shorter = 0;
+  for (const char* name : {"bunny.obj", "max_planck.obj"}) {
+    absl::StatusOr<TriangleMesh> loaded = LoadMesh(std::string(GEODESIC_DATA_DIR) + "/" + name);
+    ASSERT_TRUE(loaded.ok()) << loaded.status();
+    const auto mesh = PreparedMesh::Create(*std::move(loaded));
+    const VertexId n = static_cast<VertexId>(mesh->mesh().num_vertices());
+    std::vector<SurfacePoint> targets;
+    for (VertexId k = 0; k < 6; ++k) targets.push_back(SurfacePoint::AtVertex((k * 2609 + 17) % n));
+    GeodesicPathOptions once;
+    once.retrace_long_paths = false;
+    for (VertexId s = 0; s < 24; ++s) {
+      const std::vector<SurfacePoint> sources = {SurfacePoint::AtVertex((s * 7919 + 3) % n)};
+      const absl::StatusOr<std::vector<GeodesicPath>> first =
+          ComputeGeodesicPaths(*mesh, sources, Fmm(), targets, once);
+      const absl::StatusOr<std::vector<GeodesicPath>> best =
+          ComputeGeodesicPaths(*mesh, sources, Fmm(), targets);
+      ASSERT_TRUE(first.ok()) << first.status();
+      ASSERT_TRUE(best.ok()) << best.status();
+      for (std::size_t t = 0; t < targets.size(); ++t) {
+        const GeodesicPath& a = (*first)[t];
+        const GeodesicPath& b = (*best)[t];
+        EXPECT_LE(b.length, a.length) << name << " source " << s << " target " << t;
+        const double chord =
+            Distance(PositionOf(mesh->mesh(), sources[0]), PositionOf(mesh->mesh(), targets[t]));
+        EXPECT_GE(b.length, chord * (1 - 1e-12)) << name << " source " << s << " target " << t;
+        EXPECT_NEAR(b.length, PolylineLength(b), 1e-9 * b.length);
+        EXPECT_EQ(b.field_value, a.field_value);
+        EXPECT_EQ(b.source, a.source);
+        if (b.points.size() > 1) {
+          ExpectPointsOnFaces(mesh->mesh(), b);
+          EXPECT_LT(Distance(b.points.front().position, PositionOf(mesh->mesh(), targets[t])),
+                    1e-9);
+          EXPECT_LT(Distance(b.points.back().position, PositionOf(mesh->mesh(), sources[0])), 1e-9);
+        }
+        retraced_shorter += b.length < a.length * (1 - 1e-9);
+      }
+    }
+  }
+  EXPECT_GT(retraced_shorter, 0u);
 }
 
 }  // namespace
