@@ -57,6 +57,13 @@ absl::StatusOr<GeodesicPath> TraceOne(const Surface& surface, std::span<const do
   return path;
 }
 
+// How much longer than the field's value at its target a path must be to be traced again: twice
+// the field's median error at a target on the shared meshes (0.22 % against exact distance,
+// bench/path_accuracy). A path within the field's own error of its value has no route to gain
+// that a retrace would find (on the shared meshes those below it gained at most 0.03 %), and a
+// retrace costs a march.
+constexpr double kRetraceExcess = 0.004;
+
 // How much longer than the path being replaced a route may be and still be looked for: a margin
 // over the forward field's own error (about a percent), which the confinement below reads.
 constexpr double kRetraceSlack = 0.05;
@@ -168,7 +175,7 @@ absl::StatusOr<std::vector<GeodesicPath>> TraceGeodesicPaths(const PreparedMesh&
     }
     path->field_value = value;
     if (options.retrace_long_paths && domain == nullptr && answer.uses_reference_values &&
-        path->length > value) {
+        path->length > value * (1 + kRetraceExcess)) {
       absl::StatusOr<GeodesicPath> retraced = RetraceFromSource(
           mesh, distance, path->length, sources[path->source], targets[i], options);
       // A retrace is a second opinion: one that cannot be traced (its confined field ends where

@@ -33,13 +33,14 @@ struct GeodesicPathOptions {
   StraighteningOptions straightening;
   GradientTraceOptions trace;
   // A path along a plain FMM field (method fmm, or open-boundary on a closed mesh) that comes
-  // out longer than the field's value at its target went round a ridge of the field on the side
-  // the true geodesic does not take: the descent picks a side where two routes nearly tie, and
-  // the funnel only shortens the path within that side. Such a path is traced again the other
-  // way, from its source along a march from its target that stops once it reaches the source,
-  // and the shorter of the two is kept (on the shared meshes it took the worst path of
-  // bench/path_accuracy from 1.0214 to 1.0000 of the exact length; docs/benchmarks.md). Paths
-  // across holes (open-boundary fields on the filled domain) are not retraced.
+  // out longer than the field's value at its target (by more than twice the field's typical
+  // error, 0.4 %) went round a ridge of the field on the side the true geodesic does not take:
+  // the descent picks a side where two routes nearly tie, and the funnel only shortens the path
+  // within that side. Such a path is traced again the other way, from its source along a march
+  // from its target confined to where a shorter route can run, and the shorter of the two is
+  // kept (on the shared meshes it took the worst path of bench/path_accuracy from 1.0214 to
+  // 1.0000 of the exact length; docs/benchmarks.md). Paths across holes (open-boundary fields
+  // on the filled domain) are not retraced.
   bool retrace_long_paths = true;
   // Its cancel hook is polled between targets (and by the march of ComputeGeodesicPaths).
   ExecutionContext execution;

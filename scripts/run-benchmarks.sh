@@ -222,8 +222,11 @@ section="$out/section.md"
   echo "The path from a target back to its source (core/geodesic_path.h): the field's descent"
   echo "face by face gives a strip of faces, the funnel pulls the path taut in the unfolded strip,"
   echo "and where it bends round a vertex whose other side has less than pi of surface the strip"
-  echo "is re-routed round that side and the funnel run again (the default). Sources are the"
-  echo "update-rule step's (SourceFromSeed 1-8); each pair costs one exact single-source field."
+  echo "is re-routed round that side and the funnel run again; a path that comes out more than"
+  echo "0.4 % longer than the field's value at its target is traced again from its source, along"
+  echo "a march from the target confined to where a shorter route can run, and the shorter kept"
+  echo "(the default; GeodesicPathOptions::retrace_long_paths). Sources are the update-rule"
+  echo "step's (SourceFromSeed 1-8); each pair costs one exact single-source field."
   echo
   echo "\`${step_command[paths]}\` (${step_seconds[paths]} s)"
   echo
