@@ -243,12 +243,18 @@ class Straightener {
     return path;
   }
 
-  // The corridor re-routed around the other side of the bend at `bends[k]`, when that side has
-  // less than pi of surface; nullopt when it has not, or cannot be walked (boundary, faces the
-  // field does not cover).
-  std::optional<std::pair<double, std::vector<FaceId>>> Reroute(
-      const std::vector<FaceId>& corridor, const std::vector<Bend>& bends,
-      const std::vector<std::array<Point2, 3>>& layout, std::size_t k) const {
+  // The other side of the bend at `bends[k]`: the surface there, as an angle, and the run of
+  // corridor faces around the bend's vertex, [lo, hi]. Computed for every bend of a path to
+  // choose which one to re-route, so it builds nothing.
+  struct OtherSide {
+    double angle;
+    int lo, hi;
+  };
+  // nullopt when that side has pi of surface or more, or the bend's vertex is on a boundary.
+  std::optional<OtherSide> OtherSideOf(const std::vector<FaceId>& corridor,
+                                       const std::vector<Bend>& bends,
+                                       const std::vector<std::array<Point2, 3>>& layout,
+                                       std::size_t k) const {
     const VertexId v = bends[k].vertex;
     const int last = static_cast<int>(corridor.size()) - 1;
     // The run of corridor faces around v that the bend's portal (between faces j - 1, j) is in.
@@ -289,6 +295,23 @@ class Straightener {
     side += AngleBetween(y_point - at_hi, bends[k + 1].point - at_hi);
     const double other = around - side;
     if (!(other < std::numbers::pi - 1e-9)) return std::nullopt;
+    return OtherSide{other, lo, hi};
+  }
+
+  // The corridor re-routed round the other side of the bend at `bends[k]` (`side`, from
+  // OtherSideOf); nullopt when that side cannot be walked (faces the field does not cover).
+  std::optional<std::vector<FaceId>> Reroute(const std::vector<FaceId>& corridor,
+                                             const std::vector<Bend>& bends, std::size_t k,
+                                             const OtherSide& side) const {
+    const VertexId v = bends[k].vertex;
+    const int lo = side.lo, hi = side.hi;
+    auto other_end = [&](int i) {  // as in OtherSideOf
+      const Triangle& t = mesh_.triangle(corridor[i]);
+      for (int j = 0; j < 3; ++j) {
+        if (t[j] != v && CornerOf(mesh_, corridor[i + 1], t[j]) >= 0) return j;
+      }
+      return -1;
+    };
     // Round v the other way: from corridor[lo] across its other edge at v.
     const Triangle& t = mesh_.triangle(corridor[lo]);
     const VertexId inside = t[other_end(lo)];
@@ -303,7 +326,7 @@ class Straightener {
     rerouted.insert(rerouted.end(), fan->begin(), fan->end());
     rerouted.insert(rerouted.end(), corridor.begin() + hi, corridor.end());
     face_layout::RemoveLoops(rerouted);
-    return std::pair{other, std::move(rerouted)};
+    return rerouted;
   }
 
  private:
@@ -324,25 +347,35 @@ absl::StatusOr<StraightPath> Straighten(const Surface& mesh, std::span<const dou
   ASSIGN_OR_RETURN(StraightPath best, straightener.Run(corridor, &bends, &layout));
   std::vector<VertexId> refused;  // bends whose re-routing did not shorten the path
   while (best.reroutes < options.max_reroutes) {
-    // The bend with the least surface on its other side goes first.
-    std::optional<std::pair<double, std::vector<FaceId>>> chosen;
-    VertexId chosen_vertex = kInvalidIndex;
+    // The bend with the least surface on its other side goes first (the first of equals in
+    // path order), among those whose other side can be walked: the sides are ranked first and
+    // only the chosen one's corridor is built, since building one costs the corridor's length.
+    std::vector<std::pair<double, std::size_t>> ranked;  // (other side's angle, bend)
+    std::vector<typename Straightener<Surface>::OtherSide> sides(bends.size());
     for (std::size_t k = 1; k + 1 < bends.size(); ++k) {
       if (bends[k].vertex == kInvalidIndex ||
           std::find(refused.begin(), refused.end(), bends[k].vertex) != refused.end()) {
         continue;
       }
-      auto candidate = straightener.Reroute(best.corridor, bends, layout, k);
-      if (candidate && (!chosen || candidate->first < chosen->first)) {
-        chosen = std::move(candidate);
+      if (auto side = straightener.OtherSideOf(best.corridor, bends, layout, k)) {
+        sides[k] = *side;
+        ranked.push_back({side->angle, k});
+      }
+    }
+    std::sort(ranked.begin(), ranked.end());
+    std::optional<std::vector<FaceId>> chosen;
+    VertexId chosen_vertex = kInvalidIndex;
+    for (const auto& [angle, k] : ranked) {
+      chosen = straightener.Reroute(best.corridor, bends, k, sides[k]);
+      if (chosen) {
         chosen_vertex = bends[k].vertex;
+        break;
       }
     }
     if (!chosen) break;
     std::vector<Bend> new_bends;
     std::vector<std::array<Point2, 3>> new_layout;
-    absl::StatusOr<StraightPath> shorter =
-        straightener.Run(chosen->second, &new_bends, &new_layout);
+    absl::StatusOr<StraightPath> shorter = straightener.Run(*chosen, &new_bends, &new_layout);
     if (!shorter.ok() || !(shorter->length < best.length)) {
       refused.push_back(chosen_vertex);
       continue;
