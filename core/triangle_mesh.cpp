@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "absl/strings/str_format.h"
+#include "core/parallel_for.h"
 
 namespace geodesic {
 
@@ -20,6 +21,9 @@ namespace {
 bool IsFinite(const Vec3& p) {
   return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
 }
+
+// Meshes with fewer faces are checked and built on the calling thread alone.
+constexpr std::size_t kFacesWorthAThread = 100000;
 
 // Checks everything that can be told from one face alone.
 absl::Status ValidateFace(FaceId f, const Triangle& t, std::span<const Vec3> positions) {
@@ -148,119 +152,140 @@ absl::StatusOr<TriangleMesh> TriangleMesh::Create(std::vector<Vec3> positions,
   for (FaceId f = 0; f < triangles.size(); ++f) {
     if (absl::Status s = ValidateFace(f, triangles[f], positions); !s.ok()) return s;
   }
-  if (absl::Status s = CheckDuplicateFaces(triangles, positions.size()); !s.ok()) return s;
 
   TriangleMesh mesh;
   mesh.positions_ = std::move(positions);
   mesh.triangles_ = std::move(triangles);
   const std::size_t nv = mesh.positions_.size();
   const std::size_t nf = mesh.triangles_.size();
-
-  // Vertex -> corners, as a counting sort (CSR).
-  mesh.corner_offsets_.assign(nv + 1, 0);
-  for (const Triangle& t : mesh.triangles_) {
-    for (VertexId v : t) ++mesh.corner_offsets_[v + 1];
-  }
-  for (std::size_t v = 0; v < nv; ++v) mesh.corner_offsets_[v + 1] += mesh.corner_offsets_[v];
-  mesh.corner_list_.resize(3 * nf);
-  {
-    std::vector<std::uint32_t> fill(mesh.corner_offsets_.begin(), mesh.corner_offsets_.end() - 1);
-    for (FaceId f = 0; f < nf; ++f) {
-      for (int k = 0; k < 3; ++k) mesh.corner_list_[fill[mesh.triangles_[f][k]]++] = 3 * f + k;
-    }
-  }
-
-  // Edge lengths.
-  mesh.edge_lengths_.resize(3 * nf);
-  for (FaceId f = 0; f < nf; ++f) {
-    const Triangle& t = mesh.triangles_[f];
-    for (int k = 0; k < 3; ++k) {
-      mesh.edge_lengths_[3 * f + k] =
-          Distance(mesh.positions_[t[k]], mesh.positions_[t[(k + 1) % 3]]);
-    }
-  }
-
-  // Opposite half-edges. Every edge (a, b) with a < b is paired at vertex a, among the
-  // half-edges around a sorted by their other end: O(degree log degree) per vertex, so a vertex
-  // of huge degree (a cone apex, a hostile file) costs no more than its share.
-  mesh.opposite_.assign(3 * nf, kInvalidIndex);
   std::size_t boundary_halfedges = 0;
-  struct Incident {
-    VertexId other;
-    HalfedgeId halfedge;
-    bool operator<(const Incident& o) const {
-      return other != o.other ? other < o.other : halfedge < o.halfedge;
-    }
-  };
-  std::vector<Incident> around;
-  for (VertexId a = 0; a < nv; ++a) {
-    around.clear();
-    for (HalfedgeId c : mesh.vertex_corners(a)) {
-      const FaceId f = face_of(c);
-      const int k = static_cast<int>(c % 3);
-      const Triangle& t = mesh.triangles_[f];
-      // Half-edge c runs a -> next; half-edge 3f + (k + 2) runs prev -> a.
-      if (t[(k + 1) % 3] > a) around.push_back({t[(k + 1) % 3], c});
-      if (t[(k + 2) % 3] > a) around.push_back({t[(k + 2) % 3], 3 * f + (k + 2) % 3});
-    }
-    std::sort(around.begin(), around.end());
-    for (std::size_t i = 0; i < around.size();) {
-      std::size_t j = i + 1;
-      while (j < around.size() && around[j].other == around[i].other) ++j;
-      if (j - i > 2) {
-        return absl::InvalidArgumentError(absl::StrFormat(
-            "edge (%d, %d) is non-manifold: it is shared by %d faces (faces %d, %d, %d among "
-            "them)",
-            a, around[i].other, j - i, face_of(around[i].halfedge), face_of(around[i + 1].halfedge),
-            face_of(around[i + 2].halfedge)));
-      }
-      if (j - i == 2) {
-        mesh.opposite_[around[i].halfedge] = around[i + 1].halfedge;
-        mesh.opposite_[around[i + 1].halfedge] = around[i].halfedge;
-      } else {
-        ++boundary_halfedges;
-      }
-      i = j;
-    }
-  }
-  mesh.num_edges_ = (3 * nf + boundary_halfedges) / 2;
 
-  // Non-manifold vertices: the faces around a vertex must form a single fan, i.e. be connected
-  // through the edges incident to the vertex. `visited_by[f] == v + 1` marks faces reached from v.
-  mesh.boundary_vertex_.assign(nv, 0);
-  std::vector<VertexId> visited_by(nf, 0);
-  std::vector<HalfedgeId> stack;
-  for (VertexId v = 0; v < nv; ++v) {
-    const auto corners = mesh.vertex_corners(v);
-    if (corners.empty()) continue;
-    stack.assign(1, corners[0]);
-    visited_by[face_of(corners[0])] = v + 1;
-    std::size_t count = 1;
-    while (!stack.empty()) {
-      const HalfedgeId c = stack.back();
-      stack.pop_back();
-      const FaceId f = face_of(c);
-      const int k = static_cast<int>(c % 3);
-      // The two edges of face f at v: v -> next (half-edge c) and prev -> v.
-      for (HalfedgeId e : {c, 3 * f + (k + 2) % 3}) {
-        const HalfedgeId o = mesh.opposite_[e];
-        if (o == kInvalidIndex) {
-          mesh.boundary_vertex_[v] = 1;
-          continue;
-        }
-        const FaceId g = face_of(o);
-        if (visited_by[g] == v + 1) continue;
-        visited_by[g] = v + 1;
-        ++count;
-        const Triangle& u = mesh.triangles_[g];
-        stack.push_back(3 * g + (u[0] == v ? 0 : (u[1] == v ? 1 : 2)));
+  // The mesh's tables, checking on the way that every edge and vertex is manifold.
+  auto build_tables = [&]() -> absl::Status {
+    // Vertex -> corners, as a counting sort (CSR).
+    mesh.corner_offsets_.assign(nv + 1, 0);
+    for (const Triangle& t : mesh.triangles_) {
+      for (VertexId v : t) ++mesh.corner_offsets_[v + 1];
+    }
+    for (std::size_t v = 0; v < nv; ++v) mesh.corner_offsets_[v + 1] += mesh.corner_offsets_[v];
+    mesh.corner_list_.resize(3 * nf);
+    {
+      std::vector<std::uint32_t> fill(mesh.corner_offsets_.begin(), mesh.corner_offsets_.end() - 1);
+      for (FaceId f = 0; f < nf; ++f) {
+        for (int k = 0; k < 3; ++k) mesh.corner_list_[fill[mesh.triangles_[f][k]]++] = 3 * f + k;
       }
     }
-    if (count != corners.size()) {
-      return absl::InvalidArgumentError(absl::StrFormat(
-          "vertex %d is non-manifold: its %d faces form more than one fan", v, corners.size()));
+
+    // Edge lengths.
+    mesh.edge_lengths_.resize(3 * nf);
+    for (FaceId f = 0; f < nf; ++f) {
+      const Triangle& t = mesh.triangles_[f];
+      for (int k = 0; k < 3; ++k) {
+        mesh.edge_lengths_[3 * f + k] =
+            Distance(mesh.positions_[t[k]], mesh.positions_[t[(k + 1) % 3]]);
+      }
     }
-  }
+
+    // Opposite half-edges. Every edge (a, b) with a < b is paired at vertex a, among the
+    // half-edges around a sorted by their other end: O(degree log degree) per vertex, so a vertex
+    // of huge degree (a cone apex, a hostile file) costs no more than its share.
+    mesh.opposite_.assign(3 * nf, kInvalidIndex);
+    struct Incident {
+      VertexId other;
+      HalfedgeId halfedge;
+      bool operator<(const Incident& o) const {
+        return other != o.other ? other < o.other : halfedge < o.halfedge;
+      }
+    };
+    std::vector<Incident> around;
+    for (VertexId a = 0; a < nv; ++a) {
+      around.clear();
+      for (HalfedgeId c : mesh.vertex_corners(a)) {
+        const FaceId f = face_of(c);
+        const int k = static_cast<int>(c % 3);
+        const Triangle& t = mesh.triangles_[f];
+        // Half-edge c runs a -> next; half-edge 3f + (k + 2) runs prev -> a.
+        if (t[(k + 1) % 3] > a) around.push_back({t[(k + 1) % 3], c});
+        if (t[(k + 2) % 3] > a) around.push_back({t[(k + 2) % 3], 3 * f + (k + 2) % 3});
+      }
+      std::sort(around.begin(), around.end());
+      for (std::size_t i = 0; i < around.size();) {
+        std::size_t j = i + 1;
+        while (j < around.size() && around[j].other == around[i].other) ++j;
+        if (j - i > 2) {
+          return absl::InvalidArgumentError(absl::StrFormat(
+              "edge (%d, %d) is non-manifold: it is shared by %d faces (faces %d, %d, %d among "
+              "them)",
+              a, around[i].other, j - i, face_of(around[i].halfedge),
+              face_of(around[i + 1].halfedge), face_of(around[i + 2].halfedge)));
+        }
+        if (j - i == 2) {
+          mesh.opposite_[around[i].halfedge] = around[i + 1].halfedge;
+          mesh.opposite_[around[i + 1].halfedge] = around[i].halfedge;
+        } else {
+          ++boundary_halfedges;
+        }
+        i = j;
+      }
+    }
+    mesh.num_edges_ = (3 * nf + boundary_halfedges) / 2;
+
+    // Non-manifold vertices: the faces around a vertex must form a single fan, i.e. be connected
+    // through the edges incident to the vertex. `visited_by[f] == v + 1` marks faces reached from
+    // v.
+    mesh.boundary_vertex_.assign(nv, 0);
+    std::vector<VertexId> visited_by(nf, 0);
+    std::vector<HalfedgeId> stack;
+    for (VertexId v = 0; v < nv; ++v) {
+      const auto corners = mesh.vertex_corners(v);
+      if (corners.empty()) continue;
+      stack.assign(1, corners[0]);
+      visited_by[face_of(corners[0])] = v + 1;
+      std::size_t count = 1;
+      while (!stack.empty()) {
+        const HalfedgeId c = stack.back();
+        stack.pop_back();
+        const FaceId f = face_of(c);
+        const int k = static_cast<int>(c % 3);
+        // The two edges of face f at v: v -> next (half-edge c) and prev -> v.
+        for (HalfedgeId e : {c, 3 * f + (k + 2) % 3}) {
+          const HalfedgeId o = mesh.opposite_[e];
+          if (o == kInvalidIndex) {
+            mesh.boundary_vertex_[v] = 1;
+            continue;
+          }
+          const FaceId g = face_of(o);
+          if (visited_by[g] == v + 1) continue;
+          visited_by[g] = v + 1;
+          ++count;
+          const Triangle& u = mesh.triangles_[g];
+          stack.push_back(3 * g + (u[0] == v ? 0 : (u[1] == v ? 1 : 2)));
+        }
+      }
+      if (count != corners.size()) {
+        return absl::InvalidArgumentError(absl::StrFormat(
+            "vertex %d is non-manifold: its %d faces form more than one fan", v, corners.size()));
+      }
+    }
+    return absl::OkStatus();
+  };
+
+  // The duplicate check only reads the faces and the tables only build, so on a large mesh they
+  // run side by side (on a 1M-vertex mesh each is about half of creating it); a small one is not
+  // worth a thread.
+  absl::Status duplicates, tables;
+  const absl::Status ran = ParallelFor(2, nf >= kFacesWorthAThread ? 2 : 1, [&](std::size_t part) {
+    if (part == 0) {
+      duplicates = CheckDuplicateFaces(mesh.triangles_, nv);
+    } else {
+      tables = build_tables();
+    }
+    return absl::OkStatus();
+  });
+  (void)ran;  // the parts report through their own statuses
+  // The errors in the order a check one after the other meets them: a repeated face first.
+  if (!duplicates.ok()) return duplicates;
+  if (!tables.ok()) return tables;
   mesh.has_boundary_ = boundary_halfedges > 0;
   return mesh;
 }

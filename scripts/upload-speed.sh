@@ -8,6 +8,7 @@
 # upload stores it anew. Prints the per-upload times, their medians and the server's steps.
 #
 #   scripts/upload-speed.sh [BUILD_DIR] [ROUNDS]     (defaults: build, 5)
+#   MODES=1 scripts/upload-speed.sh                  huge pages only (MODES=0: without only)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
