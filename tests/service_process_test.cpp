@@ -81,6 +81,14 @@ class ServerProcess {
     auto process = std::unique_ptr<ServerProcess>(new ServerProcess);
     process->log_path_ =
         absl::StrCat(::testing::TempDir(), "/geodesic_server_", getpid(), "_", next_id_++, ".log");
+    // Emptied here, before the child exists: a file of the same name may remain from an earlier
+    // process with this pid, and Start must not read that one's "listening" line (it did, now
+    // and then, once pids had wrapped around).
+    if (stderr_to == StderrTo::kFile) {
+      const int log = open(process->log_path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      EXPECT_GE(log, 0) << "cannot create " << process->log_path_;
+      if (log >= 0) close(log);
+    }
     std::vector<std::string> argv_strings = {GEODESIC_SERVER, "--listen", "127.0.0.1:0"};
     argv_strings.insert(argv_strings.end(), args.begin(), args.end());
     std::vector<char*> argv;
@@ -114,6 +122,7 @@ class ServerProcess {
       kill(pid_, SIGKILL);
       waitpid(pid_, nullptr, 0);
     }
+    if (!log_path_.empty()) unlink(log_path_.c_str());
   }
 
   const std::string& address() const { return address_; }
