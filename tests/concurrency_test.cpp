@@ -5,6 +5,7 @@
 // shared PreparedMesh itself. (A TBB parallel_for would hand the work over inside Debian's
 // uninstrumented libtbb, which TSan cannot see, and report that hand-over instead.)
 #include <atomic>
+#include <chrono>
 #include <functional>
 #include <thread>
 #include <vector>
@@ -182,12 +183,21 @@ TEST(ParallelForTest, ReturnsTheLowestFailedItemsErrorAndSkipsTheRest) {
     const absl::Status status = ParallelFor(1000, threads, [&](std::size_t i) {
       ++started;
       if (i == 5 || i == 6) return absl::InvalidArgumentError(absl::StrCat("item ", i));
+      // The items after the failures take a while, so that the other threads cannot run through
+      // all of them while the failing one waits for a core (with instant items they did, once,
+      // on a loaded machine): all 1000 would take them over half a second.
+      if (i > 6) std::this_thread::sleep_for(std::chrono::milliseconds(2));
       return absl::OkStatus();
     });
     EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
     // Both may have failed before either saw the other; the lower one is reported.
     EXPECT_EQ(status.message(), "item 5");
-    EXPECT_LT(started.load(), 1000);  // items after a failure are not started
+    // Items after a failure are not started: on one thread none after item 5.
+    if (threads == 1) {
+      EXPECT_EQ(started.load(), 6);
+    } else {
+      EXPECT_LT(started.load(), 1000);
+    }
   }
 }
 
