@@ -7,7 +7,6 @@
 // Prints one line per target: its exact length and the number of points of its path.
 #include <cmath>
 #include <cstdint>
-#include <fstream>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -16,6 +15,7 @@
 #include "absl/strings/str_format.h"
 #include "bench/exact_geodesics.h"
 #include "core/mesh_io.h"
+#include "core/path_io.h"
 
 namespace geodesic::bench {
 namespace {
@@ -63,33 +63,28 @@ int Run(int argc, char** argv) {
   if (mesh_path.empty() || !have_source || targets.empty() || output.empty()) {
     return Fail(std::string("missing arguments\n") + kUsage);
   }
+  // Only .obj: CGAL's points carry no face, which .csv and .json would print.
+  if (output.size() < 4 || output.substr(output.size() - 4) != ".obj") {
+    return Fail("the output must be an .obj file, got '" + output + "'");
+  }
   const absl::StatusOr<TriangleMesh> mesh = LoadMesh(mesh_path);
   if (!mesh.ok()) return Fail(std::string(mesh.status().message()));
   const absl::StatusOr<std::vector<ExactPath>> paths = ComputeExactPaths(*mesh, source, targets);
   if (!paths.ok()) return Fail(std::string(paths.status().message()));
 
-  std::string obj =
-      "# exact geodesic paths (CGAL): one polyline per target, from the target to "
-      "its source\n";
-  for (const ExactPath& path : *paths) {
-    for (const Vec3& p : path.points)
-      absl::StrAppendFormat(&obj, "v %.17g %.17g %.17g\n", p.x, p.y, p.z);
-  }
-  std::size_t first = 1;
+  // As GeodesicPaths of positions only, so the .obj is written by the same code as
+  // `geodesic path`'s (the faces and barycentric coordinates, which .obj does not carry, unset).
+  std::vector<GeodesicPath> as_paths(paths->size());
   for (std::size_t i = 0; i < paths->size(); ++i) {
     const ExactPath& path = (*paths)[i];
-    if (path.points.size() >= 2) {
-      obj += "l";
-      for (std::size_t k = 0; k < path.points.size(); ++k) absl::StrAppend(&obj, " ", first + k);
-      obj += "\n";
-    }
-    first += path.points.size();
+    for (const Vec3& p : path.points) as_paths[i].points.push_back({.position = p});
+    as_paths[i].length = path.length;
     std::cout << absl::StrFormat("target %d: exact length %.17g, %d points\n", targets[i],
                                  path.length, path.points.size());
   }
-  std::ofstream out(output, std::ios::binary);
-  out << obj;
-  if (!out) return Fail("cannot write " + output);
+  if (absl::Status written = WritePaths(output, as_paths); !written.ok()) {
+    return Fail(std::string(written.message()));
+  }
   return 0;
 }
 
