@@ -78,10 +78,12 @@ constexpr const char* kUsage = R"(usage: accuracy_harness [options]
                         cotangent
   --fill-spacing S      marched-fill: the fills' spacing, rim (the rim's arc spacing, default)
                         or surroundings (the surface's edge length at the rim)
-  --fill-spacing-scale F  marched-fill: the fills' spacing times F (default 1; below 1 finer)
+  --fill-spacing-scale F  marched-fill: the fills' spacing times F (default 0.75; below 1
+                        finer)
   --fill-disk-like-only marched-fill: fill only loops whose rim turns like a disk's boundary
-  --uncalibrated-fills  marched-fill: do not lengthen the fills by their calibration
-                        (fill_calibration.h)
+  --calibrated-fills    marched-fill: lengthen the fills by their calibration
+                        (fill_calibration.h; off by default)
+  --uncalibrated-fills  marched-fill: do not (the default)
   --calibration-quantile Q  marched-fill: the calibration pairs' quantile that becomes a fill's
                         stretch (default 0.25)
   --exact               also E_exact against CGAL exact geodesics on the closed mesh
@@ -324,6 +326,8 @@ absl::StatusOr<Options> ParseOptions(int argc, char** argv) {
       }
     } else if (arg == "--fill-disk-like-only") {
       o.domain.fill_every_loop = false;
+    } else if (arg == "--calibrated-fills") {
+      o.domain.calibrate = true;
     } else if (arg == "--uncalibrated-fills") {
       o.domain.calibrate = false;
     } else if (arg == "--calibration-quantile") {

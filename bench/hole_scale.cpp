@@ -12,10 +12,10 @@
 // Prints the times and their ratios to plain FMM, and the first query's CPU time (all threads)
 // against plain FMM's.
 //
-//   hole_scale [--cells N] [--repeats R] [--uncalibrated-fills]
+//   hole_scale [--cells N] [--repeats R] [--calibrated-fills]
 //
-// --uncalibrated-fills: the fills as they are, not lengthened by their calibration
-// (FilledDomainOptions::calibrate = false), to tell the calibration's share of the first query.
+// --calibrated-fills: the fills lengthened by their calibration (FilledDomainOptions::calibrate,
+// off by default), to tell the calibration's share of the first query.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -197,12 +197,12 @@ int main(int argc, char** argv) {
   geodesic::FilledDomainOptions domain_options;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
-    if (arg == "--uncalibrated-fills") {
-      domain_options.calibrate = false;
+    if (arg == "--calibrated-fills") {
+      domain_options.calibrate = true;
     } else if ((arg == "--cells" || arg == "--repeats") && i + 1 < argc) {
       (arg == "--cells" ? cells : repeats) = std::atoi(argv[++i]);
     } else {
-      std::fprintf(stderr, "usage: hole_scale [--cells N] [--repeats R] [--uncalibrated-fills]\n");
+      std::fprintf(stderr, "usage: hole_scale [--cells N] [--repeats R] [--calibrated-fills]\n");
       return 2;
     }
   }

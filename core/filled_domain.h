@@ -36,9 +36,10 @@ struct FilledDomainOptions {
   // (docs/algorithm.md), so 1 is the default.
   int continuity = 1;
   // The fills' layout and fairing weights (HoleFillOptions::shape), the calibration's fills
-  // alike. The defaults measured best among the variants tried (docs/algorithm.md, "Fill
-  // geometry").
-  FillShapeOptions fill_shape;
+  // alike. Uniform weights at 0.75 of the rim's arc spacing measured best among the variants
+  // tried, on the shared meshes and on twelve meshes none of the choices was tuned on
+  // (docs/algorithm.md, "Fill geometry" and "Meshes held out").
+  FillShapeOptions fill_shape{.spacing_scale = 0.75};
   // Fill every loop of at least 3 vertices. False: only those whose rim turns like a disk's
   // boundary (BoundsDiskLikeHole), which keeps two rims of a cut through a tube from being
   // capped, but also leaves open the holes over very curved or wrinkled parts, whose rims turn
@@ -50,8 +51,11 @@ struct FilledDomainOptions {
   // Lengthen each fill by the shortfall a fill of the same kind shows on the visible surface
   // beside its hole (fill_calibration.h), as a metric on the fill's faces: a faired fill is
   // smoother than the surface it stands in for, and fast marching runs shorter on its regular
-  // triangles than on the mesh's, so distances across it come out short almost everywhere.
-  bool calibrate = true;
+  // triangles than on the mesh's, so distances across it come out short. Off by default: at the
+  // default spacing the fill is no longer short where the calibration would see it (the same
+  // numbers with or without it on the shared meshes, slightly worse with it on the held-out
+  // ones), and it costs about 5 plain marches of the mesh on the first query (docs/algorithm.md).
+  bool calibrate = false;
   // The quantile of true / fill distance over the calibration pairs that becomes the factor
   // (FillStretchOptions::confidence). A low quantile keeps the shortfall nearly every pair
   // shows (the fill's systematic one) and leaves out the detail that only some pairs cross,

@@ -5,7 +5,8 @@
 #   2. scripts/make-figures.sh: docs/images/fig*.png and docs/figures.md,
 # both with the same build directory and meshes.
 #
-#   scripts/reproduce-evaluation.sh [--quick] [--build-dir DIR] [--meshes DIR] [--jobs N]
+#   scripts/reproduce-evaluation.sh [--quick] [--build-dir DIR] [--meshes DIR] [--held-out DIR]
+#                                   [--jobs N]
 #
 #   --quick        only run-benchmarks.sh --quick (bunny and camel, a few minutes): results in
 #                  BUILD/bench-results/, docs/ untouched, no figures (they are always written to
@@ -13,6 +14,7 @@
 #   --build-dir    build directory (default: build-bench in the repository)
 #   --meshes       folder of closed meshes (default: $GEODESIC_MESHES, else ../shared/meshes
 #                  beside the checkout)
+#   --held-out     folder of held-out closed meshes for run-benchmarks.sh (see there)
 #   --jobs N       threads for the build and for exact fields not cached yet (default: nproc)
 #
 # A full run took 12 minutes on 2 shared cores with the exact fields of the closed meshes cached
@@ -25,6 +27,7 @@ parse_bench_args reproduce-evaluation "$@"
 
 start=$SECONDS
 args=(--build-dir "$build" --meshes "$meshes" --jobs "$jobs")
+[ -n "$held_out" ] && args+=(--held-out "$held_out")
 if [ "$quick" -eq 1 ]; then
   "$root/scripts/run-benchmarks.sh" --quick "${args[@]}"
   echo "reproduce-evaluation: quick run done in $((SECONDS - start)) s; docs/ untouched" >&2

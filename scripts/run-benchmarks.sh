@@ -2,13 +2,16 @@
 # Regenerates the measured part of docs/benchmarks.md: builds the benchmark programs (Release) and
 # runs them with fixed seeds on the shared meshes.
 #
-#   scripts/run-benchmarks.sh [--quick] [--build-dir DIR] [--meshes DIR] [--jobs N]
+#   scripts/run-benchmarks.sh [--quick] [--build-dir DIR] [--meshes DIR] [--held-out DIR] [--jobs N]
 #
 #   --quick        bunny and camel, 3 seeds (2 for Table 1), no lambda sweep, short speed runs
 #                  (a few minutes); writes BUILD/bench-results/benchmarks.md and leaves docs/ alone
 #   --build-dir    build directory (default: build-bench in the repository)
 #   --meshes       folder of closed meshes (default: $GEODESIC_MESHES, else ../shared/meshes
 #                  beside the checkout)
+#   --held-out     folder of closed meshes none of the method's choices was tuned on (default:
+#                  $GEODESIC_HELD_OUT_MESHES; scripts/get-held-out-meshes.sh collects twelve):
+#                  settings A and B run on them too, E_hole only (no CGAL ground truth)
 #   --jobs N       threads for the build and for exact fields not cached yet (default: nproc)
 #
 # Exact geodesic fields (CGAL, the E_exact ground truth) are cached in BUILD/exact-geodesics-cache;
@@ -63,6 +66,7 @@ run_step() {
   local shown="${*//$bin/$rel_bin}"
   shown="${shown//$meshes/$(realpath -m --relative-to="$root" "$meshes")}"
   shown="${shown//$out/$(realpath -m --relative-to="$root" "$out")}"
+  [ -n "$held_out" ] && shown="${shown//$held_out/HELD_OUT}"
   echo "== $name: $shown" >&2
   local start=$SECONDS status=0
   "$@" > "$out/$name.log" || status=$?
@@ -83,6 +87,14 @@ run_step holes_a "$bin/accuracy_harness" "${mesh_args[@]}" --seeds "$seeds_a" --
 run_step holes_b "$bin/accuracy_harness" "${mesh_args[@]}" --seeds "$seeds_b" --holes 1:5 \
   --radius 0.03:0.12 --exact --exact-jobs "$jobs" "${sweep_args[@]}" --csv "$out/holes-b.csv" \
   --markdown "$out/holes-b.md"
+if [ -n "$held_out" ]; then
+  held_args=(--meshes "$held_out")
+  [ "$quick" -eq 1 ] && held_args+=(--meshes-list spot,homer)
+  run_step held_a "$bin/accuracy_harness" "${held_args[@]}" --seeds "$seeds_a" --holes 3 \
+    --radius 0.05:0.1 --csv "$out/held-out-a.csv" --markdown "$out/held-out-a.md"
+  run_step held_b "$bin/accuracy_harness" "${held_args[@]}" --seeds "$seeds_b" --holes 1:5 \
+    --radius 0.03:0.12 --csv "$out/held-out-b.csv" --markdown "$out/held-out-b.md"
+fi
 # Table 1 runs every method in a child process of its own, one at a time, so that the children
 # do not compete with each other for the cores they are timed on.
 run_step table1 "$bin/paper_table" "${table_args[@]}" --exact-jobs "$jobs" \
@@ -217,6 +229,25 @@ section="$out/section.md"
     echo "![mean E_hole(open-boundary) against lambda]($(realpath -m --relative-to="$(dirname "$target")" "$lambda_png"))"
   fi
   echo
+  echo "### Meshes held out"
+  echo
+  if [ -n "$held_out" ]; then
+    echo "Settings A and B on closed meshes that none of the method's choices was tuned on"
+    echo "(\`scripts/get-held-out-meshes.sh DIR\` collects them from two public collections of test"
+    echo "meshes; \`--held-out DIR\` runs these steps), E_hole only."
+    echo
+    echo "Setting A: \`${step_command[held_a]}\` (${step_seconds[held_a]} s)"
+    echo
+    cat "$out/held-out-a.md"
+    echo
+    echo "Setting B: \`${step_command[held_b]}\` (${step_seconds[held_b]} s)"
+    echo
+    cat "$out/held-out-b.md"
+  else
+    echo "Not run: no folder of held-out meshes was given (\`--held-out DIR\`, filled by"
+    echo "\`scripts/get-held-out-meshes.sh DIR\`)."
+  fi
+  echo
   echo "## Geodesic paths against exact distance"
   echo
   echo "The path from a target back to its source (core/geodesic_path.h): the field's descent"
@@ -243,7 +274,9 @@ section="$out/section.md"
   cat "$out/speed.md"
   echo
   failed=""
-  for name in reference update_rules holes_a holes_b table1 paths speed; do
+  steps=(reference update_rules holes_a holes_b table1 paths speed)
+  [ -n "$held_out" ] && steps+=(held_a held_b)
+  for name in "${steps[@]}"; do
     [ "${step_status[$name]}" -eq 0 ] || failed+=" $name (exit ${step_status[$name]})"
   done
   if [ -n "$failed" ]; then

@@ -246,13 +246,13 @@ TEST(OpenBoundaryTest, PunchedMeshesKeepTheirMeasuredAccuracy) {
     double faired_fill_bound[4];   // the pairwise tables
   };
   const Case cases[] = {
-      // Marched fill measured 0.341 0.091 0.072 0.075; faired-fill tables 0.522 0.099 0.190
+      // Marched fill measured 0.252 0.073 0.072 0.090; faired-fill tables 0.522 0.099 0.190
       // 0.075 (the conservative model: 0.657 0.467 0.181 0.268).
-      {"bunny.obj", 9631, {0.39, 0.105, 0.083, 0.086}, {0.60, 0.115, 0.22, 0.09}},
-      // Marched fill measured 0.439 0.046 0.054 0.766 (seed 4: a hole whose fill folds at its
-      // rim is left open, 0.352 when crossed); faired-fill tables 0.848 0.130 0.144 0.750
-      // (conservative: 0.919 0.390 0.219 0.706).
-      {"max_planck.obj", 2000, {0.50, 0.052, 0.062, 0.88}, {0.98, 0.155, 0.175, 0.86}},
+      {"bunny.obj", 9631, {0.29, 0.084, 0.083, 0.104}, {0.60, 0.115, 0.22, 0.09}},
+      // Marched fill measured 0.518 0.058 0.039 0.328 (seed 4: the finer fill no longer folds at
+      // its rim and is crossed; the coarser calibrated fill did and was left open, 0.766);
+      // faired-fill tables 0.848 0.130 0.144 0.750 (conservative: 0.919 0.390 0.219 0.706).
+      {"max_planck.obj", 2000, {0.60, 0.067, 0.045, 0.38}, {0.98, 0.155, 0.175, 0.86}},
   };
   for (PatchModel model : {PatchModel::kMarchedFill, PatchModel::kFairedFill}) {
     std::vector<double> ratios;
@@ -287,7 +287,7 @@ TEST(OpenBoundaryTest, PunchedMeshesKeepTheirMeasuredAccuracy) {
     std::sort(ratios.begin(), ratios.end());
     const double median = 0.5 * (ratios[3] + ratios[4]);
     if (model == PatchModel::kMarchedFill) {
-      EXPECT_LT(median, 0.095);  // measured 0.083
+      EXPECT_LT(median, 0.095);  // measured 0.082
     } else {
       EXPECT_LT(median, 0.195);  // measured 0.167 (conservative: 0.428)
     }

@@ -5,6 +5,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <random>
@@ -312,6 +313,18 @@ TEST_F(ServiceStopTest, AnExpiredDeadlineStopsTheQuery) {
   EXPECT_LT(idle_ms, 30 + 50);
 }
 
+// A grid with 25 holes (5 x 5, each of about 270 rim vertices at n = 600), whose fills take a
+// few times as long to build as one plain march over the grid.
+TriangleMesh MakeGridWithManyHoles(int n) {
+  const TriangleMesh grid = analytic::MakeGrid(n, n, 1.0);
+  absl::StatusOr<analytic::SubMesh> holed = analytic::RemoveFacesWhere(grid, [](const Vec3& c) {
+    const double x = std::fmod(c.x, 0.2) - 0.1, y = std::fmod(c.y, 0.2) - 0.1;
+    return x * x + y * y < 0.06 * 0.06;
+  });
+  EXPECT_TRUE(holed.ok()) << holed.status();
+  return std::move(holed->mesh);
+}
+
 // The first open-boundary query on a mesh builds its filled domain (the mesh with its holes
 // filled, core/filled_domain.h). Cancelled while it does, the worker is free long before the
 // build would have ended, and the next query builds the domain afresh and gets the right field.
@@ -321,7 +334,7 @@ TEST_F(ServiceStopTest, ACancelledFirstQueryStopsWhileBuildingTheFilledDomain) {
   // both sides alike. The build's last steps (the domain's mesh, then its stencils) cannot stop
   // half way; they take about as long as preparing the mesh, a small part of the build.
   constexpr double kStopShareOfBuild = 0.5;
-  const TriangleMesh mesh = MakeHoledGrid(600);
+  const TriangleMesh mesh = MakeGridWithManyHoles(600);
   const Clock::time_point prepare_start = Clock::now();
   std::shared_ptr<const PreparedMesh> local = PreparedMesh::Create(mesh);
   const double prepare_ms =
