@@ -12,7 +12,7 @@
 // Prints the times and their ratios to plain FMM, and the first query's CPU time (all threads)
 // against plain FMM's.
 //
-//   hole_scale [--cells N] [--repeats R] [--calibrated-fills]
+//   hole_scale [--cells N] [--repeats R] [--lambda L] [--calibrated-fills]
 //
 // --calibrated-fills: the fills lengthened by their calibration (FilledDomainOptions::calibrate,
 // off by default), to tell the calibration's share of the first query.
@@ -100,7 +100,7 @@ absl::StatusOr<TriangleMesh> MakeHoledSurface(int cells) {
   return TriangleMesh::Create(std::move(kept), std::move(triangles));
 }
 
-int Run(int cells, int repeats, const FilledDomainOptions& domain_options) {
+int Run(int cells, int repeats, double lambda, const FilledDomainOptions& domain_options) {
   absl::StatusOr<TriangleMesh> built = MakeHoledSurface(cells);
   if (!built.ok()) {
     std::fprintf(stderr, "hole_scale: %s\n", std::string(built.status().message()).c_str());
@@ -136,6 +136,7 @@ int Run(int cells, int repeats, const FilledDomainOptions& domain_options) {
   const SurfacePoint first = SurfacePoint::AtVertex(sources[0]);
   DistanceQuery query;
   query.sources = {&first, 1};
+  query.lambda = lambda;
   auto t0 = Clock::now();
   const double c0 = CpuMs();
   absl::StatusOr<DistanceResult> result = prepared->Compute(query);
@@ -160,13 +161,16 @@ int Run(int cells, int repeats, const FilledDomainOptions& domain_options) {
     const SurfacePoint s = SurfacePoint::AtVertex(sources[1 + r % (sources.size() - 1)]);
     DistanceQuery later;
     later.sources = {&s, 1};
+    later.lambda = lambda;
     t0 = Clock::now();
     if (!prepared->Compute(later).ok()) return 1;
     later_ms = std::min(later_ms, Ms(t0, Clock::now()));
     absl::StatusOr<DistanceField> reference = prepared->fast_marching().Compute({&s, 1});
     if (!reference.ok()) return 1;
     t0 = Clock::now();
-    if (!prepared->open_boundary().Compute({&s, 1}, *reference).ok()) return 1;
+    OpenBoundaryOptions pass_options;
+    pass_options.lambda = lambda;
+    if (!prepared->open_boundary().Compute({&s, 1}, *reference, pass_options).ok()) return 1;
     pass_ms = std::min(pass_ms, Ms(t0, Clock::now()));
   }
   const std::size_t domain_bytes = domain != nullptr ? domain->memory_bytes() : 0;
@@ -194,21 +198,25 @@ int Run(int cells, int repeats, const FilledDomainOptions& domain_options) {
 
 int main(int argc, char** argv) {
   int cells = 1000, repeats = 3;
+  double lambda = geodesic::OpenBoundaryOptions{}.lambda;
   geodesic::FilledDomainOptions domain_options;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     if (arg == "--calibrated-fills") {
       domain_options.calibrate = true;
+    } else if (arg == "--lambda" && i + 1 < argc) {
+      lambda = std::atof(argv[++i]);
     } else if ((arg == "--cells" || arg == "--repeats") && i + 1 < argc) {
       (arg == "--cells" ? cells : repeats) = std::atoi(argv[++i]);
     } else {
-      std::fprintf(stderr, "usage: hole_scale [--cells N] [--repeats R] [--calibrated-fills]\n");
+      std::fprintf(stderr, "usage: hole_scale [--cells N] [--repeats R] [--lambda L] [--calibrated-fills]\n");
       return 2;
     }
   }
-  if (cells < 100 || repeats < 1) {
-    std::fprintf(stderr, "hole_scale: --cells must be >= 100 and --repeats >= 1\n");
+  if (cells < 100 || repeats < 1 || !(lambda >= 0 && lambda <= 1)) {
+    std::fprintf(stderr,
+                 "hole_scale: --cells must be >= 100, --repeats >= 1 and --lambda in [0, 1]\n");
     return 2;
   }
-  return geodesic::Run(cells, repeats, domain_options);
+  return geodesic::Run(cells, repeats, lambda, domain_options);
 }

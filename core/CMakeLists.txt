@@ -22,6 +22,7 @@ add_library(geodesic_core
   mesh_io.cpp
   open_boundary_fmm.cpp
   parallel_for.cpp
+  polygon_triangulation.cpp
   prepared_mesh.cpp
   surface_point.cpp
   triangle_mesh.cpp

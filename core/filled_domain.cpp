@@ -62,21 +62,26 @@ absl::StatusOr<LoopFill> FillLoop(const TriangleMesh& mesh, const MeshAnalysis& 
     hole.open_reason = "its rim does not turn like the boundary of a disk";
     return result;
   }
-  // A disk spanning a rim of perimeter P has an area of at most P^2 / 4 pi. A loop whose rim
-  // is so long that such a disk would cover the whole mesh is left open unfilled: the border of
-  // an open surface, or a long winding slot, which the ring layout of hole_fill.h (star-shaped
-  // around the rim's centroid) would span with a membrane over the surface between its bends
-  // (measured on bench/hole_scale's slot: a fill across the land, and a march 8.5 x plain FMM
-  // as label correction chased the shortcuts it offered).
+  HoleFillOptions fill_options;
+  // A disk spanning a rim of perimeter P has an area of at most P^2 / 4 pi. A rim so long that
+  // such a disk could cover the whole mesh is not round: a long winding slot, or the border of
+  // an open surface. The ring layout of hole_fill.h (star-shaped around the rim's centroid)
+  // would span it with a membrane over the surface between its bends (measured on
+  // bench/hole_scale's slot: a fill across the land, and a march 8.5 x plain FMM as label
+  // correction chased the shortcuts it offered), so it is triangulated in its best-fit plane
+  // instead; unless even that plane's patch would cover more than the share of the mesh a hole
+  // may, which is the border of an open surface.
   if (rim.perimeter * rim.perimeter / (4 * std::numbers::pi) >
       4 * options.max_fill_area_fraction * analysis.total_area) {
-    hole.open_reason =
-        "its rim is too long for a hole in this mesh: the border of an open surface, or a long "
-        "winding slot";
-    return result;
+    if (ProjectedRimArea(mesh, rim) > options.max_fill_area_fraction * analysis.total_area) {
+      hole.open_reason =
+          "its rim is too long for a hole in this mesh, and the plane it spans too large: the "
+          "border of an open surface";
+      return result;
+    }
+    fill_options.layout = FillLayout::kPlanar;
   }
   RETURN_IF_ERROR(execution.CheckNotCancelled("hole fill"));
-  HoleFillOptions fill_options;
   fill_options.max_vertices = options.max_fill_vertices;
   fill_options.direct_solve = true;
   fill_options.continuity = options.continuity;
@@ -110,6 +115,7 @@ absl::StatusOr<LoopFill> FillLoop(const TriangleMesh& mesh, const MeshAnalysis& 
   hole.vertex_count = fill->positions.size() - rim_size;
   hole.face_count = fill->triangles.size();
   hole.rim_crease = hole.total_curvature - InteriorCurvature(*fill, rim_size);
+  hole.layout = fill->layout;
   result.fill = *std::move(fill);
   return result;
 }

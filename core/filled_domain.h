@@ -93,6 +93,9 @@ struct DomainHole {
   // positive crease is a convex fold along the rim, a fill lying flatter than the surface around
   // it, whose crossings come out short. 0 for a loop left open.
   double rim_crease = 0;
+  // How the fill was laid out (hole_fill.h): rings, or, for a rim too long to be round, a
+  // triangulation in its best-fit plane.
+  FillLayout layout = FillLayout::kRings;
 };
 
 class FilledDomain {

@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <numbers>
+#include <optional>
 #include <unordered_map>
 #include <unordered_set>
 #include <utility>
@@ -16,6 +17,7 @@
 #include "absl/strings/str_format.h"
 #include "core/fast_marching.h"
 #include "core/parallel_for.h"
+#include "core/polygon_triangulation.h"
 #include "core/status_macros.h"
 
 namespace geodesic {
@@ -384,6 +386,76 @@ std::size_t PlannedVertices(const std::vector<RingPlan>& plan, std::size_t rim_c
   return total;
 }
 
+// The rim's best-fit plane: through its centroid, normal to Newell's normal of the loop, with
+// the loop turning counter-clockwise in the (u, v) frame.
+struct RimPlane {
+  Vec3 origin, u, v;
+  Point2 Project(const Vec3& p) const { return {Dot(p - origin, u), Dot(p - origin, v)}; }
+};
+
+std::optional<RimPlane> BestFitPlane(const TriangleMesh& mesh, const std::vector<VertexId>& rim) {
+  const std::size_t n = rim.size();
+  Vec3 origin;
+  for (VertexId r : rim) origin = origin + (1.0 / static_cast<double>(n)) * mesh.position(r);
+  Vec3 normal;
+  for (std::size_t i = 0; i < n; ++i) {
+    normal =
+        normal + Cross(mesh.position(rim[i]) - origin, mesh.position(rim[(i + 1) % n]) - origin);
+  }
+  const double length = Norm(normal);
+  if (!(length > 0)) return std::nullopt;
+  normal = (1 / length) * normal;
+  // Any unit vector in the plane, then the one a quarter turn from it.
+  const Vec3 axis = std::abs(normal.x) < 0.9 ? Vec3{1, 0, 0} : Vec3{0, 1, 0};
+  Vec3 u = Cross(axis, normal);
+  u = (1 / Norm(u)) * u;
+  return RimPlane{origin, u, Cross(normal, u)};
+}
+
+// The rim triangulated in its plane at `spacing` (FillLayout::kPlanar), its inner points placed
+// on the plane (the fairing moves them); nullopt when the rim does not project to a simple
+// polygon, leaves only degenerate ears, or needs more points than the budget. The only error is
+// Cancelled.
+absl::StatusOr<std::optional<HoleFill>> PlanarLayout(const TriangleMesh& mesh,
+                                                     const std::vector<VertexId>& rim,
+                                                     const RimPlane& plane, double spacing,
+                                                     std::size_t max_vertices,
+                                                     const ExecutionContext& execution) {
+  const std::size_t n = rim.size();
+  std::vector<Point2> polygon;
+  polygon.reserve(n);
+  for (VertexId r : rim) polygon.push_back(plane.Project(mesh.position(r)));
+  absl::StatusOr<std::vector<Triangle>> ears = TriangulateSimplePolygon(polygon, execution);
+  if (absl::IsCancelled(ears.status())) return ears.status();
+  if (!ears.ok()) return std::nullopt;
+  PolygonRefinementOptions refinement;
+  refinement.max_points = std::max(max_vertices, 4 * n);
+  refinement.execution = execution;
+  // Two rim vertices the surface joins by an edge (across a corner of the rim) must not be
+  // joined by the fill's too: that edge would have three faces.
+  refinement.keep_apart = [&](VertexId i, VertexId j) {
+    for (HalfedgeId corner : mesh.vertex_corners(rim[i])) {
+      const Triangle& t = mesh.triangle(TriangleMesh::face_of(corner));
+      if (t[0] == rim[j] || t[1] == rim[j] || t[2] == rim[j]) return true;
+    }
+    return false;
+  };
+  const std::vector<double> spacings(n, spacing);
+  absl::StatusOr<PlanarTriangulation> refined =
+      RefinePolygonTriangulation(polygon, *std::move(ears), spacings, refinement);
+  if (absl::IsCancelled(refined.status())) return refined.status();
+  if (!refined.ok()) return std::nullopt;
+  HoleFill fill;
+  fill.layout = FillLayout::kPlanar;
+  for (VertexId r : rim) fill.positions.push_back(mesh.position(r));
+  for (std::size_t i = n; i < refined->points.size(); ++i) {
+    const Point2& p = refined->points[i];
+    fill.positions.push_back(plane.origin + (p.x * plane.u + p.y * plane.v));
+  }
+  fill.triangles = std::move(refined->triangles);
+  return fill;
+}
+
 double Component(const Vec3& v, int axis) { return axis == 0 ? v.x : axis == 1 ? v.y : v.z; }
 void SetComponent(Vec3& v, int axis, double value) {
   (axis == 0 ? v.x : axis == 1 ? v.y : v.z) = value;
@@ -459,6 +531,8 @@ absl::StatusOr<HoleFill> FillHole(const TriangleMesh& mesh, const BoundaryLoop& 
   // spacing fits on its circumference.
   const double disk_radius = perimeter / kTwoPi;
   double rim_spacing = perimeter / static_cast<double>(n);
+  // The same spacing in space, for a layout in the rim's plane (FillLayout::kPlanar).
+  double planar_spacing = rim_spacing;
   if (shape.spacing == FillSpacing::kSurroundingEdges) {
     // The layout is the rim scaled towards its centroid, so a step of s along the disk's radius
     // is s * (the rim's mean distance from the centroid) / disk_radius in space: the step that
@@ -478,38 +552,56 @@ absl::StatusOr<HoleFill> FillHole(const TriangleMesh& mesh, const BoundaryLoop& 
       }
     }
     if (rim_radius > 0 && edge_count > 0) {
-      rim_spacing = edge_sum / static_cast<double>(edge_count) * disk_radius / rim_radius;
+      planar_spacing = edge_sum / static_cast<double>(edge_count);
+      rim_spacing = planar_spacing * disk_radius / rim_radius;
     }
   }
   rim_spacing *= shape.spacing_scale;
-  double growth = 1;
-  std::vector<RingPlan> plan = PlanRings(disk_radius, rim_spacing, n, growth);
-  while (PlannedVertices(plan, n) > options.max_vertices && growth < kMaxRingGrowth) {
-    growth *= kRingGrowthStep;
-    plan = PlanRings(disk_radius, rim_spacing, n, growth);
-  }
-  std::vector<Ring> rings{rim_ring};
-  for (const RingPlan& planned : plan) {
-    Ring ring;
-    ring.first = fill.positions.size();
-    const double offset =
-        (rings.size() % 2) * std::numbers::pi / static_cast<double>(planned.count);
-    for (std::size_t j = 0; j < planned.count; ++j) {
-      const double angle =
-          offset + kTwoPi * static_cast<double>(j) / static_cast<double>(planned.count);
-      ring.angles.push_back(angle);
-      fill.positions.push_back(centroid +
-                               (planned.radius / disk_radius) * (rim_point(angle) - centroid));
+  planar_spacing *= shape.spacing_scale;
+  if (options.layout == FillLayout::kPlanar) {
+    const std::optional<RimPlane> plane = BestFitPlane(mesh, rim);
+    std::optional<HoleFill> planar;
+    if (plane.has_value()) {
+      ASSIGN_OR_RETURN(planar, PlanarLayout(mesh, rim, *plane, planar_spacing, options.max_vertices,
+                                            options.execution));
     }
-    ZipRings(rings.back(), ring, fill.triangles);
-    rings.push_back(std::move(ring));
-  }
-  const VertexId centre = static_cast<VertexId>(fill.positions.size());
-  fill.positions.push_back(centroid);
-  const Ring& last = rings.back();
-  for (std::size_t j = 0; j < last.size(); ++j) {
-    fill.triangles.push_back({static_cast<VertexId>(last.first + j),
-                              static_cast<VertexId>(last.first + (j + 1) % last.size()), centre});
+    if (!planar.has_value()) {
+      return absl::InvalidArgumentError(absl::StrFormat(
+          "the rim does not project to a simple polygon in its best-fit plane, or its "
+          "triangulation there needs more than %d points",
+          std::max(options.max_vertices, 4 * n)));
+    }
+    fill = *std::move(planar);
+  } else {
+    double growth = 1;
+    std::vector<RingPlan> plan = PlanRings(disk_radius, rim_spacing, n, growth);
+    while (PlannedVertices(plan, n) > options.max_vertices && growth < kMaxRingGrowth) {
+      growth *= kRingGrowthStep;
+      plan = PlanRings(disk_radius, rim_spacing, n, growth);
+    }
+    std::vector<Ring> rings{rim_ring};
+    for (const RingPlan& planned : plan) {
+      Ring ring;
+      ring.first = fill.positions.size();
+      const double offset =
+          (rings.size() % 2) * std::numbers::pi / static_cast<double>(planned.count);
+      for (std::size_t j = 0; j < planned.count; ++j) {
+        const double angle =
+            offset + kTwoPi * static_cast<double>(j) / static_cast<double>(planned.count);
+        ring.angles.push_back(angle);
+        fill.positions.push_back(centroid +
+                                 (planned.radius / disk_radius) * (rim_point(angle) - centroid));
+      }
+      ZipRings(rings.back(), ring, fill.triangles);
+      rings.push_back(std::move(ring));
+    }
+    const VertexId centre = static_cast<VertexId>(fill.positions.size());
+    fill.positions.push_back(centroid);
+    const Ring& last = rings.back();
+    for (std::size_t j = 0; j < last.size(); ++j) {
+      fill.triangles.push_back({static_cast<VertexId>(last.first + j),
+                                static_cast<VertexId>(last.first + (j + 1) % last.size()), centre});
+    }
   }
 
   if (options.continuity == 2) {
@@ -616,6 +708,19 @@ absl::StatusOr<std::vector<double>> FillCrossingDistances(const TriangleMesh& me
     }
   }
   return table;
+}
+
+double ProjectedRimArea(const TriangleMesh& mesh, const BoundaryLoop& loop) {
+  const std::vector<VertexId>& rim = loop.vertices;
+  if (rim.size() < 3) return 0;
+  Vec3 origin, normal;
+  for (VertexId r : rim)
+    origin = origin + (1.0 / static_cast<double>(rim.size())) * mesh.position(r);
+  for (std::size_t i = 0; i < rim.size(); ++i) {
+    normal = normal + Cross(mesh.position(rim[i]) - origin,
+                            mesh.position(rim[(i + 1) % rim.size()]) - origin);
+  }
+  return 0.5 * Norm(normal);
 }
 
 }  // namespace geodesic

@@ -3,9 +3,10 @@
 // The patch is a disk with the loop as its border. Its connectivity is a set of concentric rings
 // stepping inward from the rim, each ring spaced like its own vertices, so the triangles match
 // the rim's edge length (graded towards the centre when that would exceed a vertex budget, so a
-// patch over a long loop stays small). Its shape minimises the umbrella energy (sum over the
-// patch's interior and rim vertices of |x_v - mean of v's neighbours|^2) with the rim and the mesh
-// vertices around it held fixed: a discrete thin plate, whose rim rows tie the patch's tangent
+// patch over a long loop stays small); a rim the rings would fold over is triangulated in its
+// best-fit plane instead (FillLayout::kPlanar). Its shape minimises the umbrella energy (sum over
+// the patch's interior and rim vertices of |x_v - mean of v's neighbours|^2) with the rim and the
+// mesh vertices around it held fixed: a discrete thin plate, whose rim rows tie the patch's tangent
 // plane to the surrounding surface, so the fill continues the surface's slope and bending into the
 // hole (Liepa, "Filling holes in meshes", SGP 2003, uses the same energy).
 #pragma once
@@ -22,6 +23,20 @@
 #include "core/triangle_mesh.h"
 
 namespace geodesic {
+
+// How a fill's vertices and triangles are laid out before fairing.
+enum class FillLayout {
+  // Concentric rings stepping inward from the rim (the default): needs a rim that is
+  // star-shaped about its centroid, or rings spanning it fold over one another.
+  kRings,
+  // The rim projected to its best-fit plane and triangulated there (polygon_triangulation.h),
+  // for a rim the rings would fold over (a winding slot), when it projects to a simple polygon.
+  // Its points keep the rim's spacing within a budget of max_vertices or 4 times the rim,
+  // whichever is larger. Measured worse than the rings on holes the rings can span (switching
+  // every loop whose ring layout folds somewhere to it: setting B median 0.159 against 0.141),
+  // so it is for the loops they cannot (FilledDomain uses it for the rims too long for rings).
+  kPlanar,
+};
 
 // How far apart a fill's rings and their vertices are.
 enum class FillSpacing {
@@ -62,6 +77,7 @@ struct HoleFillOptions {
   // the one outside it, by the smallest factor that fits. A finer fill measured better
   // (docs/algorithm.md, "The faired fill", has the measurements).
   std::size_t max_vertices = 4096;
+  FillLayout layout = FillLayout::kRings;
   FillShapeOptions shape;
   // Conjugate-gradient stopping rule for the fairing: relative gradient norm and iteration cap.
   // Tighter settings measured no better and slower (docs/algorithm.md, "The faired fill").
@@ -94,15 +110,20 @@ struct HoleFill {
   // positions), the rest lie inside the hole.
   std::vector<Vec3> positions;
   std::vector<Triangle> triangles;
-  std::size_t fairing_iterations = 0;  // conjugate-gradient iterations the fairing took
+  FillLayout layout = FillLayout::kRings;  // the layout used
+  std::size_t fairing_iterations = 0;      // conjugate-gradient iterations the fairing took
 };
 
 // InvalidArgument for a loop of fewer than 3 vertices or with zero perimeter, or options that do
 // not go together (continuity 2 with cotangent weights or without direct_solve, cotangent
-// weights without direct_solve, a spacing scale that is not positive); Cancelled when
-// options.execution.cancel fired.
+// weights without direct_solve, a spacing scale that is not positive), or a planar layout the rim
+// does not allow (FillLayout::kPlanar); Cancelled when options.execution.cancel fired.
 absl::StatusOr<HoleFill> FillHole(const TriangleMesh& mesh, const BoundaryLoop& loop,
                                   const HoleFillOptions& options = {});
+
+// The area of the loop projected to its best-fit plane (half the norm of Newell's normal): what
+// a planar layout of its fill covers before fairing.
+double ProjectedRimArea(const TriangleMesh& mesh, const BoundaryLoop& loop);
 
 // True when loop positions i and j of a loop of n vertices are at least a quarter of the loop
 // apart: the pairs whose shortest path crosses the hole rather than following its rim, which is

@@ -396,21 +396,22 @@ absl::Status OpenBoundarySolver::MarchFilledDomain(std::span<const SurfacePoint>
   MarchingFront front(march_mesh, domain.stencils(), UpdateRule::kVirtualSource);
   front.RestrictTargets(target);
   front.SeedSources(sources);
-  const double lambda = options.lambda;
+  // The queue runs in distance order, whatever lambda: the march corrects labels until no value
+  // improves, so its field does not depend on the order (setting B median E_hole ratio 0.141
+  // under the paper's blend at lambda 0.5, 0.142 in distance order; the held-out meshes the
+  // same to three digits), while the blend accepts the vertices behind a hole in an order their
+  // values do not follow and corrects them again: bench/hole_scale's march 7.8 x plain FMM at
+  // lambda 0.5 once its winding slot was crossed, 1.7 x in distance order (docs/algorithm.md).
   auto guarded_offer = [&](VertexId t, double value) {
     if (!target[t] || !std::isfinite(value)) return;
     value = std::max(value, chord[t]);
-    double key = value;
-    if (t < nv) {
-      value = std::min(value, reference_distance[t]);
-      key = lambda * reference_distance[t] + (1 - lambda) * value;
-    }
+    if (t < nv) value = std::min(value, reference_distance[t]);
     if (front.is_accepted(t)) {
-      // Label correction: a vertex accepted early under the blended priority may still improve.
-      if (value < front.distance(t) * (1 - 1e-12)) front.Reopen(t, value, key);
+      // Label correction: a value a later crossing lowers is lowered, and what it reaches after.
+      if (value < front.distance(t) * (1 - 1e-12)) front.Reopen(t, value, value);
       return;
     }
-    front.Offer(t, value, key);
+    front.Offer(t, value, value);
   };
 
   RETURN_IF_ERROR(MarchWithLabelCorrection(

@@ -350,6 +350,62 @@ TEST(FilledDomainTest, ALoopOfFiveThousandRimVerticesIsFilledWithinTheBudgetAndC
   EXPECT_EQ(open->holes_crossed, 1u);
 }
 
+// Distance from point (x, y) to the segment from a to b.
+double DistanceToSegment(double x, double y, const Vec3& a, const Vec3& b) {
+  const Vec3 ab = b - a, ap = Vec3{x, y, 0} - a;
+  const double t = std::clamp(Dot(ap, ab) / Dot(ab, ab), 0.0, 1.0);
+  return Norm(ap - t * ab);
+}
+
+TEST(FilledDomainTest, AWindingSlotIsTriangulatedInItsPlaneAndCrossed) {
+  // A snake-shaped slot 0.03 wide along five rows of a unit grid: its rim (1920 vertices)
+  // is far too long for a round hole, so rings cannot span it; its plane can. Distance crosses
+  // it straight instead of going round the snake's end.
+  const std::vector<Vec3> path = {{0.1, 0.1, 0}, {0.9, 0.1, 0}, {0.9, 0.3, 0}, {0.1, 0.3, 0},
+                                  {0.1, 0.5, 0}, {0.9, 0.5, 0}, {0.9, 0.7, 0}, {0.1, 0.7, 0},
+                                  {0.1, 0.9, 0}, {0.9, 0.9, 0}};
+  absl::StatusOr<analytic::SubMesh> holed =
+      analytic::RemoveFacesWhere(analytic::MakeGrid(200, 200, 1.0), [&](const Vec3& c) {
+        for (std::size_t k = 0; k + 1 < path.size(); ++k) {
+          if (DistanceToSegment(c.x, c.y, path[k], path[k + 1]) < 0.015) return true;
+        }
+        return false;
+      });
+  ASSERT_TRUE(holed.ok()) << holed.status();
+  auto prepared = PreparedMesh::Create(std::move(holed->mesh));
+  const TriangleMesh& mesh = prepared->mesh();
+  auto nearest = [&](double x, double y) {
+    VertexId best = 0;
+    for (VertexId v = 0; v < mesh.num_vertices(); ++v) {
+      if (Distance(mesh.position(v), {x, y, 0}) < Distance(mesh.position(best), {x, y, 0})) {
+        best = v;
+      }
+    }
+    return best;
+  };
+  const VertexId below = nearest(0.5, 0.27), above = nearest(0.5, 0.33);
+  const double straight = Distance(mesh.position(below), mesh.position(above));
+  const SurfacePoint s = SurfacePoint::AtVertex(below);
+  absl::StatusOr<DistanceField> fmm = prepared->fast_marching().Compute({&s, 1});
+  ASSERT_TRUE(fmm.ok());
+  absl::StatusOr<OpenBoundaryField> open = prepared->open_boundary().Compute({&s, 1}, *fmm);
+  ASSERT_TRUE(open.ok()) << open.status();
+  const FilledDomain* domain = prepared->open_boundary().filled_domain();
+  ASSERT_NE(domain, nullptr);
+  std::size_t planar = 0;
+  for (const DomainHole& hole : domain->holes()) {
+    if (!hole.filled) continue;  // the grid's border
+    EXPECT_EQ(hole.layout, FillLayout::kPlanar);
+    EXPECT_GT(prepared->analysis().boundary_loops[hole.loop].vertices.size(), 1500u);
+    ++planar;
+  }
+  EXPECT_EQ(planar, 1u);
+  EXPECT_EQ(open->holes_crossed, 1u);
+  EXPECT_GT(fmm->distance[above], 5 * straight);  // round the snake's end
+  EXPECT_GE(open->distance[above], straight * (1 - 1e-9));
+  EXPECT_LT(open->distance[above], 1.05 * straight);  // straight across
+}
+
 TEST(FilledDomainTest, MarchedFillOnASphereWithHolesRemovesMostOfTheHoleError) {
   const TriangleMesh sphere = analytic::MakeIcosphere(5);
   const SubMesh holed = SphereWithHoles(5, {{1, 0.2, 0}, {-0.3, 1, 0.4}}, 0.35);
