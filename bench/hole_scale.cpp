@@ -6,8 +6,9 @@
 //   - plain FMM from a source (best of --repeats);
 //   - the first open-boundary query on a freshly prepared mesh: the reference FMM, the filled
 //     domain's build and the march across it;
-//   - later queries from other sources (the reference computed, then the march), best of
-//     --repeats; and the march alone with a reused reference;
+//   - later queries from other sources (the reference computed beside the march, on two
+//     threads: AnswerWithNewReference), best of --repeats; and the march alone with a reused
+//     reference;
 //   - the bytes of the filled domain against those of the mesh.
 // Prints the times and their ratios to plain FMM, and the first query's CPU time (all threads)
 // against plain FMM's.
@@ -180,7 +181,7 @@ int Run(int cells, int repeats, double lambda, const FilledDomainOptions& domain
               first_ms / fmm_ms);
   std::printf("  its CPU time, all threads:                 %8.0f ms  %.2f x FMM's (%.0f ms)\n",
               first_cpu_ms, first_cpu_ms / fmm_cpu_ms, fmm_cpu_ms);
-  std::printf("later query (reference + march, best of %d): %7.0f ms  %.2f x FMM\n", repeats,
+  std::printf("later query (reference beside march, best of %d): %2.0f ms  %.2f x FMM\n", repeats,
               later_ms, later_ms / fmm_ms);
   std::printf("later query, reference reused (march only): %8.0f ms  %.2f x FMM\n", pass_ms,
               pass_ms / fmm_ms);
@@ -209,7 +210,9 @@ int main(int argc, char** argv) {
     } else if ((arg == "--cells" || arg == "--repeats") && i + 1 < argc) {
       (arg == "--cells" ? cells : repeats) = std::atoi(argv[++i]);
     } else {
-      std::fprintf(stderr, "usage: hole_scale [--cells N] [--repeats R] [--lambda L] [--calibrated-fills]\n");
+      std::fprintf(
+          stderr,
+          "usage: hole_scale [--cells N] [--repeats R] [--lambda L] [--calibrated-fills]\n");
       return 2;
     }
   }

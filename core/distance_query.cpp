@@ -6,6 +6,7 @@
 #include <variant>
 
 #include "absl/strings/str_format.h"
+#include "core/parallel_for.h"
 #include "core/prepared_mesh.h"
 #include "core/status_macros.h"
 
@@ -112,11 +113,11 @@ std::size_t DistanceAnswer::memory_bytes() const {
   return bytes;
 }
 
-absl::StatusOr<DistanceAnswer> AnswerFromReference(const PreparedMesh& mesh,
-                                                   std::span<const SurfacePoint> sources,
-                                                   const DistanceOptions& options,
-                                                   std::shared_ptr<const DistanceField> reference,
-                                                   const ExecutionContext& execution) {
+// AnswerFromReference, with the filled domain's march done already when `march` is given.
+absl::StatusOr<DistanceAnswer> AnswerFromReferenceAndMarch(
+    const PreparedMesh& mesh, std::span<const SurfacePoint> sources, const DistanceOptions& options,
+    std::shared_ptr<const DistanceField> reference, const ExecutionContext& execution,
+    const FilledDomainMarch* march) {
   DistanceAnswer answer;
   answer.reference = std::move(reference);
   if (options.method == DistanceMethod::kFastMarching) {
@@ -133,11 +134,54 @@ absl::StatusOr<DistanceAnswer> AnswerFromReference(const PreparedMesh& mesh,
   open_options.max_distance = options.max_distance;
   open_options.execution = execution;
   ASSIGN_OR_RETURN(answer.open_boundary,
-                   mesh.open_boundary().Compute(sources, *answer.reference, open_options));
+                   mesh.open_boundary().Compute(sources, *answer.reference, open_options, march));
   answer.unreached_count = answer.open_boundary.unreached_count;
   answer.shadow_count = answer.open_boundary.shadow_count;
   answer.corrected_count = answer.open_boundary.corrected_count;
   return answer;
+}
+
+absl::StatusOr<DistanceAnswer> AnswerFromReference(const PreparedMesh& mesh,
+                                                   std::span<const SurfacePoint> sources,
+                                                   const DistanceOptions& options,
+                                                   std::shared_ptr<const DistanceField> reference,
+                                                   const ExecutionContext& execution) {
+  return AnswerFromReferenceAndMarch(mesh, sources, options, std::move(reference), execution,
+                                     nullptr);
+}
+
+absl::StatusOr<DistanceAnswer> AnswerWithNewReference(
+    const PreparedMesh& mesh, std::span<const SurfacePoint> sources, const DistanceOptions& options,
+    const ExecutionContext& execution, std::span<const VertexId> stop_when_accepted,
+    std::shared_ptr<const DistanceField>* reference) {
+  OpenBoundaryOptions open_options;
+  open_options.lambda = options.lambda;
+  open_options.max_distance = options.max_distance;
+  const int threads = ResolveThreadCount(execution.threads);
+  if (options.method != DistanceMethod::kOpenBoundary ||
+      !mesh.open_boundary().UsesFilledDomain(open_options) || threads < 2 ||
+      !stop_when_accepted.empty()) {
+    ASSIGN_OR_RETURN(DistanceField field, ComputeReferenceField(mesh, sources, options.max_distance,
+                                                                execution, stop_when_accepted));
+    *reference = std::make_shared<const DistanceField>(std::move(field));
+    return AnswerFromReference(mesh, sources, options, *reference, execution);
+  }
+  RETURN_IF_ERROR(ValidateSources(mesh.mesh(), sources));
+  // One thread marches the reference, the others build the domain if it is not yet and march it.
+  DistanceField field;
+  FilledDomainMarch march;
+  open_options.execution = execution.WithThreads(threads - 1);
+  RETURN_IF_ERROR(ParallelFor(2, 2, [&](std::size_t part) -> absl::Status {
+    if (part == 0) {
+      ASSIGN_OR_RETURN(field, ComputeReferenceField(mesh, sources, options.max_distance,
+                                                    execution.WithThreads(1)));
+    } else {
+      ASSIGN_OR_RETURN(march, mesh.open_boundary().MarchFilledDomain(sources, open_options));
+    }
+    return absl::OkStatus();
+  }));
+  *reference = std::make_shared<const DistanceField>(std::move(field));
+  return AnswerFromReferenceAndMarch(mesh, sources, options, *reference, execution, &march);
 }
 
 absl::Status RestrictToTargets(const TriangleMesh& mesh, std::span<const SurfacePoint> targets,
@@ -184,12 +228,9 @@ absl::StatusOr<DistanceAnswer> AnswerDistanceQuery(const PreparedMesh& mesh,
   RETURN_IF_ERROR(options.Validate());
   RETURN_IF_ERROR(ValidateTargets(mesh.mesh(), targets));
   const std::vector<VertexId> stop = TargetStopVertices(mesh, options.method, targets);
-  ASSIGN_OR_RETURN(DistanceField reference,
-                   ComputeReferenceField(mesh, sources, options.max_distance, execution, stop));
-  ASSIGN_OR_RETURN(
-      DistanceAnswer answer,
-      AnswerFromReference(mesh, sources, options,
-                          std::make_shared<const DistanceField>(std::move(reference)), execution));
+  std::shared_ptr<const DistanceField> reference;
+  ASSIGN_OR_RETURN(DistanceAnswer answer,
+                   AnswerWithNewReference(mesh, sources, options, execution, stop, &reference));
   if (!targets.empty()) RETURN_IF_ERROR(RestrictToTargets(mesh.mesh(), targets, answer));
   return answer;
 }

@@ -32,8 +32,10 @@ enum class DistanceMethod { kFastMarching, kOpenBoundary };
 // client requests, service requests) holds or extends this struct rather than copying fields.
 struct DistanceOptions {
   DistanceMethod method = DistanceMethod::kOpenBoundary;
-  // Open-boundary: weight of the reference field in the queue priority, in [0, 1]. Ignored by
-  // FMM, but validated for both, so a bad request fails the same way whatever the method.
+  // Open-boundary: weight of the reference field in the queue priority of the paper's shadow
+  // re-march, in [0, 1] (OpenBoundaryOptions::lambda; the default model does not read it).
+  // Ignored by FMM, but validated for both, so a bad request fails the same way whatever the
+  // method.
   double lambda = OpenBoundaryOptions{}.lambda;
   // Vertices farther than this are +inf (unreached). Positive; +inf for no limit.
   double max_distance = kInfinity;
@@ -59,7 +61,7 @@ absl::Status ValidateTargets(const TriangleMesh& mesh, std::span<const SurfacePo
 // The vertices whose acceptance makes every target's value final, so that the reference march
 // may stop there: the vertex targets and the corners of the face-point targets. Empty (march the
 // whole mesh) when stopping is not exact for `method` on this mesh: open-boundary on a mesh with
-// boundary re-marches the whole mesh across the holes' fills with the reference in its priority,
+// boundary re-marches the whole mesh across the holes' fills and clamps it to the reference,
 // so any vertex may still drop below its reference value, and it needs the reference
 // everywhere. Plain FMM stops (a value is final once accepted), and so does open-boundary on a
 // closed mesh, whose answer is the reference itself.
@@ -105,6 +107,9 @@ struct DistanceAnswer {
                                                             const DistanceOptions&,
                                                             std::shared_ptr<const DistanceField>,
                                                             const ExecutionContext&);
+  friend absl::StatusOr<DistanceAnswer> AnswerFromReferenceAndMarch(
+      const PreparedMesh&, std::span<const SurfacePoint>, const DistanceOptions&,
+      std::shared_ptr<const DistanceField>, const ExecutionContext&, const FilledDomainMarch*);
   friend absl::Status RestrictToTargets(const TriangleMesh&, std::span<const SurfacePoint>,
                                         DistanceAnswer&);
   std::vector<std::uint8_t> zero_shadow_;  // FMM on a closed mesh
@@ -123,6 +128,16 @@ absl::StatusOr<DistanceAnswer> AnswerFromReference(const PreparedMesh& mesh,
                                                    const DistanceOptions& options,
                                                    std::shared_ptr<const DistanceField> reference,
                                                    const ExecutionContext& execution = {});
+
+// Steps 1 and 2 at once, for a query whose reference is not at hand: the same answer, bit for
+// bit, and the reference it computed in `*reference` (for a caller's cache). An open-boundary
+// query that marches the filled domain (OpenBoundarySolver::UsesFilledDomain) needs the
+// reference only to clamp that march afterwards, so with two threads or more in `execution` the
+// reference and the march run side by side.
+absl::StatusOr<DistanceAnswer> AnswerWithNewReference(
+    const PreparedMesh& mesh, std::span<const SurfacePoint> sources, const DistanceOptions& options,
+    const ExecutionContext& execution, std::span<const VertexId> stop_when_accepted,
+    std::shared_ptr<const DistanceField>* reference);
 
 // Step 3 of a target query: keeps only the values (and shadow bits, and counts) at `targets`,
 // in order, and lets go of the per-vertex fields. InvalidArgument for a target not on the mesh

@@ -28,7 +28,8 @@ struct ExecutionContext {
   CancelCallback cancel;
   // Threads for the parallel parts of a computation: a mesh's one-off precomputations (the
   // crossing tables, the fills' calibration), side by side (parallel_for.h: 0 = one per
-  // hardware thread). Marches themselves are single-threaded, and no result depends on it.
+  // hardware thread), and an open-boundary query's reference beside its march over the filled
+  // domain. Marches themselves are single-threaded, and no result depends on it.
   int threads = 0;
 
   bool cancelled() const { return cancel && cancel(); }

@@ -165,13 +165,39 @@ absl::StatusOr<OpenBoundaryField> OpenBoundarySolver::Compute(
   FastMarchingOptions reference_options;
   reference_options.max_distance = options.max_distance;
   reference_options.execution = options.execution;
-  ASSIGN_OR_RETURN(const DistanceField reference, fmm_.Compute(sources, reference_options));
-  return Compute(sources, reference, options);
+  if (!UsesFilledDomain(options) || ResolveThreadCount(options.execution.threads) < 2) {
+    ASSIGN_OR_RETURN(const DistanceField reference, fmm_.Compute(sources, reference_options));
+    return Compute(sources, reference, options);
+  }
+  // The reference and the filled domain's march side by side (neither reads the other), once
+  // the options are known to be good.
+  RETURN_IF_ERROR(ValidateSources(fmm_.mesh(), sources));
+  RETURN_IF_ERROR(ValidateMaxDistance(options.max_distance));
+  RETURN_IF_ERROR(ValidateLambda(options.lambda));
+  DistanceField reference;
+  FilledDomainMarch march;
+  OpenBoundaryOptions march_options = options;
+  march_options.execution =
+      options.execution.WithThreads(ResolveThreadCount(options.execution.threads) - 1);
+  reference_options.execution = options.execution.WithThreads(1);
+  RETURN_IF_ERROR(ParallelFor(2, 2, [&](std::size_t part) -> absl::Status {
+    if (part == 0) {
+      ASSIGN_OR_RETURN(reference, fmm_.Compute(sources, reference_options));
+    } else {
+      ASSIGN_OR_RETURN(march, MarchFilledDomain(sources, march_options));
+    }
+    return absl::OkStatus();
+  }));
+  return Compute(sources, reference, options, &march);
+}
+
+bool OpenBoundarySolver::UsesFilledDomain(const OpenBoundaryOptions& options) const {
+  return options.patch_model == PatchModel::kMarchedFill && fmm_.mesh().has_boundary();
 }
 
 absl::StatusOr<OpenBoundaryField> OpenBoundarySolver::Compute(
     std::span<const SurfacePoint> sources, const DistanceField& reference,
-    const OpenBoundaryOptions& options) const {
+    const OpenBoundaryOptions& options, const FilledDomainMarch* march) const {
   const TriangleMesh& mesh = fmm_.mesh();
   RETURN_IF_ERROR(ValidateSources(mesh, sources));
   RETURN_IF_ERROR(ValidateMaxDistance(options.max_distance));
@@ -208,7 +234,16 @@ absl::StatusOr<OpenBoundaryField> OpenBoundarySolver::Compute(
   }
   // The whole mesh is marched across the fills, so this runs even when nothing is in shadow.
   if (options.patch_model == PatchModel::kMarchedFill) {
-    RETURN_IF_ERROR(MarchFilledDomain(sources, reference, options, result));
+    if (march != nullptr) {
+      if (filled_domain() == nullptr ||
+          march->distance.size() != filled_domain()->mesh().num_vertices()) {
+        return absl::InvalidArgumentError("the filled domain's march is not of this mesh's domain");
+      }
+      CombineWithReference(reference, *march, options, result);
+    } else {
+      ASSIGN_OR_RETURN(const FilledDomainMarch own, MarchFilledDomain(sources, options));
+      CombineWithReference(reference, own, options, result);
+    }
     return result;
   }
 
@@ -332,64 +367,40 @@ absl::StatusOr<OpenBoundaryField> OpenBoundarySolver::Compute(
   return result;
 }
 
-absl::Status OpenBoundarySolver::MarchFilledDomain(std::span<const SurfacePoint> sources,
-                                                   const DistanceField& reference,
-                                                   const OpenBoundaryOptions& options,
-                                                   OpenBoundaryField& result) const {
+absl::StatusOr<FilledDomainMarch> OpenBoundarySolver::MarchFilledDomain(
+    std::span<const SurfacePoint> sources, const OpenBoundaryOptions& options) const {
   const TriangleMesh& mesh = fmm_.mesh();
+  RETURN_IF_ERROR(ValidateSources(mesh, sources));
+  RETURN_IF_ERROR(ValidateMaxDistance(options.max_distance));
   const std::size_t nv = mesh.num_vertices();
-  const std::vector<double>& reference_distance = reference.distance;
-  const std::vector<std::uint8_t>& shadow = result.shadow;
   ASSIGN_OR_RETURN(const FilledDomain* built, BuildDomain(options.execution));
   const FilledDomain& domain = *built;
   const ExtendedMesh& march_mesh = domain.mesh();
   const std::size_t nd = march_mesh.num_vertices();
 
-  // Which holes this query crosses, and what it says of the others its shadow reaches.
-  std::vector<std::uint8_t> crossed(domain.holes().size(), 0);
-  for (std::size_t h = 0; h < domain.holes().size(); ++h) {
-    const DomainHole& hole = domain.holes()[h];
-    crossed[h] = CrossesFilledHole(hole, options);
-    if (!AnyInShadow(analysis_.boundary_loops[hole.loop].vertices, shadow)) continue;
-    if (crossed[h]) {
-      ++result.holes_crossed;
-      continue;
-    }
-    std::string reason = hole.open_reason;
-    if (hole.filled) {
-      reason = hole.rim_crease > options.max_fill_crease
-                   ? absl::StrFormat(
-                         "its fill leaves %.2f sr of curvature on its rim (beyond "
-                         "%.2f): it lies flatter than the surface around it",
-                         hole.rim_crease, options.max_fill_crease)
-                   : "beyond the curvature gate";
-    }
-    result.holes_left_open.push_back(absl::StrFormat(
-        "loop %d (%d rim vertices, total curvature %.2f sr): %s", hole.loop,
-        analysis_.boundary_loops[hole.loop].vertices.size(), hole.total_curvature, reason));
-  }
-
   // The march covers the whole domain, not only the shadow: a path across a fill can be
   // shorter than the reference at vertices the reference never routed around a hole (those
   // beside it, whose wave ran along the rim), and marching only the shadow measured a median
   // E_hole ratio of 0.167 against 0.144 for the whole domain (setting B, docs/algorithm.md).
-  // Targets: every reachable vertex of the mesh, and the fills of the crossed holes (marched,
-  // never output).
+  // Targets: every vertex of the mesh, and the fills of the crossed holes (marched, never
+  // output).
+  FilledDomainMarch march;
+  march.crossed.assign(domain.holes().size(), 0);
   std::vector<std::uint8_t> target(nd, 0);
-  for (std::size_t v = 0; v < nv; ++v) target[v] = std::isfinite(reference_distance[v]);
+  std::fill(target.begin(), target.begin() + static_cast<std::ptrdiff_t>(nv), 1);
   for (std::size_t h = 0; h < domain.holes().size(); ++h) {
-    if (!crossed[h]) continue;
     const DomainHole& hole = domain.holes()[h];
+    march.crossed[h] = CrossesFilledHole(hole, options);
+    if (!march.crossed[h]) continue;
     for (std::size_t k = 0; k < hole.vertex_count; ++k) target[hole.first_vertex + k] = 1;
   }
   // The chord guard holds at every target, fill vertices included (the domain keeps the mesh's
-  // vertices and faces, so the sources are the same points); the reference bounds only the
-  // mesh's own vertices.
+  // vertices and faces, so the sources are the same points).
   const std::vector<double> chord = ChordToNearestSource(march_mesh, sources, target);
   // A rim vertex of a hole left open is still a boundary vertex: adaptation 1 applies there.
   std::vector<std::uint8_t> open_rim(nv, 0);
   for (std::size_t h = 0; h < domain.holes().size(); ++h) {
-    if (crossed[h]) continue;
+    if (march.crossed[h]) continue;
     for (VertexId v : analysis_.boundary_loops[domain.holes()[h].loop].vertices) open_rim[v] = 1;
   }
 
@@ -402,10 +413,11 @@ absl::Status OpenBoundarySolver::MarchFilledDomain(std::span<const SurfacePoint>
   // same to three digits), while the blend accepts the vertices behind a hole in an order their
   // values do not follow and corrects them again: bench/hole_scale's march 7.8 x plain FMM at
   // lambda 0.5 once its winding slot was crossed, 1.7 x in distance order (docs/algorithm.md).
+  // Nor does it read the reference: the values are clamped to it afterwards (setting B median
+  // 0.141 either way), so the reference and this march can run side by side.
   auto guarded_offer = [&](VertexId t, double value) {
-    if (!target[t] || !std::isfinite(value)) return;
+    if (!target[t] || !(value <= options.max_distance)) return;
     value = std::max(value, chord[t]);
-    if (t < nv) value = std::min(value, reference_distance[t]);
     if (front.is_accepted(t)) {
       // Label correction: a value a later crossing lowers is lowered, and what it reaches after.
       if (value < front.distance(t) * (1 - 1e-12)) front.Reopen(t, value, value);
@@ -426,20 +438,59 @@ absl::Status OpenBoundarySolver::MarchFilledDomain(std::span<const SurfacePoint>
           guarded_offer(t, c.value);
         });
       }));
+  march.distance.assign(nd, kInfinity);
+  for (std::size_t v = 0; v < nd; ++v) {
+    const VertexId u = static_cast<VertexId>(v);
+    if (target[v] && front.is_accepted(u)) march.distance[v] = front.distance(u);
+  }
+  return march;
+}
 
+void OpenBoundarySolver::CombineWithReference(const DistanceField& reference,
+                                              const FilledDomainMarch& march,
+                                              const OpenBoundaryOptions& options,
+                                              OpenBoundaryField& result) const {
+  const std::size_t nv = fmm_.mesh().num_vertices();
+  const std::vector<double>& reference_distance = reference.distance;
+  const FilledDomain& domain = *filled_domain();
+  // What the query says of the holes its shadow reaches: how many it crossed, and why it did not
+  // cross the others.
+  for (std::size_t h = 0; h < domain.holes().size(); ++h) {
+    const DomainHole& hole = domain.holes()[h];
+    if (!AnyInShadow(analysis_.boundary_loops[hole.loop].vertices, result.shadow)) continue;
+    if (march.crossed[h]) {
+      ++result.holes_crossed;
+      continue;
+    }
+    std::string reason = hole.open_reason;
+    if (hole.filled) {
+      reason = hole.rim_crease > options.max_fill_crease
+                   ? absl::StrFormat(
+                         "its fill leaves %.2f sr of curvature on its rim (beyond "
+                         "%.2f): it lies flatter than the surface around it",
+                         hole.rim_crease, options.max_fill_crease)
+                   : "beyond the curvature gate";
+    }
+    result.holes_left_open.push_back(absl::StrFormat(
+        "loop %d (%d rim vertices, total curvature %.2f sr): %s", hole.loop,
+        analysis_.boundary_loops[hole.loop].vertices.size(), hole.total_curvature, reason));
+  }
   result.corrected_count = 0;
   for (VertexId v = 0; v < nv; ++v) {
-    if (!target[v]) continue;
-    const double d = front.is_accepted(v) ? front.distance(v) : reference_distance[v];
-    result.distance[v] = std::min(d, reference_distance[v]);
+    // Beyond max_distance of the reference the field reports +inf, as plain FMM's does.
+    if (!std::isfinite(reference_distance[v])) continue;
+    result.distance[v] = std::min(march.distance[v], reference_distance[v]);
     if (result.distance[v] < reference_distance[v]) ++result.corrected_count;
   }
-  result.fill_distance.assign(nd - nv, kInfinity);
-  for (std::size_t v = nv; v < nd; ++v) {
-    const VertexId u = static_cast<VertexId>(v);
-    if (target[v] && front.is_accepted(u)) result.fill_distance[v - nv] = front.distance(u);
+  result.fill_distance.assign(march.distance.size() - nv, kInfinity);
+  for (std::size_t h = 0; h < domain.holes().size(); ++h) {
+    if (!march.crossed[h]) continue;
+    const DomainHole& hole = domain.holes()[h];
+    for (std::size_t k = 0; k < hole.vertex_count; ++k) {
+      const std::size_t v = hole.first_vertex + k;
+      result.fill_distance[v - nv] = march.distance[v];
+    }
   }
-  return absl::OkStatus();
 }
 
 }  // namespace geodesic

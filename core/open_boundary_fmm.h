@@ -1,13 +1,16 @@
 // Open-boundary fast marching: geodesic distance that propagates across holes.
 //
 // Implements "Geodesic Distance Propagation Across Open Boundaries": on a mesh with holes the
-// plain FMM bends every path around the holes, overestimating distance in their "shadow". This
-// solver starts from the plain FMM reference field D1 and re-marches the shadow with
+// plain FMM bends every path around the holes, overestimating distance in their "shadow". By
+// default (PatchModel::kMarchedFill) the holes are filled (filled_domain.h) and one march in
+// distance order crosses the fills, clamped to the plain FMM reference field D1 afterwards; the
+// paper's method, selectable beside it, starts from D1 and re-marches the shadow with
 //   1. boundary vertices only receiving: a boundary vertex never acts as the pivot of a
-//      point-source restart, so the wave continues straight past the rim;
+//      point-source restart, so the wave continues straight past the rim (at the holes the
+//      default leaves open too);
 //   2. bidirectional propagation across the missing patch: values on the rim are predicted
-//      from the rest of the rim through a model of the missing patch (by default a faired
-//      fill of the hole, calibrated on the surface beside it);
+//      from the rest of the rim through a model of the missing patch (a faired fill of the
+//      hole, calibrated on the surface beside it, among others);
 //   3. the blended priority lambda * D1 + (1 - lambda) * D.
 // docs/algorithm.md gives the reading of the paper implemented here and the measurements behind
 // every choice. On a mesh without boundary the result equals the reference bit for bit.
@@ -34,7 +37,9 @@
 namespace geodesic {
 
 struct OpenBoundaryOptions {
-  // Weight of the reference field in the queue priority, in [0, 1] (NaN rejected).
+  // Weight of the reference field in the queue priority of the paper's shadow re-march (the
+  // models other than kMarchedFill), in [0, 1] (NaN rejected). The marched fill corrects its
+  // labels to convergence in distance order and does not read it (docs/algorithm.md).
   double lambda = 0.5;
   // How distance crosses a hole (hole_model.h). The default marches across the holes' fills
   // (filled_domain.h); the other models predict the rest of a rim from each known rim vertex
@@ -61,8 +66,8 @@ struct OpenBoundaryOptions {
   double max_distance = kInfinity;
   // Its threads build what a query is the first to need: the filled domain, or the crossing
   // tables (the holes' tables side by side, and within a table its marches and its calibration
-  // disks). Neither, and so the field, depends on the thread count; the march itself is
-  // single-threaded.
+  // disks). Neither, and so the field, depends on the thread count; a march itself is
+  // single-threaded (Compute without a reference runs the reference beside the domain's march).
   ExecutionContext execution;
 };
 
@@ -92,6 +97,13 @@ struct OpenBoundaryField {
   std::vector<double> fill_distance;
 };
 
+// The march across the filled domain (PatchModel::kMarchedFill) from some sources, before it
+// is clamped to the reference (OpenBoundarySolver::MarchFilledDomain).
+struct FilledDomainMarch {
+  std::vector<double> distance;       // per vertex of the domain; +inf where not reached
+  std::vector<std::uint8_t> crossed;  // per hole of the domain, 1 where the march crossed it
+};
+
 // Per mesh: the hole models (one per boundary loop). Compute is const and thread-safe.
 class OpenBoundarySolver {
  public:
@@ -104,13 +116,28 @@ class OpenBoundarySolver {
   // the default update rule; it can be reused across lambda values.
   // InvalidArgument for bad sources, lambda outside [0, 1] or NaN, or a reference of the wrong
   // size; Cancelled when options.execution.cancel fired.
+  // `march`, when given, is MarchFilledDomain for the same sources and options, done already
+  // (InvalidArgument when it is of another domain); otherwise Compute marches when it needs to.
   absl::StatusOr<OpenBoundaryField> Compute(std::span<const SurfacePoint> sources,
                                             const DistanceField& reference,
-                                            const OpenBoundaryOptions& options = {}) const;
+                                            const OpenBoundaryOptions& options = {},
+                                            const FilledDomainMarch* march = nullptr) const;
 
-  // Computes the reference itself first.
+  // Computes the reference itself: with options.execution's threads (two or more) beside the
+  // filled domain's march when the query uses it (UsesFilledDomain), since neither reads the
+  // other; the same field either way.
   absl::StatusOr<OpenBoundaryField> Compute(std::span<const SurfacePoint> sources,
                                             const OpenBoundaryOptions& options = {}) const;
+
+  // Whether queries with `options` march the filled domain: the marched fill on a mesh with
+  // boundary.
+  bool UsesFilledDomain(const OpenBoundaryOptions& options) const;
+  // That march alone, building the domain on first need (options.execution's threads build it).
+  // It does not read the reference: Compute clamps it to the reference afterwards, so a caller
+  // computing both may run the two side by side. InvalidArgument for bad sources or
+  // max_distance, Cancelled when options.execution.cancel fired.
+  absl::StatusOr<FilledDomainMarch> MarchFilledDomain(std::span<const SurfacePoint> sources,
+                                                      const OpenBoundaryOptions& options) const;
 
   // Builds now the crossing tables of every hole that queries with `options` may cross, which
   // Compute otherwise builds on first need (for the holes its shadow reaches). For a server that
@@ -143,10 +170,10 @@ class OpenBoundarySolver {
 
   // Whether queries with `options` carry distance across the filled hole `hole`.
   static bool CrossesFilledHole(const DomainHole& hole, const OpenBoundaryOptions& options);
-  // The march across the filled holes (PatchModel::kMarchedFill).
-  absl::Status MarchFilledDomain(std::span<const SurfacePoint> sources,
-                                 const DistanceField& reference, const OpenBoundaryOptions& options,
-                                 OpenBoundaryField& result) const;
+  // The field from the filled domain's march (the domain built): clamped to the reference,
+  // and the holes the query's shadow reaches reported.
+  void CombineWithReference(const DistanceField& reference, const FilledDomainMarch& march,
+                            const OpenBoundaryOptions& options, OpenBoundaryField& result) const;
 
   const FastMarchingSolver& fmm_;
   const MeshAnalysis& analysis_;

@@ -238,11 +238,11 @@ absl::StatusOr<DistanceOutcome> MeshRepository::Compute(const CachedMesh& mesh,
   std::shared_ptr<const DistanceField> reference = references_.Find(key);
   outcome.reference_cache_hit = reference != nullptr;
   if (!outcome.reference_cache_hit) {
+    // The reference and the answer at once (side by side where they can be,
+    // AnswerWithNewReference).
     const std::vector<VertexId> stop = TargetStopVertices(prepared, options.method, targets);
-    ASSIGN_OR_RETURN(
-        DistanceField field,
-        ComputeReferenceField(prepared, sources, options.max_distance, execution, stop));
-    reference = std::make_shared<const DistanceField>(std::move(field));
+    ASSIGN_OR_RETURN(outcome.answer, AnswerWithNewReference(prepared, sources, options, execution,
+                                                            stop, &reference));
     // A march stopped at the targets is final only as far as they needed.
     if (stop.empty()) {
       references_.Insert(key, reference);
@@ -251,9 +251,10 @@ absl::StatusOr<DistanceOutcome> MeshRepository::Compute(const CachedMesh& mesh,
       // the mesh is already gone here and this query removes it.
       if (!meshes_.Contains(mesh.id)) references_.EraseMesh(mesh.id.str());
     }
+  } else {
+    ASSIGN_OR_RETURN(outcome.answer, AnswerFromReference(prepared, sources, options,
+                                                         std::move(reference), execution));
   }
-  ASSIGN_OR_RETURN(outcome.answer, AnswerFromReference(prepared, sources, options,
-                                                       std::move(reference), execution));
   if (!targets.empty())
     RETURN_IF_ERROR(RestrictToTargets(prepared.mesh(), targets, outcome.answer));
   outcome.compute_ms = MillisecondsSince(start);

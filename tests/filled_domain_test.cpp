@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstring>
+#include <memory>
 #include <numbers>
 #include <span>
 #include <string_view>
@@ -12,6 +14,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/distance_query.h"
 #include "core/error_metrics.h"
 #include "core/marching_front.h"
 #include "core/prepared_mesh.h"
@@ -404,6 +407,39 @@ TEST(FilledDomainTest, AWindingSlotIsTriangulatedInItsPlaneAndCrossed) {
   EXPECT_GT(fmm->distance[above], 5 * straight);  // round the snake's end
   EXPECT_GE(open->distance[above], straight * (1 - 1e-9));
   EXPECT_LT(open->distance[above], 1.05 * straight);  // straight across
+}
+
+TEST(FilledDomainTest, TheReferenceBesideTheMarchGivesTheSameFieldBitForBit) {
+  // With two threads the reference and the filled domain's march run side by side; with one, one
+  // after the other; with the reference at hand, the march alone. The same field every time.
+  const SubMesh holed = SphereWithHoles(4, {{1, 0.2, 0}, {-0.3, 1, 0.4}}, 0.35);
+  auto prepared = PreparedMesh::Create(holed.mesh);
+  const SurfacePoint s = SurfacePoint::AtVertex(3);
+  DistanceOptions options;
+  options.method = DistanceMethod::kOpenBoundary;
+  std::vector<std::vector<double>> fields;
+  for (int threads : {2, 1, 2}) {
+    std::shared_ptr<const DistanceField> reference;
+    absl::StatusOr<DistanceAnswer> answer =
+        AnswerWithNewReference(*prepared, {&s, 1}, options, {{}, threads}, {}, &reference);
+    ASSERT_TRUE(answer.ok()) << answer.status();
+    ASSERT_NE(reference, nullptr);
+    fields.emplace_back(answer->distance().begin(), answer->distance().end());
+    absl::StatusOr<DistanceAnswer> reused =
+        AnswerFromReference(*prepared, {&s, 1}, options, reference);
+    ASSERT_TRUE(reused.ok());
+    fields.emplace_back(reused->distance().begin(), reused->distance().end());
+  }
+  absl::StatusOr<OpenBoundaryField> direct = prepared->open_boundary().Compute({&s, 1});
+  ASSERT_TRUE(direct.ok());
+  fields.push_back(direct->distance);
+  for (const std::vector<double>& field : fields) {
+    ASSERT_EQ(field.size(), fields[0].size());
+    for (std::size_t v = 0; v < field.size(); ++v) {
+      ASSERT_EQ(std::memcmp(&field[v], &fields[0][v], sizeof(double)), 0) << v;
+    }
+  }
+  EXPECT_GT(prepared->open_boundary().filled_domain()->holes().size(), 0u);
 }
 
 TEST(FilledDomainTest, MarchedFillOnASphereWithHolesRemovesMostOfTheHoleError) {
