@@ -166,8 +166,13 @@ absl::StatusOr<std::unique_ptr<const FilledDomain>> FilledDomain::Build(
       }));
   if (options.calibrate) {
     std::vector<std::size_t> filled;
+    // The calibration measures disks of the hole's radius (its perimeter over 2 pi) beside it;
+    // a rim too long to be round (FillLayout::kPlanar) has no such radius, and disks of it would
+    // span the mesh.
     for (std::size_t loop = 0; loop < loops; ++loop) {
-      if (fills[loop].fill.has_value()) filled.push_back(loop);
+      if (fills[loop].fill.has_value() && fills[loop].fill->layout == FillLayout::kRings) {
+        filled.push_back(loop);
+      }
     }
     RETURN_IF_ERROR(ParallelForSharing(filled.size(), options.execution,
                                        [&](std::size_t i, const ExecutionContext& execution) {
