@@ -159,8 +159,13 @@ void BM_Dijkstra(benchmark::State& state, const Case* c) {
 }
 
 void BM_OpenTotal(benchmark::State& state, const Case* c) {
+  // One thread: the reference, then the correction (with more, Compute runs the reference beside
+  // the filled domain's march, which this CPU time of one thread would not count).
+  OpenBoundaryOptions options;
+  options.execution.threads = 1;
   for (auto _ : state) {
-    absl::StatusOr<OpenBoundaryField> field = c->prepared->open_boundary().Compute({&c->source, 1});
+    absl::StatusOr<OpenBoundaryField> field =
+        c->prepared->open_boundary().Compute({&c->source, 1}, options);
     if (!field.ok()) {
       state.SkipWithError(std::string(field.status().message()).c_str());
       break;

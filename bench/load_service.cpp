@@ -41,9 +41,9 @@
 #include "bench/bench_common.h"
 #include "client/geodesic_client.h"
 #include "common/mesh_id.h"
-#include "core/huge_pages.h"
 #include "core/file_bytes.h"
 #include "core/hole_punching.h"
+#include "core/huge_pages.h"
 #include "core/mesh_io.h"
 #include "core/prepared_mesh.h"
 #include "core/status_macros.h"
@@ -369,6 +369,9 @@ int Main(int argc, char** argv) {
       query.sources = request.sources;
       query.method = request.method;
       query.lambda = request.lambda;
+      // One thread, as the server's one worker has (an idle second one would run an uncached
+      // reference beside the march, AnswerWithNewReference).
+      query.execution.threads = 1;
       absl::StatusOr<DistanceResult> in_process;
       absl::StatusOr<client::RemoteDistanceResult> remote;
       // Alternate which goes first, so neither side always runs on caches the other warmed.
