@@ -369,9 +369,12 @@ route."
 ## Fig. 10: mean error against λ
 
 MD
-  figure fig10_lambda.png "Mean E_hole of open-boundary (solid) and of plain fmm (dashed) per mesh \
-for λ in {0, 0.25, 0.5, 0.75, 1}. With label correction the result hardly depends on λ; the \
-paper's optimum is not reproduced (see [algorithm.md](algorithm.md))."
+  figure fig10_lambda.png "Mean E_hole of open-boundary (solid), of plain fmm (dashed) and of the \
+CGAL fill + fmm (dotted) per mesh for λ in {0, 0.25, 0.5, 0.75, 1}. The default model, the \
+marched fill, orders its queue by distance and corrects its labels to convergence, so it does not \
+read λ and its lines are flat; λ orders the paper's shadow re-march (--patch-model none and the \
+pairwise models), whose result also hardly depends on it. The paper's optimum is not reproduced \
+(see [algorithm.md](algorithm.md))."
   echo "The table the benchmark printed:"
   echo
   grep '^|' "$WORK/lambda.txt"
