@@ -324,17 +324,39 @@ TriangleMesh MakeAnnulus(int around, int rings) {
   return *std::move(mesh);
 }
 
+// Plain FMM and open-boundary from one vertex, and the filled domain the second built.
+struct BothFields {
+  DistanceField fmm;
+  OpenBoundaryField open;
+  const FilledDomain* domain = nullptr;
+  bool ok() const { return domain != nullptr; }
+};
+
+BothFields MarchBoth(const PreparedMesh& prepared, VertexId source) {
+  BothFields both;
+  const SurfacePoint s = SurfacePoint::AtVertex(source);
+  absl::StatusOr<DistanceField> fmm = prepared.fast_marching().Compute({&s, 1});
+  EXPECT_TRUE(fmm.ok()) << fmm.status();
+  if (!fmm.ok()) return both;
+  absl::StatusOr<OpenBoundaryField> open = prepared.open_boundary().Compute({&s, 1}, *fmm);
+  EXPECT_TRUE(open.ok()) << open.status();
+  if (!open.ok()) return both;
+  both.fmm = *std::move(fmm);
+  both.open = *std::move(open);
+  both.domain = prepared.open_boundary().filled_domain();
+  return both;
+}
+
 TEST(FilledDomainTest, ALoopOfFiveThousandRimVerticesIsFilledWithinTheBudgetAndCrossed) {
   // A round hole of 5000 rim vertices in a plane: it is filled within the vertex budget, and
   // distance crosses it in a straight line instead of going half way round the rim.
   auto prepared = PreparedMesh::Create(MakeAnnulus(5000, 12));
-  const SurfacePoint s = SurfacePoint::AtVertex(0);  // on the hole's rim, at angle 0
-  absl::StatusOr<DistanceField> fmm = prepared->fast_marching().Compute({&s, 1});
-  ASSERT_TRUE(fmm.ok());
-  absl::StatusOr<OpenBoundaryField> open = prepared->open_boundary().Compute({&s, 1}, *fmm);
-  ASSERT_TRUE(open.ok()) << open.status();
-  const FilledDomain* domain = prepared->open_boundary().filled_domain();
-  ASSERT_NE(domain, nullptr);
+  // From a vertex on the hole's rim, at angle 0.
+  const BothFields f = MarchBoth(*prepared, 0);
+  ASSERT_TRUE(f.ok());
+  const DistanceField* fmm = &f.fmm;
+  const OpenBoundaryField* open = &f.open;
+  const FilledDomain* domain = f.domain;
   ASSERT_EQ(domain->holes().size(), 2u);
   std::size_t filled = 0;
   for (const DomainHole& hole : domain->holes()) {
@@ -388,13 +410,11 @@ TEST(FilledDomainTest, AWindingSlotIsTriangulatedInItsPlaneAndCrossed) {
   };
   const VertexId below = nearest(0.5, 0.27), above = nearest(0.5, 0.33);
   const double straight = Distance(mesh.position(below), mesh.position(above));
-  const SurfacePoint s = SurfacePoint::AtVertex(below);
-  absl::StatusOr<DistanceField> fmm = prepared->fast_marching().Compute({&s, 1});
-  ASSERT_TRUE(fmm.ok());
-  absl::StatusOr<OpenBoundaryField> open = prepared->open_boundary().Compute({&s, 1}, *fmm);
-  ASSERT_TRUE(open.ok()) << open.status();
-  const FilledDomain* domain = prepared->open_boundary().filled_domain();
-  ASSERT_NE(domain, nullptr);
+  const BothFields f = MarchBoth(*prepared, below);
+  ASSERT_TRUE(f.ok());
+  const DistanceField* fmm = &f.fmm;
+  const OpenBoundaryField* open = &f.open;
+  const FilledDomain* domain = f.domain;
   std::size_t planar = 0;
   for (const DomainHole& hole : domain->holes()) {
     if (!hole.filled) continue;  // the grid's border
