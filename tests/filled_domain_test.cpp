@@ -383,28 +383,39 @@ double DistanceToSegment(double x, double y, const Vec3& a, const Vec3& b) {
 }
 
 TEST(FilledDomainTest, AWindingSlotIsTriangulatedInItsPlaneAndCrossed) {
-  // A snake-shaped slot 0.03 wide along five rows of a unit grid: its rim (1920 vertices)
-  // is far too long for a round hole, so rings cannot span it; its plane can. Distance crosses
-  // it straight instead of going round the snake's end.
+  // A snake-shaped slot 0.03 wide along five rows of a wavy unit grid: its rim (1920 vertices)
+  // is far too long for a round hole, so rings cannot span it; its plane can. The fill follows
+  // the waves, and distance crosses the slot straight instead of going round the snake's end.
   const std::vector<Vec3> path = {{0.1, 0.1, 0}, {0.9, 0.1, 0}, {0.9, 0.3, 0}, {0.1, 0.3, 0},
                                   {0.1, 0.5, 0}, {0.9, 0.5, 0}, {0.9, 0.7, 0}, {0.1, 0.7, 0},
                                   {0.1, 0.9, 0}, {0.9, 0.9, 0}};
-  absl::StatusOr<analytic::SubMesh> holed =
-      analytic::RemoveFacesWhere(analytic::MakeGrid(200, 200, 1.0), [&](const Vec3& c) {
-        for (std::size_t k = 0; k + 1 < path.size(); ++k) {
-          if (DistanceToSegment(c.x, c.y, path[k], path[k + 1]) < 0.015) return true;
-        }
-        return false;
-      });
+  auto height = [](double x, double y) { return 0.05 * std::sin(6 * x) * std::cos(5 * y); };
+  const TriangleMesh flat = analytic::MakeGrid(200, 200, 1.0);
+  std::vector<Vec3> positions;
+  std::vector<Triangle> triangles;
+  for (VertexId v = 0; v < flat.num_vertices(); ++v) {
+    const Vec3& p = flat.position(v);
+    positions.push_back({p.x, p.y, height(p.x, p.y)});
+  }
+  for (FaceId f = 0; f < flat.num_faces(); ++f) triangles.push_back(flat.triangle(f));
+  absl::StatusOr<TriangleMesh> wavy = TriangleMesh::Create(std::move(positions), triangles);
+  ASSERT_TRUE(wavy.ok()) << wavy.status();
+  absl::StatusOr<analytic::SubMesh> holed = analytic::RemoveFacesWhere(*wavy, [&](const Vec3& c) {
+    for (std::size_t k = 0; k + 1 < path.size(); ++k) {
+      if (DistanceToSegment(c.x, c.y, path[k], path[k + 1]) < 0.015) return true;
+    }
+    return false;
+  });
   ASSERT_TRUE(holed.ok()) << holed.status();
   auto prepared = PreparedMesh::Create(std::move(holed->mesh));
   const TriangleMesh& mesh = prepared->mesh();
   auto nearest = [&](double x, double y) {
     VertexId best = 0;
+    auto apart = [&](VertexId v) {
+      return std::hypot(mesh.position(v).x - x, mesh.position(v).y - y);
+    };
     for (VertexId v = 0; v < mesh.num_vertices(); ++v) {
-      if (Distance(mesh.position(v), {x, y, 0}) < Distance(mesh.position(best), {x, y, 0})) {
-        best = v;
-      }
+      if (apart(v) < apart(best)) best = v;
     }
     return best;
   };
@@ -420,6 +431,13 @@ TEST(FilledDomainTest, AWindingSlotIsTriangulatedInItsPlaneAndCrossed) {
     if (!hole.filled) continue;  // the grid's border
     EXPECT_EQ(hole.layout, FillLayout::kPlanar);
     EXPECT_GT(prepared->analysis().boundary_loops[hole.loop].vertices.size(), 1500u);
+    EXPECT_GT(hole.vertex_count, 1000u);
+    double worst = 0;  // measured 4e-5 on waves of amplitude 0.05
+    for (std::size_t k = 0; k < hole.vertex_count; ++k) {
+      const Vec3& p = domain->mesh().position(static_cast<VertexId>(hole.first_vertex + k));
+      worst = std::max(worst, std::abs(p.z - height(p.x, p.y)));
+    }
+    EXPECT_LT(worst, 1e-3);
     ++planar;
   }
   EXPECT_EQ(planar, 1u);
