@@ -115,7 +115,7 @@ absl::StatusOr<LoopFill> FillLoop(const TriangleMesh& mesh, const MeshAnalysis& 
   hole.vertex_count = fill->positions.size() - rim_size;
   hole.face_count = fill->triangles.size();
   hole.rim_crease = hole.total_curvature - InteriorCurvature(*fill, rim_size);
-  hole.layout = fill->layout;
+  hole.layout = fill_options.layout;
   result.fill = *std::move(fill);
   return result;
 }
@@ -170,7 +170,7 @@ absl::StatusOr<std::unique_ptr<const FilledDomain>> FilledDomain::Build(
     // a rim too long to be round (FillLayout::kPlanar) has no such radius, and disks of it would
     // span the mesh.
     for (std::size_t loop = 0; loop < loops; ++loop) {
-      if (fills[loop].fill.has_value() && fills[loop].fill->layout == FillLayout::kRings) {
+      if (fills[loop].fill.has_value() && fills[loop].hole.layout == FillLayout::kRings) {
         filled.push_back(loop);
       }
     }

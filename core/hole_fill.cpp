@@ -393,18 +393,29 @@ struct RimPlane {
   Point2 Project(const Vec3& p) const { return {Dot(p - origin, u), Dot(p - origin, v)}; }
 };
 
-std::optional<RimPlane> BestFitPlane(const TriangleMesh& mesh, const std::vector<VertexId>& rim) {
+// The rim's centroid, and Newell's normal of the loop about it (twice its projected area long).
+struct RimNormal {
+  Vec3 origin, normal;
+};
+
+RimNormal NewellNormal(const TriangleMesh& mesh, const std::vector<VertexId>& rim) {
   const std::size_t n = rim.size();
-  Vec3 origin;
-  for (VertexId r : rim) origin = origin + (1.0 / static_cast<double>(n)) * mesh.position(r);
-  Vec3 normal;
-  for (std::size_t i = 0; i < n; ++i) {
-    normal =
-        normal + Cross(mesh.position(rim[i]) - origin, mesh.position(rim[(i + 1) % n]) - origin);
+  RimNormal result;
+  for (VertexId r : rim) {
+    result.origin = result.origin + (1.0 / static_cast<double>(n)) * mesh.position(r);
   }
-  const double length = Norm(normal);
+  for (std::size_t i = 0; i < n; ++i) {
+    result.normal = result.normal + Cross(mesh.position(rim[i]) - result.origin,
+                                          mesh.position(rim[(i + 1) % n]) - result.origin);
+  }
+  return result;
+}
+
+std::optional<RimPlane> BestFitPlane(const TriangleMesh& mesh, const std::vector<VertexId>& rim) {
+  const auto [origin, newell] = NewellNormal(mesh, rim);
+  const double length = Norm(newell);
   if (!(length > 0)) return std::nullopt;
-  normal = (1 / length) * normal;
+  const Vec3 normal = (1 / length) * newell;
   // Any unit vector in the plane, then the one a quarter turn from it.
   const Vec3 axis = std::abs(normal.x) < 0.9 ? Vec3{1, 0, 0} : Vec3{0, 1, 0};
   Vec3 u = Cross(axis, normal);
@@ -446,7 +457,6 @@ absl::StatusOr<std::optional<HoleFill>> PlanarLayout(const TriangleMesh& mesh,
   if (absl::IsCancelled(refined.status())) return refined.status();
   if (!refined.ok()) return std::nullopt;
   HoleFill fill;
-  fill.layout = FillLayout::kPlanar;
   for (VertexId r : rim) fill.positions.push_back(mesh.position(r));
   for (std::size_t i = n; i < refined->points.size(); ++i) {
     const Point2& p = refined->points[i];
@@ -711,16 +721,8 @@ absl::StatusOr<std::vector<double>> FillCrossingDistances(const TriangleMesh& me
 }
 
 double ProjectedRimArea(const TriangleMesh& mesh, const BoundaryLoop& loop) {
-  const std::vector<VertexId>& rim = loop.vertices;
-  if (rim.size() < 3) return 0;
-  Vec3 origin, normal;
-  for (VertexId r : rim)
-    origin = origin + (1.0 / static_cast<double>(rim.size())) * mesh.position(r);
-  for (std::size_t i = 0; i < rim.size(); ++i) {
-    normal = normal + Cross(mesh.position(rim[i]) - origin,
-                            mesh.position(rim[(i + 1) % rim.size()]) - origin);
-  }
-  return 0.5 * Norm(normal);
+  if (loop.vertices.size() < 3) return 0;
+  return 0.5 * Norm(NewellNormal(mesh, loop.vertices).normal);
 }
 
 }  // namespace geodesic

@@ -110,8 +110,7 @@ struct HoleFill {
   // positions), the rest lie inside the hole.
   std::vector<Vec3> positions;
   std::vector<Triangle> triangles;
-  FillLayout layout = FillLayout::kRings;  // the layout used
-  std::size_t fairing_iterations = 0;      // conjugate-gradient iterations the fairing took
+  std::size_t fairing_iterations = 0;  // conjugate-gradient iterations the fairing took
 };
 
 // InvalidArgument for a loop of fewer than 3 vertices or with zero perimeter, or options that do
