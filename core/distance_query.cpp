@@ -6,7 +6,6 @@
 #include <variant>
 
 #include "absl/strings/str_format.h"
-#include "core/parallel_for.h"
 #include "core/prepared_mesh.h"
 #include "core/status_macros.h"
 
@@ -113,14 +112,39 @@ std::size_t DistanceAnswer::memory_bytes() const {
   return bytes;
 }
 
-// AnswerFromReference, with the filled domain's march done already when `march` is given.
-absl::StatusOr<DistanceAnswer> AnswerFromReferenceAndMarch(
-    const PreparedMesh& mesh, std::span<const SurfacePoint> sources, const DistanceOptions& options,
-    std::shared_ptr<const DistanceField> reference, const ExecutionContext& execution,
-    const FilledDomainMarch* march) {
+namespace {
+
+OpenBoundaryOptions OpenBoundaryOptionsFor(const DistanceOptions& options,
+                                           const ExecutionContext& execution) {
+  OpenBoundaryOptions open_options;
+  open_options.lambda = options.lambda;
+  open_options.max_distance = options.max_distance;
+  open_options.execution = execution;
+  return open_options;
+}
+
+// An open-boundary answer around its field.
+DistanceAnswer OpenBoundaryAnswer(std::shared_ptr<const DistanceField> reference,
+                                  OpenBoundaryField field) {
   DistanceAnswer answer;
   answer.reference = std::move(reference);
+  answer.open_boundary = std::move(field);
+  answer.unreached_count = answer.open_boundary.unreached_count;
+  answer.shadow_count = answer.open_boundary.shadow_count;
+  answer.corrected_count = answer.open_boundary.corrected_count;
+  return answer;
+}
+
+}  // namespace
+
+absl::StatusOr<DistanceAnswer> AnswerFromReference(const PreparedMesh& mesh,
+                                                   std::span<const SurfacePoint> sources,
+                                                   const DistanceOptions& options,
+                                                   std::shared_ptr<const DistanceField> reference,
+                                                   const ExecutionContext& execution) {
   if (options.method == DistanceMethod::kFastMarching) {
+    DistanceAnswer answer;
+    answer.reference = std::move(reference);
     answer.uses_reference_values = true;
     answer.unreached_count = answer.reference->unreached_count;
     const std::vector<std::uint8_t>& boundary_shadow = answer.reference->boundary_shadow;
@@ -129,59 +153,27 @@ absl::StatusOr<DistanceAnswer> AnswerFromReferenceAndMarch(
     if (boundary_shadow.empty()) answer.zero_shadow_.assign(answer.reference->distance.size(), 0);
     return answer;
   }
-  OpenBoundaryOptions open_options;
-  open_options.lambda = options.lambda;
-  open_options.max_distance = options.max_distance;
-  open_options.execution = execution;
-  ASSIGN_OR_RETURN(answer.open_boundary,
-                   mesh.open_boundary().Compute(sources, *answer.reference, open_options, march));
-  answer.unreached_count = answer.open_boundary.unreached_count;
-  answer.shadow_count = answer.open_boundary.shadow_count;
-  answer.corrected_count = answer.open_boundary.corrected_count;
-  return answer;
-}
-
-absl::StatusOr<DistanceAnswer> AnswerFromReference(const PreparedMesh& mesh,
-                                                   std::span<const SurfacePoint> sources,
-                                                   const DistanceOptions& options,
-                                                   std::shared_ptr<const DistanceField> reference,
-                                                   const ExecutionContext& execution) {
-  return AnswerFromReferenceAndMarch(mesh, sources, options, std::move(reference), execution,
-                                     nullptr);
+  ASSIGN_OR_RETURN(OpenBoundaryField field,
+                   mesh.open_boundary().Compute(sources, *reference,
+                                                OpenBoundaryOptionsFor(options, execution)));
+  return OpenBoundaryAnswer(std::move(reference), std::move(field));
 }
 
 absl::StatusOr<DistanceAnswer> AnswerWithNewReference(
     const PreparedMesh& mesh, std::span<const SurfacePoint> sources, const DistanceOptions& options,
     const ExecutionContext& execution, std::span<const VertexId> stop_when_accepted,
     std::shared_ptr<const DistanceField>* reference) {
-  OpenBoundaryOptions open_options;
-  open_options.lambda = options.lambda;
-  open_options.max_distance = options.max_distance;
-  const int threads = ResolveThreadCount(execution.threads);
-  if (options.method != DistanceMethod::kOpenBoundary ||
-      !mesh.open_boundary().UsesFilledDomain(open_options) || threads < 2 ||
-      !stop_when_accepted.empty()) {
+  if (options.method != DistanceMethod::kOpenBoundary || !stop_when_accepted.empty()) {
     ASSIGN_OR_RETURN(DistanceField field, ComputeReferenceField(mesh, sources, options.max_distance,
                                                                 execution, stop_when_accepted));
     *reference = std::make_shared<const DistanceField>(std::move(field));
     return AnswerFromReference(mesh, sources, options, *reference, execution);
   }
-  RETURN_IF_ERROR(ValidateSources(mesh.mesh(), sources));
-  // One thread marches the reference, the others build the domain if it is not yet and march it.
-  DistanceField field;
-  FilledDomainMarch march;
-  open_options.execution = execution.WithThreads(threads - 1);
-  RETURN_IF_ERROR(ParallelFor(2, 2, [&](std::size_t part) -> absl::Status {
-    if (part == 0) {
-      ASSIGN_OR_RETURN(field, ComputeReferenceField(mesh, sources, options.max_distance,
-                                                    execution.WithThreads(1)));
-    } else {
-      ASSIGN_OR_RETURN(march, mesh.open_boundary().MarchFilledDomain(sources, open_options));
-    }
-    return absl::OkStatus();
-  }));
-  *reference = std::make_shared<const DistanceField>(std::move(field));
-  return AnswerFromReferenceAndMarch(mesh, sources, options, *reference, execution, &march);
+  ASSIGN_OR_RETURN(ReferenceAndField both,
+                   mesh.open_boundary().ComputeWithReference(
+                       sources, OpenBoundaryOptionsFor(options, execution)));
+  *reference = std::make_shared<const DistanceField>(std::move(both.reference));
+  return OpenBoundaryAnswer(*reference, std::move(both.field));
 }
 
 absl::Status RestrictToTargets(const TriangleMesh& mesh, std::span<const SurfacePoint> targets,

@@ -107,9 +107,6 @@ struct DistanceAnswer {
                                                             const DistanceOptions&,
                                                             std::shared_ptr<const DistanceField>,
                                                             const ExecutionContext&);
-  friend absl::StatusOr<DistanceAnswer> AnswerFromReferenceAndMarch(
-      const PreparedMesh&, std::span<const SurfacePoint>, const DistanceOptions&,
-      std::shared_ptr<const DistanceField>, const ExecutionContext&, const FilledDomainMarch*);
   friend absl::Status RestrictToTargets(const TriangleMesh&, std::span<const SurfacePoint>,
                                         DistanceAnswer&);
   std::vector<std::uint8_t> zero_shadow_;  // FMM on a closed mesh
@@ -131,9 +128,8 @@ absl::StatusOr<DistanceAnswer> AnswerFromReference(const PreparedMesh& mesh,
 
 // Steps 1 and 2 at once, for a query whose reference is not at hand: the same answer, bit for
 // bit, and the reference it computed in `*reference` (for a caller's cache). An open-boundary
-// query that marches the filled domain (OpenBoundarySolver::UsesFilledDomain) needs the
-// reference only to clamp that march afterwards, so with two threads or more in `execution` the
-// reference and the march run side by side.
+// query goes through OpenBoundarySolver::ComputeWithReference, which with two threads or more
+// in `execution` marches the reference beside the filled domain's march.
 absl::StatusOr<DistanceAnswer> AnswerWithNewReference(
     const PreparedMesh& mesh, std::span<const SurfacePoint> sources, const DistanceOptions& options,
     const ExecutionContext& execution, std::span<const VertexId> stop_when_accepted,

@@ -160,35 +160,43 @@ std::size_t OpenBoundarySolver::memory_bytes() const {
              share * static_cast<double>(fmm_.mesh().memory_bytes() + fmm_.memory_bytes()));
 }
 
-absl::StatusOr<OpenBoundaryField> OpenBoundarySolver::Compute(
+absl::StatusOr<ReferenceAndField> OpenBoundarySolver::ComputeWithReference(
     std::span<const SurfacePoint> sources, const OpenBoundaryOptions& options) const {
   FastMarchingOptions reference_options;
   reference_options.max_distance = options.max_distance;
   reference_options.execution = options.execution;
-  if (!UsesFilledDomain(options) || ResolveThreadCount(options.execution.threads) < 2) {
-    ASSIGN_OR_RETURN(const DistanceField reference, fmm_.Compute(sources, reference_options));
-    return Compute(sources, reference, options);
+  ReferenceAndField both;
+  const int threads = ResolveThreadCount(options.execution.threads);
+  if (!UsesFilledDomain(options) || threads < 2) {
+    ASSIGN_OR_RETURN(both.reference, fmm_.Compute(sources, reference_options));
+    ASSIGN_OR_RETURN(both.field, Compute(sources, both.reference, options));
+    return both;
   }
-  // The reference and the filled domain's march side by side (neither reads the other), once
-  // the options are known to be good.
+  // The reference on one thread and the filled domain's march (and the domain's build, if this
+  // query is the first) on the others, once the options are known to be good.
   RETURN_IF_ERROR(ValidateSources(fmm_.mesh(), sources));
   RETURN_IF_ERROR(ValidateMaxDistance(options.max_distance));
   RETURN_IF_ERROR(ValidateLambda(options.lambda));
-  DistanceField reference;
   FilledDomainMarch march;
   OpenBoundaryOptions march_options = options;
-  march_options.execution =
-      options.execution.WithThreads(ResolveThreadCount(options.execution.threads) - 1);
+  march_options.execution = options.execution.WithThreads(threads - 1);
   reference_options.execution = options.execution.WithThreads(1);
   RETURN_IF_ERROR(ParallelFor(2, 2, [&](std::size_t part) -> absl::Status {
     if (part == 0) {
-      ASSIGN_OR_RETURN(reference, fmm_.Compute(sources, reference_options));
+      ASSIGN_OR_RETURN(both.reference, fmm_.Compute(sources, reference_options));
     } else {
       ASSIGN_OR_RETURN(march, MarchFilledDomain(sources, march_options));
     }
     return absl::OkStatus();
   }));
-  return Compute(sources, reference, options, &march);
+  ASSIGN_OR_RETURN(both.field, Correct(sources, both.reference, options, &march));
+  return both;
+}
+
+absl::StatusOr<OpenBoundaryField> OpenBoundarySolver::Compute(
+    std::span<const SurfacePoint> sources, const OpenBoundaryOptions& options) const {
+  ASSIGN_OR_RETURN(ReferenceAndField both, ComputeWithReference(sources, options));
+  return std::move(both.field);
 }
 
 bool OpenBoundarySolver::UsesFilledDomain(const OpenBoundaryOptions& options) const {
@@ -196,6 +204,12 @@ bool OpenBoundarySolver::UsesFilledDomain(const OpenBoundaryOptions& options) co
 }
 
 absl::StatusOr<OpenBoundaryField> OpenBoundarySolver::Compute(
+    std::span<const SurfacePoint> sources, const DistanceField& reference,
+    const OpenBoundaryOptions& options) const {
+  return Correct(sources, reference, options, nullptr);
+}
+
+absl::StatusOr<OpenBoundaryField> OpenBoundarySolver::Correct(
     std::span<const SurfacePoint> sources, const DistanceField& reference,
     const OpenBoundaryOptions& options, const FilledDomainMarch* march) const {
   const TriangleMesh& mesh = fmm_.mesh();
@@ -235,10 +249,6 @@ absl::StatusOr<OpenBoundaryField> OpenBoundarySolver::Compute(
   // The whole mesh is marched across the fills, so this runs even when nothing is in shadow.
   if (options.patch_model == PatchModel::kMarchedFill) {
     if (march != nullptr) {
-      if (filled_domain() == nullptr ||
-          march->distance.size() != filled_domain()->mesh().num_vertices()) {
-        return absl::InvalidArgumentError("the filled domain's march is not of this mesh's domain");
-      }
       CombineWithReference(reference, *march, options, result);
     } else {
       ASSIGN_OR_RETURN(const FilledDomainMarch own, MarchFilledDomain(sources, options));
@@ -367,7 +377,7 @@ absl::StatusOr<OpenBoundaryField> OpenBoundarySolver::Compute(
   return result;
 }
 
-absl::StatusOr<FilledDomainMarch> OpenBoundarySolver::MarchFilledDomain(
+absl::StatusOr<OpenBoundarySolver::FilledDomainMarch> OpenBoundarySolver::MarchFilledDomain(
     std::span<const SurfacePoint> sources, const OpenBoundaryOptions& options) const {
   const TriangleMesh& mesh = fmm_.mesh();
   RETURN_IF_ERROR(ValidateSources(mesh, sources));

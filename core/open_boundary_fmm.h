@@ -97,11 +97,10 @@ struct OpenBoundaryField {
   std::vector<double> fill_distance;
 };
 
-// The march across the filled domain (PatchModel::kMarchedFill) from some sources, before it
-// is clamped to the reference (OpenBoundarySolver::MarchFilledDomain).
-struct FilledDomainMarch {
-  std::vector<double> distance;       // per vertex of the domain; +inf where not reached
-  std::vector<std::uint8_t> crossed;  // per hole of the domain, 1 where the march crossed it
+// A plain FMM reference field and the open-boundary field computed from it.
+struct ReferenceAndField {
+  DistanceField reference;
+  OpenBoundaryField field;
 };
 
 // Per mesh: the hole models (one per boundary loop). Compute is const and thread-safe.
@@ -116,28 +115,19 @@ class OpenBoundarySolver {
   // the default update rule; it can be reused across lambda values.
   // InvalidArgument for bad sources, lambda outside [0, 1] or NaN, or a reference of the wrong
   // size; Cancelled when options.execution.cancel fired.
-  // `march`, when given, is MarchFilledDomain for the same sources and options, done already
-  // (InvalidArgument when it is of another domain); otherwise Compute marches when it needs to.
   absl::StatusOr<OpenBoundaryField> Compute(std::span<const SurfacePoint> sources,
                                             const DistanceField& reference,
-                                            const OpenBoundaryOptions& options = {},
-                                            const FilledDomainMarch* march = nullptr) const;
-
-  // Computes the reference itself: with options.execution's threads (two or more) beside the
-  // filled domain's march when the query uses it (UsesFilledDomain), since neither reads the
-  // other; the same field either way.
-  absl::StatusOr<OpenBoundaryField> Compute(std::span<const SurfacePoint> sources,
                                             const OpenBoundaryOptions& options = {}) const;
 
-  // Whether queries with `options` march the filled domain: the marched fill on a mesh with
-  // boundary.
-  bool UsesFilledDomain(const OpenBoundaryOptions& options) const;
-  // That march alone, building the domain on first need (options.execution's threads build it).
-  // It does not read the reference: Compute clamps it to the reference afterwards, so a caller
-  // computing both may run the two side by side. InvalidArgument for bad sources or
-  // max_distance, Cancelled when options.execution.cancel fired.
-  absl::StatusOr<FilledDomainMarch> MarchFilledDomain(std::span<const SurfacePoint> sources,
-                                                      const OpenBoundaryOptions& options) const;
+  // Computes the reference itself (FastMarchingSolver::Compute with options.max_distance), and
+  // the field from it. The filled domain's march (PatchModel::kMarchedFill on a mesh with
+  // boundary) does not read the reference, which only clamps it afterwards: with two threads or
+  // more in options.execution the two marches run side by side. The same field either way.
+  absl::StatusOr<ReferenceAndField> ComputeWithReference(
+      std::span<const SurfacePoint> sources, const OpenBoundaryOptions& options = {}) const;
+  // The same, the field alone.
+  absl::StatusOr<OpenBoundaryField> Compute(std::span<const SurfacePoint> sources,
+                                            const OpenBoundaryOptions& options = {}) const;
 
   // Builds now the crossing tables of every hole that queries with `options` may cross, which
   // Compute otherwise builds on first need (for the holes its shadow reaches). For a server that
@@ -170,6 +160,26 @@ class OpenBoundarySolver {
 
   // Whether queries with `options` carry distance across the filled hole `hole`.
   static bool CrossesFilledHole(const DomainHole& hole, const OpenBoundaryOptions& options);
+  // The march across the filled domain from some sources, before it is clamped to the
+  // reference.
+  struct FilledDomainMarch {
+    std::vector<double> distance;       // per vertex of the domain; +inf where not reached
+    std::vector<std::uint8_t> crossed;  // per hole of the domain, 1 where the march crossed it
+  };
+  // Whether queries with `options` march the filled domain: the marched fill on a mesh with
+  // boundary.
+  bool UsesFilledDomain(const OpenBoundaryOptions& options) const;
+  // Compute, with the filled domain's march done already when `march` is given (for the same
+  // sources and options); otherwise it marches when it needs to.
+  absl::StatusOr<OpenBoundaryField> Correct(std::span<const SurfacePoint> sources,
+                                            const DistanceField& reference,
+                                            const OpenBoundaryOptions& options,
+                                            const FilledDomainMarch* march) const;
+  // That march alone, building the domain on first need (options.execution's threads build it).
+  // InvalidArgument for bad sources or max_distance, Cancelled when options.execution.cancel
+  // fired.
+  absl::StatusOr<FilledDomainMarch> MarchFilledDomain(std::span<const SurfacePoint> sources,
+                                                      const OpenBoundaryOptions& options) const;
   // The field from the filled domain's march (the domain built): clamped to the reference,
   // and the holes the query's shadow reaches reported.
   void CombineWithReference(const DistanceField& reference, const FilledDomainMarch& march,
