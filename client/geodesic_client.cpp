@@ -655,6 +655,11 @@ absl::StatusOr<RemoteDistanceMatrix> GeodesicClient::ComputeDistanceMatrixOnce(
 
 absl::StatusOr<RemotePaths> GeodesicClient::ComputePaths(const RemoteDistanceRequest& request,
                                                          const CallOptions& call) {
+  return WithRetry(request.mesh_id, call, [&] { return ComputePathsOnce(request, call); });
+}
+
+absl::StatusOr<RemotePaths> GeodesicClient::ComputePathsOnce(const RemoteDistanceRequest& request,
+                                                             const CallOptions& call) {
   grpc::ClientContext context;
   Prepare(&context, call, request.mesh_id);
   internal::CancellerScope canceller_scope(call.canceller, &context);

@@ -15,9 +15,9 @@
 // A client is thread-safe: any number of threads may issue calls on one instance.
 //
 // Under ClientOptions::retry (off by default), uploads, GetMeshInfo, ListMeshes,
-// GetMeshGeometry and the distance calls are tried again after UNAVAILABLE, and the calls that
-// name a mesh upload it again after NOT_FOUND and repeat (see RetryPolicy). DeleteMesh and
-// CheckHealth are never retried.
+// GetMeshGeometry, the distance calls and ComputePaths are tried again after UNAVAILABLE, and
+// the calls that name a mesh upload it again after NOT_FOUND and repeat (see RetryPolicy).
+// DeleteMesh and CheckHealth are never retried.
 #pragma once
 
 #include <atomic>
@@ -298,6 +298,8 @@ class GeodesicClient {
   absl::StatusOr<std::vector<absl::StatusOr<RemoteDistanceResult>>> BatchComputeOnce(
       std::span<const RemoteDistanceRequest> requests, const std::string& batch_mesh_id,
       const CallOptions& call);
+  absl::StatusOr<RemotePaths> ComputePathsOnce(const RemoteDistanceRequest& request,
+                                               const CallOptions& call);
   absl::StatusOr<v1::MeshInfo> UploadArrays(std::span<const Vec3> positions,
                                             std::span<const Triangle> triangles,
                                             const std::string& name, const std::string& mesh_id,

@@ -84,10 +84,15 @@ TEST_F(ServiceRetryTest, AMeshTheServerLostIsUploadedAgainAndTheCallRepeated) {
     EXPECT_TRUE(BitwiseEqual(item->distance, expected.distance));
   }
   LoseTheMesh();
+  absl::StatusOr<RemotePaths> paths = retrying->ComputePaths(with_targets);
+  ASSERT_TRUE(paths.ok()) << paths.status();
+  ASSERT_EQ(paths->paths.size(), 2u);
+  EXPECT_EQ(paths->paths[1].field_value, expected.distance[7]);
+  LoseTheMesh();
   EXPECT_TRUE(retrying->GetMeshInfo(mesh_id_).ok());
   LoseTheMesh();
   EXPECT_TRUE(retrying->GetMeshGeometry(mesh_id_).ok());
-  EXPECT_EQ(retrying->retry_stats().reuploads, 5u);
+  EXPECT_EQ(retrying->retry_stats().reuploads, 6u);
   EXPECT_EQ(retrying->retry_stats().retries, 0u);
 }
 
@@ -182,6 +187,9 @@ TEST(ServiceRetryUnavailableTest, UnavailableIsTriedAgainUpToMaxAttempts) {
   request.sources = {SurfacePoint::AtVertex(0)};
   EXPECT_EQ(retrying->ComputeDistance(request).status().code(), absl::StatusCode::kUnavailable);
   EXPECT_EQ(retrying->retry_stats().retries, 3u);
+  request.targets = {SurfacePoint::AtVertex(1)};
+  EXPECT_EQ(retrying->ComputePaths(request).status().code(), absl::StatusCode::kUnavailable);
+  EXPECT_EQ(retrying->retry_stats().retries, 6u);
   // Without the policy: one attempt.
   std::unique_ptr<GeodesicClient> plain = GeodesicClient::Connect(address);
   EXPECT_EQ(plain->ComputeDistance(request).status().code(), absl::StatusCode::kUnavailable);

@@ -638,6 +638,9 @@ class Client:
         required."""
         request = DistanceRequest(mesh_id, sources, method, lam, max_distance, targets)
         message, _ = _distance_request(request)
+        return self._with_retry(mesh_id, lambda: self._path_once(mesh_id, message))
+
+    def _path_once(self, mesh_id: str, message: pb.DistanceRequest) -> list[Path]:
         paths: list[Path] = []
         for chunk in self._stream(self._stub.ComputePath, pb.PathRequest(request=message), mesh_id):
             if chunk.target != len(paths):

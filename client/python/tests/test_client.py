@@ -336,20 +336,23 @@ def test_the_retry_policy_uploads_a_lost_mesh_again_and_repeats_the_call(
             lambda: retrying.distance(mesh_id, sources=[3]),
             lambda: retrying.distance_matrix(mesh_id, sources=[3], targets=[0, 7])[0],
             lambda: retrying.batch([DistanceRequest(mesh_id, [3])])[0],
+            lambda: retrying.path(mesh_id, sources=[3], targets=[7]),
             lambda: retrying.info(mesh_id),
         ):
             client.delete(mesh_id)  # behind the retrying client's back, as a lost replica
             result = call()
             if isinstance(result, np.ndarray) and result.size == expected.size:
                 assert same_bits(result, expected)
-        assert retrying.retry_stats.reuploads == 4
+            if isinstance(result, list):
+                assert len(result) == 1 and result[0].field_value == expected[7]
+        assert retrying.retry_stats.reuploads == 5
         assert client.info(mesh_id).name == "kept"
         # A delete through the retrying client forgets its copy.
         retrying.delete(mesh_id)
         with pytest.raises(GeodesicError) as e:
             retrying.distance(mesh_id, sources=[3])
         assert e.value.code == grpc.StatusCode.NOT_FOUND
-        assert retrying.retry_stats.reuploads == 4
+        assert retrying.retry_stats.reuploads == 5
 
 
 def test_without_a_policy_not_found_is_raised(client: Client, holed_mesh) -> None:
