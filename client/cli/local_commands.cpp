@@ -213,25 +213,22 @@ int RunCompute(const GlobalOptions&, std::span<const std::string> args) {
   const double prepare_ms = MillisecondsSince(phase);
   const TriangleMesh& mesh = prepared->mesh();
 
-  // The two steps of every query (core/distance_query.h), timed apart: the plain FMM
-  // reference, then the answer from it (for open-boundary, the correction of its shadow).
-  phase = Clock::now();
-  absl::StatusOr<DistanceField> reference;
-  {
-    ProgressLine progress("computing fast marching");
-    reference = ComputeReferenceField(*prepared, sources, options.max_distance, {},
-                                      TargetStopVertices(*prepared, options.method, flags.targets));
-  }
-  if (!reference.ok()) return ReportFailure(kCompute, reference.status());
-  const double reference_ms = MillisecondsSince(phase);
-
+  // Plain FMM is the reference alone. An open-boundary query marches that reference beside its
+  // march over the filled domain (core/distance_query.h, AnswerWithNewReference: on two threads
+  // or more, the two at once), so its time is that of both together.
   phase = Clock::now();
   absl::StatusOr<DistanceAnswer> answer;
-  {
-    std::optional<ProgressLine> progress;
-    if (options.method == DistanceMethod::kOpenBoundary) {
-      progress.emplace("computing open-boundary distance");
-    }
+  const std::vector<VertexId> stop_vertices =
+      TargetStopVertices(*prepared, options.method, flags.targets);
+  if (options.method == DistanceMethod::kOpenBoundary) {
+    ProgressLine progress("computing open-boundary distance");
+    std::shared_ptr<const DistanceField> reference;
+    answer = AnswerWithNewReference(*prepared, sources, options, {}, stop_vertices, &reference);
+  } else {
+    ProgressLine progress("computing fast marching");
+    absl::StatusOr<DistanceField> reference =
+        ComputeReferenceField(*prepared, sources, options.max_distance, {}, stop_vertices);
+    if (!reference.ok()) return ReportFailure(kCompute, reference.status());
     answer = AnswerFromReference(*prepared, sources, options,
                                  std::make_shared<const DistanceField>(*std::move(reference)));
   }
@@ -241,7 +238,7 @@ int RunCompute(const GlobalOptions&, std::span<const std::string> args) {
     }
   }
   if (!answer.ok()) return ReportFailure(kCompute, answer.status());
-  const double open_ms = MillisecondsSince(phase);
+  const double compute_ms = MillisecondsSince(phase);
 
   {
     ProgressLine progress(absl::StrCat("writing ", flags.output_path));
@@ -257,11 +254,11 @@ int RunCompute(const GlobalOptions&, std::span<const std::string> args) {
     }
   }
 
-  std::string time_line = absl::StrFormat("time: load %.1f ms, prepare %.1f ms, fmm %.1f ms",
-                                          load_ms, prepare_ms, reference_ms);
-  if (options.method == DistanceMethod::kOpenBoundary) {
-    absl::StrAppendFormat(&time_line, ", open-boundary %.1f ms", open_ms);
-  }
+  const std::string time_line = absl::StrFormat(
+      "time: load %.1f ms, prepare %.1f ms, %s %.1f ms", load_ms, prepare_ms,
+      options.method == DistanceMethod::kOpenBoundary ? "open-boundary (with its fmm reference)"
+                                                      : "fmm",
+      compute_ms);
   const std::string summary = FormatComputeSummary({.options = options,
                                                     .mesh = mesh_path,
                                                     .num_vertices = mesh.num_vertices(),
