@@ -91,9 +91,14 @@ class MarchingFront {
     }
     return kInvalidIndex;
   }
-  // Limits RelaxNeighbours to targets whose entry in `mask` is non-zero; `mask` must outlive
-  // the front.
-  void RestrictTargets(std::span<const std::uint8_t> mask) { target_mask_ = mask; }
+  // Limits RelaxNeighbours to targets whose entry in `mask` (one per vertex) is non-zero. Kept
+  // as a bit of each vertex's state, which every target test reads anyway: a mask of its own
+  // cost the march one more scattered read per test.
+  void RestrictTargets(std::span<const std::uint8_t> mask) {
+    for (std::size_t v = 0; v < vertices_.size(); ++v) {
+      if (mask[v] == 0) vertices_[v].flags |= kNotTarget;
+    }
+  }
   void Accept(VertexId v) { SetState(v, kAccepted); }
 
   // Calls visit(target, candidate) for every update that accepting v enables: the two-point
@@ -148,8 +153,15 @@ class MarchingFront {
   }
 
  private:
-  // VertexState::flags: the state in the low two bits, kFrozen above.
-  enum Flag : std::uint8_t { kFar = 0, kTrial = 1, kAccepted = 2, kStateMask = 3, kFrozen = 4 };
+  // VertexState::flags: the state in the low two bits, kFrozen and kNotTarget above.
+  enum Flag : std::uint8_t {
+    kFar = 0,
+    kTrial = 1,
+    kAccepted = 2,
+    kStateMask = 3,
+    kFrozen = 4,
+    kNotTarget = 8,  // outside RestrictTargets' mask
+  };
   static constexpr std::uint32_t kNotQueued = std::numeric_limits<std::uint32_t>::max();
   // Everything the march keeps per vertex, in 16 bytes: one cache line holds four vertices'
   // states, where separate arrays cost a miss each.
@@ -176,9 +188,7 @@ class MarchingFront {
   template <bool kVisitAccepted>
   bool IsTarget(VertexId v, double from) const {
     const VertexState& state = vertices_[v];
-    if ((state.flags & kFrozen) || (!target_mask_.empty() && target_mask_[v] == 0)) {
-      return false;
-    }
+    if ((state.flags & (kFrozen | kNotTarget)) != 0) return false;
     if ((state.flags & kStateMask) != kAccepted) return true;
     return kVisitAccepted && state.distance > from;
   }
@@ -267,7 +277,6 @@ class MarchingFront {
   bool unfold_;
   std::vector<VertexState> vertices_;
   std::vector<Entry> heap_;
-  std::span<const std::uint8_t> target_mask_;
 };
 
 }  // namespace geodesic

@@ -425,8 +425,9 @@ absl::StatusOr<OpenBoundarySolver::FilledDomainMarch> OpenBoundarySolver::MarchF
   // lambda 0.5 once its winding slot was crossed, 1.7 x in distance order (docs/algorithm.md).
   // Nor does it read the reference: the values are clamped to it afterwards (setting B median
   // 0.141 either way), so the reference and this march can run side by side.
+  // `t` is a target: RelaxNeighbours visits no other (the front holds the mask).
   auto guarded_offer = [&](VertexId t, double value) {
-    if (!target[t] || !(value <= options.max_distance)) return;
+    if (!(value <= options.max_distance)) return;
     value = std::max(value, chord[t]);
     if (front.is_accepted(t)) {
       // Label correction: a value a later crossing lowers is lowered, and what it reaches after.
