@@ -3,15 +3,17 @@
 // Builds a wavy 1000 x 1000 grid (1M vertices, z = 0.05 sin(2 pi x) cos(2 pi y) on the unit
 // square) with 10 holes: nine round ones of 10-60 cells' radius and one long winding slot, so
 // their rims have about 200 to 5000 vertices. Then, in one run:
-//   - plain FMM from a source (best of --repeats);
-//   - the first open-boundary query on a freshly prepared mesh: the reference FMM, the filled
-//     domain's build and the march across it;
-//   - later queries from other sources (the reference computed beside the march, on two
-//     threads: AnswerWithNewReference), best of --repeats; and the march alone with a reused
-//     reference;
+//   - plain FMM from each of three sources (best of --repeats each): a corner, the middle and
+//     the opposite corner;
+//   - the first open-boundary query on a freshly prepared mesh, from the first source: the
+//     reference FMM, the filled domain's build and the march across it;
+//   - later queries from the two other sources (the reference computed beside the march, on two
+//     threads: AnswerWithNewReference), best of --repeats each; and the march alone with a
+//     reused reference;
 //   - the bytes of the filled domain against those of the mesh.
-// Prints the times and their ratios to plain FMM, and the first query's CPU time (all threads)
-// against plain FMM's.
+// Prints the times and each one's ratio to plain FMM from the same source (a march from the
+// middle of the grid costs about 20 % more than one from a corner), and the first query's CPU
+// time (all threads) against plain FMM's.
 //
 //   hole_scale [--cells N] [--repeats R] [--lambda L] [--calibrated-fills]
 //
@@ -118,17 +120,21 @@ int Run(int cells, int repeats, double lambda, const FilledDomainOptions& domain
   const std::vector<VertexId> sources = {VertexId{17},
                                          static_cast<VertexId>(mesh.num_vertices() / 2),
                                          static_cast<VertexId>(mesh.num_vertices() - 40)};
-  double fmm_ms = 1e30, fmm_cpu_ms = 1e30;
+  // Plain FMM from each source, best of `repeats`: what each query from that source is
+  // compared with.
+  std::vector<double> fmm_ms(sources.size(), 1e30), fmm_cpu_ms(sources.size(), 1e30);
   {
     auto prepared = PreparedMesh::Create(mesh);
     for (int r = 0; r < repeats; ++r) {
-      const SurfacePoint s = SurfacePoint::AtVertex(sources[r % sources.size()]);
-      const auto t0 = Clock::now();
-      const double c0 = CpuMs();
-      absl::StatusOr<DistanceField> field = prepared->fast_marching().Compute({&s, 1});
-      fmm_ms = std::min(fmm_ms, Ms(t0, Clock::now()));
-      fmm_cpu_ms = std::min(fmm_cpu_ms, CpuMs() - c0);
-      if (!field.ok()) return 1;
+      for (std::size_t i = 0; i < sources.size(); ++i) {
+        const SurfacePoint s = SurfacePoint::AtVertex(sources[i]);
+        const auto t0 = Clock::now();
+        const double c0 = CpuMs();
+        absl::StatusOr<DistanceField> field = prepared->fast_marching().Compute({&s, 1});
+        fmm_ms[i] = std::min(fmm_ms[i], Ms(t0, Clock::now()));
+        fmm_cpu_ms[i] = std::min(fmm_cpu_ms[i], CpuMs() - c0);
+        if (!field.ok()) return 1;
+      }
     }
   }
 
@@ -157,34 +163,40 @@ int Run(int cells, int repeats, double lambda, const FilledDomainOptions& domain
     }
   }
 
-  double later_ms = 1e30, pass_ms = 1e30;
+  // Later queries from the other sources, best of `repeats` each.
+  std::vector<double> later_ms(sources.size(), 1e30), pass_ms(sources.size(), 1e30);
   for (int r = 0; r < repeats; ++r) {
-    const SurfacePoint s = SurfacePoint::AtVertex(sources[1 + r % (sources.size() - 1)]);
-    DistanceQuery later;
-    later.sources = {&s, 1};
-    later.lambda = lambda;
-    t0 = Clock::now();
-    if (!prepared->Compute(later).ok()) return 1;
-    later_ms = std::min(later_ms, Ms(t0, Clock::now()));
-    absl::StatusOr<DistanceField> reference = prepared->fast_marching().Compute({&s, 1});
-    if (!reference.ok()) return 1;
-    t0 = Clock::now();
-    OpenBoundaryOptions pass_options;
-    pass_options.lambda = lambda;
-    if (!prepared->open_boundary().Compute({&s, 1}, *reference, pass_options).ok()) return 1;
-    pass_ms = std::min(pass_ms, Ms(t0, Clock::now()));
+    for (std::size_t i = 1; i < sources.size(); ++i) {
+      const SurfacePoint s = SurfacePoint::AtVertex(sources[i]);
+      DistanceQuery later;
+      later.sources = {&s, 1};
+      later.lambda = lambda;
+      t0 = Clock::now();
+      if (!prepared->Compute(later).ok()) return 1;
+      later_ms[i] = std::min(later_ms[i], Ms(t0, Clock::now()));
+      absl::StatusOr<DistanceField> reference = prepared->fast_marching().Compute({&s, 1});
+      if (!reference.ok()) return 1;
+      t0 = Clock::now();
+      OpenBoundaryOptions pass_options;
+      pass_options.lambda = lambda;
+      if (!prepared->open_boundary().Compute({&s, 1}, *reference, pass_options).ok()) return 1;
+      pass_ms[i] = std::min(pass_ms[i], Ms(t0, Clock::now()));
+    }
+  }
+  std::printf("filled %zu holes with %zu vertices in all\n", filled, fill_vertices);
+  std::printf("plain FMM from vertex %u / %u / %u (best of %d each): %.0f / %.0f / %.0f ms\n",
+              sources[0], sources[1], sources[2], repeats, fmm_ms[0], fmm_ms[1], fmm_ms[2]);
+  std::printf("first open-boundary query (domain built), from %u:  %8.0f ms  %.2f x FMM\n",
+              sources[0], first_ms, first_ms / fmm_ms[0]);
+  std::printf("  its CPU time, all threads:                     %8.0f ms  %.2f x FMM's (%.0f ms)\n",
+              first_cpu_ms, first_cpu_ms / fmm_cpu_ms[0], fmm_cpu_ms[0]);
+  for (std::size_t i = 1; i < sources.size(); ++i) {
+    std::printf("later query from %u (reference beside march):  %8.0f ms  %.2f x FMM\n", sources[i],
+                later_ms[i], later_ms[i] / fmm_ms[i]);
+    std::printf("  reference reused (march only):                 %8.0f ms  %.2f x FMM\n",
+                pass_ms[i], pass_ms[i] / fmm_ms[i]);
   }
   const std::size_t domain_bytes = domain != nullptr ? domain->memory_bytes() : 0;
-  std::printf("filled %zu holes with %zu vertices in all\n", filled, fill_vertices);
-  std::printf("plain FMM (best of %d):                     %8.0f ms\n", repeats, fmm_ms);
-  std::printf("first open-boundary query (domain built):   %8.0f ms  %.2f x FMM\n", first_ms,
-              first_ms / fmm_ms);
-  std::printf("  its CPU time, all threads:                 %8.0f ms  %.2f x FMM's (%.0f ms)\n",
-              first_cpu_ms, first_cpu_ms / fmm_cpu_ms, fmm_cpu_ms);
-  std::printf("later query (reference beside march, best of %d): %2.0f ms  %.2f x FMM\n", repeats,
-              later_ms, later_ms / fmm_ms);
-  std::printf("later query, reference reused (march only): %8.0f ms  %.2f x FMM\n", pass_ms,
-              pass_ms / fmm_ms);
   std::printf(
       "filled domain: %.1f MB against the mesh's %.1f MB (%.2f x); prepared mesh %.1f MB "
       "before the first query (the domain counted at its estimate), %.1f MB after\n",
