@@ -228,9 +228,10 @@ int RunCompute(const GlobalOptions&, std::span<const std::string> args) {
     ProgressLine progress("computing fast marching");
     absl::StatusOr<DistanceField> reference =
         ComputeReferenceField(*prepared, sources, options.max_distance, {}, stop_vertices);
-    if (!reference.ok()) return ReportFailure(kCompute, reference.status());
-    answer = AnswerFromReference(*prepared, sources, options,
-                                 std::make_shared<const DistanceField>(*std::move(reference)));
+    answer = reference.ok()
+                 ? AnswerFromReference(*prepared, sources, options,
+                                       std::make_shared<const DistanceField>(*std::move(reference)))
+                 : absl::StatusOr<DistanceAnswer>(reference.status());
   }
   if (answer.ok() && !flags.targets.empty()) {
     if (absl::Status status = RestrictToTargets(mesh, flags.targets, *answer); !status.ok()) {
