@@ -251,6 +251,50 @@ TEST(FastMarchingTest, ObtuseCornersAreUnfolded) {
   EXPECT_GT(MeanRelativeError(direct->distance, truth).mean, 5e-3);
 }
 
+TEST(FastMarchingTest, ConfinedToARegionMarchesOnlyThere) {
+  // The left half of a flat grid (x <= 20 of 0-40, a convex region): paths between its vertices
+  // stay in it, so the confined march gives the full run's values there, and +inf outside.
+  const int n = 40;
+  const TriangleMesh grid = MakeGrid(n, n, 1.0);
+  std::vector<std::uint8_t> left(grid.num_vertices(), 0);
+  std::size_t outside = 0;
+  for (int j = 0; j <= n; ++j) {
+    for (int i = 0; i <= n; ++i) {
+      left[GridVertex(n, i, j)] = i <= n / 2 ? 1 : 0;
+      outside += i <= n / 2 ? 0 : 1;
+    }
+  }
+  const VertexId source = GridVertex(n, 7, 13);
+  const DistanceField full = Solve(grid, {SurfacePoint::AtVertex(source)});
+  FastMarchingOptions options;
+  options.confine_to = left;
+  const DistanceField confined = Solve(grid, {SurfacePoint::AtVertex(source)}, options);
+  ASSERT_EQ(confined.distance.size(), grid.num_vertices());
+  for (VertexId v = 0; v < grid.num_vertices(); ++v) {
+    if (left[v]) {
+      EXPECT_NEAR(confined.distance[v], full.distance[v], 1e-12) << v;
+    } else {
+      EXPECT_TRUE(std::isinf(confined.distance[v])) << v;
+    }
+  }
+  EXPECT_EQ(confined.unreached_count, outside);
+
+  // A source outside the region keeps its own value; nothing else is reached from it unless
+  // the region touches it.
+  const VertexId right_source = GridVertex(n, n - 3, 5);
+  const DistanceField from_outside = Solve(grid, {SurfacePoint::AtVertex(right_source)}, options);
+  EXPECT_EQ(from_outside.distance[right_source], 0.0);
+  EXPECT_EQ(from_outside.unreached_count, grid.num_vertices() - 1);
+
+  // One entry per vertex, or InvalidArgument.
+  const std::vector<std::uint8_t> short_mask(grid.num_vertices() - 1, 1);
+  options.confine_to = short_mask;
+  const SurfacePoint s = SurfacePoint::AtVertex(source);
+  const absl::Status status = FastMarchingSolver(grid).Compute({&s, 1}, options).status();
+  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(status.message().find("confine_to"), std::string::npos) << status;
+}
+
 TEST(FastMarchingTest, RejectsBadInput) {
   const TriangleMesh grid = MakeGrid(4, 4, 1.0);
   const FastMarchingSolver solver(grid);
