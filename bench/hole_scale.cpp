@@ -11,9 +11,9 @@
 //     threads: AnswerWithNewReference), best of --repeats each; and the march alone with a
 //     reused reference;
 //   - the bytes of the filled domain against those of the mesh.
-// Prints the times and each one's ratio to plain FMM from the same source (a march from the
-// middle of the grid costs about 20 % more than one from a corner), and the first query's CPU
-// time (all threads) against plain FMM's.
+// Prints the times and each one's ratio to plain FMM from the same source (plain FMM from the
+// middle costs about 20 % more than from the first corner, from the opposite corner about 40 %
+// more), and the first query's CPU time (all threads) against plain FMM's.
 //
 //   hole_scale [--cells N] [--repeats R] [--lambda L] [--calibrated-fills]
 //
