@@ -14,7 +14,7 @@
 # Prefix: --prefix, else $GEODESIC_TSAN_DEPS, else $HOME/.cache/geodesic-tsan-deps. Layout:
 #   DIR/{include,lib,bin}  the installed libraries, headers, protoc and grpc_cpp_plugin
 #   DIR/src                Debian's source packages (.dsc, .orig.tar.gz, .debian.tar.xz)
-#   DIR/work               extracted sources and build trees (removable once built)
+#   DIR/trees              extracted sources and build trees (removable once built)
 #   DIR/stamps             one file per installed package and version: that package is skipped
 # Idempotent: a package whose stamp exists is not rebuilt; delete DIR/stamps/NAME-* to redo one
 # (and the packages after it: abseil, protobuf, grpc).
@@ -39,7 +39,7 @@ while [ $# -gt 0 ]; do
 done
 mkdir -p "$prefix"
 prefix=$(cd "$prefix" && pwd)
-mkdir -p "$prefix/src" "$prefix/work" "$prefix/stamps"
+mkdir -p "$prefix/src" "$prefix/trees" "$prefix/stamps"
 
 SUDO=""
 [ "$(id -u)" -eq 0 ] || SUDO="sudo"
@@ -163,7 +163,7 @@ timed() {
 }
 
 build_abseil() {
-  local src=$prefix/work/abseil-src build=$prefix/work/abseil-build
+  local src=$prefix/trees/abseil-src build=$prefix/trees/abseil-build
   extract "$(fetch abseil "$absl_version")" "$src"
   rm -rf "$build"
   cmake -S "$src" -B "$build" "${cmake_common[@]}" -DBUILD_TESTING=OFF -DABSL_PROPAGATE_CXX_STD=ON
@@ -172,7 +172,7 @@ build_abseil() {
 }
 
 build_protobuf() {
-  local src=$prefix/work/protobuf-src build=$prefix/work/protobuf-build
+  local src=$prefix/trees/protobuf-src build=$prefix/trees/protobuf-build
   extract "$(fetch protobuf "$protobuf_version")" "$src"
   rm -rf "$build"
   # Debian builds protobuf with autotools; its CMake build is the same sources and also installs
@@ -185,7 +185,7 @@ build_protobuf() {
 }
 
 build_grpc() {
-  local src=$prefix/work/grpc-src build=$prefix/work/grpc-build
+  local src=$prefix/trees/grpc-src build=$prefix/trees/grpc-build
   extract "$(fetch grpc "$grpc_version")" "$src"
   # grpc_unsecure and grpc++_unsecure are the same core compiled again without TLS, a large part
   # of the build, and the project links grpc++ only: they are neither built nor installed. The
