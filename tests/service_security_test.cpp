@@ -15,13 +15,13 @@
 #include <vector>
 
 #include "client/geodesic_client.h"
+#include "common/auth_token.h"
+#include "common/tls_files.h"
 #include "core/file_bytes.h"
 #include "gmock/gmock.h"
 #include "grpcpp/grpcpp.h"
 #include "gtest/gtest.h"
-#include "common/auth_token.h"
 #include "server/geodesic_server.h"
-#include "common/tls_files.h"
 #include "tests/analytic_meshes.h"
 #include "tests/service_test_fixture.h"
 
