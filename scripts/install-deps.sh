@@ -18,6 +18,7 @@ build_packages=(
   openssl
   nginx-light  # the balancer of scripts/test-replicas.sh (docker/nginx-grpc.conf)
   clang-14 libclang-rt-14-dev  # the libFuzzer targets and their smoke test (tests/fuzz)
+  clang-format  # tests/format_test.sh
 )
 bench_packages=(libcgal-dev libgmp-dev libmpfr-dev gnuplot-nox)
 runtime_packages=(libgrpc++1.51 libprotobuf32 libabsl20220623 libopenmesh1 libtbb12 libxxhash0 libpng16-16 libssl3 libprometheus-cpp-core1.0 libprometheus-cpp-pull1.0)

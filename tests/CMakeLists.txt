@@ -66,6 +66,14 @@ add_test(NAME layering_test
 add_test(NAME layering_test_self_test
   COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/layering_test.py --self-test)
 
+# --- style: every C++ source as clang-format writes it (.clang-format) ---
+find_program(GEODESIC_CLANG_FORMAT clang-format)
+if(NOT GEODESIC_CLANG_FORMAT)
+  message(FATAL_ERROR "clang-format not found (Debian package clang-format; scripts/install-deps.sh)")
+endif()
+add_test(NAME format_test
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/format_test.sh ${GEODESIC_CLANG_FORMAT} ${PROJECT_SOURCE_DIR})
+
 # `geodesic render` and its rasterizer; the PNG is decoded with libpng.
 geodesic_add_test(render_test render_test.cpp LIBS geodesic_mesh_renderer)
 target_compile_definitions(render_test PRIVATE GEODESIC_CLI="$<TARGET_FILE:geodesic>")
