@@ -218,20 +218,14 @@ int RunCompute(const GlobalOptions&, std::span<const std::string> args) {
   // or more, the two at once), so its time is that of both together.
   phase = Clock::now();
   absl::StatusOr<DistanceAnswer> answer;
-  const std::vector<VertexId> stop_vertices =
-      TargetStopVertices(*prepared, options.method, flags.targets);
-  if (options.method == DistanceMethod::kOpenBoundary) {
-    ProgressLine progress("computing open-boundary distance");
-    std::shared_ptr<const DistanceField> reference;
-    answer = AnswerWithNewReference(*prepared, sources, options, {}, stop_vertices, &reference);
-  } else {
-    ProgressLine progress("computing fast marching");
-    absl::StatusOr<DistanceField> reference =
-        ComputeReferenceField(*prepared, sources, options.max_distance, {}, stop_vertices);
-    answer = reference.ok()
-                 ? AnswerFromReference(*prepared, sources, options,
-                                       std::make_shared<const DistanceField>(*std::move(reference)))
-                 : absl::StatusOr<DistanceAnswer>(reference.status());
+  {
+    ProgressLine progress(options.method == DistanceMethod::kOpenBoundary
+                              ? "computing open-boundary distance"
+                              : "computing fast marching");
+    std::shared_ptr<const DistanceField> reference;  // not cached: one query per run
+    answer = AnswerWithNewReference(*prepared, sources, options, {},
+                                    TargetStopVertices(*prepared, options.method, flags.targets),
+                                    &reference);
   }
   if (answer.ok() && !flags.targets.empty()) {
     if (absl::Status status = RestrictToTargets(mesh, flags.targets, *answer); !status.ok()) {
