@@ -207,8 +207,11 @@ void ServiceSharedStoreTest::UploadAndDeleteConcurrently(int servers) {
     threads.emplace_back([&, s] {
       for (int m = 0; m < kMeshes; ++m) {
         if (m % 3 == 0) continue;
-        EXPECT_TRUE(clients_[s]->UploadMesh(local[m]->mesh()).ok()) << m;
-        EXPECT_TRUE(clients_[s]->ComputeDistance(Request(ids[m])).ok()) << m;
+        const absl::StatusOr<v1::MeshInfo> uploaded = clients_[s]->UploadMesh(local[m]->mesh());
+        EXPECT_TRUE(uploaded.ok()) << m << ": " << uploaded.status();
+        const absl::StatusOr<client::RemoteDistanceResult> distance =
+            clients_[s]->ComputeDistance(Request(ids[m]));
+        EXPECT_TRUE(distance.ok()) << m << ": " << distance.status();
       }
     });
   }
@@ -224,7 +227,9 @@ void ServiceSharedStoreTest::UploadAndDeleteConcurrently(int servers) {
     });
     threads.emplace_back([&, s] {
       for (int m = 0; m < kMeshes; ++m) {
-        EXPECT_TRUE(clients_[(s + 1) % servers]->UploadMesh(local[(m + s) % kMeshes]->mesh()).ok());
+        const absl::StatusOr<v1::MeshInfo> uploaded =
+            clients_[(s + 1) % servers]->UploadMesh(local[(m + s) % kMeshes]->mesh());
+        EXPECT_TRUE(uploaded.ok()) << (m + s) % kMeshes << ": " << uploaded.status();
       }
     });
   }
