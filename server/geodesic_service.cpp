@@ -30,8 +30,8 @@ grpc::ServerReadReactor<v1::MeshChunk>* GeodesicServiceImpl::UploadMesh(
     grpc::CallbackServerContext* context, v1::MeshInfo* response) {
   using Reactor = grpc::ServerReadReactor<v1::MeshChunk>;
   return AdmitStreaming<Reactor>(state_, context, "UploadMesh", [&]() -> Reactor* {
-    // Counted here and released in the reactor's OnDone, so the limit covers receiving and
-    // preparing alike.
+    // Counted here and released when the reactor sends the call's status, so the limit covers
+    // receiving and preparing alike.
     const std::size_t limit = state_.config.limits.max_concurrent_uploads;
     if (state_.active_uploads.fetch_add(1, std::memory_order_relaxed) >= limit) {
       state_.active_uploads.fetch_sub(1, std::memory_order_relaxed);

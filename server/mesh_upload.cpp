@@ -157,6 +157,12 @@ absl::StatusOr<TriangleMesh> MeshUploadAssembler::BuildMesh() {
   return TriangleMesh::Create(std::move(positions), std::move(triangles));
 }
 
+void MeshUploadAssembler::ReleaseBuffers() {
+  std::vector<double>().swap(coordinates_);
+  std::vector<VertexId>().swap(indices_);
+  std::string().swap(file_bytes_);
+}
+
 std::size_t MeshUploadAssembler::buffer_capacity_bytes() const {
   return coordinates_.capacity() * sizeof(double) + indices_.capacity() * sizeof(VertexId) +
          file_bytes_.capacity();

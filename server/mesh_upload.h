@@ -83,6 +83,9 @@ class MeshUploadAssembler {
   // TriangleMesh::Create for the errors. Releases the buffers: call once, after CheckComplete().
   absl::StatusOr<TriangleMesh> BuildMesh();
 
+  // Frees the received data (BuildMesh does it too); the header and bytes_received() stay.
+  void ReleaseBuffers();
+
   const std::optional<v1::MeshUploadHeader>& header() const { return header_; }
   const UploadLimits& limits() const { return limits_; }
   bool is_raw() const { return header_.has_value() && header_->has_raw(); }

@@ -83,7 +83,6 @@ class UploadMeshReactor final : public grpc::ServerReadReactor<v1::MeshChunk> {
     line.Add("prepare_ms", prepare_ms_);
     if (state_.repository.has_store()) line.Add("store_ms", store_ms_);
     WriteCallLine(state_.log, line, start_, status_);
-    state_.active_uploads.fetch_sub(1, std::memory_order_relaxed);
     idle_.Stop([this] { delete this; });
   }
 
@@ -150,8 +149,15 @@ class UploadMeshReactor final : public grpc::ServerReadReactor<v1::MeshChunk> {
     return true;
   }
 
+  // Every way an upload ends comes here, once (gRPC takes one Finish per call, and runs OnDone
+  // only after it). The slot and the buffers are given back here, not in OnDone: the client
+  // hears the status as soon as Finish is called, while a loaded server runs OnDone later, so a
+  // client uploading one mesh after another would find its own finished uploads still counted
+  // against --max-concurrent-uploads.
   void FinishWith(const absl::Status& status) {
     status_ = status;
+    upload_.ReleaseBuffers();
+    state_.active_uploads.fetch_sub(1, std::memory_order_relaxed);
     BeforeHandingToGrpc(this);
     Finish(ToGrpcStatus(status));
   }

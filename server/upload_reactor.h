@@ -9,7 +9,8 @@
 namespace geodesic::service {
 
 // The reactor of an admitted UploadMesh call; it answers `response` and releases its slot of
-// state.active_uploads (which the caller took) when it is done.
+// state.active_uploads (which the caller took), and the data it received, as it sends the
+// call's status.
 grpc::ServerReadReactor<v1::MeshChunk>* StartUploadMesh(ServiceState& state,
                                                         grpc::CallbackServerContext* context,
                                                         v1::MeshInfo* response);

@@ -195,6 +195,23 @@ TEST_F(ServiceLimitsTest, AnUploadBeyondTheConcurrentLimitIsRefusedAtOnce) {
   ExpectStillServing();
 }
 
+// A client that uploads one mesh after another never has two uploads in flight, so it is never
+// refused, even at a limit of one: an upload's slot is free once its status is sent, not when
+// gRPC gets round to the call's end (which a loaded server runs later; the next upload can arrive
+// first, and before, a client uploading in turn was refused its own finished uploads' slots).
+TEST_F(ServiceLimitsTest, UploadsOneAfterAnotherAreNeverRefusedAtALimitOfOne) {
+  ServerOptions options;
+  options.service.limits.max_concurrent_uploads = 1;
+  Start(options);
+  for (int i = 0; i < 40; ++i) {
+    // Raw arrays of one mesh, stored by the first: the later ones are answered at once (the
+    // shortest upload there is, so the least time for the previous call to end).
+    const absl::StatusOr<v1::MeshInfo> info = client_->UploadMesh(analytic::MakeGrid(3, 3, 1.0));
+    ASSERT_TRUE(info.ok()) << "upload " << i << ": " << info.status();
+  }
+  ExpectStillServing();
+}
+
 // Uploads that send nothing do not hold their slots forever: after --idle-timeout without a
 // message each is ended with DEADLINE_EXCEEDED (whether it sent its header or nothing at all),
 // and the slots are free for the next upload. Before, four such streams blocked every other
