@@ -88,6 +88,7 @@ absl::StatusOr<LoopFill> FillLoop(const TriangleMesh& mesh, const MeshAnalysis& 
   fill_options.shape = options.fill_shape;
   fill_options.execution = execution;
   absl::StatusOr<HoleFill> fill = FillHole(mesh, rim, fill_options);
+  if (fill.ok() && options.reshape_fill) options.reshape_fill(rim, *fill);
   double fill_area = 0;
   if (fill.ok()) {
     // The fill alone must be a valid mesh (no degenerate triangle), or it is left out.

@@ -10,6 +10,7 @@
 #pragma once
 
 #include <cstddef>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -66,6 +67,12 @@ struct FilledDomainOptions {
   // fill and calibrate the holes side by side (and share each hole's calibration when there are
   // fewer holes than threads). The domain does not depend on the thread count.
   ExecutionContext execution;
+  // A measurement seam, empty in the product: when set, it is called on each fill after its
+  // fairing, before the fill joins the domain (for different loops at once, from the build's
+  // threads), and may move the fill's interior vertices (those after the rim's). The fill is
+  // checked as usual afterwards. bench/accuracy_harness --oracle-fill moves the fills onto the
+  // surface the punch removed, to measure what knowing the hidden shape would be worth.
+  std::function<void(const BoundaryLoop& rim, HoleFill& fill)> reshape_fill;
 };
 
 // One boundary loop of the mesh, filled or left open.

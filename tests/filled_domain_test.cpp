@@ -249,6 +249,42 @@ TEST(FilledDomainTest, TheFillShapeReachesEveryFill) {
   }
 }
 
+// The measurement seam (bench/accuracy_harness --oracle-fill): what it does to a fill is what the
+// domain holds, for every filled loop, and the rim stays where the mesh has it.
+TEST(FilledDomainTest, AReshapedFillIsWhatTheDomainHolds) {
+  const SubMesh holed = SphereWithHoles(4, {{1, 0.2, 0}, {-0.3, 1, 0.4}}, 0.35);
+  const MeshAnalysis analysis = AnalyzeMesh(holed.mesh);
+  ASSERT_EQ(analysis.boundary_loops.size(), 2u);
+  const FastMarchingSolver solver(holed.mesh);
+  FilledDomainOptions options;
+  std::atomic<int> calls = 0;
+  std::atomic<std::size_t> rim_vertices = 0;
+  // Onto the sphere the fill stands in for (the default fill bulges out of it, by up to 3 %).
+  options.reshape_fill = [&](const BoundaryLoop& rim, HoleFill& fill) {
+    ++calls;
+    rim_vertices += rim.vertices.size();
+    for (std::size_t v = rim.vertices.size(); v < fill.positions.size(); ++v) {
+      fill.positions[v] = (1 / Norm(fill.positions[v])) * fill.positions[v];
+    }
+  };
+  absl::StatusOr<std::unique_ptr<const FilledDomain>> domain =
+      FilledDomain::Build(solver, analysis, options);
+  ASSERT_TRUE(domain.ok()) << domain.status();
+  EXPECT_EQ(calls.load(), 2);
+  EXPECT_EQ(rim_vertices.load(), analysis.boundary_loops[0].vertices.size() +
+                                     analysis.boundary_loops[1].vertices.size());
+  for (VertexId v = 0; v < holed.mesh.num_vertices(); ++v) {
+    ASSERT_EQ((*domain)->mesh().position(v), holed.mesh.position(v)) << v;
+  }
+  for (const DomainHole& hole : (*domain)->holes()) {
+    ASSERT_TRUE(hole.filled) << hole.open_reason;
+    for (std::size_t k = 0; k < hole.vertex_count; ++k) {
+      EXPECT_NEAR(Norm((*domain)->mesh().position(static_cast<VertexId>(hole.first_vertex + k))),
+                  1.0, 1e-12);
+    }
+  }
+}
+
 TEST(FilledDomainTest, TheMemoryCountedBeforeTheBuildGrowsWithAFinerFill) {
   // What a mesh is charged before its first open-boundary query builds the domain grows with the
   // fills' spacing at least as much as the built domain does.
