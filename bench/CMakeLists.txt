@@ -43,6 +43,15 @@ if(CGAL_FOUND)
                              PUBLIC GEODESIC_HAVE_CGAL_FILL=1)
   geodesic_bench_warnings(geodesic_cgal_fill)
 
+  # An oracle for the fills (the surface a punched hole removed), to measure what knowing it is
+  # worth: accuracy_harness --oracle-fill.
+  add_library(geodesic_hidden_surface_oracle STATIC hidden_surface_oracle.cpp)
+  target_link_libraries(geodesic_hidden_surface_oracle PUBLIC geodesic::core
+                        PRIVATE CGAL::CGAL absl::flat_hash_set)
+  target_compile_definitions(geodesic_hidden_surface_oracle
+                             PUBLIC GEODESIC_HAVE_HIDDEN_SURFACE_ORACLE=1)
+  geodesic_bench_warnings(geodesic_hidden_surface_oracle)
+
   add_executable(exact_reference_check exact_reference_check.cpp)
   target_link_libraries(exact_reference_check PRIVATE geodesic_bench_common geodesic_exact_geodesics)
   geodesic_bench_warnings(exact_reference_check)
@@ -75,7 +84,8 @@ add_executable(accuracy_harness accuracy_harness.cpp)
 target_link_libraries(accuracy_harness PRIVATE geodesic_bench_common)
 geodesic_bench_warnings(accuracy_harness)
 if(CGAL_FOUND)
-  target_link_libraries(accuracy_harness PRIVATE geodesic_exact_geodesics geodesic_cgal_fill)
+  target_link_libraries(accuracy_harness PRIVATE geodesic_exact_geodesics geodesic_cgal_fill
+                        geodesic_hidden_surface_oracle)
 endif()
 
 if(benchmark_FOUND)

@@ -25,6 +25,7 @@
 #include <sstream>
 #include <string>
 #include <tuple>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -45,6 +46,9 @@
 #endif
 #ifdef GEODESIC_HAVE_CGAL_FILL
 #include "bench/cgal_hole_fill.h"
+#endif
+#ifdef GEODESIC_HAVE_HIDDEN_SURFACE_ORACLE
+#include "bench/hidden_surface_oracle.h"
 #endif
 
 namespace geodesic::bench {
@@ -86,6 +90,10 @@ constexpr const char* kUsage = R"(usage: accuracy_harness [options]
   --uncalibrated-fills  marched-fill: do not (the default)
   --calibration-quantile Q  marched-fill: the calibration pairs' quantile that becomes a fill's
                         stretch (default 0.25)
+  --oracle-fill K       marched-fill, a measurement and not a method: move each fill onto the
+                        surface the punch removed (hidden_surface_oracle.h), the move averaged
+                        K times over the fill (0: the fill on the true surface; more: only its
+                        coarser shape)
   --exact               also E_exact against CGAL exact geodesics on the closed mesh
   --cache-dir DIR       cache of exact fields (default: in the build directory)
   --exact-jobs N        compute missing exact fields on N threads (default 1)
@@ -110,6 +118,7 @@ struct Options {
   std::vector<double> lambda_sweep;
   OpenBoundaryOptions open;  // lambda is set from `lambda`
   FilledDomainOptions domain;
+  int oracle_smoothing = -1;  // --oracle-fill K; -1: the fills as the method makes them
   bool exact = false;
   int exact_jobs = 1;
   std::string cache_dir = DefaultExactCacheDir();
@@ -180,7 +189,7 @@ std::string DescribeOpenOptions(const Options& o) {
   if (o.open.patch_model == PatchModel::kMarchedFill) {
     return absl::StrFormat(
         "lambda %g, patch model marched-fill (continuity %d, %s weights, %s spacing x %g, %s, "
-        "%s), max filled curvature %g, max fill crease %.3g",
+        "%s%s), max filled curvature %g, max fill crease %.3g",
         o.lambda, o.domain.continuity,
         o.domain.fill_shape.weights == FairingWeights::kCotangent ? "cotangent" : "uniform",
         o.domain.fill_shape.spacing == FillSpacing::kSurroundingEdges ? "surroundings" : "rim",
@@ -189,6 +198,11 @@ std::string DescribeOpenOptions(const Options& o) {
         o.domain.calibrate
             ? absl::StrFormat("calibrated at quantile %g", o.domain.calibration_quantile)
             : "uncalibrated",
+        o.oracle_smoothing < 0
+            ? ""
+            : absl::StrFormat(", ORACLE: fills moved onto the removed surface, the move averaged "
+                              "%d times",
+                              o.oracle_smoothing),
         o.open.max_filled_curvature, o.open.max_fill_crease);
   }
   return absl::StrFormat(
@@ -214,6 +228,17 @@ absl::StatusOr<Options> ParseOptions(int argc, char** argv) {
       }
       return absl::OkStatus();
     };
+    // A whole number in [low, high], into an integer option.
+    auto integer = [&](double low, double high, auto& out) -> absl::Status {
+      double n = 0;
+      if (absl::Status read = number(n); !read.ok()) return read;
+      if (n < low || n > high || n != std::floor(n)) {
+        return absl::InvalidArgumentError(
+            absl::StrFormat("%s must be an integer in [%.0f, %.0f]", arg, low, high));
+      }
+      out = static_cast<std::remove_reference_t<decltype(out)>>(n);
+      return absl::OkStatus();
+    };
     absl::Status status;
     if (arg == "--help" || arg == "-h") {
       std::cout << kUsage;
@@ -227,23 +252,11 @@ absl::StatusOr<Options> ParseOptions(int argc, char** argv) {
       if (!v.ok()) return v.status();
       o.mesh_names = SplitList(*v);
     } else if (arg == "--exact-jobs") {
-      double n = 0;
-      status = number(n);
-      if (status.ok() && (n < 1 || n != std::floor(n) || n > 256)) {
-        status = absl::InvalidArgumentError("--exact-jobs must be an integer in [1, 256]");
-      }
-      o.exact_jobs = static_cast<int>(n);
-    } else if (arg == "--seeds" || arg == "--first-seed") {
-      double n = 0;
-      status = number(n);
-      if (status.ok() && (n < (arg == "--seeds" ? 1 : 0) || n != std::floor(n) || n > 1e9)) {
-        status = absl::InvalidArgumentError(arg + " must be a positive integer");
-      }
-      if (arg == "--seeds") {
-        o.num_seeds = static_cast<int>(n);
-      } else {
-        o.first_seed = static_cast<std::uint64_t>(n);
-      }
+      status = integer(1, 256, o.exact_jobs);
+    } else if (arg == "--seeds") {
+      status = integer(1, 1e9, o.num_seeds);
+    } else if (arg == "--first-seed") {
+      status = integer(0, 1e9, o.first_seed);
     } else if (arg == "--holes" || arg == "--radius" || arg == "--lambda-sweep" ||
                arg == "--cache-dir" || arg == "--csv" || arg == "--lambda-csv" ||
                arg == "--baseline" || arg == "--markdown") {
@@ -334,6 +347,8 @@ absl::StatusOr<Options> ParseOptions(int argc, char** argv) {
       status = number(o.domain.calibration_quantile);
     } else if (arg == "--max-fill-crease") {
       status = number(o.open.max_fill_crease);
+    } else if (arg == "--oracle-fill") {
+      status = integer(0, 1e6, o.oracle_smoothing);
     } else if (arg == "--exact") {
       o.exact = true;
     } else if (arg == "--quiet") {
@@ -351,6 +366,13 @@ absl::StatusOr<Options> ParseOptions(int argc, char** argv) {
     return absl::InvalidArgumentError("--radius: " + std::string(radius.status().message()));
   o.holes = *holes;
   o.radius = *radius;
+#ifndef GEODESIC_HAVE_HIDDEN_SURFACE_ORACLE
+  if (o.oracle_smoothing >= 0) {
+    return absl::FailedPreconditionError(
+        "--oracle-fill needs CGAL: this build has none (scripts/install-deps.sh --bench, then "
+        "reconfigure)");
+  }
+#endif
 #ifndef GEODESIC_HAVE_EXACT_GEODESICS
   if (o.exact) {
     return absl::FailedPreconditionError(
@@ -569,8 +591,18 @@ class Harness {
     }
     const std::vector<VertexId> original_vertex = std::move(punched->original_vertex);
     const VertexId source = *punched->kept_vertex;
+    FilledDomainOptions domain_options = o_.domain;
+#ifdef GEODESIC_HAVE_HIDDEN_SURFACE_ORACLE
+    if (o_.oracle_smoothing >= 0) {
+      auto oracle = std::make_shared<const HiddenSurfaceOracle>(
+          mesh, punched->mesh, original_vertex, o_.oracle_smoothing);
+      domain_options.reshape_fill = [oracle](const BoundaryLoop& rim, HoleFill& fill) {
+        oracle->Reshape(rim, fill);
+      };
+    }
+#endif
     const std::shared_ptr<const PreparedMesh> holed =
-        PreparedMesh::Create(std::move(punched->mesh), o_.domain);
+        PreparedMesh::Create(std::move(punched->mesh), domain_options);
     row.vertices_holed = holed->mesh().num_vertices();
     row.boundary_loops = holed->analysis().boundary_loops.size();
 
