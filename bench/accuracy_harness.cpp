@@ -10,6 +10,10 @@
 // with E_hole = mean relative error against FMM on M, and (with --exact) E_exact = mean relative
 // error against CGAL's exact polyhedral distance on M. Metric definitions: docs/algorithm.md.
 //
+// With CGAL it also measures the fills as geometry: how far the marched fills and CGAL's lie from
+// the surface the punch removed (bench/hidden_surface_oracle.h), and with --oracle-fill what the
+// crossing would be worth with the fills moved onto that surface.
+//
 // Prints one table per mesh as it finishes, then a summary (median and worst ratio, per-mesh
 // medians); --csv writes every number at full precision, --baseline compares with an earlier
 // CSV (joined on mesh, seed, holes, radius), --markdown writes the tables for docs/benchmarks.md.
@@ -148,6 +152,9 @@ struct Row {
   // marched-fill: the fills' total area over the area the punch removed (M minus M'), and their
   // mean edge length over that of the surface's edges at their rims (NaN for other models).
   double fill_area_ratio = NAN, fill_edge_ratio = NAN;
+  // How far the fills lie from the surface the punch removed (FillOffset), the marched fills'
+  // and CGAL's (NaN without CGAL).
+  double fill_offset = NAN, cgal_fill_offset = NAN;
   double e_hole_open_below = NAN;  // the part of e_hole_open from values below D_fmm(M)
   double e_exact_fmm_holed = NAN, e_exact_open_holed = NAN, e_exact_fmm_closed = NAN;
   double exact_vs_closed = NAN;  // e_exact_open_holed / e_exact_fmm_closed
@@ -460,6 +467,37 @@ std::pair<double, double> FillShape(const TriangleMesh& closed, const FilledDoma
                                           : NAN};
 }
 
+// The mean length of the rims' edges (the holes' boundary edges): the unit FillOffset counts in.
+double MeanRimEdge(const MeshAnalysis& analysis) {
+  double perimeter = 0;
+  std::size_t edges = 0;
+  for (const BoundaryLoop& loop : analysis.boundary_loops) {
+    perimeter += loop.perimeter;
+    edges += loop.vertices.size();
+  }
+  return edges > 0 ? perimeter / static_cast<double>(edges) : NAN;
+}
+
+#ifdef GEODESIC_HAVE_HIDDEN_SURFACE_ORACLE
+// How far a fill lies from the surface it stands in for: the distance of its faces' centroids
+// from the surface the punch removed, weighted by the faces' areas, in `unit`s. The fill is the
+// faces [first_face, end) of `surface` (the marched fills or CGAL's, after the mesh's own).
+template <typename Surface>
+double FillOffset(const HiddenSurfaceOracle& oracle, const Surface& surface, std::size_t first_face,
+                  double unit) {
+  double weighted = 0, area = 0;
+  for (std::size_t f = first_face; f < surface.num_faces(); ++f) {
+    const Triangle& t = surface.triangle(static_cast<FaceId>(f));
+    const Vec3 &a = surface.position(t[0]), &b = surface.position(t[1]),
+               &c = surface.position(t[2]);
+    const double face_area = 0.5 * Norm(Cross(b - a, c - a));
+    weighted += face_area * oracle.DistanceTo((1.0 / 3) * (a + b + c));
+    area += face_area;
+  }
+  return area > 0 ? weighted / area / unit : NAN;
+}
+#endif
+
 // Everything computed once per (mesh, source).
 struct SourceData {
   DistanceField closed_fmm;
@@ -593,9 +631,9 @@ class Harness {
     const VertexId source = *punched->kept_vertex;
     FilledDomainOptions domain_options = o_.domain;
 #ifdef GEODESIC_HAVE_HIDDEN_SURFACE_ORACLE
+    const auto oracle = std::make_shared<const HiddenSurfaceOracle>(
+        mesh, punched->mesh, original_vertex, std::max(o_.oracle_smoothing, 0));
     if (o_.oracle_smoothing >= 0) {
-      auto oracle = std::make_shared<const HiddenSurfaceOracle>(
-          mesh, punched->mesh, original_vertex, o_.oracle_smoothing);
       domain_options.reshape_fill = [oracle](const BoundaryLoop& rim, HoleFill& fill) {
         oracle->Reshape(rim, fill);
       };
@@ -605,6 +643,7 @@ class Harness {
         PreparedMesh::Create(std::move(punched->mesh), domain_options);
     row.vertices_holed = holed->mesh().num_vertices();
     row.boundary_loops = holed->analysis().boundary_loops.size();
+    [[maybe_unused]] const double rim_edge = MeanRimEdge(holed->analysis());
 
     OpenBoundaryOptions open_options = o_.open;
     open_options.lambda = o_.lambda;
@@ -619,6 +658,9 @@ class Harness {
     if (const FilledDomain* domain = holed->open_boundary().filled_domain();
         domain != nullptr && open_options.patch_model == PatchModel::kMarchedFill) {
       std::tie(row.fill_area_ratio, row.fill_edge_ratio) = FillShape(mesh, *domain);
+#ifdef GEODESIC_HAVE_HIDDEN_SURFACE_ORACLE
+      row.fill_offset = FillOffset(*oracle, domain->mesh(), domain->original_faces(), rim_edge);
+#endif
     }
 
     const SurfacePoint s = SurfacePoint::AtVertex(source);
@@ -656,9 +698,16 @@ class Harness {
     }
 #ifdef GEODESIC_HAVE_CGAL_FILL
     start = std::chrono::steady_clock::now();
-    const absl::StatusOr<std::vector<double>> on_fill = MarchOnCgalFill(holed->mesh(), {&s, 1});
+    const absl::StatusOr<CgalFilledMesh> cgal_filled = FillHolesWithCgal(holed->mesh());
+    const absl::StatusOr<std::vector<double>> on_fill =
+        cgal_filled.ok() ? MarchOnCgalFill(*cgal_filled, {&s, 1})
+                         : absl::StatusOr<std::vector<double>>(cgal_filled.status());
     if (on_fill.ok()) {
       row.fill_ms = Milliseconds(std::chrono::steady_clock::now() - start);
+#ifdef GEODESIC_HAVE_HIDDEN_SURFACE_ORACLE
+      row.cgal_fill_offset =
+          FillOffset(*oracle, cgal_filled->mesh, holed->mesh().num_faces(), rim_edge);
+#endif
       row.e_hole_fill = MeanRelativeError(*on_fill, closed, original_vertex).mean;
       row.fill_ratio = row.e_hole_fmm > 0 ? row.e_hole_fill / row.e_hole_fmm : NAN;
     }
@@ -854,6 +903,22 @@ class Harness {
           Fixed(*std::max_element(area_ratios.begin(), area_ratios.end()), 3),
           Fixed(Median(edge_ratios), 3)));
     }
+    std::vector<double> offsets, cgal_offsets;
+    int nearer = 0;
+    for (const Row& r : rows_) {
+      if (!r.error.empty() || !std::isfinite(r.fill_offset) || !std::isfinite(r.cgal_fill_offset)) {
+        continue;
+      }
+      offsets.push_back(r.fill_offset);
+      cgal_offsets.push_back(r.cgal_fill_offset);
+      nearer += r.fill_offset < r.cgal_fill_offset;
+    }
+    if (!offsets.empty()) {
+      summary.lines.push_back(absl::StrFormat(
+          "fills' distance from the surface the punch removed (area-weighted, in the rims' edge "
+          "lengths): marched fills median %s, CGAL's %s; the marched fills nearer in %d of %d",
+          Fixed(Median(offsets), 3), Fixed(Median(cgal_offsets), 3), nearer, offsets.size()));
+    }
     if (o_.exact) {
       const double worst_e = worst_exact == nullptr ? NAN : worst_exact->exact_vs_closed;
       summary.lines.push_back(absl::StrFormat(
@@ -1024,18 +1089,19 @@ class Harness {
            "shadow,corrected,e_hole_fmm,e_hole_open,ratio,e_exact_fmm_holed,e_exact_open_holed,"
            "e_exact_fmm_closed,exact_open_holed_over_fmm_closed,violations,fmm_ms,tables_ms,open_"
            "ms,e_hole_fill,fill_ratio,fill_ms,fill_area_ratio,fill_edge_ratio,e_hole_open_below,"
-           "error\n";
+           "fill_offset,cgal_fill_offset,error\n";
     for (const Row& r : rows_) {
       std::string error = r.error;
       std::replace(error.begin(), error.end(), ',', ';');
       out << absl::StrFormat(
           "%s,%d,%u,%d,%d,%.4f,%u,%u,%u,%u,%u,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%u,%.3f,%.3f,%.3f,"
-          "%.9g,%.9g,%.3f,%.6g,%.6g,%.9g,%s\n",
+          "%.9g,%.9g,%.3f,%.6g,%.6g,%.9g,%.6g,%.6g,%s\n",
           r.mesh, r.seed, r.source, r.attempt, r.holes, r.radius, r.vertices, r.vertices_holed,
           r.boundary_loops, r.shadow, r.corrected, r.e_hole_fmm, r.e_hole_open, r.ratio,
           r.e_exact_fmm_holed, r.e_exact_open_holed, r.e_exact_fmm_closed, r.exact_vs_closed,
           r.violations, r.fmm_ms, r.tables_ms, r.open_ms, r.e_hole_fill, r.fill_ratio, r.fill_ms,
-          r.fill_area_ratio, r.fill_edge_ratio, r.e_hole_open_below, error);
+          r.fill_area_ratio, r.fill_edge_ratio, r.e_hole_open_below, r.fill_offset,
+          r.cgal_fill_offset, error);
     }
     return static_cast<bool>(out);
   }

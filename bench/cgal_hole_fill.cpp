@@ -87,9 +87,14 @@ absl::StatusOr<std::vector<double>> MarchOnCgalFill(const TriangleMesh& mesh,
                                                     std::span<const SurfacePoint> sources) {
   absl::StatusOr<CgalFilledMesh> filled = FillHolesWithCgal(mesh);
   if (!filled.ok()) return filled.status();
-  absl::StatusOr<DistanceField> field = ComputeFastMarching(filled->mesh, sources);
+  return MarchOnCgalFill(*filled, sources);
+}
+
+absl::StatusOr<std::vector<double>> MarchOnCgalFill(const CgalFilledMesh& filled,
+                                                    std::span<const SurfacePoint> sources) {
+  absl::StatusOr<DistanceField> field = ComputeFastMarching(filled.mesh, sources);
   if (!field.ok()) return field.status();
-  field->distance.resize(mesh.num_vertices());  // the fills' vertices dropped
+  field->distance.resize(filled.original_vertices);  // the fills' vertices dropped
   return std::move(field->distance);
 }
 

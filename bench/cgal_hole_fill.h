@@ -33,5 +33,8 @@ absl::StatusOr<CgalFilledMesh> FillHolesWithCgal(const TriangleMesh& mesh);
 // FillHolesWithCgal, read at the mesh's vertices.
 absl::StatusOr<std::vector<double>> MarchOnCgalFill(const TriangleMesh& mesh,
                                                     std::span<const SurfacePoint> sources);
+// The same across a mesh FillHolesWithCgal has filled already.
+absl::StatusOr<std::vector<double>> MarchOnCgalFill(const CgalFilledMesh& filled,
+                                                    std::span<const SurfacePoint> sources);
 
 }  // namespace geodesic::bench

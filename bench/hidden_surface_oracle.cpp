@@ -7,7 +7,9 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstddef>
+#include <limits>
 #include <vector>
 
 #include "absl/container/flat_hash_set.h"
@@ -57,6 +59,11 @@ HiddenSurfaceOracle::HiddenSurfaceOracle(const TriangleMesh& closed, const Trian
 }
 
 HiddenSurfaceOracle::~HiddenSurfaceOracle() = default;
+
+double HiddenSurfaceOracle::DistanceTo(const Vec3& p) const {
+  if (tree_->triangles.empty()) return std::numeric_limits<double>::infinity();
+  return std::sqrt(tree_->tree.squared_distance(ToPoint(p)));
+}
 
 std::size_t HiddenSurfaceOracle::hidden_faces() const { return tree_->triangles.size(); }
 

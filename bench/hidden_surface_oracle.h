@@ -34,6 +34,9 @@ class HiddenSurfaceOracle {
   // surface, more keeps only its coarser shape. Safe to call from several threads at once.
   void Reshape(const BoundaryLoop& rim, HoleFill& fill) const;
 
+  // How far `p` lies from the hidden surface (+inf when the punch removed no face).
+  double DistanceTo(const Vec3& p) const;
+
   std::size_t hidden_faces() const;
 
  private:
