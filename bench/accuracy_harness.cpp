@@ -426,15 +426,19 @@ double SurfaceArea(const TriangleMesh& mesh) {
   return area;
 }
 
+// The area of triangle `t` of `surface` (a mesh, or the mesh with its fills).
+template <typename Surface>
+double TriangleArea(const Surface& surface, const Triangle& t) {
+  const Vec3& a = surface.position(t[0]);
+  return 0.5 * Norm(Cross(surface.position(t[1]) - a, surface.position(t[2]) - a));
+}
+
 // The fills' area over the area the punch removed from `closed`, and the fills' mean edge length
 // over the mean length of the mesh's edges at the rims (a diagnostic of the fills' shape and
 // density).
 std::pair<double, double> FillShape(const TriangleMesh& closed, const FilledDomain& domain) {
   const ExtendedMesh& filled = domain.mesh();
-  auto area = [&](const Triangle& t) {
-    const Vec3& a = filled.position(t[0]);
-    return 0.5 * Norm(Cross(filled.position(t[1]) - a, filled.position(t[2]) - a));
-  };
+  auto area = [&](const Triangle& t) { return TriangleArea(filled, t); };
   const std::size_t nv = domain.original_vertices();
   auto edge = [&](const Triangle& t, int k) {
     return Distance(filled.position(t[k]), filled.position(t[(k + 1) % 3]));
@@ -488,10 +492,10 @@ double FillOffset(const HiddenSurfaceOracle& oracle, const Surface& surface, std
   double weighted = 0, area = 0;
   for (std::size_t f = first_face; f < surface.num_faces(); ++f) {
     const Triangle& t = surface.triangle(static_cast<FaceId>(f));
-    const Vec3 &a = surface.position(t[0]), &b = surface.position(t[1]),
-               &c = surface.position(t[2]);
-    const double face_area = 0.5 * Norm(Cross(b - a, c - a));
-    weighted += face_area * oracle.DistanceTo((1.0 / 3) * (a + b + c));
+    const Vec3 centroid =
+        (1.0 / 3) * (surface.position(t[0]) + surface.position(t[1]) + surface.position(t[2]));
+    const double face_area = TriangleArea(surface, t);
+    weighted += face_area * oracle.DistanceTo(centroid);
     area += face_area;
   }
   return area > 0 ? weighted / area / unit : NAN;
@@ -631,11 +635,12 @@ class Harness {
     const VertexId source = *punched->kept_vertex;
     FilledDomainOptions domain_options = o_.domain;
 #ifdef GEODESIC_HAVE_HIDDEN_SURFACE_ORACLE
-    const auto oracle = std::make_shared<const HiddenSurfaceOracle>(
-        mesh, punched->mesh, original_vertex, std::max(o_.oracle_smoothing, 0));
+    const auto oracle =
+        std::make_shared<const HiddenSurfaceOracle>(mesh, punched->mesh, original_vertex);
     if (o_.oracle_smoothing >= 0) {
-      domain_options.reshape_fill = [oracle](const BoundaryLoop& rim, HoleFill& fill) {
-        oracle->Reshape(rim, fill);
+      domain_options.reshape_fill = [oracle, smoothing = o_.oracle_smoothing](
+                                        const BoundaryLoop& rim, HoleFill& fill) {
+        oracle->Reshape(rim, smoothing, fill);
       };
     }
 #endif

@@ -39,8 +39,8 @@ struct HiddenSurfaceOracle::Tree {
 };
 
 HiddenSurfaceOracle::HiddenSurfaceOracle(const TriangleMesh& closed, const TriangleMesh& punched,
-                                         std::span<const VertexId> original_vertex, int smoothing)
-    : tree_(std::make_unique<Tree>()), smoothing_(std::max(smoothing, 0)) {
+                                         std::span<const VertexId> original_vertex)
+    : tree_(std::make_unique<Tree>()) {
   absl::flat_hash_set<std::array<VertexId, 3>> kept;
   for (const Triangle& t : punched.triangles()) {
     kept.insert(SortedCorners(original_vertex[t[0]], original_vertex[t[1]], original_vertex[t[2]]));
@@ -65,9 +65,7 @@ double HiddenSurfaceOracle::DistanceTo(const Vec3& p) const {
   return std::sqrt(tree_->tree.squared_distance(ToPoint(p)));
 }
 
-std::size_t HiddenSurfaceOracle::hidden_faces() const { return tree_->triangles.size(); }
-
-void HiddenSurfaceOracle::Reshape(const BoundaryLoop& rim, HoleFill& fill) const {
+void HiddenSurfaceOracle::Reshape(const BoundaryLoop& rim, int smoothing, HoleFill& fill) const {
   if (tree_->triangles.empty()) return;
   const std::size_t rim_size = rim.vertices.size(), n = fill.positions.size();
   std::vector<Vec3> offset(n, Vec3{0, 0, 0});
@@ -75,7 +73,7 @@ void HiddenSurfaceOracle::Reshape(const BoundaryLoop& rim, HoleFill& fill) const
     const Point closest = tree_->tree.closest_point(ToPoint(fill.positions[v]));
     offset[v] = Vec3{closest.x(), closest.y(), closest.z()} - fill.positions[v];
   }
-  if (smoothing_ > 0) {
+  if (smoothing > 0) {
     std::vector<std::vector<std::size_t>> neighbours(n);
     for (const Triangle& t : fill.triangles) {
       for (int k = 0; k < 3; ++k) {
@@ -84,7 +82,7 @@ void HiddenSurfaceOracle::Reshape(const BoundaryLoop& rim, HoleFill& fill) const
       }
     }
     std::vector<Vec3> next = offset;
-    for (int round = 0; round < smoothing_; ++round) {
+    for (int round = 0; round < smoothing; ++round) {
       for (std::size_t v = rim_size; v < n; ++v) {
         Vec3 sum{0, 0, 0};
         for (std::size_t u : neighbours[v]) sum = sum + offset[u];

@@ -21,9 +21,9 @@ class HiddenSurfaceOracle {
  public:
   // `closed` is the mesh before punching, `punched` the mesh with holes and `original_vertex`
   // its vertex map to `closed` (hole_punching.h). The hidden surface is every face of `closed`
-  // that `punched` does not keep. `smoothing` >= 0: how many times Reshape averages the move.
+  // that `punched` does not keep.
   HiddenSurfaceOracle(const TriangleMesh& closed, const TriangleMesh& punched,
-                      std::span<const VertexId> original_vertex, int smoothing);
+                      std::span<const VertexId> original_vertex);
   ~HiddenSurfaceOracle();
   HiddenSurfaceOracle(const HiddenSurfaceOracle&) = delete;
   HiddenSurfaceOracle& operator=(const HiddenSurfaceOracle&) = delete;
@@ -32,17 +32,14 @@ class HiddenSurfaceOracle {
   // of the hidden surface, each offset first replaced `smoothing` times by the mean of its
   // neighbours' in the fill (the rim's offsets held at zero): 0 puts the fill on the hidden
   // surface, more keeps only its coarser shape. Safe to call from several threads at once.
-  void Reshape(const BoundaryLoop& rim, HoleFill& fill) const;
+  void Reshape(const BoundaryLoop& rim, int smoothing, HoleFill& fill) const;
 
   // How far `p` lies from the hidden surface (+inf when the punch removed no face).
   double DistanceTo(const Vec3& p) const;
 
-  std::size_t hidden_faces() const;
-
  private:
   struct Tree;
   std::unique_ptr<Tree> tree_;
-  int smoothing_ = 0;
 };
 
 }  // namespace geodesic::bench
